@@ -128,9 +128,15 @@ def test_pair_dataset_is_deterministic_atomic_and_resumable(tmp_path, monkeypatc
     frame = simulate_frame(int(pairs.seeds[item["frame"]]))
     detected = [v for v in frame.detected if v["box_mask"] is not None and v["box_corners"] is not None]
     assert any(np.allclose(v["centroid"], item["centroid"][0]) for v in detected)
-    assert np.array_equal(pairs.images[item["frame"]].permute(1, 2, 0).mul(255).round().byte().numpy(), frame.rgb)
-    crops = crop_boxes(pairs.images, [item["frame"]] * 2, item["box_corners"], size=24)
+    images = pairs.float_images([item["frame"]])
+    assert np.array_equal(images[0].permute(1, 2, 0).mul(255).round().byte().numpy(), frame.rgb)
+    crops = crop_boxes(images, [0, 0], item["box_corners"], size=24)
     assert crops.shape == (2, 3, 24, 24)
+    # frames group their vehicles and pairs; distances agree with the pairs' items
+    assert sum(len(p) for p in pairs.frame_pairs) == len(pairs)
+    for f, ids in enumerate(pairs.frame_pairs):
+        assert np.all(pairs.vehicles["frame"][pairs.pairs[ids]] == f)
+    assert np.all(pairs.closest_m <= pairs.distance_m) and np.all(pairs.closest_m >= 0)
 
     shard = folder / "shard-00001.npz"
     before = (folder / "shard-00000.npz").stat().st_mtime_ns

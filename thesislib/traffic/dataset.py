@@ -110,13 +110,19 @@ def crop_boxes(images, image_index, boxes, size: int = 32):
 class VehiclePairs:
     """Every pair ``(A, B)`` of detected vehicles of the first ``n_frames`` frames of a data set.
 
-    Item ``i`` is a dict with the frame index, the two vehicles' ``box_corners`` and ``box_mask``,
-    centroids, kinds and visible fractions, and ``distance_m`` between the centroids. Images are
-    in ``self.images`` (``(F, 3, H, W)`` float32 in [0, 1]) for :func:`crop_boxes`.
+    ``vehicles`` holds one array per ground-truth field (``frame``, ``corners3d``, ``centroid``,
+    ``box_corners``, ``box_mask``, ``kind``, ``yaw``, ``size``, ``visible_fraction``), one row
+    per detected vehicle; ``pairs`` ``(P, 2)`` indexes them, with the centre-to-centre
+    ``distance_m`` and the ``closest_m`` distance between the two oriented 3D boxes of each pair.
+    ``frame_vehicles[f]`` and ``frame_pairs[f]`` list frame ``f``'s vehicles and pairs, so a batch
+    can be made of whole frames. Images stay ``uint8`` (``rgb``, ``(F, 3, H, W)``);
+    :meth:`float_images` converts the frames a batch needs for :func:`crop_boxes`.
     """
 
     def __init__(self, folder, n_frames: int | None = None):
         import torch
+
+        from .separation import closest_distances
 
         self.folder = Path(folder)
         files = sorted(self.folder.glob("shard-*.npz"))
@@ -124,9 +130,9 @@ class VehiclePairs:
         if not files or files != expected:
             raise ValueError(f"folder {self.folder} has no or missing shards; run generate_dataset first")
         total = len(files) * FRAMES_PER_SHARD
-        n = total if n_frames is None else int(n_frames)
-        if not 0 < n <= total:
-            raise ValueError(f"n_frames must be in [1, {total}] for {self.folder}, got {n_frames!r}")
+        n = total if n_frames is None else n_frames
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 0 < n <= total:
+            raise ValueError(f"n_frames must be an integer in [1, {total}] for {self.folder}, got {n_frames!r}")
         parts = []
         for k, path in enumerate(files[: -(-n // FRAMES_PER_SHARD)]):
             with np.load(path, allow_pickle=False) as data:
@@ -137,15 +143,27 @@ class VehiclePairs:
                                                   "yaw", "size", "visible_fraction")}
         keep = self.vehicles["frame"] < n
         self.vehicles = {key: value[keep] for key, value in self.vehicles.items()}
-        rgb = cat("rgb")[:n]
-        self.images = torch.from_numpy(rgb).permute(0, 3, 1, 2).float() / 255.0
+        self.rgb = torch.from_numpy(cat("rgb")[:n]).permute(0, 3, 1, 2).contiguous()
         self.seeds = cat("seeds")[:n]
+        self.n_frames = int(n)
         frames = self.vehicles["frame"]
-        self.pairs = np.array([(a, b) for f in np.unique(frames) for a, b in combinations(np.flatnonzero(frames == f), 2)],
-                              dtype=np.int64).reshape(-1, 2)
+        self.frame_vehicles = [np.flatnonzero(frames == f) for f in range(n)]
+        pairs, self.frame_pairs = [], []
+        for f, members in enumerate(self.frame_vehicles):
+            start = sum(len(p) for p in pairs)
+            pairs.append(np.array(list(combinations(members, 2)), dtype=np.int64).reshape(-1, 2))
+            self.frame_pairs.append(np.arange(start, start + len(pairs[-1])))
+        self.pairs = np.concatenate(pairs)
+        v = self.vehicles
+        self.distance_m = np.linalg.norm(v["centroid"][self.pairs[:, 1]] - v["centroid"][self.pairs[:, 0]], axis=1)
+        self.closest_m = closest_distances(v["centroid"], v["size"], v["yaw"], self.pairs)
 
     def __len__(self) -> int:
         return len(self.pairs)
+
+    def float_images(self, frames):
+        """Frames ``frames`` as ``(len(frames), 3, H, W)`` float32 in [0, 1]."""
+        return self.rgb[np.asarray(frames, dtype=np.int64)].float().div_(255.0)
 
     def __getitem__(self, index: int) -> dict:
         a, b = self.pairs[index]
@@ -153,4 +171,4 @@ class VehiclePairs:
         return {"frame": int(v["frame"][a]), "box_corners": v["box_corners"][[a, b]], "box_mask": v["box_mask"][[a, b]],
                 "centroid": v["centroid"][[a, b]], "kind": v["kind"][[a, b]],
                 "visible_fraction": v["visible_fraction"][[a, b]],
-                "distance_m": float(np.linalg.norm(v["centroid"][b] - v["centroid"][a]))}
+                "distance_m": float(self.distance_m[index]), "closest_m": float(self.closest_m[index])}

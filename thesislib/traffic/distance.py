@@ -1,0 +1,296 @@
+"""The thesis's distance-estimation module D_d and its ablation D_d^no-pixel (Section 4.5, Figure 4.9).
+
+One branch, shared by both vehicles, turns a vehicle's 2D box into features: ``d_bbox`` (fully
+connected layers on the box's normalised coordinates) and ``d_pixels`` (ResNet basic blocks, from
+torchvision, on the ``roi_align`` crop of the image at the box). ``d_head`` takes both vehicles'
+features and returns the two 3D positions and the distance. D_d^no-pixel is the same module with
+the pixel features replaced by zeros.
+
+Training follows the thesis: box noise ``k_noise`` drawn afresh for every batch, a cosine learning
+rate with warm restarts, and the box layers trained first without pixels (with larger batches):
+:func:`train_with_pixels` starts from a trained no-pixel module and keeps its box layers frozen.
+Batches are whole frames: every detected vehicle of a frame is cropped once (one noisy box per
+vehicle, as a detector gives) and every pair of them is scored.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+from torchvision.models.resnet import BasicBlock
+
+from .boxes import noisy_boxes
+from .dataset import VehiclePairs, crop_boxes
+
+BOX_KINDS = ("corners", "mask")
+TARGETS = ("centroid", "closest")
+
+
+def _pixel_branch(width: int) -> nn.Sequential:
+    """A small ResNet (three of torchvision's basic blocks) from a crop to ``width`` features."""
+    def down(cin, cout):
+        return nn.Sequential(nn.Conv2d(cin, cout, 1, stride=2, bias=False), nn.BatchNorm2d(cout))
+
+    return nn.Sequential(
+        nn.Conv2d(3, 16, 3, padding=1, bias=False), nn.BatchNorm2d(16), nn.ReLU(inplace=True),
+        BasicBlock(16, 16),
+        BasicBlock(16, 32, stride=2, downsample=down(16, 32)),
+        BasicBlock(32, width, stride=2, downsample=down(32, width)),
+        nn.AdaptiveAvgPool2d(1), nn.Flatten())
+
+
+class DistanceModule(nn.Module):
+    """D_d (``use_pixels=True``) or D_d^no-pixel (``use_pixels=False``).
+
+    ``forward(images, image_index, boxes, pairs)`` takes float images ``(F, 3, H, W)``, one box
+    per vehicle ``(K, 4)`` in pixels with the index of its image ``(K,)``, and pairs ``(P, 2)`` of
+    vehicle indices; it returns ``(p_a, p_b, d)``: positions ``(P, 3)`` in metres (world frame)
+    and distances ``(P,)``. Both variants have the same parameters, so one's state loads into the
+    other.
+    """
+
+    def __init__(self, use_pixels: bool = True, image_size=(640, 360), crop_size: int = 32, width: int = 64):
+        super().__init__()
+        if not isinstance(crop_size, int) or not 8 <= crop_size <= 128:
+            raise ValueError(f"crop_size must be an integer in [8, 128], got {crop_size!r}")
+        if not isinstance(width, int) or not 4 <= width <= 1024:
+            raise ValueError(f"width must be an integer in [4, 1024], got {width!r}")
+        self.use_pixels = bool(use_pixels)
+        self.crop_size = crop_size
+        self.width = width
+        self.d_bbox = nn.Sequential(nn.Linear(4, width), nn.ReLU(), nn.Linear(width, width), nn.ReLU(),
+                                    nn.Linear(width, width), nn.ReLU())
+        self.d_pixels = _pixel_branch(width)
+        self.d_head = nn.Sequential(nn.Linear(4 * width, 2 * width), nn.ReLU(), nn.Linear(2 * width, width), nn.ReLU(),
+                                    nn.Linear(width, 7))
+        w, h = image_size
+        self.register_buffer("box_scale", torch.tensor([w, h, w, h], dtype=torch.float32))
+        self.register_buffer("position_mean", torch.zeros(3))
+        self.register_buffer("metres", torch.tensor(10.0))
+
+    def fit_targets(self, data: VehiclePairs) -> None:
+        """Centre and scale the outputs on a training set's positions (stored in the state)."""
+        centroids = torch.as_tensor(data.vehicles["centroid"], dtype=torch.float32)
+        self.position_mean.copy_(centroids.mean(0))
+        self.metres.copy_((centroids - centroids.mean(0)).norm(dim=1).mean().clamp(min=1.0))
+
+    def branch(self, images, image_index, boxes):
+        features = self.d_bbox(boxes / self.box_scale * 2 - 1)
+        if self.use_pixels:
+            crops = crop_boxes(images, image_index, boxes, size=self.crop_size)
+            pixels = self.d_pixels(crops - 0.5)
+        else:
+            pixels = features.new_zeros(len(boxes), self.width)
+        return torch.cat([features, pixels], dim=1)
+
+    def forward(self, images, image_index, boxes, pairs):
+        f = self.branch(images, image_index, boxes)
+        out = self.d_head(torch.cat([f[pairs[:, 0]], f[pairs[:, 1]]], dim=1))
+        p_a = self.position_mean + self.metres * out[:, 0:3]
+        p_b = self.position_mean + self.metres * out[:, 3:6]
+        return p_a, p_b, self.metres * out[:, 6]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How one module is trained; invalid values raise ``ValueError`` naming the field."""
+
+    epochs: int = 30
+    frames_per_batch: int = 4
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    k_noise: float = 0.2
+    restart_epochs: int = 10  # period of the cosine schedule's warm restarts
+    box_kind: str = "corners"
+    target: str = "centroid"
+    same_offset: bool = False
+    freeze_boxes: bool = False
+    eval_seed: int = 12345  # the validation noise is drawn from this seed, the same every epoch
+
+    def __post_init__(self):
+        for name, low in (("epochs", 1), ("frames_per_batch", 1), ("restart_epochs", 1), ("eval_seed", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        for name in ("lr", "weight_decay", "k_noise"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+        if self.lr == 0:
+            raise ValueError("lr must be positive, got 0")
+        if self.box_kind not in BOX_KINDS:
+            raise ValueError(f"box_kind must be one of {', '.join(BOX_KINDS)}; got {self.box_kind!r}")
+        if self.target not in TARGETS:
+            raise ValueError(f"target must be one of {', '.join(TARGETS)}; got {self.target!r}")
+
+
+def frame_batch(data: VehiclePairs, frames, k_noise: float, rng: np.random.Generator, box_kind: str = "corners",
+                target: str = "centroid", same_offset: bool = False, swap: bool = False, images: bool = True):
+    """Inputs and targets for every pair of the frames ``frames``.
+
+    Returns ``(images, image_index, boxes, pairs, targets)``; ``targets`` holds ``p_a``, ``p_b``,
+    ``d`` and the rows ``pair_ids`` of ``data.pairs``. With ``swap`` each pair's order is drawn at
+    random (the module should not care which vehicle is A). ``images=False`` leaves the images out
+    (``None``) for a module that does not look at them.
+    """
+    frames = np.asarray(frames, dtype=np.int64)
+    members = np.concatenate([data.frame_vehicles[f] for f in frames])
+    local = np.full(len(data.vehicles["frame"]), -1, dtype=np.int64)
+    local[members] = np.arange(len(members))
+    where = np.full(data.n_frames, -1, dtype=np.int64)
+    where[frames] = np.arange(len(frames))
+    boxes = noisy_boxes(data.vehicles[f"box_{box_kind}"][members], k_noise, rng, same_offset=same_offset)
+    pair_ids = np.concatenate([data.frame_pairs[f] for f in frames])
+    pairs = data.pairs[pair_ids].copy()
+    if swap and len(pairs):
+        flip = rng.random(len(pairs)) < 0.5
+        pairs[flip] = pairs[flip][:, ::-1]
+    centroid = data.vehicles["centroid"]
+    distance = data.closest_m if target == "closest" else data.distance_m
+    targets = {"p_a": torch.as_tensor(centroid[pairs[:, 0]], dtype=torch.float32),
+               "p_b": torch.as_tensor(centroid[pairs[:, 1]], dtype=torch.float32),
+               "d": torch.as_tensor(distance[pair_ids], dtype=torch.float32), "pair_ids": pair_ids}
+    return (data.float_images(frames) if images else None, torch.as_tensor(where[data.vehicles["frame"][members]]),
+            torch.as_tensor(boxes, dtype=torch.float32), torch.as_tensor(local[pairs]), targets)
+
+
+def _errors(outputs, targets):
+    p_a, p_b, d = outputs
+    return (p_a - targets["p_a"]).norm(dim=1), (p_b - targets["p_b"]).norm(dim=1), (d - targets["d"]).abs()
+
+
+@torch.no_grad()
+def evaluate(model: DistanceModule, data: VehiclePairs, k_noise: float = 0.2, seed: int = 12345,
+             box_kind: str = "corners", target: str = "centroid", same_offset: bool = False,
+             frames_per_batch: int = 16) -> dict:
+    """Errors of ``model`` on every pair of ``data`` with box noise ``k_noise`` drawn from ``seed``
+    (the same draws for every model evaluated with the same arguments).
+
+    Returns per-pair arrays ``err_a``, ``err_b`` (position errors, metres), ``err_d`` (absolute
+    distance error), ``d_hat``, the noisy ``boxes`` ``(P, 2, 4)``, ``pair_ids``, and their means
+    ``mae_a``, ``mae_b``, ``mae_d``.
+    """
+    TrainConfig(k_noise=k_noise, box_kind=box_kind, target=target, eval_seed=seed)  # validates
+    was_training = model.training
+    model.eval()
+    rng = np.random.default_rng(seed)
+    parts = {"err_a": [], "err_b": [], "err_d": [], "d_hat": [], "boxes": [], "pair_ids": []}
+    for start in range(0, data.n_frames, frames_per_batch):
+        frames = np.arange(start, min(start + frames_per_batch, data.n_frames))
+        images, index, boxes, pairs, targets = frame_batch(data, frames, k_noise, rng, box_kind, target, same_offset,
+                                                           images=model.use_pixels)
+        if not len(pairs):
+            continue
+        outputs = model(images, index, boxes, pairs)
+        for name, value in zip(("err_a", "err_b", "err_d"), _errors(outputs, targets)):
+            parts[name].append(value.numpy())
+        parts["d_hat"].append(outputs[2].numpy())
+        parts["boxes"].append(boxes[pairs].numpy())
+        parts["pair_ids"].append(targets["pair_ids"])
+    model.train(was_training)
+    out = {name: np.concatenate(value) for name, value in parts.items()}
+    out.update({f"mae_{k}": float(out[f"err_{k}"].mean()) for k in ("a", "b", "d")})
+    return out
+
+
+def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePairs, config: TrainConfig,
+          seed: int = 0, progress=None) -> dict:
+    """Train ``model`` in place; keep the weights of the epoch with the lowest validation distance
+    error. Returns the history: per epoch the learning rate at its start and the training
+    (running, with fresh noise) and validation (fixed noise) errors of A, B and the distance;
+    ``best_epoch`` (1-based), ``best_val_mae_m``, ``total_epochs``, ``seconds``, ``config``."""
+    if not isinstance(config, TrainConfig):
+        raise ValueError(f"config must be a TrainConfig, got {type(config).__name__}")
+    torch.manual_seed(seed)
+    rng = np.random.default_rng([seed, 1])
+    if config.freeze_boxes:
+        for p in model.d_bbox.parameters():
+            p.requires_grad_(False)
+    params = [p for p in model.parameters() if p.requires_grad]
+    optimiser = torch.optim.AdamW(params, lr=config.lr, weight_decay=config.weight_decay)
+    n_batches = max(1, -(-train_data.n_frames // config.frames_per_batch))
+    schedule = torch.optim.lr_scheduler.CosineAnnealingWarmRestarts(optimiser, T_0=config.restart_epochs * n_batches)
+    keys = ("err_a", "err_b", "err_d")
+    history = {"lr": [], "train": {k: [] for k in keys}, "val": {k: [] for k in keys}}
+    best, best_state, start = math.inf, None, time.perf_counter()
+    for epoch in range(config.epochs):
+        model.train()
+        history["lr"].append(optimiser.param_groups[0]["lr"])
+        sums, count = np.zeros(3), 0
+        order = rng.permutation(train_data.n_frames)
+        for b in range(n_batches):
+            frames = order[b * config.frames_per_batch:(b + 1) * config.frames_per_batch]
+            images, index, boxes, pairs, targets = frame_batch(train_data, frames, config.k_noise, rng, config.box_kind,
+                                                               config.target, config.same_offset, swap=True,
+                                                               images=model.use_pixels)
+            if len(pairs):
+                errors = _errors(model(images, index, boxes, pairs), targets)
+                loss = sum(e.mean() for e in errors)
+                optimiser.zero_grad(set_to_none=True)
+                loss.backward()
+                optimiser.step()
+                sums += [e.detach().sum().item() for e in errors]
+                count += len(pairs)
+            schedule.step()
+        for k, s in zip(keys, sums / max(count, 1)):
+            history["train"][k].append(float(s))
+        val = evaluate(model, val_data, config.k_noise, config.eval_seed, config.box_kind, config.target,
+                       config.same_offset)
+        for k in keys:
+            history["val"][k].append(val[f"mae_{k[-1]}"])
+        if val["mae_d"] < best:
+            best, best_state = val["mae_d"], copy.deepcopy(model.state_dict())
+            history["best_epoch"] = epoch + 1
+        if progress is not None:
+            progress.update(1)
+    model.load_state_dict(best_state)
+    for p in model.parameters():
+        p.requires_grad_(True)
+    history.update(best_val_mae_m=float(best), total_epochs=config.epochs, seconds=time.perf_counter() - start,
+                   config=asdict(config))
+    return history
+
+
+def train_no_pixel(train_data, val_data, config: TrainConfig, seed: int = 0, progress=None, **module_kwargs):
+    """A fresh D_d^no-pixel, trained: ``(model, history)``."""
+    torch.manual_seed(seed)
+    w, h = train_data.rgb.shape[-1], train_data.rgb.shape[-2]
+    model = DistanceModule(use_pixels=False, image_size=(w, h), **module_kwargs)
+    model.fit_targets(train_data)
+    return model, train(model, train_data, val_data, config, seed, progress)
+
+
+def train_with_pixels(train_data, val_data, config: TrainConfig, boxes_from: DistanceModule, seed: int = 0,
+                      progress=None):
+    """D_d started from the trained no-pixel module ``boxes_from`` (its box layers, head and target
+    scale; the pixel branch is fresh), trained with pixels: ``(model, history)``. With
+    ``config.freeze_boxes`` the box layers stay as ``boxes_from`` trained them, as in the thesis."""
+    if not isinstance(boxes_from, DistanceModule) or boxes_from.use_pixels:
+        raise ValueError("boxes_from must be a trained no-pixel DistanceModule")
+    torch.manual_seed(seed)
+    model = DistanceModule(use_pixels=True, image_size=tuple(int(x) for x in boxes_from.box_scale[:2]),
+                           crop_size=boxes_from.crop_size, width=boxes_from.width)
+    fresh = {k: v for k, v in model.state_dict().items() if k.startswith("d_pixels.")}
+    model.load_state_dict({**boxes_from.state_dict(), **fresh})
+    return model, train(model, train_data, val_data, config, seed, progress)
+
+
+def off_axis_angle_deg(camera, boxes) -> np.ndarray:
+    """Angle in degrees between the camera's optical axis and the ray through each box's centre
+    (``boxes`` ``(..., 4)``): 0 at the image centre, about 75 at its left and right edges."""
+    boxes = np.asarray(boxes, float)
+    u, v = (boxes[..., 0] + boxes[..., 2]) / 2, (boxes[..., 1] + boxes[..., 3]) / 2
+    cu, cv = camera.centre
+    return np.degrees(np.arctan(np.hypot(u - cu, v - cv) / camera.focal_px))
+
+
+def count_parameters(model: nn.Module, used_only: bool = True) -> int:
+    """Trainable parameters; for D_d^no-pixel, ``used_only`` leaves out the unused pixel branch."""
+    skip = "d_pixels." if used_only and isinstance(model, DistanceModule) and not model.use_pixels else None
+    return sum(p.numel() for name, p in model.named_parameters() if skip is None or not name.startswith(skip))
