@@ -1,0 +1,161 @@
+"""The region-proposal network with bounding circles of the thesis's Figure 4.7, in a planar and a
+spherical version that differ only in their two convolutions.
+
+- Backbone: planar ``Conv2d(1, c, 5, stride 2)`` and ``Conv2d(c, 2c, 3, stride 2)`` on the 32 × 32
+  equirectangular image; spherical ``S2Conv(1, c, 16, 8)`` and ``SO3Conv(c, 2c, 8, 4)`` followed by
+  a maximum over the third Euler angle. Both give a ``(2c, 8, 8)`` map on the positions
+  ``(beta_j, alpha_k)`` of the bandwidth-4 grid.
+- Head (identical): a 1 × 1 convolution with ReLU, then per position and anchor (1 × 1
+  convolutions) an objectness logit and a circle regression ``(log(d / D_a), d_beta, d_alpha)``.
+
+Each image has one cap; its positive anchor is the one at the grid position nearest to the cap's
+centre whose diameter ``D_a`` is nearest to the cap's in log scale. The prediction is the circle of
+the anchor with the highest objectness.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from .caps import Caps
+from .grid import s2_grid, s2_points
+from .layers import S2Conv, SO3Conv
+
+KINDS = ("planar", "spherical")
+ANCHOR_DIAMETERS = (0.5, 0.85, 1.3)  # radians: the caps' diameters lie in [pi/8, pi/2[
+FEATURE_BANDWIDTH = 4  # the 8 x 8 grid of anchor positions
+
+
+class CircleRPN(nn.Module):
+    """``forward(images (B, 2b, 2b))`` → ``(objectness (B, A, 8, 8), regression (B, A, 3, 8, 8))``."""
+
+    def __init__(self, kind: str, c: int, b: int = 16, anchors=ANCHOR_DIAMETERS):
+        super().__init__()
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
+        if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+            raise ValueError(f"c must be a positive integer, got {c!r}")
+        if b != 4 * FEATURE_BANDWIDTH:
+            raise ValueError(f"b must be {4 * FEATURE_BANDWIDTH} (32 x 32 images, as in the thesis); got {b!r}")
+        self.kind, self.c, self.b = kind, c, b
+        self.register_buffer("anchors", torch.tensor(anchors, dtype=torch.float32))
+        if kind == "planar":
+            self.conv1 = nn.Conv2d(1, c, 5, stride=2, padding=2)
+            self.conv2 = nn.Conv2d(c, 2 * c, 3, stride=2, padding=1)
+        else:
+            self.conv1 = S2Conv(1, c, b, b // 2)
+            self.conv2 = SO3Conv(c, 2 * c, b // 2, FEATURE_BANDWIDTH)
+        a = len(anchors)
+        self.head = nn.Conv2d(2 * c, 2 * c, 1)
+        self.objectness = nn.Conv2d(2 * c, a, 1)
+        self.regression = nn.Conv2d(2 * c, 3 * a, 1)
+
+    def features(self, images: torch.Tensor) -> torch.Tensor:
+        x = images.unsqueeze(1)
+        x = F.relu(self.conv2(F.relu(self.conv1(x))))
+        if self.kind == "spherical":
+            x = x.amax(dim=-1)  # (B, 2c, beta, alpha, gamma) -> positions (beta, alpha)
+        return x
+
+    def forward(self, images: torch.Tensor):
+        h = F.relu(self.head(self.features(images)))
+        B, _, J, K = h.shape
+        return self.objectness(h), self.regression(h).view(B, -1, 3, J, K)
+
+
+def count_parameters(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters() if p.requires_grad)
+
+
+def _positions() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    beta, alpha = s2_grid(FEATURE_BANDWIDTH)
+    return beta, alpha, s2_points(beta[:, None], alpha[None, :])  # (8, 8, 3)
+
+
+def targets(caps: Caps, anchors=ANCHOR_DIAMETERS) -> dict[str, torch.Tensor]:
+    """The positive anchor ``(a, j, k)`` of every image and its regression target."""
+    beta, alpha, points = _positions()
+    centres = s2_points(caps.centres[:, 0], caps.centres[:, 1])
+    angle = np.arccos(np.clip(np.einsum("jkd,nd->njk", points, centres), -1, 1))
+    flat = angle.reshape(len(caps.diameters), -1).argmin(axis=1)
+    j, k = np.unravel_index(flat, angle.shape[1:])
+    log_d = np.log(caps.diameters)
+    a = np.abs(log_d[:, None] - np.log(np.asarray(anchors))[None, :]).argmin(axis=1)
+    spacing = np.pi / (2 * FEATURE_BANDWIDTH)
+    d_alpha = (caps.centres[:, 1] - alpha[k] + np.pi) % (2 * np.pi) - np.pi
+    reg = np.stack([log_d - np.log(np.asarray(anchors)[a]), (caps.centres[:, 0] - beta[j]) / spacing,
+                    d_alpha * np.sin(caps.centres[:, 0]) / spacing], axis=1)
+    return {"a": torch.as_tensor(a), "j": torch.as_tensor(j), "k": torch.as_tensor(k),
+            "reg": torch.as_tensor(reg, dtype=torch.float32)}
+
+
+def loss_fn(model: CircleRPN, images: torch.Tensor, t: dict) -> torch.Tensor:
+    obj, reg = model(images)
+    B = len(images)
+    target = torch.zeros_like(obj)
+    idx = torch.arange(B)
+    target[idx, t["a"], t["j"], t["k"]] = 1.0
+    n_anchors = obj[0].numel()
+    objectness = F.binary_cross_entropy_with_logits(obj, target, pos_weight=torch.tensor(float(n_anchors - 1)))
+    regression = F.smooth_l1_loss(reg[idx, t["a"], :, t["j"], t["k"]], t["reg"], beta=0.1)
+    return objectness + regression
+
+
+@torch.no_grad()
+def predict_diameters(model: CircleRPN, images: torch.Tensor, batch: int = 256) -> np.ndarray:
+    """Curved diameter of the highest-objectness anchor of each image."""
+    was = model.training
+    model.eval()
+    out = []
+    for s in range(0, len(images), batch):
+        obj, reg = model(images[s:s + batch])
+        B, A, J, K = obj.shape
+        best = obj.reshape(B, -1).argmax(dim=1)
+        a, rest = best // (J * K), best % (J * K)
+        j, k = rest // K, rest % K
+        out.append((model.anchors[a] * torch.exp(reg[torch.arange(B), a, 0, j, k])).numpy())
+    model.train(was)
+    return np.concatenate(out)
+
+
+def absolute_percentage_error(model: CircleRPN, caps: Caps, images: torch.Tensor | None = None) -> float:
+    images = torch.as_tensor(caps.images) if images is None else images
+    return float(100 * np.mean(np.abs(predict_diameters(model, images) - caps.diameters) / caps.diameters))
+
+
+def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_size: int = 32, lr: float = 3e-3,
+              seed: int = 0, max_epochs: int = 10_000) -> dict:
+    """Train until ``budget_s`` seconds of training (evaluation excluded) have passed, one epoch
+    over ``train`` at a time; after each epoch, record the elapsed training time and the mean
+    absolute percentage error of the predicted diameter on ``val``."""
+    if not (isinstance(budget_s, (int, float)) and math.isfinite(budget_s) and budget_s > 0):
+        raise ValueError(f"budget_s must be a positive number of seconds, got {budget_s!r}")
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    images, t = torch.as_tensor(train.images), targets(train, model.anchors.tolist())
+    val_images = torch.as_tensor(val.images)
+    optimiser = torch.optim.Adam(model.parameters(), lr=lr)
+    history = {"time_s": [], "val_ape": [], "epochs": 0}
+    elapsed = 0.0
+    for _ in range(max_epochs):
+        start = time.perf_counter()
+        order = torch.as_tensor(rng.permutation(len(images)))
+        for s in range(0, len(images), batch_size):
+            idx = order[s:s + batch_size]
+            loss = loss_fn(model, images[idx], {k: v[idx] for k, v in t.items()})
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+        elapsed += time.perf_counter() - start
+        history["time_s"].append(elapsed)
+        history["val_ape"].append(absolute_percentage_error(model, val, val_images))
+        history["epochs"] += 1
+        if elapsed >= budget_s:
+            break
+    return history
