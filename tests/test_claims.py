@@ -30,3 +30,39 @@ def test_measured_claims_read_the_metrics_and_prefer_the_full_run():
     assert rows["§3.3"]["verdict"] == "differs"  # the full run decides when there is one
     assert "DISAGREES" in rows["§3.3"]["ours_full"]
     assert rows["§3.6, Figs 3.9–3.10"]["verdict"] == "differs"
+
+
+def test_distance_claims_follow_the_numbers():
+    levels = ["0.0", "0.05", "0.4"]
+    def record(pixels, no_pixel, sweep_pixels, sweep_boxes):
+        return {"06_vehicle_distances": _record({
+            "best_val_mae_m": {"pixels": pixels, "no_pixel": no_pixel},
+            "noise_sweep": {"pixels": dict(zip(levels, sweep_pixels)), "no_pixel": dict(zip(levels, sweep_boxes))}})}
+
+    def verdicts(rec):
+        rows = {r["where"]: r for r in comparison_rows(rec, {})}
+        return rows["§4.5, Table 4.2"]["verdict"], rows["§4.5, Fig 4.12"]["verdict"]
+
+    assert verdicts(record([0.9, 0.95], [1.1, 1.2], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5])) == ("agrees (every pixel run beats every no-pixel run)", "agrees")
+    assert verdicts(record([0.9, 1.15], [1.1, 1.2], [0.8, 1.2, 1.2], [1.0, 1.1, 1.5]))[0].startswith("partly")
+    assert verdicts(record([0.9, 1.15], [1.1, 1.2], [0.8, 1.2, 1.2], [1.0, 1.1, 1.5]))[1] == "partly"
+    assert verdicts(record([1.3], [1.1, 1.2], [1.3, 1.3, 1.6], [1.0, 1.1, 1.5])) == ("differs (pixels do not lower the error)", "differs")
+    row = {r["where"]: r for r in comparison_rows(record([0.9], [1.1], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]), {})}["§4.5, Fig 4.12"]
+    assert "lower at 3 of 3 levels" in row["ours"] and "k = 0.4: 1.20 vs 1.50 m" in row["ours"]
+
+
+def test_spherical_claims_follow_the_numbers():
+    def record(best_s, best_p, wins, of=4):
+        counts = {"spherical": {"1": 100, "13": 8000}, "planar": {"1": 90, "13": 4000}}
+        return {"05_spherical_disks": _record({"param_counts": counts, "best_p20_at_10s": {"spherical": best_s, "planar": best_p},
+                                               "spherical_lower_at_budget": {"wins": wins, "of": of}})}
+
+    def verdict(rec):
+        return {r["where"]: r for r in comparison_rows(rec, {})}["§4.4, Fig 4.8"]["verdict"]
+
+    assert verdict(record(7.0, 10.0, 4)) == "agrees"
+    assert verdict(record(7.0, 10.0, 2)).startswith("partly")
+    assert verdict(record(12.0, 10.0, 0)).startswith("differs")
+    assert verdict(record(None, 10.0, 0)).startswith("undecided")
+    rows = {r["where"]: r for r in comparison_rows(record(7.0, 10.0, 4), {})}
+    assert rows["§4.4, Table 4.1"]["verdict"].startswith("partly") and "8,000 spherical" in rows["§4.4, Table 4.1"]["ours"]

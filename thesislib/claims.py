@@ -75,6 +75,66 @@ def _props_verdict(m: Metrics) -> str:
     return "agrees" if ok else "differs"
 
 
+def _params_ours(m: Metrics) -> str:
+    pc = m["param_counts"]
+    return "; ".join(f"c = {c}: {pc['spherical'][c]:,} spherical vs {pc['planar'][c]:,} planar" for c in ("1", "13"))
+
+
+def _params_verdict(m: Metrics) -> str:
+    pc = m["param_counts"]
+    larger = all(pc["spherical"][c] > pc["planar"][c] for c in pc["spherical"])
+    return ("partly (spherical larger at every c, as in the thesis; our networks are much smaller)" if larger
+            else "differs")
+
+
+def _spherical_ours(m: Metrics) -> str:
+    best = m["best_p20_at_10s"]
+    fmt = lambda v: "—" if v is None else f"{v:.1f} %"
+    wins = m["spherical_lower_at_budget"]
+    return (f"best after 10 s (2 CPU cores): {fmt(best['spherical'])} spherical vs {fmt(best['planar'])} planar; "
+            f"spherical lower for {wins['wins']} of {wins['of']} values of c at the budget")
+
+
+def _spherical_verdict(m: Metrics) -> str:
+    best, wins = m["best_p20_at_10s"], m["spherical_lower_at_budget"]
+    if best["spherical"] is None or best["planar"] is None:
+        return "undecided (a run had not finished an epoch by 10 s)"
+    if best["spherical"] < best["planar"]:
+        return "agrees" if wins["wins"] == wins["of"] else "partly (the best spherical curve is lower; not at every c)"
+    return "differs (the planar RPN is lower)"
+
+
+def _pixels_ours(m: Metrics) -> str:
+    b = m["best_val_mae_m"]
+    return (f"{min(b['pixels']):.3f}–{max(b['pixels']):.3f} m ({len(b['pixels'])} runs) vs "
+            f"{min(b['no_pixel']):.3f}–{max(b['no_pixel']):.3f} m ({len(b['no_pixel'])} runs)")
+
+
+def _pixels_verdict(m: Metrics) -> str:
+    b = m["best_val_mae_m"]
+    mean_pixels, mean_boxes = sum(b["pixels"]) / len(b["pixels"]), sum(b["no_pixel"]) / len(b["no_pixel"])
+    if max(b["pixels"]) < min(b["no_pixel"]):
+        return "agrees (every pixel run beats every no-pixel run)"
+    if mean_pixels < mean_boxes:
+        return "partly (lower on average, the ranges overlap)"
+    return "differs (pixels do not lower the error)"
+
+
+def _noise_ours(m: Metrics) -> str:
+    s = m["noise_sweep"]
+    lower = sum(s["pixels"][k] < s["no_pixel"][k] for k in s["pixels"])
+    return (f"lower at {lower} of {len(s['pixels'])} levels; k = 0: {s['pixels']['0.0']:.2f} vs {s['no_pixel']['0.0']:.2f} m, "
+            f"k = 0.4: {s['pixels']['0.4']:.2f} vs {s['no_pixel']['0.4']:.2f} m")
+
+
+def _noise_verdict(m: Metrics) -> str:
+    s = m["noise_sweep"]
+    lower = sum(s["pixels"][k] < s["no_pixel"][k] for k in s["pixels"])
+    if lower == len(s["pixels"]):
+        return "agrees"
+    return "partly" if lower else "differs"
+
+
 CLAIMS: tuple[Claim, ...] = (
     Claim("c3_loses_information", "§3.3", "Ternary pair labels (VMRN's c3) cannot encode every scene; "
           "four-class pair labels (c4) are equivalent to directed binary labels (c2).",
@@ -93,14 +153,14 @@ CLAIMS: tuple[Claim, ...] = (
           "only under rotations about the optical axis (and π-rotations about orthogonal axes); spherical "
           "projection under all rotations.", "proved", "04_projection_invariance", _props_ours, _props_verdict),
     Claim("rpn_param_counts", "§4.4, Table 4.1", "Parameter counts of the planar and spherical RPNs for each "
-          "channel setting c.", "Table 4.1", "05_spherical_disks"),
+          "channel setting c.", "Table 4.1", "05_spherical_disks", _params_ours, _params_verdict),
     Claim("spherical_beats_planar", "§4.4, Fig 4.8", "The spherical RPN reaches a lower 20th-percentile "
           "error on the cap's curved diameter for the same training time.", "≈ 7 % vs > 10 % after 10 s",
-          "05_spherical_disks"),
+          "05_spherical_disks", _spherical_ours, _spherical_verdict),
     Claim("pixels_help_distance", "§4.5, Table 4.2", "Best validation distance error with pixels vs without.",
-          "0.873–0.960 m vs 1.146–1.191 m", "06_vehicle_distances"),
+          "0.873–0.960 m vs 1.146–1.191 m", "06_vehicle_distances", _pixels_ours, _pixels_verdict),
     Claim("pixels_help_under_noise", "§4.5, Fig 4.12", "With pixels the error stays lower across box-noise "
-          "levels k_noise in [0, 0.4].", "lower at every k_noise", "06_vehicle_distances"),
+          "levels k_noise in [0, 0.4].", "lower at every k_noise", "06_vehicle_distances", _noise_ours, _noise_verdict),
 )
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 PROFILES = ("smoke", "book", "full")
 DEVICES = ("auto", "cpu", "cuda")
@@ -177,12 +177,101 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
             "n_configs": Spec("int", low=1, help="random configurations for Propositions 4.2 and 4.3"),
         },
     ),
+    "05_spherical_disks": (
+        {
+            "smoke": {"channels": "1,3", "runs": 2, "budget_s": 1.5, "n_train": 256, "n_val": 128, "extra_c": 3,
+                      "reading": "diameter"},
+            "book": {"channels": "1,3,7,13", "runs": 3, "budget_s": 12.0, "n_train": 2000, "n_val": 500, "extra_c": 3,
+                     "reading": "diameter"},
+            "full": {"channels": "1,2,3,5,7,9,11,13", "runs": 10, "budget_s": 60.0, "n_train": 10000, "n_val": 2000,
+                     "extra_c": 3, "reading": "diameter"},
+        },
+        {
+            "channels": Spec("str", help="channel hyperparameters c trained, from 1, 2, 3, 5, 7, 9, 11, 13 (the thesis: all)"),
+            "runs": Spec("int", low=1, high=100, help="runs per model and c, with their own seeds and training caps"),
+            "budget_s": Spec("float", low=0.1, high=3600.0, help="seconds of training per run (evaluation not counted)"),
+            "n_train": Spec("int", low=8, high=1_000_000, help="training caps per run (one epoch)"),
+            "n_val": Spec("int", low=8, high=1_000_000, help="held-out caps, the same for every run"),
+            "extra_c": Spec("int", low=1, high=13, help="c of both models in the experiments beyond the thesis"),
+            "reading": Spec("str", choices=("diameter", "radius"), help="what the cap's size d is: its arc length across, or its angular radius (the thesis's formula)"),
+        },
+    ),
+    "06_vehicle_distances": (
+        {
+            "smoke": {"n_train_frames": 16, "n_val_frames": 8, "runs_no_pixel": 2, "runs_pixels": 2, "epochs_no_pixel": 3,
+                      "epochs_pixels": 2, "cosine_periods": 1, "extra_runs": 1, "k_noise": 0.2,
+                      "noise_draws": "independent", "crop_size": 32, "workers": 2},
+            "book": {"n_train_frames": 240, "n_val_frames": 64, "runs_no_pixel": 4, "runs_pixels": 2, "epochs_no_pixel": 120,
+                     "epochs_pixels": 20, "cosine_periods": 3, "extra_runs": 1, "k_noise": 0.2,
+                     "noise_draws": "independent", "crop_size": 32, "workers": 2},
+            "full": {"n_train_frames": 1200, "n_val_frames": 300, "runs_no_pixel": 6, "runs_pixels": 3, "epochs_no_pixel": 150,
+                     "epochs_pixels": 135, "cosine_periods": 3, "extra_runs": 3, "k_noise": 0.2,
+                     "noise_draws": "independent", "crop_size": 32, "workers": 2},
+        },
+        {
+            "n_train_frames": Spec("int", low=1, high=99_999, help="simulated frames for training (every pair of detected vehicles in them)"),
+            "n_val_frames": Spec("int", low=1, high=99_999, help="simulated frames for validation, from another seed"),
+            "runs_no_pixel": Spec("int", low=1, high=50, help="training runs of D_d^no-pixel (the thesis: 6)"),
+            "runs_pixels": Spec("int", low=1, high=50, help="training runs of D_d, each started from a no-pixel run (the thesis: 3)"),
+            "epochs_no_pixel": Spec("int", low=1, help="epochs of each no-pixel run (the thesis: 150-212)"),
+            "epochs_pixels": Spec("int", low=1, help="epochs of each D_d run (the thesis: 131-140)"),
+            "cosine_periods": Spec("int", low=1, help="periods of the cosine learning rate (warm restarts) per run"),
+            "extra_runs": Spec("int", low=1, high=50, help="no-pixel runs per extra experiment (closest distance, mask boxes)"),
+            "k_noise": Spec("float", low=0.0, high=1.0, help="box noise for training and validation (the thesis: 0.2)"),
+            "noise_draws": Spec("str", choices=("independent", "shared"), help="noise per box corner, or one draw for both corners (a translation)"),
+            "crop_size": Spec("int", low=8, high=128, help="side of the roi_align crop fed to D_pixels"),
+            "workers": Spec("int", low=1, high=64, help="processes simulating frames in parallel"),
+        },
+    ),
 }
 
 
+# Constraints between a notebook's resolved parameters: (test, message) pairs.
+CONSTRAINTS: dict[str, tuple[tuple[Callable[[dict], bool], str], ...]] = {
+    "05_spherical_disks": (
+        (lambda p: _channels_ok(p["channels"]),
+         "channels must be distinct values of 1, 2, 3, 5, 7, 9, 11, 13 separated by commas"),
+        (lambda p: p["extra_c"] in CHANNELS, "extra_c must be one of 1, 2, 3, 5, 7, 9, 11, 13"),
+    ),
+    "06_vehicle_distances": (
+        (lambda p: p["runs_pixels"] <= p["runs_no_pixel"],
+         "runs_pixels must be at most runs_no_pixel (each D_d run starts from a no-pixel run's box layers)"),
+        (lambda p: p["cosine_periods"] <= min(p["epochs_no_pixel"], p["epochs_pixels"]),
+         "cosine_periods must be at most epochs_no_pixel and epochs_pixels (a period lasts at least one epoch)"),
+    ),
+}
+
+
+CHANNELS = (1, 2, 3, 5, 7, 9, 11, 13)  # the channel hyperparameters of the thesis's Table 4.1
+
+
+def parse_channels(text: str) -> list[int]:
+    """``"1,3,7"`` → ``[1, 3, 7]``; ``ValueError`` unless distinct values of :data:`CHANNELS`."""
+    try:
+        values = [int(v) for v in str(text).split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not values or len(set(values)) != len(values) or any(v not in CHANNELS for v in values):
+        raise ValueError(f"channels must be distinct values of {', '.join(map(str, CHANNELS))} separated by commas; "
+                         f"got {text!r}")
+    return values
+
+
+def _channels_ok(text: str) -> bool:
+    try:
+        return bool(parse_channels(text))
+    except ValueError:
+        return False
+
+
 def resolve_notebook(notebook: str, profile: str, **params: Any) -> dict[str, Any]:
-    """:func:`resolve` with the profile table of ``notebook`` (a key of :data:`NOTEBOOKS`)."""
+    """:func:`resolve` with the profile table of ``notebook`` (a key of :data:`NOTEBOOKS`), then its
+    :data:`CONSTRAINTS`."""
     if notebook not in NOTEBOOKS:
         raise ValueError(f"notebook must be one of {', '.join(NOTEBOOKS)}; got {notebook!r}")
     table, specs = NOTEBOOKS[notebook]
-    return resolve(profile, table, specs, **params)
+    resolved = resolve(profile, table, specs, **params)
+    for test, message in CONSTRAINTS.get(notebook, ()):
+        if not test(resolved):
+            raise ValueError(f"{message}; got " + ", ".join(f"{k}={resolved[k]}" for k in specs if k in message))
+    return resolved

@@ -23,6 +23,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from ..profiles import CHANNELS  # noqa: F401  (the thesis's channel hyperparameters, Table 4.1)
 from .caps import Caps
 from .grid import s2_grid, s2_points
 from .layers import S2Conv, SO3Conv
@@ -159,3 +160,24 @@ def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_s
         if elapsed >= budget_s:
             break
     return history
+
+
+def p20_curve(histories: list[dict]) -> dict:
+    """The 20th percentile over runs of the validation error at each epoch reached by every run,
+    against the median over runs of the training time at that epoch."""
+    n = min(len(h["val_ape"]) for h in histories)
+    errors = np.array([h["val_ape"][:n] for h in histories])
+    times = np.array([h["time_s"][:n] for h in histories])
+    return {"time_s": np.median(times, axis=0).tolist(), "p20_ape": np.percentile(errors, 20, axis=0).tolist()}
+
+
+def p20_at(histories: list[dict], seconds: float) -> float | None:
+    """20th percentile over runs of the error of each run's last epoch finished within ``seconds``
+    of training (``None`` if some run had not finished an epoch by then)."""
+    last = []
+    for h in histories:
+        done = [e for t, e in zip(h["time_s"], h["val_ape"]) if t <= seconds]
+        if not done:
+            return None
+        last.append(done[-1])
+    return float(np.percentile(last, 20))

@@ -294,3 +294,37 @@ def count_parameters(model: nn.Module, used_only: bool = True) -> int:
     """Trainable parameters; for D_d^no-pixel, ``used_only`` leaves out the unused pixel branch."""
     skip = "d_pixels." if used_only and isinstance(model, DistanceModule) and not model.use_pixels else None
     return sum(p.numel() for name, p in model.named_parameters() if skip is None or not name.startswith(skip))
+
+
+def noise_sweep(models, data: VehiclePairs, levels, seed: int = 12345, box_kind: str = "corners",
+                target: str = "centroid") -> dict:
+    """Mean absolute distance error of every model at every noise level (the same noise draws for
+    every model at a level). Returns ``{"levels", "per_model": (models, levels), "mean", "min", "max"}``."""
+    levels = [float(k) for k in levels]
+    if not levels or any(k < 0 for k in levels):
+        raise ValueError(f"levels must be a non-empty list of non-negative numbers, got {levels!r}")
+    errors = np.array([[evaluate(m, data, k, seed + i, box_kind, target)["mae_d"] for i, k in enumerate(levels)]
+                       for m in models])
+    return {"levels": levels, "per_model": errors.tolist(), "mean": errors.mean(0).tolist(),
+            "min": errors.min(0).tolist(), "max": errors.max(0).tolist()}
+
+
+def error_by_off_axis_angle(result: dict, data: VehiclePairs, camera, edges_deg=(0, 15, 30, 45, 60, 90)) -> dict:
+    """Position errors of an :func:`evaluate` result grouped by each vehicle's off-axis angle (of
+    its clean box), and distance errors grouped by the larger angle of the pair. Returns per bin
+    the mean errors and counts (bins with no vehicle give ``None``)."""
+    v = data.vehicles
+    pairs = data.pairs[result["pair_ids"]]
+    angle_a = off_axis_angle_deg(camera, v["box_corners"][pairs[:, 0]])
+    angle_b = off_axis_angle_deg(camera, v["box_corners"][pairs[:, 1]])
+    angles = np.concatenate([angle_a, angle_b])
+    position = np.concatenate([result["err_a"], result["err_b"]])
+    widest = np.maximum(angle_a, angle_b)
+    out = {"edges_deg": list(map(float, edges_deg)), "position_mae_m": [], "vehicles": [], "distance_mae_m": [], "pairs": []}
+    for lo, hi in zip(edges_deg[:-1], edges_deg[1:]):
+        inside, pair_inside = (angles >= lo) & (angles < hi), (widest >= lo) & (widest < hi)
+        out["position_mae_m"].append(float(position[inside].mean()) if inside.any() else None)
+        out["vehicles"].append(int(inside.sum()))
+        out["distance_mae_m"].append(float(result["err_d"][pair_inside].mean()) if pair_inside.any() else None)
+        out["pairs"].append(int(pair_inside.sum()))
+    return out

@@ -1,0 +1,116 @@
+"""The spherical-cap data and the planar / spherical circle RPNs of Section 4.4."""
+
+import numpy as np
+import pytest
+import torch
+
+from thesislib.profiles import parse_channels
+from thesislib.spherical import quadrature_weights, s2_grid
+from thesislib.spherical.caps import random_caps
+from thesislib.spherical.rpn import (CircleRPN, absolute_percentage_error, count_parameters, p20_at, p20_curve,
+                                     predict_diameters, targets, train_for)
+
+
+def area_fraction(images, b=16):
+    """Fraction of the sphere covered, with the grid's quadrature (weights sum to 2 over beta)."""
+    w = quadrature_weights(b) / 2
+    return (images * w[None, :, None]).sum(axis=(1, 2)) / (2 * b)
+
+
+def test_caps_cover_their_area_and_stay_in_the_band():
+    caps = random_caps(300, np.random.default_rng(0))
+    exact = (1 - np.cos(caps.diameters / 2)) / 2  # a cap of angular radius r covers (1 - cos r) / 2 of the sphere
+    assert np.abs(area_fraction(caps.images) - exact).mean() < 0.005
+    lat = 90 - np.degrees(caps.centres[:, 0])
+    lon = np.degrees(caps.centres[:, 1]) - 180
+    assert np.all(np.abs(lat) <= 45) and np.all(np.abs(lon) <= 72)
+    assert np.all((caps.diameters >= np.pi / 8) & (caps.diameters < np.pi / 2))
+    assert set(np.unique(caps.images)) <= {0.0, 1.0}
+
+
+def test_antialiased_caps_are_closer_to_the_exact_area():
+    rng = np.random.default_rng(1)
+    binary = random_caps(200, np.random.default_rng(1))
+    smooth = random_caps(200, np.random.default_rng(1), antialias=True)
+    assert np.allclose(binary.diameters, smooth.diameters)
+    exact = (1 - np.cos(binary.diameters / 2)) / 2
+    assert np.abs(area_fraction(smooth.images) - exact).mean() < 0.5 * np.abs(area_fraction(binary.images) - exact).mean()
+    assert smooth.images.min() >= 0 and smooth.images.max() <= 1 and 0 < np.mean((smooth.images > 0) & (smooth.images < 1))
+    del rng
+
+
+def test_caps_anywhere_and_the_radius_reading():
+    caps = random_caps(2000, np.random.default_rng(2), anywhere=True)
+    lat = 90 - np.degrees(caps.centres[:, 0])
+    assert np.abs(lat).max() > 60  # near the poles too
+    assert np.mean(np.abs(lat) > 45) == pytest.approx(1 - np.sin(np.radians(45)), abs=0.05)  # uniform in area
+    as_radius = random_caps(50, np.random.default_rng(3), reading="radius")
+    exact = (1 - np.cos(as_radius.diameters)) / 2
+    assert np.abs(area_fraction(as_radius.images) - exact).mean() < 0.01
+
+
+@pytest.mark.parametrize("kwargs, match", [(dict(n=-1), "n must"), (dict(diameter_range=(1.0, 0.5)), "diameter_range"),
+                                           (dict(reading="width"), "reading"), (dict(b=0), "b must")])
+def test_caps_reject_bad_parameters(kwargs, match):
+    args = dict(n=2, rng=np.random.default_rng(0))
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        random_caps(**args)
+
+
+@pytest.mark.parametrize("kind", ["planar", "spherical"])
+def test_rpn_shapes_and_parameters(kind):
+    model = CircleRPN(kind, 2)
+    obj, reg = model(torch.zeros(3, 32, 32))
+    assert obj.shape == (3, 3, 8, 8) and reg.shape == (3, 3, 3, 8, 8)
+    counts = [count_parameters(CircleRPN(kind, c)) for c in (1, 3, 13)]
+    assert counts == sorted(counts) and counts[0] < counts[-1]
+    with pytest.raises(ValueError, match="kind"):
+        CircleRPN("hyperbolic", 1)
+    with pytest.raises(ValueError, match="c must"):
+        CircleRPN(kind, 0)
+
+
+def test_positive_anchor_is_nearest_position_and_size():
+    caps = random_caps(50, np.random.default_rng(4))
+    t = targets(caps)
+    beta, alpha = s2_grid(4)
+    # the regression target undoes the anchor: the anchor's diameter times exp(target) is the cap's
+    anchors = np.array([0.5, 0.85, 1.3])
+    assert np.allclose(anchors[t["a"].numpy()] * np.exp(t["reg"][:, 0].numpy()), caps.diameters, rtol=1e-5)
+    assert np.all(np.abs(t["reg"][:, 1].numpy()) <= 0.5 + 1e-6)  # within half a position spacing in beta
+    assert np.all(np.abs(beta[t["j"].numpy()] - caps.centres[:, 0]) <= np.pi / 16 + 1e-9)
+
+
+@pytest.mark.parametrize("kind, epochs", [("spherical", 10), ("planar", 30)])
+def test_rpns_learn_better_than_any_constant(kind, epochs):
+    """After a few seconds of training on 1 024 caps, the held-out error is below that of the best
+    constant prediction of the diameter (about 36 %)."""
+    train, val = random_caps(1024, np.random.default_rng(5)), random_caps(128, np.random.default_rng(6))
+    constant = 100 * min(np.mean(np.abs(c - val.diameters) / val.diameters) for c in np.linspace(0.4, 1.6, 121))
+    torch.manual_seed(0)
+    model = CircleRPN(kind, 3)
+    history = train_for(model, train, val, budget_s=1e9, seed=0, max_epochs=epochs)
+    assert history["epochs"] == epochs and history["time_s"] == sorted(history["time_s"])
+    assert history["val_ape"][-1] < constant < history["val_ape"][0]
+    assert predict_diameters(model, torch.as_tensor(val.images)).shape == (128,)
+    assert absolute_percentage_error(model, val) == pytest.approx(history["val_ape"][-1])
+    with pytest.raises(ValueError, match="budget_s"):
+        train_for(model, train, val, budget_s=0)
+
+
+def test_percentile_summaries():
+    runs = [{"time_s": [1.0, 2.0, 3.0], "val_ape": [30.0, 20.0, 10.0]},
+            {"time_s": [1.5, 3.5], "val_ape": [40.0, 25.0]}]
+    curve = p20_curve(runs)
+    assert curve["time_s"] == [1.25, 2.75]  # epochs reached by every run
+    assert curve["p20_ape"] == pytest.approx([32.0, 21.0])
+    assert p20_at(runs, 3.0) == pytest.approx(10.0 + 0.2 * (40.0 - 10.0))  # last epochs by 3 s: 10 and 40
+    assert p20_at(runs, 1.2) is None
+
+
+def test_channels_parameter():
+    assert parse_channels("1, 3,13") == [1, 3, 13]
+    for bad in ("", "4", "1,1", "a"):
+        with pytest.raises(ValueError, match="channels"):
+            parse_channels(bad)
