@@ -12,6 +12,7 @@ parts:
       - file: book/chapter4
         sections:
           - file: notebooks/04_projection_invariance
+          - file: notebooks/05_spherical_disks
           - file: notebooks/06_vehicle_distances
   - caption: Using the companion
     chapters:
