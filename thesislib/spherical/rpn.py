@@ -23,7 +23,6 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from ..profiles import CHANNELS  # noqa: F401  (the thesis's channel hyperparameters, Table 4.1)
 from .caps import Caps
 from .grid import s2_grid, s2_points
 from .layers import S2Conv, SO3Conv
