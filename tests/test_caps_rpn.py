@@ -29,14 +29,12 @@ def test_caps_cover_their_area_and_stay_in_the_band():
 
 
 def test_antialiased_caps_are_closer_to_the_exact_area():
-    rng = np.random.default_rng(1)
     binary = random_caps(200, np.random.default_rng(1))
     smooth = random_caps(200, np.random.default_rng(1), antialias=True)
     assert np.allclose(binary.diameters, smooth.diameters)
     exact = (1 - np.cos(binary.diameters / 2)) / 2
     assert np.abs(area_fraction(smooth.images) - exact).mean() < 0.5 * np.abs(area_fraction(binary.images) - exact).mean()
     assert smooth.images.min() >= 0 and smooth.images.max() <= 1 and 0 < np.mean((smooth.images > 0) & (smooth.images < 1))
-    del rng
 
 
 def test_caps_anywhere_and_the_radius_reading():
