@@ -7,6 +7,7 @@ parts:
         sections:
           - file: notebooks/01_graph_metrics
           - file: notebooks/02_bin_scenes
+          - file: notebooks/03_relationship_models
   - caption: "Chapter 4 — distances between vehicles"
     chapters:
       - file: book/chapter4

@@ -66,3 +66,20 @@ def test_spherical_claims_follow_the_numbers():
     assert verdict(record(None, 10.0, 0)).startswith("undecided")
     rows = {r["where"]: r for r in comparison_rows(record(7.0, 10.0, 4), {})}
     assert rows["§4.4, Table 4.1"]["verdict"].startswith("partly") and "8,000 spherical" in rows["§4.4, Table 4.1"]["ours"]
+
+
+def test_relationship_claims_follow_the_numbers():
+    def record(gn_pred, base_pred, gn_gt=(0.5,), base_gt=(0.3,)):
+        f1 = {"gn": {"val_pred_boxes": list(gn_pred), "val_gt_boxes": list(gn_gt)},
+              "baseline": {"val_pred_boxes": list(base_pred), "val_gt_boxes": list(base_gt)}}
+        return {"03_relationship_models": _record({"f1": {"bin": f1, "table": f1}})}
+
+    def verdict(rec):
+        return {r["where"]: r for r in comparison_rows(rec, {})}["§3.6, Fig 3.9"]["verdict"]
+
+    assert verdict(record([0.3, 0.35], [0.2, 0.25])).startswith("agrees")
+    assert verdict(record([0.3, 0.2], [0.25, 0.22])).startswith("partly (higher on average")
+    assert verdict(record([0.1], [0.2])) == "partly (GN higher with GT boxes only)"
+    assert verdict(record([0.1], [0.2], [0.2], [0.3])).startswith("differs")
+    row = {r["where"]: r for r in comparison_rows(record([0.3, 0.35], [0.2, 0.25]), {})}["§3.6, Fig 3.10"]
+    assert "`table`" in row["ours"] and "0.300–0.350" in row["ours"]

@@ -135,6 +135,35 @@ def _noise_verdict(m: Metrics) -> str:
     return "partly" if lower else "differs"
 
 
+def _mean(values) -> float:
+    return sum(values) / len(values)
+
+
+def _gn_ours(family: str) -> Callable[[Metrics], str]:
+    def ours(m: Metrics) -> str:
+        f = m["f1"][family]
+        span = lambda v: f"{min(v):.3f}" if len(v) == 1 else f"{min(v):.3f}–{max(v):.3f}"
+        return (f"`{family}`, validation F1 with predicted boxes: GN {span(f['gn']['val_pred_boxes'])} vs baseline "
+                f"{span(f['baseline']['val_pred_boxes'])}; with GT boxes {span(f['gn']['val_gt_boxes'])} vs "
+                f"{span(f['baseline']['val_gt_boxes'])} ({len(f['gn']['val_pred_boxes'])} runs)")
+    return ours
+
+
+def _gn_verdict(family: str) -> Callable[[Metrics], str]:
+    def verdict(m: Metrics) -> str:
+        f = m["f1"][family]
+        gn, base = f["gn"]["val_pred_boxes"], f["baseline"]["val_pred_boxes"]
+        gt_better = _mean(f["gn"]["val_gt_boxes"]) > _mean(f["baseline"]["val_gt_boxes"])
+        if min(gn) > max(base):
+            return "agrees (every GN run above every baseline run)"
+        if _mean(gn) > _mean(base):
+            return "partly (higher on average, the ranges overlap)"
+        if gt_better:
+            return "partly (GN higher with GT boxes only)"
+        return "differs (the GN is not better)"
+    return verdict
+
+
 CLAIMS: tuple[Claim, ...] = (
     Claim("c3_loses_information", "§3.3", "Ternary pair labels (VMRN's c3) cannot encode every scene; "
           "four-class pair labels (c4) are equivalent to directed binary labels (c2).",
@@ -146,9 +175,10 @@ CLAIMS: tuple[Claim, ...] = (
           "labels lack.", "2-cycles absent from the labels", "02_bin_scenes", _two_cycles_ours, _two_cycles_verdict),
     Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
           "validation F1 (predicted boxes) on synthetic bins.", "GN above baseline over 10^5 iterations",
-          "03_relationship_models"),
+          "03_relationship_models", _gn_ours("bin"), _gn_verdict("bin")),
     Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
-          "at least modestly better.", "modest improvement", "03_relationship_models"),
+          "at least modestly better (our stand-in: the table family).", "modest improvement",
+          "03_relationship_models", _gn_ours("table"), _gn_verdict("table")),
     Claim("props_4_1_to_4_3", "§4.3, Props 4.1–4.3", "Rectilinear projection preserves projected distances "
           "only under rotations about the optical axis (and π-rotations about orthogonal axes); spherical "
           "projection under all rotations.", "proved", "04_projection_invariance", _props_ours, _props_verdict),

@@ -165,6 +165,40 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
             "workers": Spec("int", low=1, high=64, help="processes simulating scenes in parallel"),
         },
     ),
+    "03_relationship_models": (
+        {
+            "smoke": {"n_scenes": 16, "image_size": 128, "n_val": 4, "families": "bin,table", "ablation_family": "bin",
+                      "detector_iterations": 4, "iterations": 6, "ablation_iterations": 4, "runs": 1, "checkpoints": 2, "width": 8, "margin": 2.0,
+                      "imbalance": "ratio", "score_threshold": 0.5, "timing_objects": "2,4", "n_physical": 1, "workers": 2},
+            "book": {"n_scenes": 240, "image_size": 256, "n_val": 48, "families": "bin,table", "ablation_family": "bin",
+                     "detector_iterations": 500, "iterations": 400, "ablation_iterations": 200, "runs": 2, "checkpoints": 5, "width": 16, "margin": 4.0,
+                     "imbalance": "ratio", "score_threshold": 0.5, "timing_objects": "2,4,8,12,16,20,25,30",
+                     "n_physical": 8, "workers": 2},
+            "full": {"n_scenes": 5000, "image_size": 256, "n_val": 500, "families": "bin,table", "ablation_family": "bin",
+                     "detector_iterations": 20000, "iterations": 100000, "ablation_iterations": 100000, "runs": 3, "checkpoints": 20, "width": 64,
+                     "margin": 4.0, "imbalance": "ratio", "score_threshold": 0.5,
+                     "timing_objects": "2,4,8,12,16,20,25,30", "n_physical": 100, "workers": 2},
+        },
+        {
+            "n_scenes": Spec("int", low=8, high=999_999, help="scenes per family (the data sets of notebook 02); the last n_val are held out"),
+            "image_size": Spec("int", low=64, high=1024, help="rendered image side in pixels"),
+            "n_val": Spec("int", low=1, high=999_999, help="held-out scenes per family, for validation"),
+            "families": Spec("str", help="families trained and compared, from bin, table, separated by commas (the thesis: two data sets)"),
+            "ablation_family": Spec("str", choices=("bin", "table"), help="family of the 2^3 ablation (one of families)"),
+            "detector_iterations": Spec("int", low=1, help="training batches (4 images) of the one detector, on both families"),
+            "iterations": Spec("int", low=1, help="training batches (4 scenes) of each relationship model (the thesis: about 10^5)"),
+            "ablation_iterations": Spec("int", low=1, help="training batches of each ablation variant (equal to iterations: the full model's first run is reused)"),
+            "runs": Spec("int", low=1, high=50, help="seeds of each relationship model per family (the thesis: 3 and 2)"),
+            "checkpoints": Spec("int", low=1, high=1000, help="evaluations along each training curve, after iteration 0"),
+            "width": Spec("int", low=2, high=256, help="channels of the relationship modules' maps after the first 1x1 convolution (the thesis: 256)"),
+            "margin": Spec("float", low=0.0, high=64.0, help="the margin ε_m of B∩m, in pixels"),
+            "imbalance": Spec("str", choices=("ratio", "sqrt", "none"), help="loss weight of positive pairs: the negative/positive ratio, its square root, or 1"),
+            "score_threshold": Spec("float", low=0.0, high=1.0, help="detector score above which a box is an object for the relationship modules"),
+            "timing_objects": Spec("str", help="object counts of the prediction-time scenes, integers in [2, 60] separated by commas"),
+            "n_physical": Spec("int", low=0, high=10_000, help="held-out scenes per family also labelled by lifting each object"),
+            "workers": Spec("int", low=1, high=64, help="processes simulating scenes in parallel"),
+        },
+    ),
     "04_projection_invariance": (
         {
             "smoke": {"n_transforms": 40, "n_pairs": 50, "n_configs": 300},
@@ -228,6 +262,13 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
 
 # Constraints between a notebook's resolved parameters: (test, message) pairs.
 CONSTRAINTS: dict[str, tuple[tuple[Callable[[dict], bool], str], ...]] = {
+    "03_relationship_models": (
+        (lambda p: p["n_val"] <= p["n_scenes"] - 4, "n_val must leave at least 4 training scenes (n_val <= n_scenes - 4)"),
+        (lambda p: _names_ok(p["families"], ("bin", "table")), "families must be distinct values of bin, table separated by commas"),
+        (lambda p: p["ablation_family"] in p["families"].split(","), "ablation_family must be one of families"),
+        (lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations"),
+        (lambda p: _counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas"),
+    ),
     "05_spherical_disks": (
         (lambda p: _channels_ok(p["channels"]),
          "channels must be distinct values of 1, 2, 3, 5, 7, 9, 11, 13 separated by commas"),
@@ -255,6 +296,27 @@ def parse_channels(text: str) -> list[int]:
         raise ValueError(f"channels must be distinct values of {', '.join(map(str, CHANNELS))} separated by commas; "
                          f"got {text!r}")
     return values
+
+
+def _names_ok(text: str, allowed: tuple[str, ...]) -> bool:
+    names = [v.strip() for v in str(text).split(",")]
+    return bool(names) and len(set(names)) == len(names) and all(v in allowed for v in names)
+
+
+def parse_counts(text: str) -> list[int]:
+    """``"2,4,8"`` → ``[2, 4, 8]``; ``ValueError`` unless integers separated by commas."""
+    try:
+        return [int(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ValueError(f"expected integers separated by commas, got {text!r}") from None
+
+
+def _counts_ok(text: str, low: int, high: int) -> bool:
+    try:
+        values = parse_counts(text)
+    except ValueError:
+        return False
+    return bool(values) and all(low <= v <= high for v in values)
 
 
 def _channels_ok(text: str) -> bool:

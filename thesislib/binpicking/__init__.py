@@ -1,8 +1,14 @@
-"""Bin picking in clutter (thesis Chapter 3): simulated scenes, data sets and (later) models.
+"""Bin picking in clutter (thesis Chapter 3): simulated scenes, data sets, the detector and the
+relationship models.
 
 - :mod:`thesislib.binpicking.objects` -- the objects dropped into the scenes;
 - :mod:`thesislib.binpicking.scenes` -- ``simulate_scene``, labels and difficulty tags;
-- :mod:`thesislib.binpicking.dataset` -- ``generate_dataset`` and ``BinSceneDataset``.
+- :mod:`thesislib.binpicking.dataset` -- ``generate_dataset`` and ``BinSceneDataset``;
+- :mod:`thesislib.binpicking.detector` -- the Faster R-CNN detector and its average precision;
+- :mod:`thesislib.binpicking.pair_boxes` -- union and intersection-with-margin boxes, the crop function;
+- :mod:`thesislib.binpicking.relation_models` -- the VMRN-like baseline and the graph network;
+- :mod:`thesislib.binpicking.relation_training` -- training on cached maps, predictions and scores;
+- :mod:`thesislib.binpicking.relation_experiment` -- notebook 03's models, ablation and curves.
 """
 
 from .dataset import BinSceneDataset, generate_dataset

@@ -1,0 +1,264 @@
+"""Training and evaluating the relationship modules on cached feature maps (notebook 03).
+
+The detector is trained once; its backbone is then frozen and each scene's feature map is computed
+once and kept (a :class:`SceneRecord`), with the detector's boxes. Both relationship modules train
+on those maps with ground-truth boxes (as the thesis), with a binary cross-entropy whose positive
+weight comes from the negative-to-positive ratio of the candidate pairs of the training scenes
+(the class imbalance; :func:`positive_weight`). They are evaluated with the ground-truth boxes and
+with the detector's boxes, under the thesis's metric
+(:func:`thesislib.graphs.metrics.edge_confusion`) and VMRN's
+(:func:`~thesislib.graphs.metrics.vmrn_confusion`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm.auto import tqdm
+
+from ..graphs.metrics import EdgeConfusion, VmrnConfusion, edge_confusion, vmrn_confusion
+from .relation_models import ordered_pairs, pair_targets
+
+BOXES = ("gt", "pred")
+DIFFICULTY_TAGS = ("cycles", "occluded_boundary", "small_overlap")
+
+
+@dataclass
+class SceneRecord:
+    """One scene as the relationship modules see it."""
+
+    features: torch.Tensor  # (C, h, w), the frozen backbone's map
+    boxes: torch.Tensor  # (n, 4) ground-truth boxes, pixels
+    edges: np.ndarray  # (E, 2) ground-truth obstruction edges
+    pred_boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))  # sorted by score
+    tags: dict = field(default_factory=dict)
+    physical_edges: np.ndarray | None = None
+
+
+def make_records(features: torch.Tensor, scenes: Sequence[dict], detections=None,
+                 score_threshold: float = 0.5) -> list[SceneRecord]:
+    """Records from feature maps, scene arrays (:meth:`BinSceneDataset.scene_arrays`) and
+    optionally the detector's ``(boxes, scores)``, kept where the score is at least
+    ``score_threshold``."""
+    if len(features) != len(scenes) or (detections is not None and len(detections) != len(scenes)):
+        raise ValueError("features, scenes and detections need one entry per scene")
+    out = []
+    for k, s in enumerate(scenes):
+        pred = np.zeros((0, 4), np.float32)
+        if detections is not None:
+            boxes, scores = detections[k]
+            pred = np.asarray(boxes, np.float32)[np.asarray(scores) >= score_threshold]
+        physical = s.get("physical_edges")
+        out.append(SceneRecord(features[k], torch.as_tensor(np.asarray(s["boxes"], np.float32)),
+                               np.asarray(s["edges"], np.int64).reshape(-1, 2), pred, s.get("tags", {}),
+                               None if physical is None else np.asarray(physical, np.int64).reshape(-1, 2)))
+    return out
+
+
+def _batches(n: int, batch: int):
+    for start in range(0, n, batch):
+        yield range(start, min(n, start + batch))
+
+
+IMBALANCE = ("ratio", "sqrt", "none")
+
+
+def positive_weight(model: nn.Module, records: Sequence[SceneRecord], image_size: int,
+                    imbalance: str = "ratio") -> float:
+    """The loss's weight of a positive pair: ``ratio``, the negatives per positive among the pairs
+    ``model`` scores on ``records`` (so both classes weigh the same in the loss); ``sqrt``, its
+    square root (half-way, on a log scale, to no weighting); ``none``, 1."""
+    if imbalance not in IMBALANCE:
+        raise ValueError(f"imbalance must be one of {', '.join(IMBALANCE)}; got {imbalance!r}")
+    pos = neg = 0
+    for r in records:
+        t = pair_targets(model.candidate_pairs(r.boxes, image_size), r.edges, len(r.boxes))
+        pos += int(t.sum())
+        neg += int(len(t) - t.sum())
+    ratio = max(1.0, neg / max(1, pos))
+    return {"ratio": ratio, "sqrt": ratio ** 0.5, "none": 1.0}[imbalance]
+
+
+def batch_loss(model: nn.Module, records: Sequence[SceneRecord], image_size: int, pos_weight: float) -> torch.Tensor:
+    features = torch.stack([r.features for r in records]).float()
+    outputs = model(features, [r.boxes for r in records], image_size)
+    logits = torch.cat([lg for _, lg in outputs])
+    targets = torch.cat([pair_targets(p, r.edges, len(r.boxes)) for (p, _), r in zip(outputs, records)])
+    return nn.functional.binary_cross_entropy_with_logits(logits, targets, pos_weight=torch.tensor(pos_weight))
+
+
+@torch.no_grad()
+def predict_edges(model: nn.Module, records: Sequence[SceneRecord], image_size: int, boxes: str = "gt",
+                  threshold: float = 0.5, batch: int = 8) -> list[np.ndarray]:
+    """The predicted edges ``(k, 2)`` of each record, on its ground-truth or predicted boxes: the
+    scored pairs whose sigmoid is at least ``threshold``."""
+    if boxes not in BOXES:
+        raise ValueError(f"boxes must be one of {', '.join(BOXES)}; got {boxes!r}")
+    model.eval()
+    out = []
+    for index in _batches(len(records), batch):
+        chunk = [records[k] for k in index]
+        box_list = [r.boxes if boxes == "gt" else torch.as_tensor(r.pred_boxes) for r in chunk]
+        outputs = model(torch.stack([r.features for r in chunk]).float(), box_list, image_size)
+        for pairs, logits in outputs:
+            out.append(pairs[torch.sigmoid(logits) >= threshold].numpy().reshape(-1, 2))
+    return out
+
+
+def score(records: Sequence[SceneRecord], predicted: Sequence[np.ndarray], boxes: str = "gt",
+          labels: str = "occlusion") -> dict:
+    """The thesis's confusion (summed over scenes) and VMRN's, with their scores.
+
+    ``labels``: ``"occlusion"`` (the scenes' edges) or ``"physical"`` (their lift label)."""
+    thesis, vmrn = EdgeConfusion(images=0), VmrnConfusion(images=0)
+    for r, p in zip(records, predicted):
+        gt_edges = r.edges if labels == "occlusion" else r.physical_edges
+        pb = r.boxes.numpy() if boxes == "gt" else r.pred_boxes
+        thesis = thesis + edge_confusion(r.boxes.numpy(), gt_edges, pb, p)
+        vmrn = vmrn + vmrn_confusion(r.boxes.numpy(), gt_edges, pb, p)
+    return {"thesis": {**thesis.as_dict(), **thesis.scores()}, "vmrn": vmrn.as_dict()}
+
+
+def trivial_scores(records: Sequence[SceneRecord], boxes: str = "gt") -> dict[str, dict]:
+    """The thesis's scores of predicting no edge at all and of predicting every ordered pair."""
+    out = {}
+    for name in ("all_negative", "all_positive"):
+        predicted = []
+        for r in records:
+            n = len(r.boxes) if boxes == "gt" else len(r.pred_boxes)
+            predicted.append(np.zeros((0, 2), np.int64) if name == "all_negative" else ordered_pairs(n).numpy())
+        out[name] = score(records, predicted, boxes)["thesis"]
+    return out
+
+
+def evaluate(model: nn.Module, sets: dict[str, tuple[Sequence[SceneRecord], str]], image_size: int) -> dict:
+    """F1 (thesis's metric) for each named ``(records, boxes)`` set."""
+    return {name: score(recs, predict_edges(model, recs, image_size, boxes), boxes)["thesis"]["f1"]
+            for name, (recs, boxes) in sets.items()}
+
+
+def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size: int, iterations: int,
+                    batch: int = 4, lr: float = 1e-3, seed: int = 0, imbalance: str = "ratio",
+                    checkpoints: Sequence[int] = (),
+                    on_checkpoint: Callable[[nn.Module], dict] | None = None, progress: bool = True) -> dict:
+    """AdamW (weight decay 1e-4) with a cosine learning rate over ``iterations`` batches of
+    ``batch`` scenes, taken in order from shuffled passes over ``records`` (seeded), and the
+    positive weight of :func:`positive_weight` with ``imbalance``. At each iteration count in
+    ``checkpoints`` (0 = before training) ``on_checkpoint(model)`` is called and its result kept. Returns ``{"loss": [...],
+    "checkpoints": [...], "evaluations": [...], "pos_weight": w, "seconds": s}``; ``seconds`` counts
+    training only."""
+    for name, value in (("iterations", iterations), ("batch", batch)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if not records:
+        raise ValueError("records must hold at least one training scene")
+    bad = [c for c in checkpoints if not 0 <= c <= iterations]
+    if bad:
+        raise ValueError(f"checkpoints must lie in [0, iterations={iterations}], got {bad}")
+    generator = torch.Generator().manual_seed(seed)
+    weight = positive_weight(model, records, image_size, imbalance)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=1e-4)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, iterations)
+    history = {"loss": [], "checkpoints": [], "evaluations": [], "pos_weight": weight}
+    wanted = sorted(set(checkpoints))
+    seconds, queue = 0.0, []
+
+    def check(t: int):
+        if on_checkpoint is not None and t in wanted:
+            history["checkpoints"].append(t)
+            history["evaluations"].append(on_checkpoint(model))
+
+    check(0)
+    for t in tqdm(range(1, iterations + 1), desc="training relations", unit="it", disable=not progress):
+        start = time.perf_counter()
+        model.train()
+        while len(queue) < batch:  # shuffled passes over the scenes, so a batch holds distinct scenes
+            queue += torch.randperm(len(records), generator=generator).tolist()
+        chunk, queue = [records[k] for k in queue[:batch]], queue[batch:]
+        if sum(len(model.candidate_pairs(r.boxes, image_size)) for r in chunk) < 2:
+            schedule.step()  # batch norm needs two pairs; such a batch teaches nothing anyway
+            continue
+        loss = batch_loss(model, chunk, image_size, weight)
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+        schedule.step()
+        history["loss"].append(float(loss.detach()))
+        seconds += time.perf_counter() - start
+        check(t)
+    history["seconds"] = seconds
+    return history
+
+
+def restrict(edges: np.ndarray, pairs: set[frozenset]) -> np.ndarray:
+    """The edges whose unordered pair lies in ``pairs``."""
+    keep = [k for k, (a, b) in enumerate(np.asarray(edges).reshape(-1, 2).tolist()) if frozenset((a, b)) in pairs]
+    return np.asarray(edges).reshape(-1, 2)[keep]
+
+
+def tagged_edges(record: SceneRecord, tag: str) -> np.ndarray:
+    """The ground-truth edges of ``record`` carrying a difficulty tag: ``cycles`` (in a 2-cycle),
+    ``occluded_boundary`` (a third object covers part of the pair's overlap), ``small_overlap``,
+    or ``related`` (every edge, the reference)."""
+    tags, edges = record.tags, record.edges
+    flags = {"cycles": tags.get("edge_in_two_cycle"), "small_overlap": tags.get("small_overlap"),
+             "occluded_boundary": [f > 0 for f in tags.get("occluded_boundary_fraction", [])],
+             "related": [True] * len(edges)}
+    if tag not in flags:
+        raise ValueError(f"tag must be one of {', '.join(flags)}; got {tag!r}")
+    mask = np.asarray(flags[tag] if flags[tag] is not None else [], dtype=bool)
+    return edges[mask] if len(mask) == len(edges) else edges[:0]
+
+
+def difficulty_scores(records: Sequence[SceneRecord], predicted: Sequence[np.ndarray]) -> dict[str, dict]:
+    """Scores restricted to the object pairs of tagged edges (ground-truth boxes).
+
+    For a tag, the pairs considered are the unordered pairs ``{a, b}`` holding a tagged
+    ground-truth edge; ground-truth and predicted edges are kept where their pair is one of them
+    (both directions), and TP / FP / FN are counted there. Recall is the share of the pairs' true
+    edges found; precision is hurt by a wrong direction (predicting ``(b, a)`` where only
+    ``(a, b)`` holds). Every pair considered holds a true edge, so the trivial all-positive
+    predictor's precision there is the share of directions that hold."""
+    out = {}
+    for tag in (*DIFFICULTY_TAGS, "related"):
+        tp = fp = fn = n_edges = 0
+        for r, p in zip(records, predicted):
+            tagged = tagged_edges(r, tag)
+            pairs = {frozenset(e) for e in tagged.tolist()}
+            gt = {tuple(e) for e in restrict(r.edges, pairs).tolist()}
+            pr = {tuple(e) for e in restrict(p, pairs).tolist()}
+            tp, fp, fn = tp + len(gt & pr), fp + len(pr - gt), fn + len(gt - pr)
+            n_edges += len(tagged)
+        precision = tp / (tp + fp) if tp + fp else 1.0
+        recall = tp / (tp + fn) if tp + fn else 1.0
+        f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+        out[tag] = {"tagged_edges": n_edges, "tp": tp, "fp": fp, "fn": fn,
+                    "precision": precision, "recall": recall, "f1": f1}
+    return out
+
+
+@torch.no_grad()
+def time_prediction(model: nn.Module, features: torch.Tensor, boxes: torch.Tensor, image_size: int,
+                    repeats: int = 5) -> float:
+    """Median seconds of one forward pass on one image (eval mode, no gradients)."""
+    model.eval()
+    times = []
+    for _ in range(repeats + 1):
+        start = time.perf_counter()
+        model(features[None].float(), [boxes], image_size)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times[1:]))
+
+
+def fit_power_law(n: Sequence[float], seconds: Sequence[float]) -> dict[str, float]:
+    """Least squares of ``log t = log a + k log n``: ``{"a": a, "k": k}``."""
+    n, t = np.asarray(n, float), np.asarray(seconds, float)
+    if len(n) < 2 or np.any(n <= 0) or np.any(t <= 0):
+        raise ValueError("fit_power_law needs at least two points with positive n and seconds")
+    k, log_a = np.polyfit(np.log(n), np.log(t), 1)
+    return {"a": float(np.exp(log_a)), "k": float(k)}
