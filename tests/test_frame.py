@@ -56,6 +56,25 @@ def test_overrides_beat_profile_defaults():
     assert params["n_rates"] == NOTEBOOKS["01_graph_metrics"][0]["smoke"]["n_rates"]
 
 
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(n_val=13), r"n_val must leave at least 4 training scenes"),
+        (dict(families="bin, table"), "families must be distinct values of bin, table"),
+        (dict(families="bin,bin"), "families must be distinct values"),
+        (dict(families="table"), "ablation_family must be one of families"),
+        (dict(checkpoints=7), "checkpoints must be at most iterations"),
+        (dict(timing_objects="2,61"), r"timing_objects must be integers in \[2, 60\]"),
+        (dict(timing_objects="two"), "timing_objects must be integers"),
+        (dict(imbalance="balanced"), "imbalance must be one of ratio, sqrt, none"),
+    ],
+)
+def test_relationship_notebook_checks_its_parameters_before_work(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        resolve_notebook("03_relationship_models", "smoke", **kwargs)
+    assert resolve_notebook("03_relationship_models", "smoke", families="table", ablation_family="table")["families"] == "table"
+
+
 def test_unknown_notebook():
     with pytest.raises(ValueError, match="notebook must be one of"):
         resolve_notebook("99_nothing", "smoke")

@@ -168,15 +168,16 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
     "03_relationship_models": (
         {
             "smoke": {"n_scenes": 16, "image_size": 128, "n_val": 4, "families": "bin,table", "ablation_family": "bin",
-                      "detector_iterations": 4, "iterations": 6, "ablation_iterations": 4, "runs": 1, "checkpoints": 2, "width": 8, "margin": 2.0,
-                      "imbalance": "ratio", "score_threshold": 0.5, "timing_objects": "2,4", "n_physical": 1, "workers": 2},
+                      "detector_iterations": 4, "iterations": 6, "ablation_iterations": 4, "runs": 1, "checkpoints": 2,
+                      "width": 8, "margin": 2.0, "imbalance": "ratio", "score_threshold": 0.5, "timing_objects": "2,4",
+                      "n_physical": 1, "workers": 2},
             "book": {"n_scenes": 240, "image_size": 256, "n_val": 48, "families": "bin,table", "ablation_family": "bin",
-                     "detector_iterations": 500, "iterations": 400, "ablation_iterations": 200, "runs": 2, "checkpoints": 5, "width": 16, "margin": 4.0,
-                     "imbalance": "ratio", "score_threshold": 0.5, "timing_objects": "2,4,8,12,16,20,25,30",
-                     "n_physical": 8, "workers": 2},
+                     "detector_iterations": 500, "iterations": 400, "ablation_iterations": 200, "runs": 2,
+                     "checkpoints": 5, "width": 16, "margin": 4.0, "imbalance": "ratio", "score_threshold": 0.5,
+                     "timing_objects": "2,4,8,12,16,20,25,30", "n_physical": 8, "workers": 2},
             "full": {"n_scenes": 5000, "image_size": 256, "n_val": 500, "families": "bin,table", "ablation_family": "bin",
-                     "detector_iterations": 20000, "iterations": 100000, "ablation_iterations": 100000, "runs": 3, "checkpoints": 20, "width": 64,
-                     "margin": 4.0, "imbalance": "ratio", "score_threshold": 0.5,
+                     "detector_iterations": 20000, "iterations": 100000, "ablation_iterations": 100000, "runs": 3,
+                     "checkpoints": 20, "width": 64, "margin": 4.0, "imbalance": "ratio", "score_threshold": 0.5,
                      "timing_objects": "2,4,8,12,16,20,25,30", "n_physical": 100, "workers": 2},
         },
         {
@@ -299,7 +300,7 @@ def parse_channels(text: str) -> list[int]:
 
 
 def _names_ok(text: str, allowed: tuple[str, ...]) -> bool:
-    names = [v.strip() for v in str(text).split(",")]
+    names = str(text).split(",")
     return bool(names) and len(set(names)) == len(names) and all(v in allowed for v in names)
 
 
