@@ -9,8 +9,9 @@ from hypothesis import strategies as st
 from thesislib.binpicking.detector import average_precision, detect, feature_maps, make_detector, train_detector
 from thesislib.binpicking.pair_boxes import box_grid, crop_to_box, intersection_margin_boxes, union_boxes
 from thesislib.binpicking.relation_models import GraphNetwork, VmrnBaseline, ordered_pairs, pair_targets
-from thesislib.binpicking.relation_training import (SceneRecord, difficulty_scores, fit_power_law,
-                                                    predict_edges, score, train_relations, trivial_scores)
+from thesislib.binpicking.relation_training import (SceneRecord, difficulty_scores, edge_box_coverage,
+                                                    fit_power_law, predict_edges, score, train_relations,
+                                                    trivial_scores)
 
 T = lambda rows: torch.tensor(rows, dtype=torch.float32)
 
@@ -277,3 +278,12 @@ def test_detector_trains_detects_and_gives_the_feature_map():
     assert feature_maps(model, images).shape == (2, 16, 8, 8)
     with pytest.raises(ValueError, match="iterations"):
         train_detector(model, images, boxes, iterations=0)
+
+
+def test_edge_box_coverage_counts_the_edges_the_model_can_score():
+    model = GraphNetwork(in_channels=8, width=4, vec=8, hidden=16, margin=1.0)
+    boxes = T([[0, 0, 10, 10], [5, 5, 15, 15], [40, 40, 50, 50]])
+    # 0->1 has a defined B∩m; 2->0 does not (30 px apart)
+    record = SceneRecord(torch.zeros(8, 4, 4), boxes, np.array([[0, 1], [2, 0]]))
+    assert edge_box_coverage(model, [record], 64) == 0.5
+    assert edge_box_coverage(VmrnBaseline(in_channels=8), [record], 64) == 1.0

@@ -136,6 +136,17 @@ def trivial_scores(records: Sequence[SceneRecord], boxes: str = "gt") -> dict[st
     return out
 
 
+def edge_box_coverage(model: nn.Module, records: Sequence[SceneRecord], image_size: int) -> float:
+    """The share of ground-truth edges of ``records`` that ``model`` scores (for the graph network:
+    those whose ``B∩m`` is defined), an upper bound on its recall with ground-truth boxes."""
+    covered = total = 0
+    for r in records:
+        pairs = {tuple(p) for p in model.candidate_pairs(r.boxes, image_size).tolist()}
+        covered += sum(tuple(e) in pairs for e in r.edges.tolist())
+        total += len(r.edges)
+    return covered / max(1, total)
+
+
 def evaluate(model: nn.Module, sets: dict[str, tuple[Sequence[SceneRecord], str]], image_size: int) -> dict:
     """F1 (thesis's metric) for each named ``(records, boxes)`` set."""
     return {name: score(recs, predict_edges(model, recs, image_size, boxes), boxes)["thesis"]["f1"]
