@@ -9,8 +9,9 @@ def _record(metrics):
 
 def test_rows_for_every_claim_even_without_results():
     rows = comparison_rows({}, {})
-    assert len(rows) == len(CLAIMS)
-    for claim, row in zip(CLAIMS, rows):
+    shown = [c for c in CLAIMS if not c.optional]
+    assert len(rows) == len(shown) < len(CLAIMS)  # the VMRD row waits for a VMRD results file
+    for claim, row in zip(shown, rows):
         expected = "not reproduced yet" if claim.ours is None else f"no results file for {claim.notebook}"
         assert row["verdict"] == expected and row["ours"] == "—"
 
@@ -83,3 +84,15 @@ def test_relationship_claims_follow_the_numbers():
     assert verdict(record([0.1], [0.2], [0.2], [0.3])).startswith("differs")
     row = {r["where"]: r for r in comparison_rows(record([0.3, 0.35], [0.2, 0.25]), {})}["§3.6, Fig 3.10"]
     assert "`table`" in row["ours"] and "0.300–0.350" in row["ours"]
+
+
+def test_vmrd_row_appears_with_a_vmrd_results_file():
+    f1 = {"gn": {"val_pred_boxes": [0.30, 0.32], "val_gt_boxes": [0.5, 0.6]},
+          "baseline": {"val_pred_boxes": [0.20, 0.21], "val_gt_boxes": [0.4, 0.45]}}
+    assert "§3.6, Fig 3.10 (VMRD)" not in {r["where"] for r in comparison_rows({}, {})}
+    rows = {r["where"]: r for r in comparison_rows({}, {"03_relationship_models-vmrd": _record({"f1": {"vmrd": f1}})})}
+    row = rows["§3.6, Fig 3.10 (VMRD)"]
+    assert "`vmrd`" in row["ours_full"] and "0.300–0.320" in row["ours_full"] and row["ours"] == "—"
+    assert row["verdict"].startswith("agrees")
+    # the simulated rows are untouched by it
+    assert rows["§3.6, Fig 3.9"]["verdict"] == "no results file for 03_relationship_models"

@@ -84,3 +84,37 @@ def test_book_cache_key_changes_with_code_and_profile(tmp_path):
     assert code_hash(tmp_path, "smoke") != first
     (tmp_path / "thesislib" / "a.py").write_text("x = 2\n")
     assert code_hash(tmp_path, "book") != first
+
+
+@pytest.mark.parametrize("source", ["vmrd", "coco"])
+def test_notebook_03_runs_on_real_data(tmp_path, source):
+    """Notebook 03 end to end at smoke on the hand-made VMRD tree and COCO-style file."""
+    import papermill
+    from real_data import VMRD_SPLITS, write_coco, write_vmrd
+
+    root = write_vmrd(tmp_path / "VMRD") if source == "vmrd" else write_coco(tmp_path / "coco")
+    papermill.execute_notebook(str(ROOT / "notebooks" / "03_relationship_models.ipynb"), str(tmp_path / "out.ipynb"),
+                               parameters={"profile": "smoke", "data_source": source, "data_root": str(root),
+                                           "results_dir": str(tmp_path / "results")},
+                               cwd=str(ROOT / "notebooks"), progress_bar=False)
+    record = json.loads((tmp_path / "results" / "smoke" / f"03_relationship_models-{source}.json").read_text())
+    assert record["notebook"] == f"03_relationship_models-{source}"
+    assert record["params"]["data_source"] == source and record["params"]["families"] == source
+    assert set(record["metrics"]["f1"]) == {source}
+    data = record["metrics"]["data"][source]
+    if source == "vmrd":
+        assert (data["train_scenes"], data["val_scenes"]) == (len(VMRD_SPLITS["trainval"]), len(VMRD_SPLITS["test"]))
+        assert record["metrics"]["by_difficulty"]["cycles"][source]["gn"]["f1"] is None  # VMRD has no 2-cycle
+    assert record["metrics"]["physical"] == {}  # the lift label needs the simulator
+    assert not (tmp_path / "results" / "smoke" / "03_relationship_models.json").exists()
+
+
+def test_notebook_03_refuses_a_bad_data_root_before_any_work(tmp_path):
+    import papermill
+
+    with pytest.raises(papermill.PapermillExecutionError, match="data_root must be a COCO-style JSON file"):
+        papermill.execute_notebook(str(ROOT / "notebooks" / "03_relationship_models.ipynb"), str(tmp_path / "out.ipynb"),
+                                   parameters={"profile": "smoke", "data_source": "coco", "data_root": str(tmp_path),
+                                               "results_dir": str(tmp_path / "results")},
+                                   cwd=str(ROOT / "notebooks"), progress_bar=False)
+    assert not (tmp_path / "results").exists()

@@ -239,6 +239,16 @@ def test_difficulty_scores_by_hand():
     assert out["related"]["tp"] == 1 and out["related"]["fp"] == 1 and out["related"]["fn"] == 2
 
 
+def test_difficulty_scores_are_undefined_without_tagged_edges():
+    # no 2-cycle and no simulator tags (as in VMRD): the tags score None, not a perfect 1.0
+    record = SceneRecord(torch.zeros(1, 1, 1), torch.zeros(2, 4), np.array([[0, 1]]),
+                         tags={"edge_in_two_cycle": [False]})
+    out = difficulty_scores([record], [np.zeros((0, 2), np.int64)])
+    for tag in ("cycles", "small_overlap", "occluded_boundary"):
+        assert out[tag]["tagged_edges"] == 0 and out[tag]["f1"] is None and out[tag]["precision"] is None
+    assert out["related"]["f1"] == 0.0 and out["related"]["recall"] == 0.0
+
+
 def test_power_law_fit_recovers_the_exponent():
     n = np.array([2, 4, 8, 16, 32])
     fit = fit_power_law(n, 3e-4 * n ** 1.7)

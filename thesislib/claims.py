@@ -23,6 +23,7 @@ class Claim:
     notebook: str  # the notebook that measures it
     ours: Callable[[Metrics], str] | None = None  # our figure, from that notebook's metrics
     verdict: Callable[[Metrics], str] | None = None  # agrees / differs, from that notebook's metrics
+    optional: bool = False  # a row only when a results file exists (a run on data we cannot ship)
 
 
 def _counts_ours(m: Metrics) -> str:
@@ -179,6 +180,9 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
           "at least modestly better (our stand-in: the table family).", "modest improvement",
           "03_relationship_models", _gn_ours("table"), _gn_verdict("table")),
+    Claim("gn_beats_baseline_vmrd", "§3.6, Fig 3.10 (VMRD)", "On VMRD itself (a researcher's run of notebook 03 with "
+          "data_source = vmrd) the graph network is at least modestly better.", "modest improvement",
+          "03_relationship_models-vmrd", _gn_ours("vmrd"), _gn_verdict("vmrd"), optional=True),
     Claim("props_4_1_to_4_3", "§4.3, Props 4.1–4.3", "Rectilinear projection preserves projected distances "
           "only under rotations about the optical axis (and π-rotations about orthogonal axes); spherical "
           "projection under all rotations.", "proved", "04_projection_invariance", _props_ours, _props_verdict),
@@ -195,9 +199,12 @@ CLAIMS: tuple[Claim, ...] = (
 
 
 def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str, Mapping[str, Any]]) -> list[dict[str, str]]:
-    """One row per claim: where, statement, thesis, ours (this build's profile), ours (full), verdict."""
+    """One row per claim: where, statement, thesis, ours (this build's profile), ours (full), verdict.
+    An optional claim has a row only when one of the two holds its notebook's results file."""
     rows = []
     for claim in CLAIMS:
+        if claim.optional and claim.notebook not in results and claim.notebook not in full:
+            continue
         def measured(records):
             rec = records.get(claim.notebook)
             if rec is None or claim.ours is None:

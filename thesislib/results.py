@@ -22,7 +22,8 @@ import numpy as np
 
 from . import __version__
 
-PACKAGES = ("numpy", "scipy", "networkx", "sympy", "matplotlib", "torch", "torchvision", "pybullet")
+PACKAGES = ("numpy", "scipy", "networkx", "sympy", "matplotlib", "torch", "torchvision", "pybullet",
+            "opencv-python-headless", "pycocotools")
 
 
 def repo_root(start: str | os.PathLike | None = None) -> Path:
@@ -136,18 +137,27 @@ class Run:
     >>> run.write({"f1": 0.5}, device="cpu")      # doctest: +SKIP
     """
 
-    def __init__(self, notebook: str, params: Mapping[str, Any]):
+    def __init__(self, notebook: str, params: Mapping[str, Any], variant: str | None = None):
+        if variant is not None and (not isinstance(variant, str) or not variant.isidentifier()):
+            raise ValueError(f"variant must be None or a name of letters, digits and underscores, got {variant!r}")
         self.notebook = notebook
         self.params = dict(params)
+        self.variant = variant
         self.started = time.time()
 
     @property
+    def name(self) -> str:
+        """The results file's stem: the notebook, or ``<notebook>-<variant>`` for a run on other data
+        (``03_relationship_models-vmrd``), so that it never replaces the notebook's own file."""
+        return self.notebook if self.variant is None else f"{self.notebook}-{self.variant}"
+
+    @property
     def path(self) -> Path:
-        return resolve_results_dir(self.params["results_dir"]) / self.params["profile"] / f"{self.notebook}.json"
+        return resolve_results_dir(self.params["results_dir"]) / self.params["profile"] / f"{self.name}.json"
 
     def write(self, metrics: Mapping[str, Any], device: str) -> Path:
         record = {
-            "notebook": self.notebook,
+            "notebook": self.name,
             "profile": self.params["profile"],
             "params": jsonable(self.params),
             "metrics": jsonable(metrics),
@@ -157,7 +167,8 @@ class Run:
 
 
 def load_results(results_root: str | os.PathLike, profile: str) -> dict[str, dict[str, Any]]:
-    """Every results file of one profile, keyed by notebook name (missing folder: empty dict)."""
+    """Every results file of one profile, keyed by its ``notebook`` field (the notebook's name, or
+    ``<notebook>-<variant>`` for a run on other data; missing folder: empty dict)."""
     folder = resolve_results_dir(results_root) / profile
     found = {}
     for path in sorted(folder.glob("*.json")):

@@ -9,10 +9,9 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from .dataset import BinSceneDataset, generate_dataset
 from .relation_models import GraphNetwork, VmrnBaseline
 from .relation_training import SceneRecord, evaluate, train_relations
-from .scenes import SceneConfig
+from .sources import load_simulated, to_tensors
 
 MODEL_KINDS = ("baseline", "gn")
 CURVE_SETS = ("train", "val_pred_boxes", "val_gt_boxes")
@@ -39,18 +38,10 @@ def make_model(kind: str, width: int, margin: float, in_channels: int = 256, edg
 
 def load_scenes(root, family: str, n_scenes: int, image_size: int, seed: int, workers: int,
                 physical: bool = False) -> tuple[torch.Tensor, list[dict]]:
-    """The data set of ``family`` (made if missing, else read from its cache): images
-    ``(N, 3, S, S)`` in [0, 1] and the labels of each scene (no masks)."""
-    config = SceneConfig(family=family, image_size=image_size, physical=physical)
-    folder = generate_dataset(root, n_scenes, seed=seed, config=config, workers=workers)
-    data = BinSceneDataset(folder, n_scenes)
-    images = torch.empty(n_scenes, 3, image_size, image_size)
-    labels = []
-    for k in range(n_scenes):
-        arrays = data.scene_arrays(k)
-        images[k] = torch.from_numpy(arrays["rgb"]).permute(2, 0, 1).float() / 255.0
-        labels.append({key: arrays[key] for key in ("boxes", "edges", "tags", "physical_edges", "seed")})
-    return images, labels
+    """The simulated data set of ``family`` (made if missing, else read from its cache) as
+    :func:`~thesislib.binpicking.sources.to_tensors` gives it: images ``(N, 3, S, S)`` in [0, 1]
+    and the labels of each scene (no masks)."""
+    return to_tensors(load_simulated(root, family, n_scenes, image_size, seed, workers, physical), image_size)
 
 
 def train_with_curves(model, train: Sequence[SceneRecord], val: Sequence[SceneRecord], image_size: int,

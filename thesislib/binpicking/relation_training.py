@@ -234,7 +234,8 @@ def difficulty_scores(records: Sequence[SceneRecord], predicted: Sequence[np.nda
     (both directions), and TP / FP / FN are counted there. Recall is the share of the pairs' true
     edges found; precision is hurt by a wrong direction (predicting ``(b, a)`` where only
     ``(a, b)`` holds). Every pair considered holds a true edge, so the trivial all-positive
-    predictor's precision there is the share of directions that hold."""
+    predictor's precision there is the share of directions that hold. A tag that no edge carries
+    (no 2-cycle in VMRD, say) has precision, recall and F1 ``None``: undefined, not perfect."""
     out = {}
     for tag in (*DIFFICULTY_TAGS, "related"):
         tp = fp = fn = n_edges = 0
@@ -245,9 +246,12 @@ def difficulty_scores(records: Sequence[SceneRecord], predicted: Sequence[np.nda
             pr = {tuple(e) for e in restrict(p, pairs).tolist()}
             tp, fp, fn = tp + len(gt & pr), fp + len(pr - gt), fn + len(gt - pr)
             n_edges += len(tagged)
-        precision = tp / (tp + fp) if tp + fp else 1.0
-        recall = tp / (tp + fn) if tp + fn else 1.0
-        f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+        if n_edges:
+            precision = tp / (tp + fp) if tp + fp else 1.0
+            recall = tp / (tp + fn)
+            f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+        else:  # no pair carries the tag: nothing to score
+            precision = recall = f1 = None
         out[tag] = {"tagged_edges": n_edges, "tp": tp, "fp": fp, "fn": fn,
                     "precision": precision, "recall": recall, "f1": f1}
     return out

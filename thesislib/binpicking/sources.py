@@ -1,0 +1,358 @@
+"""Where notebook 03's scenes come from: our simulated bins, VMRD, or a COCO-style file.
+
+Every source gives a list of :class:`LabelledImage`: an RGB image, the objects' boxes in
+continuous pixel coordinates (pixel ``k`` spans ``[k, k + 1)``, as the simulator's boxes), the
+directed obstruction edges ``(tail, head)`` -- *tail must be removed before head* -- and the
+objects' names. :func:`to_tensors` turns such a list into what notebook 03 trains on.
+
+**VMRD** (Zhang et al., 2018) stores one PASCAL VOC file per image. Each ``object`` has an
+``index`` and two lists of other objects' indices, ``father`` and ``children``, which together
+describe VMRD's *manipulation relationship tree*: a node can be grasped only once its children
+are gone, so the leaves are picked first and a child lies on (or otherwise blocks) its father
+(VMRN's released loader makes ``o`` the parent of each object of its ``children`` list, and its
+planner grasps a leaf among the target's descendants first).
+Our reading (``reading="children_on_top"``, the default) is therefore: a child ``c`` of ``o``
+gives the edge ``c -> o`` and a father ``f`` of ``o`` gives ``o -> f``. Both lists are read and
+their union is kept, so an annotation that records a relation on one side only still counts.
+``reading="fathers_on_top"`` reverses every edge, for anyone who reads the tree the other way.
+VOC boxes are 1-based and inclusive (``xmin = 1`` is the first pixel), so ``[xmin, xmax]``
+becomes ``[xmin - 1, xmax)``.
+
+**COCO-style** files are ordinary COCO detection files (``images``, ``annotations`` with
+``bbox = [x, y, w, h]``, ``categories``) with one more top-level list, ``obstructions``, of
+``[tail_annotation_id, head_annotation_id]`` pairs within one image. The standard part is
+indexed with ``pycocotools``; COCO boxes are already continuous, ``[x, y, x + w, y + h]``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..graphs import ObstructionGraph, as_edge_array
+
+SOURCES = ("simulated", "vmrd", "coco")
+VMRD_SPLITS = ("trainval", "test")
+VMRD_READINGS = ("children_on_top", "fathers_on_top")
+
+
+@dataclass
+class LabelledImage:
+    """One labelled image of any source.
+
+    ``image`` is ``(H, W, 3)`` uint8 RGB; ``boxes`` ``(N, 4)`` float32 ``x1, y1, x2, y2`` in
+    continuous pixels; ``edges`` ``(E, 2)`` int64, ``(tail, head)`` with tail obstructing head;
+    ``names`` the N class names; ``tags`` the simulator's difficulty tags where known (else the
+    2-cycle tag only, from the edges); ``physical_edges`` the lift label (simulator only).
+    """
+
+    image: np.ndarray
+    boxes: np.ndarray
+    edges: np.ndarray
+    names: tuple[str, ...]
+    image_id: str
+    tags: dict = field(default_factory=dict)
+    physical_edges: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.boxes = np.asarray(self.boxes, np.float32).reshape(-1, 4)
+        edges = np.asarray(self.edges, np.int64).reshape(-1, 2)
+        if len(as_edge_array(edges, len(self.boxes))) != len(edges):  # validates; the order is kept (tags follow it)
+            raise ValueError(f"image {self.image_id}: an edge is listed twice")
+        self.edges = edges
+        self.names = tuple(self.names)
+        if not self.tags:
+            self.tags = cycle_tags(self.edges, len(self.boxes))
+
+
+def cycle_tags(edges: np.ndarray, n: int) -> dict:
+    """The difficulty tags that follow from the edges alone: which edges lie in a 2-cycle."""
+    graph = ObstructionGraph(n, edges)
+    edge_set = set(map(tuple, graph.edges.tolist()))
+    return {"two_cycle_pairs": [list(p) for p in graph.two_cycles()],
+            "edge_in_two_cycle": [bool((j, i) in edge_set) for i, j in graph.edges.tolist()]}
+
+
+# --------------------------------------------------------------------------- VMRD
+
+def _read_image(path: Path) -> np.ndarray:
+    import cv2
+
+    if not path.is_file():
+        raise ValueError(f"image file {path} is missing")
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ValueError(f"image file {path} could not be decoded")
+    return np.ascontiguousarray(bgr[:, :, ::-1])
+
+
+def _number(node: ET.Element | None, tag: str, path: Path) -> float:
+    child = None if node is None else node.find(tag)
+    try:
+        return float(child.text)
+    except (AttributeError, TypeError, ValueError):
+        raise ValueError(f"{path}: an object has no numeric <{tag}>") from None
+
+
+def _indices(obj: ET.Element, tag: str, path: Path) -> list[int]:
+    holder = obj.find(tag)
+    if holder is None:
+        return []
+    try:
+        return [int(num.text) for num in holder.findall("num")]
+    except (TypeError, ValueError):
+        raise ValueError(f"{path}: <{tag}> holds a <num> that is not an integer") from None
+
+
+def parse_vmrd_annotation(path: str | Path, reading: str = "children_on_top") -> dict:
+    """One VMRD annotation file: ``boxes``, ``edges``, ``names`` and ``filename`` (see the
+    module's doc for the reading of ``father`` / ``children``)."""
+    path = Path(path)
+    if reading not in VMRD_READINGS:
+        raise ValueError(f"reading must be one of {', '.join(VMRD_READINGS)}; got {reading!r}")
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as error:
+        raise ValueError(f"{path} is not a readable VOC annotation: {error}") from None
+    objects = root.findall("object")
+    boxes, names, index, fathers, children = [], [], [], [], []
+    for obj in objects:
+        box = obj.find("bndbox")
+        xmin, ymin, xmax, ymax = (_number(box, t, path) for t in ("xmin", "ymin", "xmax", "ymax"))
+        if not (xmin <= xmax and ymin <= ymax):
+            raise ValueError(f"{path}: a box has xmin > xmax or ymin > ymax")
+        boxes.append([xmin - 1, ymin - 1, xmax, ymax])  # 1-based inclusive -> continuous
+        names.append((obj.findtext("name") or "").strip())
+        index.append(int(_number(obj, "index", path)))
+        fathers.append(_indices(obj, "father", path))
+        children.append(_indices(obj, "children", path))
+    if len(set(index)) != len(index):
+        raise ValueError(f"{path}: two objects share an <index>")
+    position = {k: p for p, k in enumerate(index)}
+    edges = set()
+    for p, (own_fathers, own_children) in enumerate(zip(fathers, children)):
+        for other, on_top in [(f, True) for f in own_fathers] + [(c, False) for c in own_children]:
+            if other not in position:
+                raise ValueError(f"{path}: object {index[p]} refers to index {other}, which no object has")
+            q = position[other]
+            if q == p:
+                raise ValueError(f"{path}: object {index[p]} lists itself as father or child")
+            # on_top: p is a child of q, so p lies on q and obstructs it
+            edges.add((p, q) if on_top else (q, p))
+    if reading == "fathers_on_top":
+        edges = {(b, a) for a, b in edges}
+    filename = (root.findtext("filename") or "").strip()
+    return {"boxes": np.asarray(boxes, np.float32).reshape(-1, 4), "edges": sorted(edges),
+            "names": names, "filename": filename}
+
+
+def load_vmrd(root: str | Path, split: str = "trainval", reading: str = "children_on_top") -> list[LabelledImage]:
+    """The images of one split of a VMRD tree (``Annotations/*.xml``, ``JPEGImages/*.jpg``,
+    ``ImageSets/Main/{trainval,test}.txt``), in the order of the split file."""
+    if split not in VMRD_SPLITS:
+        raise ValueError(f"split must be one of {', '.join(VMRD_SPLITS)}; got {split!r}")
+    root = Path(root)
+    split_file = root / "ImageSets" / "Main" / f"{split}.txt"
+    for needed in (root / "Annotations", root / "JPEGImages", split_file):
+        if not needed.exists():
+            raise ValueError(f"{root} is not a VMRD folder: {needed.relative_to(root)} is missing")
+    ids = [line.strip() for line in split_file.read_text().splitlines() if line.strip()]
+    records = []
+    for image_id in ids:
+        ann = parse_vmrd_annotation(root / "Annotations" / f"{image_id}.xml", reading)
+        image_path = root / "JPEGImages" / (ann["filename"] or f"{image_id}.jpg")
+        if not image_path.is_file():
+            image_path = root / "JPEGImages" / f"{image_id}.jpg"
+        records.append(LabelledImage(_read_image(image_path), ann["boxes"], ann["edges"], ann["names"], image_id))
+    return records
+
+
+# --------------------------------------------------------------------------- COCO-style
+
+def _coco_index(data: dict):
+    from pycocotools.coco import COCO
+
+    coco = COCO()
+    coco.dataset = data
+    with contextlib.redirect_stdout(io.StringIO()):  # pycocotools prints its progress
+        coco.createIndex()
+    return coco
+
+
+def load_coco(path: str | Path, image_root: str | Path | None = None) -> list[LabelledImage]:
+    """The images of a COCO-style file with an ``obstructions`` list (see the module's doc),
+    sorted by image id. Image files are read from ``image_root`` (default: the file's folder)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path} is not a readable JSON file: {error}") from None
+    missing = [k for k in ("images", "annotations", "categories") if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise ValueError(f"{path} is not a COCO detection file: no {', '.join(missing)}")
+    obstructions = data.get("obstructions", [])
+    coco = _coco_index(data)
+    folder = Path(image_root) if image_root is not None else path.parent
+    by_image: dict[int, list] = {}
+    for pair in obstructions:
+        if not (isinstance(pair, (list, tuple)) and len(pair) == 2 and all(a in coco.anns for a in pair)):
+            raise ValueError(f"{path}: obstruction {pair!r} is not a pair of annotation ids of this file")
+        tail, head = (coco.anns[a] for a in pair)
+        if tail["image_id"] != head["image_id"]:
+            raise ValueError(f"{path}: obstruction {pair!r} joins annotations of two images")
+        by_image.setdefault(tail["image_id"], []).append(pair)
+    records = []
+    for image_id in sorted(coco.imgs):
+        info = coco.imgs[image_id]
+        anns = sorted(coco.loadAnns(coco.getAnnIds(imgIds=[image_id])), key=lambda a: a["id"])
+        position = {a["id"]: p for p, a in enumerate(anns)}
+        boxes = []
+        for a in anns:
+            bbox = a.get("bbox")
+            if not (isinstance(bbox, list) and len(bbox) == 4 and bbox[2] >= 0 and bbox[3] >= 0):
+                raise ValueError(f"{path}: annotation {a['id']} has no bbox [x, y, w, h] with w, h >= 0")
+            x, y, w, h = (float(v) for v in bbox)
+            boxes.append([x, y, x + w, y + h])
+        names = [coco.cats[a["category_id"]]["name"] if a.get("category_id") in coco.cats else "" for a in anns]
+        edges = sorted({(position[t], position[h]) for t, h in by_image.get(image_id, [])})
+        image = _read_image(folder / info["file_name"])
+        if image.shape[:2] != (info.get("height", image.shape[0]), info.get("width", image.shape[1])):
+            raise ValueError(f"{path}: image {info['file_name']} is not {info['width']} x {info['height']} as declared")
+        records.append(LabelledImage(image, boxes, edges, names, str(image_id)))
+    return records
+
+
+def write_coco(records: Sequence[LabelledImage], path: str | Path) -> Path:
+    """Write ``records`` as a COCO-style file with ``obstructions`` (images as PNG files in an
+    ``images/`` folder beside it), so that :func:`load_coco` reads them back identically."""
+    import cv2
+
+    from ..results import atomic_write_text
+
+    path = Path(path)
+    (path.parent / "images").mkdir(parents=True, exist_ok=True)
+    names = sorted({n for r in records for n in r.names})
+    category = {n: k + 1 for k, n in enumerate(names)}
+    images, annotations, obstructions = [], [], []
+    next_ann = 1
+    for image_id, r in enumerate(records, start=1):
+        file_name = f"images/{image_id:06d}.png"
+        if not cv2.imwrite(str(path.parent / file_name), np.ascontiguousarray(r.image[:, :, ::-1])):
+            raise ValueError(f"could not write {path.parent / file_name}")
+        h, w = r.image.shape[:2]
+        images.append({"id": image_id, "file_name": file_name, "width": int(w), "height": int(h)})
+        ids = list(range(next_ann, next_ann + len(r.boxes)))
+        next_ann += len(r.boxes)
+        for ann_id, box, name in zip(ids, r.boxes.astype(np.float64), r.names):
+            x1, y1, x2, y2 = box.tolist()
+            annotations.append({"id": ann_id, "image_id": image_id, "category_id": category[name],
+                                "bbox": [x1, y1, x2 - x1, y2 - y1], "area": (x2 - x1) * (y2 - y1), "iscrowd": 0})
+        obstructions += [[ids[a], ids[b]] for a, b in r.edges.tolist()]
+    data = {"images": images, "annotations": annotations,
+            "categories": [{"id": k, "name": n} for n, k in category.items()], "obstructions": obstructions}
+    return atomic_write_text(path, json.dumps(data, indent=1) + "\n")
+
+
+# --------------------------------------------------------------------------- simulated
+
+def load_simulated(root, family: str, n_scenes: int, image_size: int, seed: int, workers: int,
+                   physical: bool = False) -> list[LabelledImage]:
+    """Our simulated scenes of ``family`` (notebook 02's data set, made if missing)."""
+    from .dataset import BinSceneDataset, generate_dataset
+    from .scenes import SceneConfig
+
+    config = SceneConfig(family=family, image_size=image_size, physical=physical)
+    folder = generate_dataset(root, n_scenes, seed=seed, config=config, workers=workers)
+    data = BinSceneDataset(folder, n_scenes)
+    records = []
+    for k in range(n_scenes):
+        a = data.scene_arrays(k)
+        records.append(LabelledImage(a["rgb"], a["boxes"], a["edges"], a["kinds"], f"{family}-{a['seed']}",
+                                     a["tags"], a["physical_edges"]))
+    return records
+
+
+# --------------------------------------------------------------------------- the notebook's view
+
+def check_source(data_source: str, data_root: str | None) -> Path | None:
+    """Validate notebook 03's ``data_source`` and ``data_root`` before any work; return the root
+    (``None`` for the simulator, which needs none)."""
+    if data_source not in SOURCES:
+        raise ValueError(f"data_source must be one of {', '.join(SOURCES)}; got {data_source!r}")
+    if data_source == "simulated":
+        return None
+    expected = ("a VMRD folder holding Annotations/, JPEGImages/ and ImageSets/Main/{trainval,test}.txt"
+                if data_source == "vmrd" else "a COCO-style JSON file with an obstructions list")
+    if not isinstance(data_root, str) or not data_root:
+        raise ValueError(f"data_root must be {expected} when data_source is {data_source!r}; got {data_root!r}")
+    from ..results import resolve_results_dir
+
+    root = resolve_results_dir(Path(data_root).expanduser())  # a relative root is taken from the repository root
+    if data_source == "vmrd":
+        needed = [root / "Annotations", root / "JPEGImages"] + [root / "ImageSets" / "Main" / f"{s}.txt" for s in VMRD_SPLITS]
+        absent = [str(p.relative_to(root)) for p in needed if not p.exists()]
+        if absent:
+            raise ValueError(f"data_root must be {expected}; {root} lacks {', '.join(absent)}")
+    elif not root.is_file():
+        raise ValueError(f"data_root must be {expected}; {root} is not a file")
+    return root
+
+
+def real_splits(data_source: str, root: Path, n_train: int, n_val: int) -> tuple[list[LabelledImage], list[LabelledImage]]:
+    """Training and held-out images of a real source, at most ``n_train`` and ``n_val`` of each:
+    VMRD's own ``trainval`` and ``test`` splits; for a COCO-style file, the last ``n_val`` images
+    (by id) are held out and the ones before them train."""
+    if data_source == "vmrd":
+        train, held_out = load_vmrd(root, "trainval"), load_vmrd(root, "test")
+    elif data_source == "coco":
+        records = load_coco(root)
+        if len(records) < 2:
+            raise ValueError(f"{root} holds {len(records)} image(s); training and validation need at least 2")
+        k = min(n_val, len(records) - 1)
+        train, held_out = records[:-k], records[-k:]
+    else:
+        raise ValueError(f"data_source must be vmrd or coco for real_splits; got {data_source!r}")
+    if not train or not held_out:
+        raise ValueError(f"{root}: training and validation need at least one image each "
+                         f"(found {len(train)} and {len(held_out)})")
+    return train[:n_train], held_out[:n_val]
+
+
+def letterbox(image: np.ndarray, boxes: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Resize ``image`` so its longer side is ``size`` (aspect kept), pad it to ``size`` x ``size``
+    at the bottom and right with black, and scale ``boxes`` alongside."""
+    import cv2
+
+    h, w = image.shape[:2]
+    scale = size / max(h, w)
+    new_w, new_h = max(1, round(w * scale)), max(1, round(h * scale))
+    if (new_w, new_h) != (w, h):
+        shrink = new_w < w or new_h < h
+        image = cv2.resize(image, (new_w, new_h), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+    out = np.zeros((size, size, 3), np.uint8)
+    out[:new_h, :new_w] = image
+    factors = np.array([new_w / w, new_h / h, new_w / w, new_h / h], np.float32)
+    return out, (np.asarray(boxes, np.float32) * factors).astype(np.float32)
+
+
+def to_tensors(records: Sequence[LabelledImage], image_size: int):
+    """Images ``(N, 3, S, S)`` float in [0, 1] (letterboxed to ``image_size``) and one label dict
+    per image (``boxes``, ``edges``, ``tags``, ``physical_edges``, ``names``, ``image_id``), as
+    notebook 03 consumes them."""
+    import torch
+
+    images = torch.empty(len(records), 3, image_size, image_size)
+    labels = []
+    for k, r in enumerate(records):
+        image, boxes = letterbox(r.image, r.boxes, image_size)
+        images[k] = torch.from_numpy(image).permute(2, 0, 1).float() / 255.0
+        labels.append({"boxes": boxes, "edges": r.edges, "tags": r.tags, "physical_edges": r.physical_edges,
+                       "names": r.names, "image_id": r.image_id})
+    return images, labels
