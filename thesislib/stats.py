@@ -1,0 +1,225 @@
+"""Comparisons of two arms (models, settings, estimators) with an effect, its interval and a verdict.
+
+Every comparative claim of the book goes through :func:`compare` (scores) or :func:`compare_f1`
+(edge counts). An arm is given as per-run scores, shape ``(runs,)``, or per-item scores, shape
+``(runs, items)`` (scenes, frames, caps): runs are the training seeds, items the test cases, which
+are the same for both arms. Both are samples, so the interval accounts for both.
+
+**The method, and why.** With 3 to 10 runs per arm, the run-to-run spread is estimated from very
+few values, and a percentile bootstrap over so few runs is too narrow (resampling 3 runs knows
+nothing of the spread it has not seen; at 3 runs it says "agrees" on null data several times as
+often as its nominal 2.5 %; ``method="bootstrap"`` is kept to show this). The default,
+``method="jackknife"``, is a two-way jackknife with a Student-t interval:
+
+- the effect ``θ`` is the difference of the two arms' scores on the full sample, each arm's score
+  the mean over runs of its per-run score (the mean over items, or the F1 of the counts summed
+  over items: the thesis's data-set F1 of that run);
+- its variance is the sum of a delete-one-run jackknife (runs deleted from both arms together when
+  ``paired``: the same seed in both; from each arm on its own otherwise) and a delete-one-item
+  jackknife (items deleted from both arms together: the same test cases). For a mean, each part
+  is unbiased for its source of variance plus a small share of the interaction, so the sum errs on
+  the side of a wider interval;
+- the interval is ``θ ± t · sqrt(V)``, with ``t`` from Student's distribution at the
+  Welch-Satterthwaite degrees of freedom of those parts. When the runs dominate this is the exact
+  small-sample t interval of ``runs - 1`` degrees of freedom; when the items dominate it tends to
+  the normal one.
+
+The verdict is ``"agrees"`` when the interval lies above 0 (the first arm is better, as the claim
+expects), ``"differs"`` when it lies below 0 and ``"inconclusive"`` otherwise, including with a
+single run, where no spread can be estimated. ``tests/test_stats.py`` checks the coverage and the
+false-"agrees" rate on simulated data with run and item effects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats as _scipy_stats
+
+VERDICTS = ("agrees", "differs", "inconclusive")
+METHODS = ("jackknife", "bootstrap")
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """``effect``: how much the first arm is better, in the metric's units (positive when it is);
+    ``low``, ``high``: its confidence interval; ``n``: runs per arm; ``items``: items per run;
+    ``verdict``: agrees / differs / inconclusive; ``method`` and ``confidence`` as asked."""
+
+    effect: float
+    low: float
+    high: float
+    n: int | tuple[int, int]
+    items: int
+    verdict: str
+    method: str
+    confidence: float
+
+    def as_dict(self) -> dict:
+        return {"effect": self.effect, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
+                "verdict": self.verdict, "method": self.method, "confidence": self.confidence}
+
+    def __str__(self) -> str:
+        runs = self.n if isinstance(self.n, int) else f"{self.n[0]} and {self.n[1]}"
+        return (f"{self.effect:+.3g} [{self.low:+.3g}, {self.high:+.3g}] ({100 * self.confidence:g} % interval, "
+                f"{runs} runs per arm): {self.verdict}")
+
+
+# --------------------------------------------------------------------------- per-run scores
+
+def _mean_score(sums: np.ndarray, count: np.ndarray) -> np.ndarray:
+    return sums[..., 0] / count
+
+
+def _f1_score(sums: np.ndarray, count: np.ndarray) -> np.ndarray:
+    tp, fp, fn = sums[..., 0], sums[..., 1], sums[..., 2]
+    denominator = 2 * tp + fp + fn
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(denominator > 0, 2 * tp / np.where(denominator > 0, denominator, 1), 1.0)
+
+
+def _as_runs_items(values, name: str, width: int) -> np.ndarray:
+    """``(runs, items, width)`` float array of one arm."""
+    arr = np.asarray(values, dtype=float)
+    if width == 1:
+        if arr.ndim not in (1, 2):
+            raise ValueError(f"{name} must have shape (runs,) or (runs, items), got {arr.shape}")
+        arr = arr.reshape(arr.shape[0], -1, 1) if arr.ndim == 2 else arr.reshape(-1, 1, 1)
+    elif arr.ndim != 3 or arr.shape[2] != width:
+        raise ValueError(f"{name} must have shape (runs, items, {width}), got {arr.shape}")
+    if arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise ValueError(f"{name} needs at least one run and one item, got shape {arr.shape[:2]}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} holds a NaN or an infinite value")
+    return arr
+
+
+def _check_options(paired, confidence, n_boot, method):
+    if not isinstance(paired, (bool, np.bool_)):
+        raise ValueError(f"paired must be True or False, got {paired!r}")
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
+        raise ValueError(f"confidence must be a number in (0, 1), got {confidence!r}")
+    if isinstance(n_boot, bool) or not isinstance(n_boot, (int, np.integer)) or n_boot < 100:
+        raise ValueError(f"n_boot must be an integer >= 100, got {n_boot!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+
+
+def _verdict(low: float, high: float) -> str:
+    if low > 0:
+        return "agrees"
+    if high < 0:
+        return "differs"
+    return "inconclusive"
+
+
+def _jackknife_var(estimates: np.ndarray) -> float:
+    k = len(estimates)
+    return float((k - 1) / k * np.sum((estimates - estimates.mean()) ** 2)) if k > 1 else 0.0
+
+
+def _compare(better, worse, score, width, lower_is_better, paired, confidence, n_boot, seed, method) -> Comparison:
+    _check_options(paired, confidence, n_boot, method)
+    a = _as_runs_items(better, "expected_better", width)
+    b = _as_runs_items(worse, "expected_worse", width)
+    if a.shape[1] != b.shape[1]:
+        raise ValueError(f"both arms must be scored on the same items: {a.shape[1]} and {b.shape[1]} items")
+    if paired and a.shape[0] != b.shape[0]:
+        raise ValueError(f"paired arms need as many runs each (the same seeds): {a.shape[0]} and {b.shape[0]}; "
+                         "pass paired=False for independent runs")
+    sign = -1.0 if lower_is_better else 1.0
+    items = a.shape[1]
+    sums_a, sums_b = a.sum(axis=1), b.sum(axis=1)  # (runs, width)
+    full = lambda sa, sb, n: sign * (score(sa, n).mean(-1) - score(sb, n).mean(-1))
+    effect = float(full(sums_a, sums_b, items))
+    runs = a.shape[0] if paired else (a.shape[0], b.shape[0])
+    few_runs = min(a.shape[0], b.shape[0]) < 2
+
+    if method == "jackknife":
+        parts, dofs = [], []
+        # delete one item from both arms: per-run sums without item i, shape (items, runs, width)
+        if items > 1:
+            loo_a = sums_a[None] - a.transpose(1, 0, 2)
+            loo_b = sums_b[None] - b.transpose(1, 0, 2)
+            parts.append(_jackknife_var(full(loo_a, loo_b, items - 1)))
+            dofs.append(items - 1)
+        ra, rb = score(sums_a, items), score(sums_b, items)  # per-run scores
+        if few_runs:
+            pass  # no spread between runs can be estimated: no interval either
+        elif paired:
+            diff = sign * (ra - rb)
+            parts.append(_jackknife_var(np.array([np.delete(diff, r).mean() for r in range(len(diff))])))
+            dofs.append(len(diff) - 1)
+        else:
+            for arm, s in ((ra, sign), (rb, -sign)):
+                parts.append(_jackknife_var(np.array([s * np.delete(arm, r).mean() for r in range(len(arm))])))
+                dofs.append(len(arm) - 1)
+        variance = float(sum(parts))
+        if few_runs:
+            low, high = -np.inf, np.inf
+        elif variance <= 0:
+            low = high = effect
+        else:
+            dof = variance ** 2 / sum(p ** 2 / d for p, d in zip(parts, dofs) if d > 0 and p > 0)
+            half = _scipy_stats.t.ppf(0.5 + confidence / 2, dof) * np.sqrt(variance)
+            low, high = effect - half, effect + half
+    else:  # the two-way percentile bootstrap: runs and items resampled with replacement
+        rng = np.random.default_rng(seed)
+        weights = rng.multinomial(items, np.full(items, 1 / items), size=n_boot).astype(float)  # (boot, items)
+        boot_a = np.einsum("riw,bi->brw", a, weights)  # per-run sums under each item draw
+        boot_b = np.einsum("riw,bi->brw", b, weights)
+        pick_a = rng.integers(0, a.shape[0], size=(n_boot, a.shape[0]))
+        pick_b = pick_a if paired else rng.integers(0, b.shape[0], size=(n_boot, b.shape[0]))
+        sa = score(boot_a, items)[np.arange(n_boot)[:, None], pick_a].mean(1)
+        sb = score(boot_b, items)[np.arange(n_boot)[:, None], pick_b].mean(1)
+        draws = sign * (sa - sb)
+        low, high = (float(q) for q in np.quantile(draws, [0.5 - confidence / 2, 0.5 + confidence / 2]))
+        if few_runs and items == 1:
+            low, high = -np.inf, np.inf
+    verdict = "inconclusive" if few_runs else _verdict(low, high)
+    return Comparison(effect, float(low), float(high), runs, items, verdict, method, float(confidence))
+
+
+def compare(expected_better, expected_worse, *, lower_is_better: bool = False, paired: bool = True,
+            confidence: float = 0.95, n_boot: int = 10_000, seed: int = 0, method: str = "jackknife") -> Comparison:
+    """How much ``expected_better`` beats ``expected_worse``, with an interval and a verdict.
+
+    Parameters
+    ----------
+    expected_better, expected_worse : array_like, shape ``(runs,)`` or ``(runs, items)``
+        Scores of the arm the claim expects to be better, and of the other. Items (scenes, frames)
+        must be the same for both arms; with ``paired``, run ``r`` of both arms shares seed ``r``.
+    lower_is_better : bool
+        For errors (metres, percent): the effect is then ``worse - better``.
+    paired : bool
+        Runs paired by seed (the run-to-run part of the variance is that of the differences).
+    confidence : float
+        Level of the two-sided interval; the verdict's one-sided error is half of ``1 - confidence``.
+    n_boot, seed : int
+        Draws and seed of ``method="bootstrap"`` (unused by the jackknife).
+    method : {"jackknife", "bootstrap"}
+        The calibrated two-way jackknife t interval (see the module's doc), or the two-way
+        percentile bootstrap, which is too narrow at a few runs.
+
+    Returns
+    -------
+    Comparison
+        ``effect``, ``low``, ``high``, ``n`` (runs per arm), ``items`` and ``verdict``.
+    """
+    return _compare(expected_better, expected_worse, _mean_score, 1, lower_is_better, paired, confidence,
+                    n_boot, seed, method)
+
+
+def compare_f1(expected_better, expected_worse, *, paired: bool = True, confidence: float = 0.95,
+               n_boot: int = 10_000, seed: int = 0, method: str = "jackknife") -> Comparison:
+    """:func:`compare` for F1 from counts: each arm is ``(runs, items, 3)`` of ``tp, fp, fn`` per
+    item (scene), and a run's F1 is that of its counts summed over items (the thesis's data-set F1;
+    0/0 counts as 1, nothing to find and nothing claimed), never a mean of per-scene F1."""
+    return _compare(expected_better, expected_worse, _f1_score, 3, False, paired, confidence, n_boot, seed, method)
+
+
+def f1_from_counts(counts) -> np.ndarray:
+    """Per-run data-set F1 of ``(runs, items, 3)`` counts ``tp, fp, fn``: shape ``(runs,)``."""
+    arr = _as_runs_items(counts, "counts", 3)
+    return _f1_score(arr.sum(axis=1), arr.shape[1])
