@@ -44,10 +44,14 @@ def test_distance_claims_follow_the_numbers():
         rows = {r["where"]: r for r in comparison_rows(rec, {})}
         return rows["§4.5, Table 4.2"]["verdict"], rows["§4.5, Fig 4.12"]["verdict"]
 
-    assert verdicts(record([0.9, 0.95], [1.1, 1.2], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5])) == ("agrees (every pixel run beats every no-pixel run)", "agrees")
-    assert verdicts(record([0.9, 1.15], [1.1, 1.2], [0.8, 1.2, 1.2], [1.0, 1.1, 1.5]))[0].startswith("partly")
-    assert verdicts(record([0.9, 1.15], [1.1, 1.2], [0.8, 1.2, 1.2], [1.0, 1.1, 1.5]))[1] == "partly"
-    assert verdicts(record([1.3], [1.1, 1.2], [1.3, 1.3, 1.6], [1.0, 1.1, 1.5])) == ("differs (pixels do not lower the error)", "differs")
+    # Table 4.2's verdict comes from thesislib.stats (unpaired runs, lower is better)
+    table, sweep = verdicts(record([0.80, 0.81, 0.80, 0.81], [1.10, 1.11, 1.10, 1.12], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]))
+    assert table.startswith("agrees (effect +0.302 m, 95 % interval [+0.288, +0.317], 4 vs 4 runs)") and sweep == "agrees"
+    table, sweep = verdicts(record([0.9, 0.95], [1.1, 1.2], [0.8, 1.2, 1.2], [1.0, 1.1, 1.5]))
+    assert table.startswith("inconclusive") and sweep == "partly"  # 2 + 2 runs cannot carry a verdict
+    table, sweep = verdicts(record([1.30, 1.31, 1.32], [1.0, 1.01, 1.02], [1.3, 1.3, 1.6], [1.0, 1.1, 1.5]))
+    assert table.startswith("differs") and sweep == "differs"
+    assert verdicts(record([0.9], [1.1, 1.2], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]))[0].startswith("inconclusive")  # one run
     row = {r["where"]: r for r in comparison_rows(record([0.9], [1.1], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]), {})}["§4.5, Fig 4.12"]
     assert "lower at 3 of 3 levels" in row["ours"] and "k = 0.4: 1.20 vs 1.50 m" in row["ours"]
 
@@ -78,10 +82,11 @@ def test_relationship_claims_follow_the_numbers():
     def verdict(rec):
         return {r["where"]: r for r in comparison_rows(rec, {})}["§3.6, Fig 3.9"]["verdict"]
 
-    assert verdict(record([0.3, 0.35], [0.2, 0.25])).startswith("agrees")
-    assert verdict(record([0.3, 0.2], [0.25, 0.22])).startswith("partly (higher on average")
-    assert verdict(record([0.1], [0.2])) == "partly (GN higher with GT boxes only)"
-    assert verdict(record([0.1], [0.2], [0.2], [0.3])).startswith("differs")
+    # paired by seed through thesislib.stats: a steady +0.1 agrees, a mixed sign is inconclusive
+    assert verdict(record([0.3, 0.35], [0.2, 0.25])).startswith("agrees (effect +0.100 F1")
+    assert verdict(record([0.3, 0.2], [0.25, 0.22])).startswith("inconclusive")
+    assert verdict(record([0.1], [0.2])).startswith("inconclusive")  # a single run is no verdict
+    assert verdict(record([0.10, 0.12, 0.11], [0.30, 0.31, 0.33])).startswith("differs")
     row = {r["where"]: r for r in comparison_rows(record([0.3, 0.35], [0.2, 0.25]), {})}["§3.6, Fig 3.10"]
     assert "`table`" in row["ours"] and "0.300–0.350" in row["ours"]
 

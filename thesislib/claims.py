@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
+from .stats import compare
+
 Metrics = Mapping[str, Any]
 
 
@@ -113,12 +115,7 @@ def _pixels_ours(m: Metrics) -> str:
 
 def _pixels_verdict(m: Metrics) -> str:
     b = m["best_val_mae_m"]
-    mean_pixels, mean_boxes = sum(b["pixels"]) / len(b["pixels"]), sum(b["no_pixel"]) / len(b["no_pixel"])
-    if max(b["pixels"]) < min(b["no_pixel"]):
-        return "agrees (every pixel run beats every no-pixel run)"
-    if mean_pixels < mean_boxes:
-        return "partly (lower on average, the ranges overlap)"
-    return "differs (pixels do not lower the error)"
+    return _stated(compare(b["pixels"], b["no_pixel"], lower_is_better=True, paired=False), "m")
 
 
 def _noise_ours(m: Metrics) -> str:
@@ -136,8 +133,10 @@ def _noise_verdict(m: Metrics) -> str:
     return "partly" if lower else "differs"
 
 
-def _mean(values) -> float:
-    return sum(values) / len(values)
+def _stated(c, unit: str) -> str:
+    """A verdict of :mod:`thesislib.stats` with its effect and interval, for the table."""
+    runs = c.n if isinstance(c.n, int) else f"{c.n[0]} vs {c.n[1]}"
+    return f"{c.verdict} (effect {c.effect:+.3f} {unit}, 95 % interval [{c.low:+.3f}, {c.high:+.3f}], {runs} runs)"
 
 
 def _gn_ours(family: str) -> Callable[[Metrics], str]:
@@ -153,15 +152,8 @@ def _gn_ours(family: str) -> Callable[[Metrics], str]:
 def _gn_verdict(family: str) -> Callable[[Metrics], str]:
     def verdict(m: Metrics) -> str:
         f = m["f1"][family]
-        gn, base = f["gn"]["val_pred_boxes"], f["baseline"]["val_pred_boxes"]
-        gt_better = _mean(f["gn"]["val_gt_boxes"]) > _mean(f["baseline"]["val_gt_boxes"])
-        if min(gn) > max(base):
-            return "agrees (every GN run above every baseline run)"
-        if _mean(gn) > _mean(base):
-            return "partly (higher on average, the ranges overlap)"
-        if gt_better:
-            return "partly (GN higher with GT boxes only)"
-        return "differs (the GN is not better)"
+        # run k of both models shares seed k and the same scenes: paired
+        return _stated(compare(f["gn"]["val_pred_boxes"], f["baseline"]["val_pred_boxes"]), "F1")
     return verdict
 
 
