@@ -46,7 +46,7 @@ def test_distance_claims_follow_the_numbers():
 
     # Table 4.2's verdict comes from thesislib.stats (unpaired runs, lower is better)
     table, sweep = verdicts(record([0.80, 0.81, 0.80, 0.81], [1.10, 1.11, 1.10, 1.12], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]))
-    assert table.startswith("agrees (effect +0.302 m, 95 % interval [+0.288, +0.317], 4 vs 4 runs)") and sweep == "agrees"
+    assert table.startswith("agrees (effect +0.302 m, 95 % interval [+0.285, +0.320], 4 vs 4 runs)") and sweep == "agrees"
     table, sweep = verdicts(record([0.9, 0.95], [1.1, 1.2], [0.8, 1.2, 1.2], [1.0, 1.1, 1.5]))
     assert table.startswith("inconclusive") and sweep == "partly"  # 2 + 2 runs cannot carry a verdict
     table, sweep = verdicts(record([1.30, 1.31, 1.32], [1.0, 1.01, 1.02], [1.3, 1.3, 1.6], [1.0, 1.1, 1.5]))

@@ -136,3 +136,20 @@ def test_bad_input_is_refused():
         compare(np.array([0.1, np.nan, 0.2]), np.zeros(3))
     with pytest.raises(ValueError, match=r"\(runs, items, 3\)"):
         compare_f1(np.zeros((3, 4)), np.zeros((3, 4)))
+
+
+def test_degrees_of_freedom_rules():
+    # by hand: 3 paired runs with differences 1, 2, 3 and one item: mean 2, jackknife variance
+    # s^2 / n = 1 / 3, t quantile at 2 degrees of freedom
+    from scipy import stats
+
+    c = compare(np.array([1.0, 2.0, 3.0]), np.zeros(3))
+    half = stats.t.ppf(0.975, 2) * np.sqrt(1 / 3)
+    assert c.effect == pytest.approx(2) and c.low == pytest.approx(2 - half) and c.high == pytest.approx(2 + half)
+    # when items dominate, Welch-Satterthwaite's degrees of freedom give a narrower interval
+    rng = np.random.default_rng(4)
+    a, b = hierarchical(rng, 3, 100, effect=0.3, run_sd=0.02, item_sd=1.0, noise_sd=0.2)
+    narrow, wide = compare(a, b, dof="satterthwaite"), compare(a, b)
+    assert narrow.high - narrow.low < 0.7 * (wide.high - wide.low)
+    with pytest.raises(ValueError, match="dof must be one of min, satterthwaite"):
+        compare(a, b, dof="kenward-roger")

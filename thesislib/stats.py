@@ -19,10 +19,14 @@ often as its nominal 2.5 %; ``method="bootstrap"`` is kept to show this). The de
   jackknife (items deleted from both arms together: the same test cases). For a mean, each part
   is unbiased for its source of variance plus a small share of the interaction, so the sum errs on
   the side of a wider interval;
-- the interval is ``θ ± t · sqrt(V)``, with ``t`` from Student's distribution at the
-  Welch-Satterthwaite degrees of freedom of those parts. When the runs dominate this is the exact
-  small-sample t interval of ``runs - 1`` degrees of freedom; when the items dominate it tends to
-  the normal one.
+- the interval is ``θ ± t · sqrt(V)``, with ``t`` from Student's distribution at the degrees of
+  freedom of the part with the fewest among those that carry variance (``dof="min"``): ``runs - 1``
+  whenever the runs differ at all, ``items - 1`` when only the items do. When the runs dominate
+  this is the exact small-sample t interval. Welch-Satterthwaite's degrees of freedom
+  (``dof="satterthwaite"``) give narrower intervals when the items dominate, but they grow
+  exactly when the run part is underestimated: on simulated data with 3 runs they said "agrees"
+  on null data 3.7 % of the time (``min``: 1.7 %), so they are an option, not the default. The
+  price of ``min`` is power when the runs hardly differ and the items vary a lot.
 
 The verdict is ``"agrees"`` when the interval lies above 0 (the first arm is better, as the claim
 expects), ``"differs"`` when it lies below 0 and ``"inconclusive"`` otherwise, including with a
@@ -95,7 +99,9 @@ def _as_runs_items(values, name: str, width: int) -> np.ndarray:
     return arr
 
 
-def _check_options(paired, confidence, n_boot, method):
+def _check_options(paired, confidence, n_boot, method, dof_rule):
+    if dof_rule not in DOF_RULES:
+        raise ValueError(f"dof must be one of {', '.join(DOF_RULES)}; got {dof_rule!r}")
     if not isinstance(paired, (bool, np.bool_)):
         raise ValueError(f"paired must be True or False, got {paired!r}")
     if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
@@ -114,13 +120,27 @@ def _verdict(low: float, high: float) -> str:
     return "inconclusive"
 
 
+DOF_RULES = ("min", "satterthwaite")
+
+
+def _degrees_of_freedom(parts, dofs, rule: str) -> float:
+    """Degrees of freedom of the t quantile: the fewest among the parts that carry any variance
+    (``min``), or Welch-Satterthwaite's (``satterthwaite``)."""
+    live = [(p, d) for p, d in zip(parts, dofs) if p > 0 and d > 0]
+    if rule == "min":
+        return float(min(d for _, d in live))
+    total = sum(p for p, _ in live)
+    return total ** 2 / sum(p ** 2 / d for p, d in live)
+
+
 def _jackknife_var(estimates: np.ndarray) -> float:
     k = len(estimates)
     return float((k - 1) / k * np.sum((estimates - estimates.mean()) ** 2)) if k > 1 else 0.0
 
 
-def _compare(better, worse, score, width, lower_is_better, paired, confidence, n_boot, seed, method) -> Comparison:
-    _check_options(paired, confidence, n_boot, method)
+def _compare(better, worse, score, width, lower_is_better, paired, confidence, n_boot, seed, method,
+             dof_rule) -> Comparison:
+    _check_options(paired, confidence, n_boot, method, dof_rule)
     a = _as_runs_items(better, "expected_better", width)
     b = _as_runs_items(worse, "expected_worse", width)
     if a.shape[1] != b.shape[1]:
@@ -161,7 +181,7 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
         elif variance <= 0:
             low = high = effect
         else:
-            dof = variance ** 2 / sum(p ** 2 / d for p, d in zip(parts, dofs) if d > 0 and p > 0)
+            dof = _degrees_of_freedom(parts, dofs, dof_rule)
             half = _scipy_stats.t.ppf(0.5 + confidence / 2, dof) * np.sqrt(variance)
             low, high = effect - half, effect + half
     else:  # the two-way percentile bootstrap: runs and items resampled with replacement
@@ -182,7 +202,8 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
 
 
 def compare(expected_better, expected_worse, *, lower_is_better: bool = False, paired: bool = True,
-            confidence: float = 0.95, n_boot: int = 10_000, seed: int = 0, method: str = "jackknife") -> Comparison:
+            confidence: float = 0.95, n_boot: int = 10_000, seed: int = 0, method: str = "jackknife",
+            dof: str = "min") -> Comparison:
     """How much ``expected_better`` beats ``expected_worse``, with an interval and a verdict.
 
     Parameters
@@ -201,6 +222,8 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
     method : {"jackknife", "bootstrap"}
         The calibrated two-way jackknife t interval (see the module's doc), or the two-way
         percentile bootstrap, which is too narrow at a few runs.
+    dof : {"min", "satterthwaite"}
+        Degrees of freedom of the jackknife's t quantile (see the module's doc).
 
     Returns
     -------
@@ -208,15 +231,16 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
         ``effect``, ``low``, ``high``, ``n`` (runs per arm), ``items`` and ``verdict``.
     """
     return _compare(expected_better, expected_worse, _mean_score, 1, lower_is_better, paired, confidence,
-                    n_boot, seed, method)
+                    n_boot, seed, method, dof)
 
 
 def compare_f1(expected_better, expected_worse, *, paired: bool = True, confidence: float = 0.95,
-               n_boot: int = 10_000, seed: int = 0, method: str = "jackknife") -> Comparison:
+               n_boot: int = 10_000, seed: int = 0, method: str = "jackknife", dof: str = "min") -> Comparison:
     """:func:`compare` for F1 from counts: each arm is ``(runs, items, 3)`` of ``tp, fp, fn`` per
     item (scene), and a run's F1 is that of its counts summed over items (the thesis's data-set F1;
     0/0 counts as 1, nothing to find and nothing claimed), never a mean of per-scene F1."""
-    return _compare(expected_better, expected_worse, _f1_score, 3, False, paired, confidence, n_boot, seed, method)
+    return _compare(expected_better, expected_worse, _f1_score, 3, False, paired, confidence, n_boot, seed, method,
+                    dof)
 
 
 def f1_from_counts(counts) -> np.ndarray:
