@@ -83,7 +83,8 @@ def test_relationship_claims_follow_the_numbers():
         return {r["where"]: r for r in comparison_rows(rec, {})}["§3.6, Fig 3.9"]["verdict"]
 
     # paired by seed through thesislib.stats: a steady +0.1 agrees, a mixed sign is inconclusive
-    assert verdict(record([0.3, 0.35], [0.2, 0.25])).startswith("agrees (effect +0.100 F1")
+    assert verdict(record([0.30, 0.36, 0.33], [0.20, 0.25, 0.22])).startswith("agrees (effect +0.107 F1")
+    assert verdict(record([0.3, 0.35], [0.2, 0.25])).startswith("inconclusive")  # identical differences: no spread
     assert verdict(record([0.3, 0.2], [0.25, 0.22])).startswith("inconclusive")
     assert verdict(record([0.1], [0.2])).startswith("inconclusive")  # a single run is no verdict
     assert verdict(record([0.10, 0.12, 0.11], [0.30, 0.31, 0.33])).startswith("differs")

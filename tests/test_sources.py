@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from real_data import COCO_IMAGES, VMRD_IMAGES, VMRD_SPLITS, write_coco, write_vmrd
-from thesislib.binpicking.sources import (LabelledImage, check_source, letterbox, load_coco, load_simulated,
-                                          load_vmrd, parse_vmrd_annotation, real_splits, to_tensors)
+from thesislib.binpicking.sources import (LabelledImage, check_source, cycle_tags, letterbox, load_coco,
+                                          load_simulated, load_vmrd, parse_vmrd_annotation, real_splits, to_tensors)
 from thesislib.binpicking.sources import write_coco as write_coco_style
 
 
@@ -67,6 +67,15 @@ def test_vmrd_bad_input_names_the_file(vmrd, tmp_path):
                    "<ymax>5</ymax></bndbox><index>1</index><father><num>8</num></father></object></annotation>")
     with pytest.raises(ValueError, match="refers to index 8"):
         parse_vmrd_annotation(bad)
+    template = ("<annotation>{}</annotation>", "<object><name>x</name><bndbox><xmin>1</xmin><ymin>1</ymin><xmax>5</xmax>"
+                "<ymax>5</ymax></bndbox><index>{}</index><father>{}</father><children>{}</children></object>")
+    obj = lambda index, fathers="", children="": template[1].format(index, fathers, children)
+    for message, body in {"both father and child": obj(1, "<num>2</num>", "<num>2</num>") + obj(2),
+                          "each other's father": obj(1, "<num>2</num>") + obj(2, "<num>1</num>"),
+                          "is not an integer": obj("1.7") + obj(2)}.items():
+        bad.write_text(template[0].format(body))
+        with pytest.raises(ValueError, match=message):
+            parse_vmrd_annotation(bad)
     (vmrd / "JPEGImages" / "000001.jpg").unlink()
     with pytest.raises(ValueError, match="000001.jpg is missing"):
         load_vmrd(vmrd, "trainval")
@@ -98,8 +107,26 @@ def test_coco_bad_input_names_the_file(coco):
     with pytest.raises(ValueError, match="joins annotations of two images"):
         load_coco(coco)
     coco.write_text(json.dumps({"images": []}))
-    with pytest.raises(ValueError, match="no annotations, categories"):
+    with pytest.raises(ValueError, match="no annotations, categories, obstructions"):
         load_coco(coco)
+    without = {k: v for k, v in data.items() if k != "obstructions"}
+    coco.write_text(json.dumps(without))  # a plain COCO file: refused, not read as "no edges"
+    with pytest.raises(ValueError, match="a plain COCO file has no obstruction labels"):
+        load_coco(coco)
+    anns = data["annotations"]
+    cases = {
+        "two entries of annotations share an id": {"annotations": anns + [{**anns[0]}]},
+        "which categories does not list": {"annotations": [{**anns[0], "category_id": 99}] + anns[1:]},
+        "which images does not list": {"annotations": [{**anns[0], "image_id": 99}] + anns[1:]},
+        "needs an integer id": {"annotations": [{k: v for k, v in anns[0].items() if k != "id"}] + anns[1:]},
+        "no bbox": {"annotations": [{**anns[0], "bbox": [1, 2, "3", 4]}] + anns[1:]},
+        "self-loop": {"obstructions": [[11, 11]]},
+        "listed twice": {"obstructions": [[11, 12], [11, 12]]},
+    }
+    for message, change in cases.items():
+        coco.write_text(json.dumps({**data, **change}))
+        with pytest.raises(ValueError, match=message):
+            load_coco(coco)
 
 
 def test_simulated_scenes_round_trip_through_coco(tmp_path):
@@ -133,7 +160,9 @@ def test_to_tensors_gives_what_notebook_03_reads(coco):
     images, labels = to_tensors(load_coco(coco), 48)
     assert images.shape == (3, 3, 48, 48) and 0 <= images.min() and images.max() <= 1
     assert set(labels[0]) >= {"boxes", "edges", "tags", "physical_edges"}
-    assert labels[0]["boxes"].max() <= 48
+    # image 1 is 90 wide, 60 high: scaled by 48 / 90 on both axes; its first box is [10.5, 5, 30.5, 20]
+    np.testing.assert_allclose(labels[0]["boxes"][0], np.array([10.5, 5.0, 30.5, 20.0]) * 48 / 90, rtol=1e-6)
+    assert images[0, :, 32:].max() == 0  # 60 * 48 / 90 = 32 rows of image, then padding
 
 
 def test_check_source_refuses_bad_roots_before_any_work(vmrd, coco, tmp_path):
@@ -148,15 +177,40 @@ def test_check_source_refuses_bad_roots_before_any_work(vmrd, coco, tmp_path):
         check_source("vmrd", str(vmrd))
     with pytest.raises(ValueError, match="data_root must be a COCO-style JSON file"):
         check_source("coco", str(tmp_path))
+    coco.write_text("{broken")  # a malformed file is refused here, before any work, naming data_root
+    with pytest.raises(ValueError, match="data_root must be a COCO-style JSON file.*not a readable JSON file"):
+        check_source("coco", str(coco))
 
 
 def test_real_splits(vmrd, coco):
-    train, val = real_splits("vmrd", vmrd, 10, 10)
+    train, val, skipped = real_splits("vmrd", vmrd, 10, 10)
     assert [r.image_id for r in train] == VMRD_SPLITS["trainval"] and [r.image_id for r in val] == VMRD_SPLITS["test"]
-    train, val = real_splits("coco", coco, 10, 1)
+    assert skipped == []
+    assert [r.image_id for r in real_splits("vmrd", vmrd, 1, 10)[0]] == ["000001"]
+    train, val, _ = real_splits("coco", coco, 10, 1)
     assert [r.image_id for r in train] == ["1", "2"] and [r.image_id for r in val] == ["3"]
-    train, val = real_splits("coco", coco, 1, 5)  # at least one image trains
+    train, val, _ = real_splits("coco", coco, 1, 5)  # at least one image trains
     assert len(train) == 1 and len(val) == 2
+
+
+def test_real_splits_leave_out_contradictory_vmrd_files_and_say_why(vmrd):
+    xml = vmrd / "Annotations" / "000002.xml"
+    xml.write_text(xml.read_text().replace("<index>7</index><father></father>", "<index>7</index><father><num>9</num></father>")
+                   .replace("<index>9</index><father></father>", "<index>9</index><father><num>7</num></father>"))
+    with pytest.raises(ValueError, match="000002.xml: objects (7 and 9|9 and 7) are each other's father"):
+        load_vmrd(vmrd, "trainval")
+    train, val, skipped = real_splits("vmrd", vmrd, 10, 10)
+    assert [r.image_id for r in train] == ["000001"] and len(val) == 1
+    assert len(skipped) == 1 and skipped[0][0] == "000002" and "each other's father" in skipped[0][1]
+    # an image in both splits is refused
+    (vmrd / "ImageSets" / "Main" / "test.txt").write_text("000003\n000001\n")
+    with pytest.raises(ValueError, match="000001 is in both trainval and test"):
+        real_splits("vmrd", vmrd, 10, 10)
+
+
+def test_cycle_tags_follow_the_given_edge_order():
+    tags = cycle_tags(np.array([[2, 0], [0, 1], [1, 0]]), 3)
+    assert tags["edge_in_two_cycle"] == [False, True, True] and tags["two_cycle_pairs"] == [[0, 1]]
 
 
 def test_labelled_image_validates_edges():

@@ -23,8 +23,9 @@ def hierarchical(rng, runs, items, effect=0.0, run_sd=1.0, item_sd=0.5, noise_sd
 def test_false_agrees_on_null_data_is_at_most_nominal(runs):
     rng = np.random.default_rng(runs)
     agrees = sum(compare(*hierarchical(rng, runs, 30)).verdict == "agrees" for _ in range(TRIALS))
-    # nominal one-sided rate 2.5 %: 10 of 400; the binomial sd is about 3, so 18 is a clear failure
-    assert agrees <= 18, f"{agrees} of {TRIALS} null comparisons said agrees"
+    # nominal one-sided rate 2.5 %: 10 of 400 (binomial sd about 3); the default measured about
+    # 1.5 % here and Welch-Satterthwaite's degrees of freedom about 3.5 %, which this bound refuses
+    assert agrees <= 13, f"{agrees} of {TRIALS} null comparisons said agrees"
 
 
 @pytest.mark.parametrize("runs,items", [(3, 30), (5, 30), (10, 1), (4, 200)])
@@ -81,6 +82,12 @@ def test_orientation_and_verdicts():
 def test_a_single_run_is_never_a_verdict():
     c = compare(np.array([[0.9, 0.8, 0.95]]), np.array([[0.1, 0.2, 0.1]]))
     assert c.verdict == "inconclusive" and c.low == -np.inf and c.high == np.inf
+
+
+def test_no_spread_is_no_certainty():
+    # three identical differences (a rounded score, say) give no estimate of the spread
+    c = compare(np.array([0.5, 0.6, 0.7]), np.array([0.4, 0.5, 0.6]))
+    assert c.effect == pytest.approx(0.1) and c.verdict == "inconclusive"
 
 
 def test_pairing_removes_the_shared_seed_effect():

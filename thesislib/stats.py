@@ -30,7 +30,8 @@ often as its nominal 2.5 %; ``method="bootstrap"`` is kept to show this). The de
 
 The verdict is ``"agrees"`` when the interval lies above 0 (the first arm is better, as the claim
 expects), ``"differs"`` when it lies below 0 and ``"inconclusive"`` otherwise, including with a
-single run, where no spread can be estimated. ``tests/test_stats.py`` checks the coverage and the
+single run, or runs and items that do not vary at all (identical differences give no estimate of
+the spread, not certainty). ``tests/test_stats.py`` checks the coverage and the
 false-"agrees" rate on simulated data with run and item effects.
 """
 
@@ -178,8 +179,8 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
         variance = float(sum(parts))
         if few_runs:
             low, high = -np.inf, np.inf
-        elif variance <= 0:
-            low = high = effect
+        elif variance <= 0:  # no spread at all (identical differences): no basis for an interval
+            low, high = -np.inf, np.inf
         else:
             dof = _degrees_of_freedom(parts, dofs, dof_rule)
             half = _scipy_stats.t.ppf(0.5 + confidence / 2, dof) * np.sqrt(variance)

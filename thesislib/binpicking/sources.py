@@ -73,11 +73,12 @@ class LabelledImage:
 
 
 def cycle_tags(edges: np.ndarray, n: int) -> dict:
-    """The difficulty tags that follow from the edges alone: which edges lie in a 2-cycle."""
-    graph = ObstructionGraph(n, edges)
-    edge_set = set(map(tuple, graph.edges.tolist()))
-    return {"two_cycle_pairs": [list(p) for p in graph.two_cycles()],
-            "edge_in_two_cycle": [bool((j, i) in edge_set) for i, j in graph.edges.tolist()]}
+    """The difficulty tags that follow from the edges alone: the 2-cycles, and for each edge (in
+    the order given) whether it lies in one."""
+    edges = np.asarray(edges, np.int64).reshape(-1, 2)
+    edge_set = set(map(tuple, edges.tolist()))
+    return {"two_cycle_pairs": [list(p) for p in ObstructionGraph(n, edges).two_cycles()],
+            "edge_in_two_cycle": [bool((j, i) in edge_set) for i, j in edges.tolist()]}
 
 
 # --------------------------------------------------------------------------- VMRD
@@ -130,7 +131,10 @@ def parse_vmrd_annotation(path: str | Path, reading: str = "children_on_top") ->
             raise ValueError(f"{path}: a box has xmin > xmax or ymin > ymax")
         boxes.append([xmin - 1, ymin - 1, xmax, ymax])  # 1-based inclusive -> continuous
         names.append((obj.findtext("name") or "").strip())
-        index.append(int(_number(obj, "index", path)))
+        k = _number(obj, "index", path)
+        if k != int(k):
+            raise ValueError(f"{path}: an object's <index> {k:g} is not an integer")
+        index.append(int(k))
         fathers.append(_indices(obj, "father", path))
         children.append(_indices(obj, "children", path))
     if len(set(index)) != len(index):
@@ -138,6 +142,9 @@ def parse_vmrd_annotation(path: str | Path, reading: str = "children_on_top") ->
     position = {k: p for p, k in enumerate(index)}
     edges = set()
     for p, (own_fathers, own_children) in enumerate(zip(fathers, children)):
+        both = set(own_fathers) & set(own_children)
+        if both:
+            raise ValueError(f"{path}: object {index[p]} lists {sorted(both)[0]} as both father and child")
         for other, on_top in [(f, True) for f in own_fathers] + [(c, False) for c in own_children]:
             if other not in position:
                 raise ValueError(f"{path}: object {index[p]} refers to index {other}, which no object has")
@@ -146,6 +153,10 @@ def parse_vmrd_annotation(path: str | Path, reading: str = "children_on_top") ->
                 raise ValueError(f"{path}: object {index[p]} lists itself as father or child")
             # on_top: p is a child of q, so p lies on q and obstructs it
             edges.add((p, q) if on_top else (q, p))
+    mutual = [(a, b) for a, b in edges if (b, a) in edges]
+    if mutual:  # a tree of fathers and children holds no 2-cycle
+        a, b = mutual[0]
+        raise ValueError(f"{path}: objects {index[a]} and {index[b]} are each other's father")
     if reading == "fathers_on_top":
         edges = {(b, a) for a, b in edges}
     filename = (root.findtext("filename") or "").strip()
@@ -153,9 +164,26 @@ def parse_vmrd_annotation(path: str | Path, reading: str = "children_on_top") ->
             "names": names, "filename": filename}
 
 
-def load_vmrd(root: str | Path, split: str = "trainval", reading: str = "children_on_top") -> list[LabelledImage]:
+def vmrd_split_ids(root: str | Path, split: str) -> list[str]:
+    """The image ids of one split file of a VMRD tree, in its order (duplicates refused)."""
+    if split not in VMRD_SPLITS:
+        raise ValueError(f"split must be one of {', '.join(VMRD_SPLITS)}; got {split!r}")
+    split_file = Path(root) / "ImageSets" / "Main" / f"{split}.txt"
+    if not split_file.is_file():
+        raise ValueError(f"{root} is not a VMRD folder: ImageSets/Main/{split}.txt is missing")
+    ids = [line.strip() for line in split_file.read_text().splitlines() if line.strip()]
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"{split_file} lists an image twice")
+    return ids
+
+
+def load_vmrd(root: str | Path, split: str = "trainval", reading: str = "children_on_top",
+              limit: int | None = None, skipped: list | None = None) -> list[LabelledImage]:
     """The images of one split of a VMRD tree (``Annotations/*.xml``, ``JPEGImages/*.jpg``,
-    ``ImageSets/Main/{trainval,test}.txt``), in the order of the split file."""
+    ``ImageSets/Main/{trainval,test}.txt``), in the order of the split file; the first ``limit``
+    only, when given (the others are not read). An annotation that contradicts itself raises a
+    ``ValueError`` naming its file, unless a list is given as ``skipped``: then the image is left
+    out and ``(image_id, reason)`` appended to it (the thesis removed up to 18 such images)."""
     if split not in VMRD_SPLITS:
         raise ValueError(f"split must be one of {', '.join(VMRD_SPLITS)}; got {split!r}")
     root = Path(root)
@@ -163,10 +191,16 @@ def load_vmrd(root: str | Path, split: str = "trainval", reading: str = "childre
     for needed in (root / "Annotations", root / "JPEGImages", split_file):
         if not needed.exists():
             raise ValueError(f"{root} is not a VMRD folder: {needed.relative_to(root)} is missing")
-    ids = [line.strip() for line in split_file.read_text().splitlines() if line.strip()]
+    ids = vmrd_split_ids(root, split)[:limit]
     records = []
     for image_id in ids:
-        ann = parse_vmrd_annotation(root / "Annotations" / f"{image_id}.xml", reading)
+        try:
+            ann = parse_vmrd_annotation(root / "Annotations" / f"{image_id}.xml", reading)
+        except ValueError as error:
+            if skipped is None:
+                raise
+            skipped.append((image_id, str(error)))
+            continue
         image_path = root / "JPEGImages" / (ann["filename"] or f"{image_id}.jpg")
         if not image_path.is_file():
             image_path = root / "JPEGImages" / f"{image_id}.jpg"
@@ -186,52 +220,96 @@ def _coco_index(data: dict):
     return coco
 
 
-def load_coco(path: str | Path, image_root: str | Path | None = None) -> list[LabelledImage]:
-    """The images of a COCO-style file with an ``obstructions`` list (see the module's doc),
-    sorted by image id. Image files are read from ``image_root`` (default: the file's folder)."""
+def _coco_problem(data) -> str | None:
+    """What makes ``data`` not a COCO-style file with obstructions (None when nothing does)."""
+    if not isinstance(data, dict):
+        return "the top level is not an object"
+    missing = [k for k in ("images", "annotations", "categories", "obstructions") if k not in data]
+    if missing:
+        return (f"no {', '.join(missing)}" + ("; a plain COCO file has no obstruction labels: add an "
+                                             "\"obstructions\" list (an empty one means no edges)" if missing == ["obstructions"] else ""))
+    if not all(isinstance(data[k], list) for k in ("images", "annotations", "categories", "obstructions")):
+        return "images, annotations, categories and obstructions must be lists"
+    ids = lambda items: [x.get("id") if isinstance(x, dict) else None for x in items]
+    for key in ("images", "annotations", "categories"):
+        values = ids(data[key])
+        if any(not isinstance(v, int) or isinstance(v, bool) for v in values):
+            return f"every entry of {key} needs an integer id"
+        if len(set(values)) != len(values):
+            return f"two entries of {key} share an id"
+    images, categories = set(ids(data["images"])), set(ids(data["categories"]))
+    for image in data["images"]:
+        if not isinstance(image.get("file_name"), str):
+            return f"image {image['id']} has no file_name"
+        if any(not isinstance(image.get(k, 0), int) for k in ("width", "height")):
+            return f"image {image['id']} has a width or height that is not an integer"
+    for a in data["annotations"]:
+        if a.get("image_id") not in images:
+            return f"annotation {a['id']} belongs to image {a.get('image_id')!r}, which images does not list"
+        if a.get("category_id") not in categories:
+            return f"annotation {a['id']} has category {a.get('category_id')!r}, which categories does not list"
+        bbox = a.get("bbox")
+        if not (isinstance(bbox, list) and len(bbox) == 4 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in bbox)
+                and bbox[2] >= 0 and bbox[3] >= 0):
+            return f"annotation {a['id']} has no bbox [x, y, w, h] of numbers with w, h >= 0"
+    anns = {a["id"]: a for a in data["annotations"]}
+    seen = set()
+    for pair in data["obstructions"]:
+        if not (isinstance(pair, list) and len(pair) == 2 and all(p in anns for p in pair)):
+            return f"obstruction {pair!r} is not a pair of annotation ids of this file"
+        if pair[0] == pair[1]:
+            return f"obstruction {pair!r} is a self-loop: an object cannot obstruct itself"
+        if anns[pair[0]]["image_id"] != anns[pair[1]]["image_id"]:
+            return f"obstruction {pair!r} joins annotations of two images"
+        if tuple(pair) in seen:
+            return f"obstruction {pair!r} is listed twice"
+        seen.add(tuple(pair))
+    return None
+
+
+def read_coco_file(path: str | Path) -> dict:
+    """The parsed and validated content of a COCO-style file (``ValueError`` naming the file)."""
     path = Path(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise ValueError(f"{path} is not a readable JSON file: {error}") from None
-    missing = [k for k in ("images", "annotations", "categories") if not isinstance(data, dict) or k not in data]
-    if missing:
-        raise ValueError(f"{path} is not a COCO detection file: no {', '.join(missing)}")
-    obstructions = data.get("obstructions", [])
-    coco = _coco_index(data)
+    problem = _coco_problem(data)
+    if problem:
+        raise ValueError(f"{path} is not a COCO-style file with obstructions: {problem}")
+    return data
+
+
+def load_coco(path: str | Path, image_root: str | Path | None = None) -> list[LabelledImage]:
+    """The images of a COCO-style file with an ``obstructions`` list (see the module's doc),
+    sorted by image id. Image files are read from ``image_root`` (default: the file's folder)."""
+    path = Path(path)
+    coco = _coco_index(read_coco_file(path))
     folder = Path(image_root) if image_root is not None else path.parent
     by_image: dict[int, list] = {}
-    for pair in obstructions:
-        if not (isinstance(pair, (list, tuple)) and len(pair) == 2 and all(a in coco.anns for a in pair)):
-            raise ValueError(f"{path}: obstruction {pair!r} is not a pair of annotation ids of this file")
-        tail, head = (coco.anns[a] for a in pair)
-        if tail["image_id"] != head["image_id"]:
-            raise ValueError(f"{path}: obstruction {pair!r} joins annotations of two images")
-        by_image.setdefault(tail["image_id"], []).append(pair)
+    for tail, head in coco.dataset["obstructions"]:
+        by_image.setdefault(coco.anns[tail]["image_id"], []).append((tail, head))
     records = []
     for image_id in sorted(coco.imgs):
         info = coco.imgs[image_id]
         anns = sorted(coco.loadAnns(coco.getAnnIds(imgIds=[image_id])), key=lambda a: a["id"])
         position = {a["id"]: p for p, a in enumerate(anns)}
-        boxes = []
-        for a in anns:
-            bbox = a.get("bbox")
-            if not (isinstance(bbox, list) and len(bbox) == 4 and bbox[2] >= 0 and bbox[3] >= 0):
-                raise ValueError(f"{path}: annotation {a['id']} has no bbox [x, y, w, h] with w, h >= 0")
-            x, y, w, h = (float(v) for v in bbox)
-            boxes.append([x, y, x + w, y + h])
-        names = [coco.cats[a["category_id"]]["name"] if a.get("category_id") in coco.cats else "" for a in anns]
-        edges = sorted({(position[t], position[h]) for t, h in by_image.get(image_id, [])})
+        boxes = [[x, y, x + w, y + h] for x, y, w, h in (map(float, a["bbox"]) for a in anns)]
+        names = [coco.cats[a["category_id"]].get("name", "") for a in anns]
+        edges = sorted((position[t], position[h]) for t, h in by_image.get(image_id, []))
         image = _read_image(folder / info["file_name"])
-        if image.shape[:2] != (info.get("height", image.shape[0]), info.get("width", image.shape[1])):
-            raise ValueError(f"{path}: image {info['file_name']} is not {info['width']} x {info['height']} as declared")
+        declared = (info.get("height", image.shape[0]), info.get("width", image.shape[1]))
+        if image.shape[:2] != declared:
+            raise ValueError(f"{path}: image {info['file_name']} is {image.shape[1]} x {image.shape[0]}, "
+                             f"not {declared[1]} x {declared[0]} as declared")
         records.append(LabelledImage(image, boxes, edges, names, str(image_id)))
     return records
 
 
 def write_coco(records: Sequence[LabelledImage], path: str | Path) -> Path:
     """Write ``records`` as a COCO-style file with ``obstructions`` (images as PNG files in an
-    ``images/`` folder beside it), so that :func:`load_coco` reads them back identically."""
+    ``images/`` folder beside it), so that :func:`load_coco` reads back the same images, boxes,
+    edges and names (the simulator's tags, lift label and image ids are not written)."""
     import cv2
 
     from ..results import atomic_write_text
@@ -302,27 +380,38 @@ def check_source(data_source: str, data_root: str | None) -> Path | None:
             raise ValueError(f"data_root must be {expected}; {root} lacks {', '.join(absent)}")
     elif not root.is_file():
         raise ValueError(f"data_root must be {expected}; {root} is not a file")
+    else:
+        try:
+            read_coco_file(root)
+        except ValueError as error:
+            raise ValueError(f"data_root must be {expected}: {error}") from None
     return root
 
 
-def real_splits(data_source: str, root: Path, n_train: int, n_val: int) -> tuple[list[LabelledImage], list[LabelledImage]]:
-    """Training and held-out images of a real source, at most ``n_train`` and ``n_val`` of each:
-    VMRD's own ``trainval`` and ``test`` splits; for a COCO-style file, the last ``n_val`` images
-    (by id) are held out and the ones before them train."""
+def real_splits(data_source: str, root: Path, n_train: int, n_val: int):
+    """Training and held-out images of a real source, at most ``n_train`` and ``n_val`` of each
+    (only those are read), and the images left out as ``(image_id, reason)``: VMRD's own
+    ``trainval`` and ``test`` splits, skipping annotations that contradict themselves; for a
+    COCO-style file, the last ``n_val`` images (by id) are held out and the ones before them train."""
+    skipped: list = []
     if data_source == "vmrd":
-        train, held_out = load_vmrd(root, "trainval"), load_vmrd(root, "test")
+        overlap = set(vmrd_split_ids(root, "trainval")) & set(vmrd_split_ids(root, "test"))
+        if overlap:
+            raise ValueError(f"{root}: image {sorted(overlap)[0]} is in both trainval and test")
+        train = load_vmrd(root, "trainval", limit=n_train, skipped=skipped)
+        held_out = load_vmrd(root, "test", limit=n_val, skipped=skipped)
     elif data_source == "coco":
         records = load_coco(root)
         if len(records) < 2:
             raise ValueError(f"{root} holds {len(records)} image(s); training and validation need at least 2")
         k = min(n_val, len(records) - 1)
-        train, held_out = records[:-k], records[-k:]
+        train, held_out = records[:-k][:n_train], records[-k:]
     else:
         raise ValueError(f"data_source must be vmrd or coco for real_splits; got {data_source!r}")
     if not train or not held_out:
         raise ValueError(f"{root}: training and validation need at least one image each "
                          f"(found {len(train)} and {len(held_out)})")
-    return train[:n_train], held_out[:n_val]
+    return train, held_out, skipped
 
 
 def letterbox(image: np.ndarray, boxes: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
