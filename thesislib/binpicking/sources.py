@@ -181,7 +181,7 @@ def load_vmrd(root: str | Path, split: str = "trainval", reading: str = "childre
               limit: int | None = None, skipped: list | None = None) -> list[LabelledImage]:
     """The images of one split of a VMRD tree (``Annotations/*.xml``, ``JPEGImages/*.jpg``,
     ``ImageSets/Main/{trainval,test}.txt``), in the order of the split file; the first ``limit``
-    only, when given (the others are not read). An annotation that contradicts itself raises a
+    only, when given (the others are not read). An annotation that cannot be read or contradicts itself raises a
     ``ValueError`` naming its file, unless a list is given as ``skipped``: then the image is left
     out and ``(image_id, reason)`` appended to it (the thesis removed up to 18 such images)."""
     if split not in VMRD_SPLITS:
