@@ -12,7 +12,8 @@ from thesislib.results import atomic_write_npz
 from thesislib.traffic import VehiclePairs
 from thesislib.traffic.dataset import FRAMES_PER_SHARD
 from thesislib.traffic.distance import (DistanceModule, TrainConfig, count_parameters, evaluate, frame_batch,
-                                        off_axis_angle_deg, train_no_pixel, train_with_pixels)
+                                        frame_errors, noise_sweep, off_axis_angle_deg, thesis_schedule, train_control,
+                                        train_no_pixel, train_with_pixels)
 from thesislib.traffic.separation import closest_distances
 
 W, H = 96, 64
@@ -109,6 +110,52 @@ def test_evaluation_is_deterministic(data):
     first, second = evaluate(model, data, 0.2, seed=3), evaluate(model, data, 0.2, seed=3)
     assert np.array_equal(first["err_d"], second["err_d"]) and len(first["err_d"]) == len(data)
     assert not np.array_equal(first["boxes"], evaluate(model, data, 0.2, seed=4)["boxes"])
+
+
+def test_noise_sweep_draws_the_noise_as_in_training(data):
+    """With ``same_offset`` every level is evaluated with one draw shared by both corners, as the
+    models trained with ``noise_draws="shared"`` saw it (the sweep ignored it before)."""
+    model = DistanceModule(use_pixels=False, image_size=(W, H), width=8)
+    for shared in (False, True):
+        sweep = noise_sweep([model], data, [0.0, 0.3], seed=5, same_offset=shared)
+        direct = [evaluate(model, data, k, seed=5 + i, same_offset=shared)["mae_d"] for i, k in enumerate([0.0, 0.3])]
+        assert sweep["per_model"][0] == pytest.approx(direct)
+        assert sweep["per_frame"].shape == (1, 2, len(sweep["frame_pairs"]))
+    independent = noise_sweep([model], data, [0.3], seed=5)["per_model"][0][0]
+    assert independent != pytest.approx(noise_sweep([model], data, [0.3], seed=5, same_offset=True)["per_model"][0][0])
+
+
+def test_frame_errors_are_weighted_groups_of_pairs(data):
+    result = evaluate(DistanceModule(use_pixels=False, image_size=(W, H), width=8), data, 0.2, seed=1)
+    means, counts = frame_errors(result, data.n_frames)
+    assert counts.sum() == len(data) and np.all(counts > 0)  # frame 4 has one vehicle: no pair, left out
+    assert len(means) == sum(len(p) > 0 for p in data.frame_pairs)
+    assert np.sum(means * counts) / counts.sum() == pytest.approx(result["mae_d"])
+
+
+def test_schedule_seeds_the_validation_noise_from_the_notebook():
+    """The validation noise followed seed 12345 whatever the notebook's seed; now its own seed."""
+    a, b = thesis_schedule(120, 20, 3, 0.2, False, eval_seed=0), thesis_schedule(120, 20, 3, 0.2, False, eval_seed=1)
+    assert a[0].eval_seed == a[1].eval_seed == 0 and b[0].eval_seed == b[1].eval_seed == 1
+    assert a[1].freeze_boxes and not a[0].freeze_boxes and a[0].restart_epochs == 40 and a[1].restart_epochs == 6
+
+
+def test_control_arm_trains_the_head_only_without_pixels(data):
+    """The control arm gets D_d's second stage without pixels: box layers as the no-pixel run left
+    them, the pixel branch unused, the head trained on, the same number of epochs."""
+    config = TrainConfig(epochs=20, frames_per_batch=8, lr=1e-2, k_noise=0.0, restart_epochs=20, weight_decay=0.0)
+    no_pixel, _ = train_no_pixel(data, data, config, seed=0, width=16)
+    second = TrainConfig(epochs=5, frames_per_batch=4, lr=1e-3, k_noise=0.0, restart_epochs=5, freeze_boxes=True)
+    control, history = train_control(data, data, second, no_pixel, seed=0)
+    assert not control.use_pixels and control is not no_pixel and len(history["lr"]) == 5
+    for name, value in no_pixel.state_dict().items():
+        same = torch.equal(value, control.state_dict()[name])
+        if name.startswith(("d_bbox.", "d_pixels.")) or not value.is_floating_point() or value.dim() == 0:
+            assert same, name  # frozen, unused, or buffers
+        elif name.startswith("d_head.") and name.endswith("weight"):
+            assert not same, name
+    with pytest.raises(ValueError, match="boxes_from"):
+        train_control(data, data, second, control.__class__(use_pixels=True), seed=0)
 
 
 def test_both_models_overfit_a_handful_of_pairs(data):

@@ -160,3 +160,40 @@ def test_degrees_of_freedom_rules():
     assert narrow.high - narrow.low < 0.7 * (wide.high - wide.low)
     with pytest.raises(ValueError, match="dof must be one of min, satterthwaite"):
         compare(a, b, dof="kenward-roger")
+
+
+def test_weighted_items_are_groups_of_their_members():
+    """Frames given as their pairs' mean error, weighted by their pair counts: the effect is the
+    difference of the pair-level means, and unit weights give the unweighted comparison."""
+    rng = np.random.default_rng(3)
+    counts = rng.integers(1, 6, size=12)
+    pairs_a = [rng.normal(1.0, 0.3, size=(4, n)) for n in counts]  # 4 runs, per-frame pair errors
+    pairs_b = [x + rng.normal(0.2, 0.1, size=x.shape) for x in pairs_a]
+    frame_a = np.stack([x.mean(1) for x in pairs_a], axis=1)
+    frame_b = np.stack([x.mean(1) for x in pairs_b], axis=1)
+    c = compare(frame_a, frame_b, lower_is_better=True, weights=counts)
+    pair_mean = lambda parts: np.mean(np.concatenate(parts, axis=1), axis=1).mean()
+    assert c.effect == pytest.approx(pair_mean(pairs_b) - pair_mean(pairs_a))
+    assert c.low < c.effect < c.high and c.items == 12
+    plain, unit = compare(frame_a, frame_b, lower_is_better=True), compare(frame_a, frame_b, lower_is_better=True,
+                                                                          weights=np.ones(12))
+    assert (unit.effect, unit.low, unit.high) == pytest.approx((plain.effect, plain.low, plain.high))
+    for bad in (np.ones(11), -np.ones(12), np.zeros(12)):
+        with pytest.raises(ValueError, match="weights"):
+            compare(frame_a, frame_b, weights=bad)
+
+
+def test_f1_main_effect_over_variants():
+    """Variants per run: the effect is the mean over variants of the F1 differences, each F1 from
+    summed counts; one variant reduces to the plain F1 comparison."""
+    rng = np.random.default_rng(4)
+    on = rng.integers(0, 9, size=(3, 20, 4, 3))
+    off = rng.integers(0, 9, size=(3, 20, 4, 3))
+    c = compare_f1(on, off)
+    f1 = lambda x: np.mean([[f1_from_counts(x[r:r + 1, :, v])[0] for v in range(4)] for r in range(3)])
+    assert c.effect == pytest.approx(f1(on) - f1(off))
+    single = compare_f1(on[:, :, :1], off[:, :, :1])
+    plain = compare_f1(on[:, :, 0], off[:, :, 0])
+    assert (single.effect, single.low, single.high) == pytest.approx((plain.effect, plain.low, plain.high))
+    with pytest.raises(ValueError, match="variants"):
+        compare_f1(on, off[:, :, :3])

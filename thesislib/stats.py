@@ -77,6 +77,10 @@ def _mean_score(sums: np.ndarray, count: np.ndarray) -> np.ndarray:
     return sums[..., 0] / count
 
 
+def _ratio_score(sums: np.ndarray, count: np.ndarray) -> np.ndarray:
+    return sums[..., 0] / sums[..., 1]
+
+
 def _f1_score(sums: np.ndarray, count: np.ndarray) -> np.ndarray:
     tp, fp, fn = sums[..., 0], sums[..., 1], sums[..., 2]
     denominator = 2 * tp + fp + fn
@@ -204,7 +208,7 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
 
 def compare(expected_better, expected_worse, *, lower_is_better: bool = False, paired: bool = True,
             confidence: float = 0.95, n_boot: int = 10_000, seed: int = 0, method: str = "jackknife",
-            dof: str = "min") -> Comparison:
+            dof: str = "min", weights=None) -> Comparison:
     """How much ``expected_better`` beats ``expected_worse``, with an interval and a verdict.
 
     Parameters
@@ -225,14 +229,30 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
         percentile bootstrap, which is too narrow at a few runs.
     dof : {"min", "satterthwaite"}
         Degrees of freedom of the jackknife's t quantile (see the module's doc).
+    weights : array_like, shape ``(items,)``, optional
+        Per-item weights, the same for both arms: a run's score is then the weighted mean of its
+        items. An item that is a group (a frame of several vehicle pairs, given as its mean error,
+        weighted by its number of pairs) is resampled as a whole, so the score is still the mean
+        over the pairs while the interval allows for what the pairs of one frame share.
 
     Returns
     -------
     Comparison
         ``effect``, ``low``, ``high``, ``n`` (runs per arm), ``items`` and ``verdict``.
     """
-    return _compare(expected_better, expected_worse, _mean_score, 1, lower_is_better, paired, confidence,
-                    n_boot, seed, method, dof)
+    if weights is None:
+        return _compare(expected_better, expected_worse, _mean_score, 1, lower_is_better, paired, confidence,
+                        n_boot, seed, method, dof)
+    a = _as_runs_items(expected_better, "expected_better", 1)[..., 0]
+    b = _as_runs_items(expected_worse, "expected_worse", 1)[..., 0]
+    w = np.asarray(weights, dtype=float)
+    if w.ndim != 1 or len(w) != a.shape[1] or len(w) != b.shape[1]:
+        raise ValueError(f"weights must have shape (items,) = ({a.shape[1]},), got {w.shape}")
+    if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        raise ValueError("weights must be finite, non-negative and not all zero")
+    weighted = lambda x: np.stack([x * w, np.broadcast_to(w, x.shape)], axis=-1)
+    return _compare(weighted(a), weighted(b), _ratio_score, 2, lower_is_better, paired, confidence, n_boot, seed,
+                    method, dof)
 
 
 def compare_f1(expected_better, expected_worse, *, paired: bool = True, confidence: float = 0.95,
@@ -240,8 +260,15 @@ def compare_f1(expected_better, expected_worse, *, paired: bool = True, confiden
     """:func:`compare` for F1 from counts: each arm is ``(runs, items, 3)`` of ``tp, fp, fn`` per
     item (scene), and a run's F1 is that of its counts summed over items (the thesis's data-set F1;
     0/0 counts as 1, nothing to find and nothing claimed), never a mean of per-scene F1."""
-    return _compare(expected_better, expected_worse, _f1_score, 3, False, paired, confidence, n_boot, seed, method,
-                    dof)
+    a, b = np.asarray(expected_better, dtype=float), np.asarray(expected_worse, dtype=float)
+    if a.ndim == 4 or b.ndim == 4:  # several variants per run: the mean of their data-set F1s
+        if a.ndim != 4 or b.ndim != 4 or a.shape[2:] != b.shape[2:] or a.shape[3] != 3:
+            raise ValueError(f"variant arms must both have shape (runs, items, variants, 3), got {a.shape} and {b.shape}")
+        k = a.shape[2]
+        score = lambda sums, count: _f1_score(sums.reshape(*sums.shape[:-1], k, 3), count).mean(-1)
+        return _compare(a.reshape(*a.shape[:2], 3 * k), b.reshape(*b.shape[:2], 3 * k), score, 3 * k, False, paired,
+                        confidence, n_boot, seed, method, dof)
+    return _compare(a, b, _f1_score, 3, False, paired, confidence, n_boot, seed, method, dof)
 
 
 def f1_from_counts(counts) -> np.ndarray:

@@ -111,7 +111,7 @@ class TrainConfig:
     target: str = "centroid"
     same_offset: bool = False
     freeze_boxes: bool = False
-    eval_seed: int = 12345  # the validation noise is drawn from this seed, the same every epoch
+    eval_seed: int = 0  # seeds the validation noise, the same every epoch (notebook 06: its own seed)
 
     def __post_init__(self):
         for name, low in (("epochs", 1), ("frames_per_batch", 1), ("restart_epochs", 1), ("eval_seed", 0)):
@@ -166,21 +166,21 @@ def _errors(outputs, targets):
 
 
 @torch.no_grad()
-def evaluate(model: DistanceModule, data: VehiclePairs, k_noise: float = 0.2, seed: int = 12345,
+def evaluate(model: DistanceModule, data: VehiclePairs, k_noise: float = 0.2, seed: int = 0,
              box_kind: str = "corners", target: str = "centroid", same_offset: bool = False,
              frames_per_batch: int = 16) -> dict:
     """Errors of ``model`` on every pair of ``data`` with box noise ``k_noise`` drawn from ``seed``
     (the same draws for every model evaluated with the same arguments).
 
     Returns per-pair arrays ``err_a``, ``err_b`` (position errors, metres), ``err_d`` (absolute
-    distance error), ``d_hat``, the noisy ``boxes`` ``(P, 2, 4)``, ``pair_ids``, and their means
-    ``mae_a``, ``mae_b``, ``mae_d``.
+    distance error), ``d_hat``, the noisy ``boxes`` ``(P, 2, 4)``, ``pair_ids``, ``frame`` (the
+    pair's frame), and their means ``mae_a``, ``mae_b``, ``mae_d``.
     """
     TrainConfig(k_noise=k_noise, box_kind=box_kind, target=target, eval_seed=seed)  # validates
     was_training = model.training
     model.eval()
     rng = np.random.default_rng(seed)
-    parts = {"err_a": [], "err_b": [], "err_d": [], "d_hat": [], "boxes": [], "pair_ids": []}
+    parts = {"err_a": [], "err_b": [], "err_d": [], "d_hat": [], "boxes": [], "pair_ids": [], "frame": []}
     for start in range(0, data.n_frames, frames_per_batch):
         frames = np.arange(start, min(start + frames_per_batch, data.n_frames))
         images, index, boxes, pairs, targets = frame_batch(data, frames, k_noise, rng, box_kind, target, same_offset,
@@ -193,6 +193,7 @@ def evaluate(model: DistanceModule, data: VehiclePairs, k_noise: float = 0.2, se
         parts["d_hat"].append(outputs[2].numpy())
         parts["boxes"].append(boxes[pairs].numpy())
         parts["pair_ids"].append(targets["pair_ids"])
+        parts["frame"].append(data.vehicles["frame"][data.pairs[targets["pair_ids"], 0]])
     model.train(was_training)
     out = {name: np.concatenate(value) for name, value in parts.items()}
     out.update({f"mae_{k}": float(out[f"err_{k}"].mean()) for k in ("a", "b", "d")})
@@ -281,6 +282,43 @@ def train_with_pixels(train_data, val_data, config: TrainConfig, boxes_from: Dis
     return model, train(model, train_data, val_data, config, seed, progress)
 
 
+def train_control(train_data, val_data, config: TrainConfig, boxes_from: DistanceModule, seed: int = 0,
+                  progress=None):
+    """The control arm of :func:`train_with_pixels`: a copy of the trained no-pixel module
+    ``boxes_from`` given the same second stage (``config``: its epochs, batches, learning rate and
+    frozen box layers) without pixels, so that only its head trains on. D_d against this arm
+    measures what the pixels add, not what more training adds: ``(model, history)``."""
+    if not isinstance(boxes_from, DistanceModule) or boxes_from.use_pixels:
+        raise ValueError("boxes_from must be a trained no-pixel DistanceModule")
+    torch.manual_seed(seed)
+    model = copy.deepcopy(boxes_from)
+    return model, train(model, train_data, val_data, config, seed, progress)
+
+
+def thesis_schedule(epochs_no_pixel: int, epochs_pixels: int, cosine_periods: int, k_noise: float,
+                    same_offset: bool, eval_seed: int) -> tuple[TrainConfig, TrainConfig]:
+    """The two stages of the thesis's schedule: D_d^no-pixel (batches of 8 frames, learning rate
+    3e-3) and the second stage of D_d and of its control arm (batches of 4 frames, 1e-3, box
+    layers frozen), each with ``cosine_periods`` warm restarts. ``eval_seed`` (the notebook's seed)
+    draws the validation noise, the same for every run and epoch of one notebook run."""
+    common = dict(k_noise=k_noise, same_offset=same_offset, eval_seed=eval_seed)
+    first = TrainConfig(epochs=epochs_no_pixel, frames_per_batch=8, lr=3e-3,
+                        restart_epochs=max(1, epochs_no_pixel // cosine_periods), **common)
+    second = TrainConfig(epochs=epochs_pixels, frames_per_batch=4, lr=1e-3,
+                         restart_epochs=max(1, epochs_pixels // cosine_periods), freeze_boxes=True, **common)
+    return first, second
+
+
+def frame_errors(result: dict, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame mean distance error of an :func:`evaluate` result and the frame's number of pairs,
+    over the frames that hold a pair (the same frames for every model evaluated on one data set):
+    the items, and their weights, of :func:`thesislib.stats.compare`."""
+    counts = np.bincount(result["frame"], minlength=n_frames)
+    sums = np.bincount(result["frame"], weights=result["err_d"], minlength=n_frames)
+    keep = counts > 0
+    return sums[keep] / counts[keep], counts[keep]
+
+
 def off_axis_angle_deg(camera, boxes) -> np.ndarray:
     """Angle in degrees between the camera's optical axis and the ray through each box's centre
     (``boxes`` ``(..., 4)``): 0 at the image centre, about 75 at its left and right edges."""
@@ -296,17 +334,23 @@ def count_parameters(model: nn.Module, used_only: bool = True) -> int:
     return sum(p.numel() for name, p in model.named_parameters() if skip is None or not name.startswith(skip))
 
 
-def noise_sweep(models, data: VehiclePairs, levels, seed: int = 12345, box_kind: str = "corners",
-                target: str = "centroid") -> dict:
-    """Mean absolute distance error of every model at every noise level (the same noise draws for
-    every model at a level). Returns ``{"levels", "per_model": (models, levels), "mean", "min", "max"}``."""
+def noise_sweep(models, data: VehiclePairs, levels, seed: int = 0, box_kind: str = "corners",
+                target: str = "centroid", same_offset: bool = False) -> dict:
+    """Mean absolute distance error of every model at every noise level, with the noise drawn as in
+    training (``same_offset``) and the same draws for every model at a level. Returns ``{"levels",
+    "per_model": (models, levels), "mean", "min", "max", "per_frame": (models, levels, frames),
+    "frame_pairs": (frames,)}``, the last two as :func:`frame_errors` gives them."""
     levels = [float(k) for k in levels]
     if not levels or any(k < 0 for k in levels):
         raise ValueError(f"levels must be a non-empty list of non-negative numbers, got {levels!r}")
-    errors = np.array([[evaluate(m, data, k, seed + i, box_kind, target)["mae_d"] for i, k in enumerate(levels)]
-                       for m in models])
+    results = [[evaluate(m, data, k, seed + i, box_kind, target, same_offset) for i, k in enumerate(levels)]
+               for m in models]
+    errors = np.array([[r["mae_d"] for r in row] for row in results])
+    per_frame = [[frame_errors(r, data.n_frames) for r in row] for row in results]
     return {"levels": levels, "per_model": errors.tolist(), "mean": errors.mean(0).tolist(),
-            "min": errors.min(0).tolist(), "max": errors.max(0).tolist()}
+            "min": errors.min(0).tolist(), "max": errors.max(0).tolist(),
+            "per_frame": np.array([[f for f, _ in row] for row in per_frame]),
+            "frame_pairs": per_frame[0][0][1]}
 
 
 def error_by_off_axis_angle(result: dict, data: VehiclePairs, camera, edges_deg=(0, 15, 30, 45, 60, 90)) -> dict:
