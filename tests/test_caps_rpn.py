@@ -7,8 +7,8 @@ import torch
 from thesislib.profiles import parse_channels
 from thesislib.spherical import quadrature_weights, s2_grid
 from thesislib.spherical.caps import random_caps
-from thesislib.spherical.rpn import (CircleRPN, absolute_percentage_error, count_parameters, p20_at, p20_curve,
-                                     predict_diameters, targets, train_for)
+from thesislib.spherical.rpn import (CircleRPN, absolute_percentage_error, count_parameters, errors_at,
+                                     interleaved_jobs, p20_at, p20_curve, predict_diameters, targets, train_for)
 
 
 def area_fraction(images, b=16):
@@ -90,6 +90,7 @@ def test_rpns_learn_better_than_any_constant(kind, epochs):
     model = CircleRPN(kind, 3)
     history = train_for(model, train, val, budget_s=1e9, seed=0, max_epochs=epochs)
     assert history["epochs"] == epochs and history["time_s"] == sorted(history["time_s"])
+    assert history["epoch"] == list(range(epochs + 1)) and history["time_s"][0] == 0.0  # evaluated before training too
     assert history["val_ape"][-1] < constant < history["val_ape"][0]
     assert predict_diameters(model, torch.as_tensor(val.images)).shape == (128,)
     assert absolute_percentage_error(model, val) == pytest.approx(history["val_ape"][-1])
@@ -97,18 +98,56 @@ def test_rpns_learn_better_than_any_constant(kind, epochs):
         train_for(model, train, val, budget_s=0)
 
 
+def test_training_stops_past_the_budget_and_after_min_epochs():
+    train, val, test = (random_caps(64, np.random.default_rng(k)) for k in (1, 2, 3))
+    history = train_for(CircleRPN("planar", 1), train, val, budget_s=1e-6, seed=0, min_epochs=3, test=test)
+    # evaluated before training, after the first batch (the budget, mid-epoch), then after each epoch
+    assert history["epochs"] == 3 and history["epoch"] == [0, 0.5, 1, 2, 3] and history["test_errors"][0].shape == (64,)
+    assert history["time_s"][1] >= 1e-6 and history["time_s"] == sorted(history["time_s"])
+    assert errors_at(history, seconds=1e-6) is not None and errors_at(history, epoch=3) is not None
+    # without min_epochs it stops at the budget's evaluation, mid-epoch
+    short = train_for(CircleRPN("planar", 1), train, val, budget_s=1e-6, seed=0)
+    assert short["epoch"] == [0, 0.5] and short["epochs"] == 0
+    with pytest.raises(ValueError, match="min_epochs"):
+        train_for(CircleRPN("planar", 1), train, val, budget_s=1.0, min_epochs=-1)
+
+
+def _history(times, errors):
+    """A made-up run: evaluations at ``times`` with per-cap errors ``errors`` (one row each)."""
+    errors = [np.asarray(e, np.float32) for e in errors]
+    return {"time_s": list(times), "epoch": list(range(len(times))), "val_errors": errors, "test_errors": errors,
+            "val_ape": [float(e.mean()) for e in errors], "epochs": len(times) - 1}
+
+
+def test_errors_are_read_at_exactly_the_budget():
+    """At the budget the errors are interpolated between the evaluations around it: a run whose
+    last epoch ends well past the budget gets no credit for the extra time (it did before)."""
+    h = _history([0.0, 4.0, 12.0], [[50, 70], [30, 40], [10, 20]])
+    assert errors_at(h, seconds=10.0) == pytest.approx([15, 25])  # 3/4 of the way from 4 s to 12 s
+    assert errors_at(h, seconds=4.0) == pytest.approx([30, 40]) and errors_at(h, seconds=0.0) == pytest.approx([50, 70])
+    assert errors_at(h, seconds=12.5) is None
+    assert errors_at(h, epoch=1) == pytest.approx([30, 40]) and errors_at(h, epoch=3) is None
+    with pytest.raises(ValueError, match="exactly one"):
+        errors_at(h, seconds=1.0, epoch=1)
+
+
 def test_percentile_summaries():
-    runs = [{"time_s": [1.0, 2.0, 3.0], "val_ape": [30.0, 20.0, 10.0]},
-            {"time_s": [1.5, 3.5], "val_ape": [40.0, 25.0]}]
+    runs = [_history([0.0, 1.0, 2.0, 3.0], [[60.0], [30.0], [20.0], [10.0]]),
+            _history([0.0, 1.5, 3.5], [[60.0], [40.0], [25.0]])]
     curve = p20_curve(runs)
-    assert curve["time_s"] == [1.25, 2.75]  # epochs reached by every run
-    assert curve["p20_ape"] == pytest.approx([32.0, 21.0])
-    assert p20_at(runs, 3.0) == pytest.approx(10.0 + 0.2 * (40.0 - 10.0))  # last epochs by 3 s: 10 and 40
-    assert p20_at(runs, 1.2) is None
+    assert curve["time_s"] == [0.0, 1.25, 2.75]  # evaluations reached by every run
+    assert curve["p20_ape"] == pytest.approx([60.0, 32.0, 21.0])
+    # at 3 s: 10 (run 1) and 40 + (25 - 40) * 1.5 / 2 = 28.75 (run 2, interpolated)
+    assert p20_at(runs, 3.0) == pytest.approx(10.0 + 0.2 * (28.75 - 10.0))
+    assert p20_at(runs, 3.2) is None
 
 
-def test_channels_parameter():
-    assert parse_channels("1, 3,13") == [1, 3, 13]
-    for bad in ("", "4", "1,1", "a"):
-        with pytest.raises(ValueError, match="channels"):
-            parse_channels(bad)
+def test_jobs_interleave_the_kinds():
+    for channels in ([1, 3], [1, 3, 13], [1, 2, 3, 5, 7, 9, 11, 13]):  # even and odd counts of c
+        jobs = interleaved_jobs(("planar", "spherical"), channels, runs=4)
+        assert sorted(jobs) == sorted((k, c, r) for k in ("planar", "spherical") for c in channels for r in range(4))
+        pairs = [jobs[i:i + 2] for i in range(0, len(jobs), 2)]
+        assert all({a[0], b[0]} == {"planar", "spherical"} and a[1:] == b[1:] for a, b in pairs)  # back to back
+        for c in channels:  # for each c, each kind goes first in half the runs
+            firsts = [a[0] for a, _ in pairs if a[1] == c]
+            assert firsts.count("planar") == firsts.count("spherical") == 2

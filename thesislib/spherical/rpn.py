@@ -124,59 +124,124 @@ def predict_diameters(model: CircleRPN, images: torch.Tensor, batch: int = 256) 
     return np.concatenate(out)
 
 
-def absolute_percentage_error(model: CircleRPN, caps: Caps, images: torch.Tensor | None = None) -> float:
+def percentage_errors(model: CircleRPN, caps: Caps, images: torch.Tensor | None = None) -> np.ndarray:
+    """Absolute percentage error of the predicted diameter of each cap, ``(n,)``."""
     images = torch.as_tensor(caps.images) if images is None else images
-    return float(100 * np.mean(np.abs(predict_diameters(model, images) - caps.diameters) / caps.diameters))
+    return 100 * np.abs(predict_diameters(model, images) - caps.diameters) / caps.diameters
+
+
+def absolute_percentage_error(model: CircleRPN, caps: Caps, images: torch.Tensor | None = None) -> float:
+    return float(np.mean(percentage_errors(model, caps, images)))
 
 
 def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_size: int = 32, lr: float = 3e-3,
-              seed: int = 0, max_epochs: int = 10_000) -> dict:
-    """Train until ``budget_s`` seconds of training (evaluation excluded) have passed, one epoch
-    over ``train`` at a time; after each epoch, record the elapsed training time and the mean
-    absolute percentage error of the predicted diameter on ``val``."""
+              seed: int = 0, max_epochs: int = 10_000, min_epochs: int = 0, test: Caps | None = None) -> dict:
+    """Train one epoch over ``train`` at a time until ``budget_s`` seconds of training (evaluation
+    excluded) have passed and at least ``min_epochs`` epochs are done.
+
+    The model is evaluated before training, after every epoch, and once more at the first batch
+    that ends past ``budget_s`` (mid-epoch, overshooting the budget by less than one batch), so
+    the error at the budget is that of a model that existed then, for a network with long epochs
+    as for one with short epochs; reading it off the epochs around the budget would credit the
+    long-epoch network with a straight line between two distant points of a convex curve.
+
+    Returns the history: per evaluation the elapsed training time ``time_s``, the epochs done
+    ``epoch`` (fractional for the budget's evaluation), the mean absolute percentage error on
+    ``val`` (``val_ape``) and the per-cap errors ``val_errors`` and, with ``test``, ``test_errors``
+    (arrays, ``(caps,)`` each); ``epochs`` (whole epochs done)."""
     if not (isinstance(budget_s, (int, float)) and math.isfinite(budget_s) and budget_s > 0):
         raise ValueError(f"budget_s must be a positive number of seconds, got {budget_s!r}")
+    for name, value, low in (("max_epochs", max_epochs, 1), ("min_epochs", min_epochs, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     images, t = torch.as_tensor(train.images), targets(train, model.anchors.tolist())
-    val_images = torch.as_tensor(val.images)
+    held_out = {"val": (val, torch.as_tensor(val.images))}
+    if test is not None:
+        held_out["test"] = (test, torch.as_tensor(test.images))
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
-    history = {"time_s": [], "val_ape": [], "epochs": 0}
-    elapsed = 0.0
+    history = {"time_s": [], "epoch": [], "val_ape": [], **{f"{k}_errors": [] for k in held_out}, "epochs": 0}
+    n_batches = -(-len(images) // batch_size)
+
+    def evaluate(elapsed: float, epoch: float):
+        history["time_s"].append(elapsed)
+        history["epoch"].append(epoch)
+        for name, (caps, tensor) in held_out.items():
+            history[f"{name}_errors"].append(percentage_errors(model, caps, tensor).astype(np.float32))
+        history["val_ape"].append(float(history["val_errors"][-1].mean()))
+
+    elapsed, budget_seen = 0.0, False
+    evaluate(elapsed, 0)
     for _ in range(max_epochs):
-        start = time.perf_counter()
         order = torch.as_tensor(rng.permutation(len(images)))
-        for s in range(0, len(images), batch_size):
+        for b, s in enumerate(range(0, len(images), batch_size)):
+            start = time.perf_counter()
             idx = order[s:s + batch_size]
             loss = loss_fn(model, images[idx], {k: v[idx] for k, v in t.items()})
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             optimiser.step()
-        elapsed += time.perf_counter() - start
-        history["time_s"].append(elapsed)
-        history["val_ape"].append(absolute_percentage_error(model, val, val_images))
+            elapsed += time.perf_counter() - start
+            if not budget_seen and elapsed >= budget_s and b < n_batches - 1:  # past the budget mid-epoch
+                budget_seen = True
+                evaluate(elapsed, history["epochs"] + (b + 1) / n_batches)
+                if history["epochs"] >= min_epochs:
+                    return history
         history["epochs"] += 1
-        if elapsed >= budget_s:
+        budget_seen = budget_seen or elapsed >= budget_s
+        evaluate(elapsed, history["epochs"])
+        if budget_seen and history["epochs"] >= min_epochs:
             break
     return history
 
 
-def p20_curve(histories: list[dict]) -> dict:
-    """The 20th percentile over runs of the validation error at each epoch reached by every run,
-    against the median over runs of the training time at that epoch."""
-    n = min(len(h["val_ape"]) for h in histories)
-    errors = np.array([h["val_ape"][:n] for h in histories])
+def errors_at(history: dict, *, seconds: float | None = None, epoch: int | None = None,
+              split: str = "test") -> np.ndarray | None:
+    """Per-cap errors of one run on ``split`` after ``seconds`` of training, interpolated linearly
+    between the evaluations before and after (``None`` when the run stopped earlier), or after
+    ``epoch`` epochs (``None`` when it did fewer). Give exactly one of the two."""
+    if (seconds is None) == (epoch is None):
+        raise ValueError("give exactly one of seconds and epoch")
+    errors = history.get(f"{split}_errors")
+    if not errors:
+        raise ValueError(f"split must be one the run was evaluated on (val, test); got {split!r}")
+    if epoch is not None:
+        return errors[history["epoch"].index(epoch)].astype(float) if epoch in history["epoch"] else None
+    times = history["time_s"]
+    if seconds > times[-1]:
+        return None
+    k = int(np.searchsorted(times, seconds, side="left"))
+    if k == 0 or times[k] == seconds:
+        return errors[k].astype(float)
+    w = (seconds - times[k - 1]) / (times[k] - times[k - 1])
+    return (1 - w) * errors[k - 1].astype(float) + w * errors[k].astype(float)
+
+
+def p20_curve(histories: list[dict], split: str = "val") -> dict:
+    """The 20th percentile over runs of the mean error on ``split`` at each epoch reached by every
+    run, against the median over runs of the training time at that epoch."""
+    n = min(len(h["time_s"]) for h in histories)
+    errors = np.array([[float(np.mean(e)) for e in h[f"{split}_errors"][:n]] for h in histories])
     times = np.array([h["time_s"][:n] for h in histories])
     return {"time_s": np.median(times, axis=0).tolist(), "p20_ape": np.percentile(errors, 20, axis=0).tolist()}
 
 
-def p20_at(histories: list[dict], seconds: float) -> float | None:
-    """20th percentile over runs of the error of each run's last epoch finished within ``seconds``
-    of training (``None`` if some run had not finished an epoch by then)."""
-    last = []
-    for h in histories:
-        done = [e for t, e in zip(h["time_s"], h["val_ape"]) if t <= seconds]
-        if not done:
-            return None
-        last.append(done[-1])
-    return float(np.percentile(last, 20))
+def p20_at(histories: list[dict], seconds: float, split: str = "val") -> float | None:
+    """20th percentile over runs of the mean error on ``split`` after exactly ``seconds`` of
+    training (interpolated; ``None`` if some run stopped before)."""
+    at = [errors_at(h, seconds=seconds, split=split) for h in histories]
+    return None if any(a is None for a in at) else float(np.percentile([a.mean() for a in at], 20))
+
+
+def interleaved_jobs(kinds, channels, runs: int) -> list[tuple[str, int, int]]:
+    """``(kind, c, run)`` in the order to train them: run by run and channel by channel, the two
+    runs of one ``(c, run)`` back to back, the kind that goes first alternating both from one c to
+    the next and, for each c, from one run to the next, so that a change in the machine's load
+    falls on both kinds alike rather than on whichever ran last."""
+    jobs = []
+    for r in range(runs):
+        for i, c in enumerate(channels):
+            order = list(kinds)[::-1] if (r + i) % 2 else list(kinds)
+            jobs += [(kind, c, r) for kind in order]
+    return jobs
