@@ -33,8 +33,13 @@ VMRD_IMAGES = {
         (2, "cup", (55, 40, 95, 95), [], []),
         (3, "tray", (10, 10, 90, 60), [1, 2], [])],
         "edges": [(2, 0), (2, 1)]},
+    # a lid on a jar, written on the lid's side only
+    "000004": {"size": (90, 70), "objects": [
+        (1, "jar", (10, 30, 60, 85), [], []),
+        (2, "lid", (15, 20, 55, 40), [1], [])],
+        "edges": [(1, 0)]},
 }
-VMRD_SPLITS = {"trainval": ["000001", "000002"], "test": ["000003"]}
+VMRD_SPLITS = {"trainval": ["000001", "000002"], "test": ["000003", "000004"]}
 
 
 def _draw(size, boxes, seed):

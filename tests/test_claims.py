@@ -1,10 +1,18 @@
 """The thesis-vs-reproduction table is built from results files, and says what is missing."""
 
-from thesislib.claims import CLAIMS, comparison_rows
+import json
+
+import numpy as np
+
+from thesislib.claims import CLAIMS, STALE, comparison_rows
+from thesislib.results import jsonable
+from thesislib.stats import compare, compare_f1, f1_from_counts
 
 
 def _record(metrics):
-    return {"metrics": metrics}
+    """A results record as the page reads it: through the results file's JSON round trip, which
+    writes an unbounded interval's infinities as null."""
+    return {"metrics": json.loads(json.dumps(jsonable(metrics)))}
 
 
 def test_rows_for_every_claim_even_without_results():
@@ -26,79 +34,129 @@ def test_measured_claims_read_the_metrics_and_prefer_the_full_run():
                                          "sweep_miss": sweep([1.0, 1.0]), "sweep_hallucination": sweep([1.0, 1.0])})}
     rows = {r["where"]: r for r in comparison_rows(book, {})}
     assert rows["§3.3"]["verdict"] == "agrees" and "10^6.00" in rows["§3.3"]["ours"]
-    assert rows["§3.6, Figs 3.9–3.10"]["verdict"].startswith("agrees")
+    assert rows["§3.5, Figs 3.9–3.10"]["verdict"].startswith("holds")
     rows = {r["where"]: r for r in comparison_rows(book, full)}
     assert rows["§3.3"]["verdict"] == "differs"  # the full run decides when there is one
     assert "DISAGREES" in rows["§3.3"]["ours_full"]
-    assert rows["§3.6, Figs 3.9–3.10"]["verdict"] == "differs"
+    assert rows["§3.5, Figs 3.9–3.10"]["verdict"] == "does not hold"
+    kinds = {k: {r["where"] for r in comparison_rows(book, full, kind=k)} for k in ("reproduction", "design")}
+    assert "§3.5, Figs 3.9–3.10" in kinds["design"] and "§3.6, Figs 3.9–3.10" in kinds["reproduction"] and "§3.3" in kinds["reproduction"] and not kinds["design"] & kinds["reproduction"]
 
 
 def test_distance_claims_follow_the_numbers():
-    levels = ["0.0", "0.05", "0.4"]
-    def record(pixels, no_pixel, sweep_pixels, sweep_boxes):
+    """Both Section 4.5 verdicts are thesislib.stats comparisons of D_d with its control arm, made
+    from per-frame test errors as notebook 06 makes them."""
+    rng = np.random.default_rng(0)
+    pairs = rng.integers(1, 8, size=30)
+
+    def record(gain, runs=3, levels=("0.00", "0.20", "0.40")):
+        control = 1.0 + rng.normal(0, 0.05, (runs, 1)) + rng.normal(0, 0.2, (runs, 30))
+        pixels = control - gain + rng.normal(0, 0.02, (runs, 30))
+        c = lambda a, b: compare(a, b, lower_is_better=True, weights=pairs).as_dict()
+        by_level = {k: c(pixels - g, control) for k, g in zip(levels, (0.0, 0.1 * np.sign(gain), 0.0))}
         return {"06_vehicle_distances": _record({
-            "best_val_mae_m": {"pixels": pixels, "no_pixel": no_pixel},
-            "noise_sweep": {"pixels": dict(zip(levels, sweep_pixels)), "no_pixel": dict(zip(levels, sweep_boxes))}})}
+            "test_mae_m": {"pixels": pixels.mean(1).tolist(), "control": control.mean(1).tolist(),
+                           "no_pixel": (control.mean(1) + 0.05).tolist()},
+            "comparisons": {"pixels_vs_control": c(pixels, control), "pixels_vs_no_pixel": c(pixels, control + 0.05),
+                            "pixels_vs_control_by_noise": by_level},
+            "noise_sweep": {arm: dict(zip(levels, (1.0, 1.1, 1.5))) for arm in ("pixels", "control", "no_pixel")}})}
 
     def verdicts(rec):
         rows = {r["where"]: r for r in comparison_rows(rec, {})}
-        return rows["§4.5, Table 4.2"]["verdict"], rows["§4.5, Fig 4.12"]["verdict"]
+        return rows["§4.5, Table 4.2"], rows["§4.5, Fig 4.12"]
 
-    # Table 4.2's verdict comes from thesislib.stats (unpaired runs, lower is better)
-    table, sweep = verdicts(record([0.80, 0.81, 0.80, 0.81], [1.10, 1.11, 1.10, 1.12], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]))
-    assert table.startswith("agrees (effect +0.302 m, 95 % interval [+0.285, +0.320], 4 vs 4 runs)") and sweep == "agrees"
-    table, sweep = verdicts(record([0.9, 0.95], [1.1, 1.2], [0.8, 1.2, 1.2], [1.0, 1.1, 1.5]))
-    assert table.startswith("inconclusive") and sweep == "partly"  # 2 + 2 runs cannot carry a verdict
-    table, sweep = verdicts(record([1.30, 1.31, 1.32], [1.0, 1.01, 1.02], [1.3, 1.3, 1.6], [1.0, 1.1, 1.5]))
-    assert table.startswith("differs") and sweep == "differs"
-    assert verdicts(record([0.9], [1.1, 1.2], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]))[0].startswith("inconclusive")  # one run
-    row = {r["where"]: r for r in comparison_rows(record([0.9], [1.1], [0.8, 0.9, 1.2], [1.0, 1.1, 1.5]), {})}["§4.5, Fig 4.12"]
-    assert "lower at 3 of 3 levels" in row["ours"] and "k = 0.4: 1.20 vs 1.50 m" in row["ours"]
+    table, sweep = verdicts(record(0.3))
+    assert table["verdict"].startswith("against the control arm: agrees (effect +0.3") and "3 runs" in table["verdict"]
+    assert "control arm" in table["ours"] and "3, 3 and 3 runs" in table["ours"]
+    assert sweep["verdict"] == "agrees (interval above 0 at all 3 levels)" and "k = 0.40: 1.50 vs 1.50 m" in sweep["ours"]
+    table, sweep = verdicts(record(-0.3))
+    assert table["verdict"].startswith("against the control arm: differs") and sweep["verdict"].startswith("differs")
+    table, sweep = verdicts(record(0.0))
+    assert "inconclusive" in table["verdict"] and sweep["verdict"].startswith("inconclusive at k = ")
+    table, _ = verdicts(record(0.3, runs=1))
+    assert "inconclusive" in table["verdict"]  # one run carries no verdict
 
 
 def test_spherical_claims_follow_the_numbers():
-    def record(best_s, best_p, wins, of=4):
+    """Section 4.4's verdict is the thesislib.stats comparison at the budget, made from per-cap test
+    errors as notebook 05 makes them."""
+    rng = np.random.default_rng(1)
+
+    def record(gain, runs=3):
+        planar = 20 + rng.normal(0, 1, (runs, 1)) + rng.gamma(2, 5, (runs, 200))
+        spherical = planar - gain + rng.normal(0, 0.5, (runs, 200))
+        c = compare(spherical, planar, lower_is_better=True).as_dict()
         counts = {"spherical": {"1": 100, "13": 8000}, "planar": {"1": 90, "13": 4000}}
-        return {"05_spherical_disks": _record({"param_counts": counts, "best_p20_at_10s": {"spherical": best_s, "planar": best_p},
-                                               "spherical_lower_at_budget": {"wins": wins, "of": of}})}
+        return {"05_spherical_disks": _record({
+            "param_counts": counts, "best_p20_at_10s": {"spherical": 7.0, "planar": None},
+            "spherical_lower_at_budget": {"wins": 1, "losses": 0, "of": 3},
+            "comparisons": {"best_c": {"spherical": "13", "planar": "3"}, "budget_s": 10.0, "epochs": 3,
+                            "best_at_budget": c, "best_at_epochs": c}})}
 
-    def verdict(rec):
-        return {r["where"]: r for r in comparison_rows(rec, {})}["§4.4, Fig 4.8"]["verdict"]
+    def row(rec):
+        return {r["where"]: r for r in comparison_rows(rec, {})}["§4.4, Fig 4.8"]
 
-    assert verdict(record(7.0, 10.0, 4)) == "agrees"
-    assert verdict(record(7.0, 10.0, 2)).startswith("partly")
-    assert verdict(record(12.0, 10.0, 0)).startswith("differs")
-    assert verdict(record(None, 10.0, 0)).startswith("undecided")
-    rows = {r["where"]: r for r in comparison_rows(record(7.0, 10.0, 4), {})}
+    assert row(record(5.0))["verdict"].startswith("at 10 s: agrees (effect +")
+    assert row(record(-5.0))["verdict"].startswith("at 10 s: differs")
+    assert "inconclusive" in row(record(0.0))["verdict"] and "inconclusive" in row(record(5.0, runs=1))["verdict"]
+    ours = row(record(5.0))["ours"]
+    assert "spherical 13, planar 3" in ours and "7.0 % vs —" in ours and "after 3 epochs: agrees" in ours
+    rows = {r["where"]: r for r in comparison_rows(record(5.0), {})}
     assert rows["§4.4, Table 4.1"]["verdict"].startswith("partly") and "8,000 spherical" in rows["§4.4, Table 4.1"]["ours"]
 
 
+def _relationship_metrics(gain, runs=3, family="bin", seed=0):
+    """Notebook 03's metrics for one family, made as it makes them: per-scene counts of both models
+    on 30 test scenes, compared by thesislib.stats (the GN finds ``gain`` more edges per scene)."""
+    rng = np.random.default_rng(seed)
+    base = rng.poisson(3, (runs, 30, 3))
+    gn = base.copy()
+    gn[:, :, 0] += rng.poisson(max(gain, 0), (runs, 30))
+    gn[:, :, 2] += rng.poisson(max(-gain, 0), (runs, 30))
+    f1 = lambda c: list(f1_from_counts(c))
+    models = {"gn": gn, "baseline": base}
+    comparison = compare_f1(gn, base).as_dict()
+    return {"f1": {family: {k: {"test_pred_boxes": f1(c), "test_gt_boxes": f1(c), "test_ap_gt_boxes": f1(c)}
+                            for k, c in models.items()}},
+            "comparisons": {family: {"f1_pred_boxes": comparison, "f1_gt_boxes": comparison,
+                                     "gn_gt_vs_pred_boxes": comparison}}}
+
+
 def test_relationship_claims_follow_the_numbers():
-    def record(gn_pred, base_pred, gn_gt=(0.5,), base_gt=(0.3,)):
-        f1 = {"gn": {"val_pred_boxes": list(gn_pred), "val_gt_boxes": list(gn_gt)},
-              "baseline": {"val_pred_boxes": list(base_pred), "val_gt_boxes": list(base_gt)}}
-        return {"03_relationship_models": _record({"f1": {"bin": f1, "table": f1}})}
+    def verdict(metrics, where="§3.6, Fig 3.9"):
+        metrics["f1"]["table"], metrics["comparisons"]["table"] = metrics["f1"]["bin"], metrics["comparisons"]["bin"]
+        return {r["where"]: r for r in comparison_rows({"03_relationship_models": _record(metrics)}, {})}[where]
 
-    def verdict(rec):
-        return {r["where"]: r for r in comparison_rows(rec, {})}["§3.6, Fig 3.9"]["verdict"]
-
-    # paired by seed through thesislib.stats: a steady +0.1 agrees, a mixed sign is inconclusive
-    assert verdict(record([0.30, 0.36, 0.33], [0.20, 0.25, 0.22])).startswith("agrees (effect +0.107 F1")
-    assert verdict(record([0.3, 0.35], [0.2, 0.25])).startswith("inconclusive")  # identical differences: no spread
-    assert verdict(record([0.3, 0.2], [0.25, 0.22])).startswith("inconclusive")
-    assert verdict(record([0.1], [0.2])).startswith("inconclusive")  # a single run is no verdict
-    assert verdict(record([0.10, 0.12, 0.11], [0.30, 0.31, 0.33])).startswith("differs")
-    row = {r["where"]: r for r in comparison_rows(record([0.3, 0.35], [0.2, 0.25]), {})}["§3.6, Fig 3.10"]
-    assert "`table`" in row["ours"] and "0.300–0.350" in row["ours"]
+    assert verdict(_relationship_metrics(3))["verdict"].startswith("predicted boxes: agrees (effect +")
+    gap = verdict(_relationship_metrics(3), "§3.6, Figs 3.9–3.10")  # GT boxes against predicted, the same runs
+    assert gap["verdict"].startswith("`bin`: agrees") and "with GT boxes vs" in gap["ours"]
+    assert verdict(_relationship_metrics(-3))["verdict"].startswith("predicted boxes: differs")
+    assert "inconclusive" in verdict(_relationship_metrics(0))["verdict"]
+    assert "inconclusive" in verdict(_relationship_metrics(3, runs=1))["verdict"]  # a single run is no verdict
+    row = verdict(_relationship_metrics(3), "§3.6, Fig 3.10")
+    assert "`table`" in row["ours"] and "AP (GT boxes)" in row["ours"] and "test F1 with predicted boxes" in row["ours"]
 
 
 def test_vmrd_row_appears_with_a_vmrd_results_file():
-    f1 = {"gn": {"val_pred_boxes": [0.30, 0.32], "val_gt_boxes": [0.5, 0.6]},
-          "baseline": {"val_pred_boxes": [0.20, 0.21], "val_gt_boxes": [0.4, 0.45]}}
     assert "§3.6, Fig 3.10 (VMRD)" not in {r["where"] for r in comparison_rows({}, {})}
-    rows = {r["where"]: r for r in comparison_rows({}, {"03_relationship_models-vmrd": _record({"f1": {"vmrd": f1}})})}
+    vmrd = _relationship_metrics(3, family="vmrd")
+    rows = {r["where"]: r for r in comparison_rows({}, {"03_relationship_models-vmrd": _record(vmrd)})}
     row = rows["§3.6, Fig 3.10 (VMRD)"]
-    assert "`vmrd`" in row["ours_full"] and "0.300–0.320" in row["ours_full"] and row["ours"] == "—"
-    assert row["verdict"].startswith("agrees")
+    assert "`vmrd`" in row["ours_full"] and row["ours"] == "—"
+    assert row["verdict"].startswith("predicted boxes: agrees")
     # the simulated rows are untouched by it
     assert rows["§3.6, Fig 3.9"]["verdict"] == "no results file for 03_relationship_models"
+
+
+def test_a_stale_results_file_is_named_not_fatal():
+    rows = {r["where"]: r for r in comparison_rows({"06_vehicle_distances": _record({"best_val_mae_m": {}})}, {})}
+    assert rows["§4.5, Table 4.2"]["ours"] == STALE and rows["§4.5, Table 4.2"]["verdict"] == STALE
+
+
+def test_the_comparison_page_shows_both_tables():
+    """The page once lost its directive in an edit and showed no table at all."""
+    from pathlib import Path
+
+    page = (Path(__file__).parents[1] / "book" / "thesis_vs_reproduction.md").read_text()
+    for kind in ("reproduction", "design"):
+        assert f"```{{thesis-comparison}}\n:kind: {kind}\n```" in page

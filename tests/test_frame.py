@@ -59,7 +59,7 @@ def test_overrides_beat_profile_defaults():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(n_val=13), r"n_val must leave at least 4 training scenes"),
+        (dict(n_val=13), r"n_val and n_test must leave at least 4 training scenes"),
         (dict(families="bin, table"), "families must be distinct values of bin, table"),
         (dict(families="bin,bin"), "families must be distinct values"),
         (dict(families="table"), "ablation_family must be one of families"),

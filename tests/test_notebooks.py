@@ -103,7 +103,8 @@ def test_notebook_03_runs_on_real_data(tmp_path, source):
     assert set(record["metrics"]["f1"]) == {source}
     data = record["metrics"]["data"][source]
     if source == "vmrd":
-        assert (data["train_scenes"], data["val_scenes"]) == (len(VMRD_SPLITS["trainval"]), len(VMRD_SPLITS["test"]))
+        assert data["train_scenes"] == len(VMRD_SPLITS["trainval"])
+        assert data["val_scenes"] + data["test_scenes"] == len(VMRD_SPLITS["test"]) and data["test_scenes"] >= 1
         assert record["metrics"]["by_difficulty"]["cycles"][source]["gn"]["f1"] is None  # VMRD has no 2-cycle
     assert record["metrics"]["physical"] == {}  # the lift label needs the simulator
     assert not (tmp_path / "results" / "smoke" / "03_relationship_models.json").exists()

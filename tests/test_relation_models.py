@@ -9,9 +9,10 @@ from hypothesis import strategies as st
 from thesislib.binpicking.detector import average_precision, detect, feature_maps, make_detector, train_detector
 from thesislib.binpicking.pair_boxes import box_grid, crop_to_box, intersection_margin_boxes, union_boxes
 from thesislib.binpicking.relation_models import GraphNetwork, VmrnBaseline, ordered_pairs, pair_targets
-from thesislib.binpicking.relation_training import (SceneRecord, difficulty_scores, edge_box_coverage,
-                                                    fit_power_law, predict_edges, score, train_relations,
-                                                    trivial_scores)
+from thesislib.binpicking.relation_training import (SceneRecord, choose_threshold, difficulty_scores,
+                                                    edge_average_precision, edge_box_coverage, edge_probabilities,
+                                                    fit_power_law, predict_edges, scene_counts, score,
+                                                    threshold_edges, train_relations, trivial_scores)
 
 T = lambda rows: torch.tensor(rows, dtype=torch.float32)
 
@@ -123,6 +124,8 @@ MODELS = {
     "gn": lambda: GraphNetwork(in_channels=8, width=4, vec=8, hidden=16, margin=2.0),
     "gn_union_plain": lambda: GraphNetwork(in_channels=8, width=4, vec=8, hidden=16, edge_box="union",
                                            embeddings=False, message_passing=False),
+    "gn_union_on_intersection_pairs": lambda: GraphNetwork(in_channels=8, width=4, vec=8, hidden=16, margin=2.0,
+                                                           edge_box="union", pairs="intersection"),
 }
 
 
@@ -139,7 +142,7 @@ def test_shapes_and_gradients(name):
         assert pairs.shape[1] == 2 and logits.shape == (len(pairs),)
         assert torch.equal(pairs, model.candidate_pairs(b, 64))
         assert (pairs[:, 0] != pairs[:, 1]).all()
-    if name != "gn":
+    if name in ("baseline", "gn_union_plain"):
         assert [len(p) for p, _ in out] == [20, 6]  # every ordered pair
     torch.cat([lg for _, lg in out]).sum().backward()
     missing = [n for n, p in model.named_parameters() if p.grad is None or not torch.isfinite(p.grad).all()]
@@ -189,6 +192,27 @@ def test_direction_needs_the_vertex_crops_or_the_embeddings():
         assert (abs(float(logits[0] - logits[1])) < 1e-6) == symmetric
 
 
+def test_union_box_variant_can_score_the_intersection_pairs():
+    """The ablation's union-box variant scores the same pairs as B∩m, so that the edge box is the
+    only change; the all-pairs union scores every ordered pair."""
+    rng = np.random.default_rng(7)
+    boxes = T([[0, 0, 10, 10], [5, 5, 15, 15], [40, 40, 50, 50], [11, 0, 20, 4]])
+    kw = dict(in_channels=8, width=4, vec=8, hidden=16, margin=1.0)
+    inter = GraphNetwork(**kw).candidate_pairs(boxes, 64)
+    union_same = GraphNetwork(**kw, edge_box="union", pairs="intersection")
+    assert torch.equal(union_same.candidate_pairs(boxes, 64), inter)
+    assert len(GraphNetwork(**kw, edge_box="union").candidate_pairs(boxes, 64)) == 12
+    e_box, defined = union_same.edge_boxes(boxes, inter, 64)
+    assert defined.all() and torch.equal(e_box, union_boxes(boxes[inter[:, 0]], boxes[inter[:, 1]]))
+    torch.manual_seed(0)
+    (pairs, logits), = union_same.eval()(torch.randn(1, 8, 8, 8), [_scene(rng, 5)], 64)
+    assert logits.shape == (len(pairs),)
+    with pytest.raises(ValueError, match="pairs='all' needs edge_box='union'"):
+        GraphNetwork(pairs="all")
+    with pytest.raises(ValueError, match="pairs must be one of"):
+        GraphNetwork(edge_box="union", pairs="some")
+
+
 def test_bad_model_arguments_are_rejected():
     with pytest.raises(ValueError, match="edge_box"):
         GraphNetwork(edge_box="box")
@@ -222,6 +246,47 @@ def test_overfits_three_scenes_to_f1_one(name):
     predicted = predict_edges(model, records, 64)
     assert score(records, predicted)["thesis"]["f1"] == 1.0
     assert trivial_scores(records)["all_positive"]["f1"] < 0.9
+
+
+def test_a_skipped_batch_still_reaches_its_checkpoint():
+    """A batch with fewer than two scored pairs is skipped; its checkpoint used to be skipped too,
+    so a run could miss evaluations and report a stale final score."""
+    rng = np.random.default_rng(0)
+    lonely = SceneRecord(torch.randn(8, 8, 8), T([[0, 0, 10, 10]]), np.zeros((0, 2), np.int64))  # no pair at all
+    busy = SceneRecord(torch.randn(8, 8, 8), _scene(rng, 4), np.array([[0, 1]]))
+    seen = []
+    history = train_relations(MODELS["baseline"](), [lonely, busy], 64, iterations=6, batch=1, progress=False,
+                              checkpoints=range(7), on_checkpoint=lambda m: seen.append(1) or {})
+    assert history["checkpoints"] == list(range(7)) and len(seen) == 7
+    assert 0 < len(history["loss"]) < 6  # some batches were skipped, some trained
+
+
+def test_thresholds_counts_and_average_precision_by_hand():
+    boxes = T([[0, 0, 10, 10], [5, 5, 15, 15], [8, 0, 20, 6]])
+    record = SceneRecord(torch.zeros(8, 8, 8), boxes, np.array([[0, 1], [1, 2]]))
+    probs = [(np.array([[0, 1], [1, 0], [1, 2], [2, 1]]), np.array([0.9, 0.6, 0.4, 0.1]))]
+    assert [p.tolist() for p in threshold_edges(probs, 0.5)] == [[[0, 1], [1, 0]]]
+    assert scene_counts([record], threshold_edges(probs, 0.5)).tolist() == [[1, 1, 1]]
+    assert scene_counts([record], threshold_edges(probs, 0.3)).tolist() == [[2, 1, 0]]
+    t, f1 = choose_threshold([record], probs, grid=(0.3, 0.5, 0.95))
+    assert (t, f1) == (0.3, pytest.approx(0.8))
+    # ranks: (0,1) hit, (1,0) miss, (1,2) hit -> precision 1 and 2/3 at the hits, over 2 true edges
+    assert edge_average_precision([record], probs) == pytest.approx((1 + 2 / 3) / 2)
+    # a true edge never scored adds 0: same ranking, a third true edge (2, 0) that is not among the pairs
+    unscored = SceneRecord(record.features, boxes, np.array([[0, 1], [1, 2], [2, 0]]))
+    assert edge_average_precision([unscored], probs) == pytest.approx((1 + 2 / 3) / 3)
+    with pytest.raises(ValueError, match="no true edge"):
+        edge_average_precision([SceneRecord(record.features, boxes, np.zeros((0, 2), np.int64))], probs)
+
+
+def test_probabilities_agree_with_predictions():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(1)
+    records = [SceneRecord(torch.randn(8, 8, 8), _scene(rng, 4), np.array([[0, 1]])) for _ in range(3)]
+    model = MODELS["gn"]()
+    probs = edge_probabilities(model, records, 64)
+    for t in (0.2, 0.5, 0.8):
+        assert all(np.array_equal(a, b) for a, b in zip(threshold_edges(probs, t), predict_edges(model, records, 64, threshold=t)))
 
 
 # --------------------------------------------------------------------------- metrics around the models
@@ -297,3 +362,52 @@ def test_edge_box_coverage_counts_the_edges_the_model_can_score():
     record = SceneRecord(torch.zeros(8, 4, 4), boxes, np.array([[0, 1], [2, 0]]))
     assert edge_box_coverage(model, [record], 64) == 0.5
     assert edge_box_coverage(VmrnBaseline(in_channels=8), [record], 64) == 1.0
+
+
+def test_main_effects_average_each_factor_over_the_others():
+    """A factor's main effect is the mean over the four settings of the other two factors of the F1
+    difference between its on and off variants (each F1 from summed counts)."""
+    from thesislib.binpicking.relation_experiment import ABLATION, FACTORS, ablation_key, main_effects
+    from thesislib.stats import f1_from_counts
+
+    rng = np.random.default_rng(2)
+    counts = {ablation_key(*v): rng.integers(0, 6, size=(2, 15, 3)) for v in ABLATION}
+    counts[ablation_key("intersection", True, True)][:, :, 0] += 20  # the full model finds much more
+    effects = main_effects(counts)
+    assert list(effects) == list(FACTORS)
+    f1 = {k: f1_from_counts(c).mean() for k, c in counts.items()}
+    want = np.mean([f1[ablation_key("intersection", e, m)] - f1[ablation_key("union", e, m)]
+                    for e in (True, False) for m in (True, False)])
+    assert effects[FACTORS[0]].effect == pytest.approx(want)
+    want_mp = np.mean([f1[ablation_key(b, e, True)] - f1[ablation_key(b, e, False)]
+                       for b in ("intersection", "union") for e in (True, False)])
+    assert effects[FACTORS[2]].effect == pytest.approx(want_mp) and effects[FACTORS[2]].n == 2
+
+
+def test_thresholds_are_chosen_on_validation_and_reported_on_test(monkeypatch):
+    """Validation and test scenes whose best thresholds differ: on validation every threshold in
+    (0.2, 0.4] is perfect (0.4, nearest 0.5, is taken); on test only those above 0.6 are. The
+    threshold is validation's, and the test scores are taken at it."""
+    from thesislib.binpicking import relation_experiment
+
+    boxes = T([[0, 0, 10, 10], [5, 5, 15, 15], [8, 0, 20, 6]])
+    pairs = np.array([[0, 1], [1, 0], [1, 2], [2, 1]])
+    val = [SceneRecord(torch.zeros(8, 8, 8), boxes, np.array([[0, 1], [1, 2]]), boxes.numpy())]
+    test = [SceneRecord(torch.ones(8, 8, 8), boxes, np.array([[0, 1]]), boxes.numpy())]  # a perfect detector
+    probs = {0.0: [(pairs, np.array([0.9, 0.2, 0.4, 0.1]))], 1.0: [(pairs, np.array([0.9, 0.6, 0.4, 0.1]))]}
+    monkeypatch.setattr(relation_experiment, "edge_probabilities",
+                        lambda model, records, size, boxes: probs[float(records[0].features[0, 0, 0])])
+    out = relation_experiment.held_out_scores(None, val, test, 64, "gt")
+    assert out["threshold"] == 0.4 and out["val_f1"] == 1.0
+    # at 0.4 the test scene predicts (0, 1), (1, 0), (1, 2): one hit, two false positives
+    assert out["counts"].tolist() == [[1, 2, 0]] and out["test_f1"] == pytest.approx(0.5)
+    assert out["test_ap"] == pytest.approx(1.0)  # the one true edge ranks first
+    assert "test_ap" not in relation_experiment.held_out_scores(None, val, test, 64, "pred")
+
+
+def test_average_precision_does_not_depend_on_the_order_of_ties():
+    boxes = T([[0, 0, 10, 10], [5, 5, 15, 15]])
+    record = SceneRecord(torch.zeros(8, 8, 8), boxes, np.array([[0, 1]]))
+    one = [(np.array([[0, 1], [1, 0]]), np.array([0.7, 0.7]))]
+    other = [(np.array([[1, 0], [0, 1]]), np.array([0.7, 0.7]))]
+    assert edge_average_precision([record], one) == edge_average_precision([record], other) == pytest.approx(0.5)

@@ -183,14 +183,17 @@ def test_check_source_refuses_bad_roots_before_any_work(vmrd, coco, tmp_path):
 
 
 def test_real_splits(vmrd, coco):
-    train, val, skipped = real_splits("vmrd", vmrd, 10, 10)
-    assert [r.image_id for r in train] == VMRD_SPLITS["trainval"] and [r.image_id for r in val] == VMRD_SPLITS["test"]
-    assert skipped == []
-    assert [r.image_id for r in real_splits("vmrd", vmrd, 1, 10)[0]] == ["000001"]
-    train, val, _ = real_splits("coco", coco, 10, 1)
-    assert [r.image_id for r in train] == ["1", "2"] and [r.image_id for r in val] == ["3"]
-    train, val, _ = real_splits("coco", coco, 1, 5)  # at least one image trains
-    assert len(train) == 1 and len(val) == 2
+    train, val, test, skipped = real_splits("vmrd", vmrd, 10, 1, 10)
+    assert [r.image_id for r in train] == VMRD_SPLITS["trainval"] and skipped == []
+    assert [r.image_id for r in val + test] == VMRD_SPLITS["test"] and len(val) == len(test) == 1
+    assert [r.image_id for r in real_splits("vmrd", vmrd, 1, 10, 10)[0]] == ["000001"]
+    train, val, test, _ = real_splits("coco", coco, 10, 1, 1)
+    assert [r.image_id for r in train] == ["1"] and [r.image_id for r in val] == ["2"] and [r.image_id for r in test] == ["3"]
+    train, val, test, _ = real_splits("coco", coco, 1, 5, 5)  # at least one image trains and one tests
+    assert len(train) == 1 and len(val) == 1 and len(test) == 1
+    (vmrd / "ImageSets" / "Main" / "test.txt").write_text("000003\n")
+    with pytest.raises(ValueError, match="training, validation and test need at least one image each"):
+        real_splits("vmrd", vmrd, 10, 1, 1)
 
 
 def test_real_splits_leave_out_contradictory_vmrd_files_and_say_why(vmrd):
@@ -199,13 +202,13 @@ def test_real_splits_leave_out_contradictory_vmrd_files_and_say_why(vmrd):
                    .replace("<index>9</index><father></father>", "<index>9</index><father><num>7</num></father>"))
     with pytest.raises(ValueError, match="000002.xml: objects (7 and 9|9 and 7) are each other's father"):
         load_vmrd(vmrd, "trainval")
-    train, val, skipped = real_splits("vmrd", vmrd, 10, 10)
-    assert [r.image_id for r in train] == ["000001"] and len(val) == 1
+    train, val, test, skipped = real_splits("vmrd", vmrd, 10, 1, 10)
+    assert [r.image_id for r in train] == ["000001"] and len(val) == len(test) == 1
     assert len(skipped) == 1 and skipped[0][0] == "000002" and "each other's father" in skipped[0][1]
     # an image in both splits is refused
     (vmrd / "ImageSets" / "Main" / "test.txt").write_text("000003\n000001\n")
     with pytest.raises(ValueError, match="000001 is in both trainval and test"):
-        real_splits("vmrd", vmrd, 10, 10)
+        real_splits("vmrd", vmrd, 10, 1, 10)
 
 
 def test_cycle_tags_follow_the_given_edge_order():

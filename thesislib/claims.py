@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-from .stats import compare
+from .stats import VERDICTS, Comparison
 
 Metrics = Mapping[str, Any]
 
@@ -26,6 +26,11 @@ class Claim:
     ours: Callable[[Metrics], str] | None = None  # our figure, from that notebook's metrics
     verdict: Callable[[Metrics], str] | None = None  # agrees / differs, from that notebook's metrics
     optional: bool = False  # a row only when a results file exists (a run on data we cannot ship)
+    kind: str = "reproduction"  # reproduction: the thesis's claim tested; design: what our data or setup contains
+
+
+KINDS = ("reproduction", "design")
+STALE = "the results file lacks this claim's numbers (made by older code: rerun its notebook)"
 
 
 def _counts_ours(m: Metrics) -> str:
@@ -50,7 +55,20 @@ def _detector_gap_ours(m: Metrics) -> str:
 
 def _detector_gap_verdict(m: Metrics) -> str:
     s, f = m["sweep_miss"]["thesis"]["f1"], m["sweep_hallucination"]["thesis"]["f1"]
-    return "agrees (detector errors alone lower F1)" if s[-1] < s[0] and f[-1] < f[0] else "differs"
+    return ("holds (detector errors alone lower F1: a property of the metric)" if s[-1] < s[0] and f[-1] < f[0]
+            else "does not hold")
+
+
+def _box_gap_ours(m: Metrics) -> str:
+    f = m["f1"]
+    return "; ".join(f"`{family}`: GN {sum(f[family]['gn']['test_gt_boxes']) / len(f[family]['gn']['test_gt_boxes']):.3f} "
+                     f"with GT boxes vs {sum(f[family]['gn']['test_pred_boxes']) / len(f[family]['gn']['test_pred_boxes']):.3f} "
+                     f"with predicted boxes" for family in f)
+
+
+def _box_gap_verdict(m: Metrics) -> str:
+    return "; ".join(f"`{family}`: " + _stated(Comparison.from_dict(c["gn_gt_vs_pred_boxes"]), "F1")
+                     for family, c in m["comparisons"].items())
 
 
 def _two_cycles_ours(m: Metrics) -> str:
@@ -61,7 +79,8 @@ def _two_cycles_ours(m: Metrics) -> str:
 
 def _two_cycles_verdict(m: Metrics) -> str:
     found = any(v["scenes_with_two_cycle"] > 0 for v in m["statistics"].values())
-    return "agrees (2-cycles occur; our labels keep them)" if found else "differs (no 2-cycle found)"
+    return ("holds (2-cycles occur and our labels keep them: our interlocking shapes make them)" if found
+            else "does not hold (no 2-cycle found)")
 
 
 def _props_ours(m: Metrics) -> str:
@@ -91,69 +110,73 @@ def _params_verdict(m: Metrics) -> str:
 
 
 def _spherical_ours(m: Metrics) -> str:
-    best = m["best_p20_at_10s"]
+    best, cmp = m["best_p20_at_10s"], m["comparisons"]
     fmt = lambda v: "—" if v is None else f"{v:.1f} %"
     wins = m["spherical_lower_at_budget"]
-    return (f"best after 10 s (2 CPU cores): {fmt(best['spherical'])} spherical vs {fmt(best['planar'])} planar; "
-            f"spherical lower for {wins['wins']} of {wins['of']} values of c at the budget")
+    return (f"test, c chosen on validation (spherical {cmp['best_c']['spherical']}, planar {cmp['best_c']['planar']}): "
+            f"p20 after 10 s (2 CPU cores) {fmt(best['spherical'])} vs {fmt(best['planar'])}; mean error after "
+            f"{cmp['epochs']} epochs: {_stated(Comparison.from_dict(cmp['best_at_epochs']), 'points')}; spherical lower with an "
+            f"interval above 0 for {wins['wins']} of {wins['of']} values of c at the budget")
 
 
 def _spherical_verdict(m: Metrics) -> str:
-    best, wins = m["best_p20_at_10s"], m["spherical_lower_at_budget"]
-    if best["spherical"] is None or best["planar"] is None:
-        return "undecided (a run had not finished an epoch by 10 s)"
-    if best["spherical"] < best["planar"]:
-        return "agrees" if wins["wins"] == wins["of"] else "partly (the best spherical curve is lower; not at every c)"
-    return "differs (the planar RPN is lower)"
+    cmp = m["comparisons"]
+    return f"at {cmp['budget_s']:g} s: " + _stated(Comparison.from_dict(cmp["best_at_budget"]), "points")
 
 
 def _pixels_ours(m: Metrics) -> str:
-    b = m["best_val_mae_m"]
-    return (f"{min(b['pixels']):.3f}–{max(b['pixels']):.3f} m ({len(b['pixels'])} runs) vs "
-            f"{min(b['no_pixel']):.3f}–{max(b['no_pixel']):.3f} m ({len(b['no_pixel'])} runs)")
+    t = m["test_mae_m"]
+    span = lambda v: f"{min(v):.3f}–{max(v):.3f}" if len(v) > 1 else f"{v[0]:.3f}"
+    return (f"test: D_d {span(t['pixels'])} m, control arm {span(t['control'])} m, no-pixel {span(t['no_pixel'])} m "
+            f"({len(t['pixels'])}, {len(t['control'])} and {len(t['no_pixel'])} runs); D_d vs no-pixel, the thesis's "
+            f"comparison: {_stated(Comparison.from_dict(m['comparisons']['pixels_vs_no_pixel']), 'm')}")
 
 
 def _pixels_verdict(m: Metrics) -> str:
-    b = m["best_val_mae_m"]
-    return _stated(compare(b["pixels"], b["no_pixel"], lower_is_better=True, paired=False), "m")
+    return "against the control arm: " + _stated(Comparison.from_dict(m["comparisons"]["pixels_vs_control"]), "m")
 
 
 def _noise_ours(m: Metrics) -> str:
     s = m["noise_sweep"]
-    lower = sum(s["pixels"][k] < s["no_pixel"][k] for k in s["pixels"])
-    return (f"lower at {lower} of {len(s['pixels'])} levels; k = 0: {s['pixels']['0.0']:.2f} vs {s['no_pixel']['0.0']:.2f} m, "
-            f"k = 0.4: {s['pixels']['0.4']:.2f} vs {s['no_pixel']['0.4']:.2f} m")
+    first, last = min(s["pixels"]), max(s["pixels"])
+    return (f"test, D_d vs control: k = {first}: {s['pixels'][first]:.2f} vs {s['control'][first]:.2f} m, "
+            f"k = {last}: {s['pixels'][last]:.2f} vs {s['control'][last]:.2f} m")
 
 
 def _noise_verdict(m: Metrics) -> str:
-    s = m["noise_sweep"]
-    lower = sum(s["pixels"][k] < s["no_pixel"][k] for k in s["pixels"])
-    if lower == len(s["pixels"]):
-        return "agrees"
-    return "partly" if lower else "differs"
+    by_level = {k: Comparison.from_dict(c) for k, c in m["comparisons"]["pixels_vs_control_by_noise"].items()}
+    counts = {v: [k for k, c in by_level.items() if c.verdict == v] for v in VERDICTS}
+    if len(counts["agrees"]) == len(by_level):
+        return f"agrees (interval above 0 at all {len(by_level)} levels)"
+    if counts["differs"]:
+        return (f"differs (higher with pixels at k = {', '.join(counts['differs'])}; lower at {len(counts['agrees'])} "
+                f"of {len(by_level)} levels)")
+    return (f"inconclusive at k = {', '.join(counts['inconclusive'])}; agrees at {len(counts['agrees'])} of "
+            f"{len(by_level)} levels")
 
 
 def _stated(c, unit: str) -> str:
     """A verdict of :mod:`thesislib.stats` with its effect and interval, for the table."""
     runs = c.n if isinstance(c.n, int) else f"{c.n[0]} vs {c.n[1]}"
-    return f"{c.verdict} (effect {c.effect:+.3f} {unit}, 95 % interval [{c.low:+.3f}, {c.high:+.3f}], {runs} runs)"
+    return (f"{c.verdict} (effect {c.effect:+.3f} {unit}, 95 % interval [{c.low:+.3f}, {c.high:+.3f}], "
+            f"{runs} run{'' if runs == 1 else 's'})")
 
 
 def _gn_ours(family: str) -> Callable[[Metrics], str]:
     def ours(m: Metrics) -> str:
-        f = m["f1"][family]
-        span = lambda v: f"{min(v):.3f}" if len(v) == 1 else f"{min(v):.3f}–{max(v):.3f}"
-        return (f"`{family}`, validation F1 with predicted boxes: GN {span(f['gn']['val_pred_boxes'])} vs baseline "
-                f"{span(f['baseline']['val_pred_boxes'])}; with GT boxes {span(f['gn']['val_gt_boxes'])} vs "
-                f"{span(f['baseline']['val_gt_boxes'])} ({len(f['gn']['val_pred_boxes'])} runs)")
+        f, c = m["f1"][family], m["comparisons"][family]
+        span = lambda v: "—" if None in v else f"{min(v):.3f}" if len(v) == 1 else f"{min(v):.3f}–{max(v):.3f}"
+        return (f"`{family}`, test F1 with predicted boxes: GN {span(f['gn']['test_pred_boxes'])} vs baseline "
+                f"{span(f['baseline']['test_pred_boxes'])}; with GT boxes {span(f['gn']['test_gt_boxes'])} vs "
+                f"{span(f['baseline']['test_gt_boxes'])}, {_stated(Comparison.from_dict(c['f1_gt_boxes']), 'F1')}; "
+                f"AP (GT boxes) {span(f['gn']['test_ap_gt_boxes'])} vs {span(f['baseline']['test_ap_gt_boxes'])}")
     return ours
 
 
 def _gn_verdict(family: str) -> Callable[[Metrics], str]:
     def verdict(m: Metrics) -> str:
-        f = m["f1"][family]
-        # run k of both models shares seed k and the same scenes: paired
-        return _stated(compare(f["gn"]["val_pred_boxes"], f["baseline"]["val_pred_boxes"]), "F1")
+        # run k of both models shares seed k and the test scenes: paired by run and by scene
+        return "predicted boxes: " + _stated(Comparison.from_dict(m["comparisons"][family]["f1_pred_boxes"]), "F1")
     return verdict
 
 
@@ -161,13 +184,18 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("c3_loses_information", "§3.3", "Ternary pair labels (VMRN's c3) cannot encode every scene; "
           "four-class pair labels (c4) are equivalent to directed binary labels (c2).",
           "|C3| = 3^(n(n-1)/2) < |C4| = 4^(n(n-1)/2)", "01_graph_metrics", _counts_ours, _counts_verdict),
+    Claim("detector_errors_lower_f1", "§3.5, Figs 3.9–3.10", "The thesis's F1 counts the detector's misses and "
+          "inventions, so detector errors alone lower it (a perfect relationship classifier on a simulated "
+          "detector).", "part of the gap is the detector's", "01_graph_metrics", _detector_gap_ours,
+          _detector_gap_verdict, kind="design"),
     Claim("pred_boxes_lower_f1", "§3.6, Figs 3.9–3.10", "F1 with predicted boxes lies far below F1 with "
-          "ground-truth boxes, partly because of the detector's own errors.",
-          "large train / validation (pred. boxes) gap", "01_graph_metrics", _detector_gap_ours, _detector_gap_verdict),
+          "ground-truth boxes (ours: the graph network on the test scenes, both kinds of boxes).",
+          "large gap between GT-box and predicted-box F1", "03_relationship_models", _box_gap_ours, _box_gap_verdict),
     Claim("two_cycles_missing", "§3.2, §3.6", "Real clutter has 2-cycles, which MetaGraspNetV2's and VMRD's "
-          "labels lack.", "2-cycles absent from the labels", "02_bin_scenes", _two_cycles_ours, _two_cycles_verdict),
+          "labels lack.", "2-cycles absent from the labels", "02_bin_scenes", _two_cycles_ours, _two_cycles_verdict,
+          kind="design"),
     Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
-          "validation F1 (predicted boxes) on synthetic bins.", "GN above baseline over 10^5 iterations",
+          "F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on validation).", "GN above baseline over 10^5 iterations",
           "03_relationship_models", _gn_ours("bin"), _gn_verdict("bin")),
     Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
           "at least modestly better (our stand-in: the table family).", "modest improvement",
@@ -180,37 +208,46 @@ CLAIMS: tuple[Claim, ...] = (
           "projection under all rotations.", "proved", "04_projection_invariance", _props_ours, _props_verdict),
     Claim("rpn_param_counts", "§4.4, Table 4.1", "Parameter counts of the planar and spherical RPNs for each "
           "channel setting c.", "Table 4.1", "05_spherical_disks", _params_ours, _params_verdict),
-    Claim("spherical_beats_planar", "§4.4, Fig 4.8", "The spherical RPN reaches a lower 20th-percentile "
-          "error on the cap's curved diameter for the same training time.", "≈ 7 % vs > 10 % after 10 s",
+    Claim("spherical_beats_planar", "§4.4, Fig 4.8", "The spherical RPN reaches a lower error on the cap's curved "
+          "diameter for the same training time (ours: the mean test error of the best c of each, chosen on validation).", "≈ 7 % vs > 10 % after 10 s",
           "05_spherical_disks", _spherical_ours, _spherical_verdict),
-    Claim("pixels_help_distance", "§4.5, Table 4.2", "Best validation distance error with pixels vs without.",
+    Claim("pixels_help_distance", "§4.5, Table 4.2", "Pixels lower the distance error: D_d against the boxes only "
+          "(ours: on test frames, against a control arm given the same second stage without pixels).",
           "0.873–0.960 m vs 1.146–1.191 m", "06_vehicle_distances", _pixels_ours, _pixels_verdict),
     Claim("pixels_help_under_noise", "§4.5, Fig 4.12", "With pixels the error stays lower across box-noise "
-          "levels k_noise in [0, 0.4].", "lower at every k_noise", "06_vehicle_distances", _noise_ours, _noise_verdict),
+          "levels k_noise in [0, 0.4] (ours: against the control arm, each level's interval).", "lower at every k_noise", "06_vehicle_distances", _noise_ours, _noise_verdict),
 )
 
 
-def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str, Mapping[str, Any]]) -> list[dict[str, str]]:
-    """One row per claim: where, statement, thesis, ours (this build's profile), ours (full), verdict.
-    An optional claim has a row only when one of the two holds its notebook's results file."""
+def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str, Mapping[str, Any]],
+                    kind: str | None = None) -> list[dict[str, str]]:
+    """One row per claim (of ``kind``, or all): where, statement, thesis, ours (this build's
+    profile), ours (full), verdict. An optional claim has a row only when one of the two holds its
+    notebook's results file."""
+    if kind is not None and kind not in KINDS:
+        raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
     rows = []
     for claim in CLAIMS:
+        if kind is not None and claim.kind != kind:
+            continue
         if claim.optional and claim.notebook not in results and claim.notebook not in full:
             continue
-        def measured(records):
+        def read(reader, records):
             rec = records.get(claim.notebook)
-            if rec is None or claim.ours is None:
+            if rec is None or reader is None:
                 return None
-            return claim.ours(rec["metrics"])
+            try:
+                return reader(rec["metrics"])
+            except (KeyError, TypeError, IndexError):  # a file written before this claim's numbers existed
+                return STALE
 
-        ours, ours_full = measured(results), measured(full)
+        ours, ours_full = read(claim.ours, results), read(claim.ours, full)
         if claim.ours is None:
             verdict = "not reproduced yet"
         elif ours is None and ours_full is None:
             verdict = f"no results file for {claim.notebook}"
         else:
-            rec = full.get(claim.notebook) or results[claim.notebook]
-            verdict = claim.verdict(rec["metrics"]) if claim.verdict else "—"
+            verdict = read(claim.verdict, full if claim.notebook in full else results) or "—"
         rows.append({"where": claim.where, "claim": claim.statement, "thesis": claim.thesis,
                      "ours": ours or "—", "ours_full": ours_full or "—", "verdict": verdict})
     return rows

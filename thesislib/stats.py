@@ -65,6 +65,15 @@ class Comparison:
         return {"effect": self.effect, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
                 "verdict": self.verdict, "method": self.method, "confidence": self.confidence}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "Comparison":
+        """The inverse of :meth:`as_dict` after a results file's round trip, where an unbounded
+        interval's ``-inf`` / ``+inf`` were written as ``None`` (JSON has no infinities)."""
+        n = d["n"] if isinstance(d["n"], int) else tuple(d["n"])
+        low = -np.inf if d["low"] is None else float(d["low"])
+        high = np.inf if d["high"] is None else float(d["high"])
+        return cls(float(d["effect"]), low, high, n, int(d["items"]), d["verdict"], d["method"], float(d["confidence"]))
+
     def __str__(self) -> str:
         runs = self.n if isinstance(self.n, int) else f"{self.n[0]} and {self.n[1]}"
         return (f"{self.effect:+.3g} [{self.low:+.3g}, {self.high:+.3g}] ({100 * self.confidence:g} % interval, "

@@ -86,17 +86,22 @@ class ThesisComparison(Directive):
     """The rows of :data:`thesislib.claims.CLAIMS` with this build's and the committed full results."""
 
     has_content = False
+    option_spec = {"kind": lambda text: text.strip()}
 
     def run(self):
-        from thesislib.claims import comparison_rows
+        from thesislib.claims import KINDS, comparison_rows
         from thesislib.results import load_results
 
         root = Path(self.state.document.settings.env.srcdir)
         profile = _profile()
         current = load_results(root / "results", profile)
         full = load_results(root / "results", "full") if profile != "full" else current
-        rows = comparison_rows(current, full)
-        header = ["Thesis", "Claim", "Thesis's figure", f"Ours ({profile} profile)", "Ours (full profile)", "Verdict"]
+        kind = self.options.get("kind")
+        if kind is not None and kind not in KINDS:
+            raise self.error(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
+        rows = comparison_rows(current, full, kind)
+        header = ["Thesis", "Claim", "Thesis's figure", f"Ours ({profile} profile)", "Ours (full profile)",
+                  "Verdict" if kind != "design" else "Check"]
         values = [[r["where"], r["claim"], r["thesis"], r["ours"], r["ours_full"], r["verdict"]] for r in rows]
         note = nodes.paragraph(text=(f"Built at the {profile} profile from {len(current)} results file(s) under "
                                      f"results/{profile}/ and {len(full)} under results/full/."))

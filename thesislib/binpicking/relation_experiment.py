@@ -9,14 +9,17 @@ from typing import Sequence
 import numpy as np
 import torch
 
+from ..stats import Comparison, compare_f1, f1_from_counts
 from .relation_models import GraphNetwork, VmrnBaseline
-from .relation_training import SceneRecord, evaluate, train_relations
+from .relation_training import (SceneRecord, choose_threshold, edge_average_precision, edge_probabilities, evaluate,
+                                scene_counts, threshold_edges, train_relations)
 from .sources import load_simulated, to_tensors
 
 MODEL_KINDS = ("baseline", "gn")
 CURVE_SETS = ("train", "val_pred_boxes", "val_gt_boxes")
 # (edge box, box embeddings, message passing): the thesis's recommended ablation, Section 3.6
 ABLATION = tuple(itertools.product(("intersection", "union"), (True, False), (True, False)))
+FACTORS = ("edge box B∩m (vs B∪)", "box embeddings", "message passing")
 
 
 def ablation_key(edge_box: str, embeddings: bool, message_passing: bool) -> str:
@@ -26,13 +29,14 @@ def ablation_key(edge_box: str, embeddings: bool, message_passing: bool) -> str:
 
 
 def make_model(kind: str, width: int, margin: float, in_channels: int = 256, edge_box: str = "intersection",
-               embeddings: bool = True, message_passing: bool = True):
-    """``"baseline"`` (VMRN-like) or ``"gn"`` (the graph network, with the ablation's switches)."""
+               embeddings: bool = True, message_passing: bool = True, pairs: str | None = None):
+    """``"baseline"`` (VMRN-like) or ``"gn"`` (the graph network, with the ablation's switches and
+    its set of scored pairs, see :class:`~thesislib.binpicking.relation_models.GraphNetwork`)."""
     if kind == "baseline":
         return VmrnBaseline(in_channels=in_channels, width=width)
     if kind == "gn":
         return GraphNetwork(in_channels=in_channels, width=width, margin=margin, edge_box=edge_box,
-                            embeddings=embeddings, message_passing=message_passing)
+                            embeddings=embeddings, message_passing=message_passing, pairs=pairs)
     raise ValueError(f"kind must be one of {', '.join(MODEL_KINDS)}; got {kind!r}")
 
 
@@ -61,3 +65,35 @@ def train_with_curves(model, train: Sequence[SceneRecord], val: Sequence[SceneRe
               **{name: [e[name] for e in history["evaluations"]] for name in CURVE_SETS}}
     return {"curves": curves, "final": {name: curves[name][-1] for name in CURVE_SETS},
             "seconds": history["seconds"], "pos_weight": history["pos_weight"], "loss": history["loss"]}
+
+
+def held_out_scores(model, val: Sequence[SceneRecord], test: Sequence[SceneRecord], image_size: int,
+                    boxes: str) -> dict:
+    """The decision threshold of ``model`` chosen on ``val`` (the highest validation F1 with
+    ``boxes``), then on ``test``, which nothing is chosen on: F1 at that threshold, the per-scene
+    ``counts`` ``(scenes, 3)`` of tp, fp, fn (for :func:`thesislib.stats.compare_f1`) and, with
+    ground-truth boxes, the threshold-free average precision of the directed edges (``None`` when
+    the test scenes hold no edge to find)."""
+    threshold, val_f1 = choose_threshold(val, edge_probabilities(model, val, image_size, boxes), boxes)
+    probabilities = edge_probabilities(model, test, image_size, boxes)
+    counts = scene_counts(test, threshold_edges(probabilities, threshold), boxes)
+    out = {"threshold": threshold, "val_f1": val_f1, "test_f1": float(f1_from_counts(counts[None])[0]),
+           "counts": counts}
+    if boxes == "gt":  # undefined (None) when the test scenes hold no true edge
+        out["test_ap"] = edge_average_precision(test, probabilities) if any(len(r.edges) for r in test) else None
+    return out
+
+
+def main_effects(counts: dict[str, np.ndarray]) -> dict[str, Comparison]:
+    """The three main effects of the 2^3 ablation from the per-scene counts of each variant,
+    ``{ablation_key: (seeds, scenes, 3)}``: for each factor, the four variants with it on against
+    the four with it off (the same other factors, the same seeds), each arm's score the mean of its
+    variants' data-set F1s, so the effect is the factor's effect averaged over the other two."""
+    effects = {}
+    for f, name in enumerate(FACTORS):
+        on = [v for v in ABLATION if v[f] == ("intersection" if f == 0 else True)]
+        flip = lambda v: tuple((("union" if x == "intersection" else "intersection") if f == 0 else not x) if i == f else x
+                               for i, x in enumerate(v))
+        arm = lambda variants: np.stack([counts[ablation_key(*v)] for v in variants], axis=2)
+        effects[name] = compare_f1(arm(on), arm([flip(v) for v in on]))
+    return effects

@@ -34,6 +34,7 @@ from torchvision.ops import roi_align
 from .pair_boxes import crop_to_box, intersection_margin_boxes, union_boxes
 
 EDGE_BOXES = ("intersection", "union")
+PAIR_SETS = ("intersection", "all")
 
 
 def ordered_pairs(n: int, device=None) -> torch.Tensor:
@@ -111,8 +112,10 @@ class VmrnBaseline(nn.Module):
 class GraphNetwork(nn.Module):
     """The graph network of Section 3.4 (see the module's doc for the choices it makes).
 
-    ``edge_box``: ``"intersection"`` (``B∩m`` with ``margin`` pixels; pairs without a defined
-    ``B∩m`` are not scored) or ``"union"`` (every ordered pair). ``embeddings``: the vector
+    ``edge_box``: ``"intersection"`` (``B∩m`` with ``margin`` pixels) or ``"union"`` (the union
+    box). ``pairs``: which ordered pairs are scored, ``"intersection"`` (those whose ``B∩m`` is
+    defined; the default with ``B∩m``) or ``"all"`` (the default with the union box). The ablation
+    gives the union-box variants the ``B∩m`` pairs, so that the edge box is the only change. ``embeddings``: the vector
     attributes (box coordinates scaled to [0, 1], then fully connected layers) on or off.
     ``message_passing``: the crops of the vertices' maps in the edge update and the edge-to-vertex
     aggregation ``ρ_e→v`` on or off.
@@ -120,10 +123,16 @@ class GraphNetwork(nn.Module):
 
     def __init__(self, in_channels: int = 256, width: int = 32, vec: int = 32, crop: int = 14, blocks: int = 2,
                  hidden: int = 256, margin: float = 4.0, edge_box: str = "intersection",
-                 embeddings: bool = True, message_passing: bool = True):
+                 embeddings: bool = True, message_passing: bool = True, pairs: str | None = None):
         super().__init__()
         if edge_box not in EDGE_BOXES:
             raise ValueError(f"edge_box must be one of {', '.join(EDGE_BOXES)}; got {edge_box!r}")
+        pairs = pairs if pairs is not None else ("intersection" if edge_box == "intersection" else "all")
+        if pairs not in PAIR_SETS:
+            raise ValueError(f"pairs must be one of {', '.join(PAIR_SETS)}; got {pairs!r}")
+        if edge_box == "intersection" and pairs == "all":
+            raise ValueError("pairs='all' needs edge_box='union': B∩m is undefined for pairs too far apart")
+        self.pairs = pairs
         if isinstance(blocks, bool) or not isinstance(blocks, int) or blocks < 1:
             raise ValueError(f"blocks must be a positive integer (middle GN blocks), got {blocks!r}")
         if isinstance(margin, bool) or not isinstance(margin, (int, float)) or margin < 0:
@@ -170,9 +179,11 @@ class GraphNetwork(nn.Module):
         return intersection_margin_boxes(a, b, self.margin, image_size)
 
     def candidate_pairs(self, boxes: torch.Tensor, image_size: int) -> torch.Tensor:
-        """The ordered pairs this model scores: those whose edge box is defined."""
+        """The ordered pairs this model scores: all of them, or those whose ``B∩m`` is defined."""
         pairs = ordered_pairs(len(boxes), boxes.device)
-        return pairs[self.edge_boxes(boxes, pairs, image_size)[1]]
+        if self.pairs == "all":
+            return pairs
+        return pairs[intersection_margin_boxes(boxes[pairs[:, 0]], boxes[pairs[:, 1]], self.margin, image_size)[1]]
 
     def forward(self, features: torch.Tensor, boxes: Sequence[torch.Tensor], image_size: int):
         scale = _check_inputs(features, boxes, image_size)

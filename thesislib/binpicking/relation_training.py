@@ -22,6 +22,7 @@ from torch import nn
 from tqdm.auto import tqdm
 
 from ..graphs.metrics import EdgeConfusion, VmrnConfusion, edge_confusion, vmrn_confusion
+from ..stats import f1_from_counts
 from .relation_models import ordered_pairs, pair_targets
 
 BOXES = ("gt", "pred")
@@ -93,10 +94,10 @@ def batch_loss(model: nn.Module, records: Sequence[SceneRecord], image_size: int
 
 
 @torch.no_grad()
-def predict_edges(model: nn.Module, records: Sequence[SceneRecord], image_size: int, boxes: str = "gt",
-                  threshold: float = 0.5, batch: int = 8) -> list[np.ndarray]:
-    """The predicted edges ``(k, 2)`` of each record, on its ground-truth or predicted boxes: the
-    scored pairs whose sigmoid is at least ``threshold``."""
+def edge_probabilities(model: nn.Module, records: Sequence[SceneRecord], image_size: int, boxes: str = "gt",
+                       batch: int = 8) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per record, the ordered pairs ``(k, 2)`` that ``model`` scores on its ground-truth or
+    predicted boxes and their probabilities ``(k,)``: one forward pass, any threshold after."""
     if boxes not in BOXES:
         raise ValueError(f"boxes must be one of {', '.join(BOXES)}; got {boxes!r}")
     model.eval()
@@ -105,9 +106,71 @@ def predict_edges(model: nn.Module, records: Sequence[SceneRecord], image_size: 
         chunk = [records[k] for k in index]
         box_list = [r.boxes if boxes == "gt" else torch.as_tensor(r.pred_boxes) for r in chunk]
         outputs = model(torch.stack([r.features for r in chunk]).float(), box_list, image_size)
-        for pairs, logits in outputs:
-            out.append(pairs[torch.sigmoid(logits) >= threshold].numpy().reshape(-1, 2))
+        out += [(pairs.numpy().reshape(-1, 2), torch.sigmoid(logits).numpy()) for pairs, logits in outputs]
     return out
+
+
+def threshold_edges(probabilities: Sequence[tuple[np.ndarray, np.ndarray]], threshold: float = 0.5) -> list[np.ndarray]:
+    """The pairs of :func:`edge_probabilities` whose probability is at least ``threshold``."""
+    return [pairs[p >= threshold] for pairs, p in probabilities]
+
+
+def scene_counts(records: Sequence[SceneRecord], predicted: Sequence[np.ndarray], boxes: str = "gt") -> np.ndarray:
+    """The thesis's ``tp, fp, fn`` of each scene, ``(scenes, 3)`` (every false positive and negative
+    type counted): the items of :func:`thesislib.stats.compare_f1`."""
+    out = np.zeros((len(records), 3), np.int64)
+    for k, (r, p) in enumerate(zip(records, predicted)):
+        pb = r.boxes.numpy() if boxes == "gt" else r.pred_boxes
+        c = edge_confusion(r.boxes.numpy(), r.edges, pb, p)
+        out[k] = c.tp, c.fp_total, c.fn_total
+    return out
+
+
+THRESHOLDS = tuple(np.round(np.arange(0.05, 0.951, 0.05), 2).tolist())
+
+
+def choose_threshold(records: Sequence[SceneRecord], probabilities, boxes: str = "gt",
+                     grid: Sequence[float] = THRESHOLDS) -> tuple[float, float]:
+    """The decision threshold of ``grid`` with the highest data-set F1 on ``records`` (validation
+    scenes, never the reported ones) and that F1; ties go to the threshold nearest 0.5."""
+    best = None
+    for t in sorted(grid, key=lambda t: abs(t - 0.5)):
+        f1 = float(f1_from_counts(scene_counts(records, threshold_edges(probabilities, t), boxes)[None])[0])
+        if best is None or f1 > best[1]:
+            best = (float(t), float(f1))
+    return best
+
+
+def edge_average_precision(records: Sequence[SceneRecord], probabilities) -> float:
+    """Average precision of the directed edges with ground-truth boxes, threshold-free: the scored
+    pairs of all scenes ranked by probability, and the mean over *all* true edges of the precision
+    at the rank where each is found. A true edge the model never scores (the graph network's pairs
+    without a defined B∩m) is never found and adds 0, so the score is comparable between a model
+    that scores every pair and one that does not. (scikit-learn's ``average_precision_score`` would
+    rank such an edge last instead of never.) Tied probabilities form one step."""
+    scores, hits, positives = [], [], 0
+    for r, (pairs, p) in zip(records, probabilities):
+        truth = {tuple(e) for e in np.asarray(r.edges).reshape(-1, 2).tolist()}
+        positives += len(truth)
+        scores.append(np.asarray(p, float))
+        hits.append(np.array([tuple(q) in truth for q in pairs.tolist()], bool))
+    if not positives:
+        raise ValueError("records hold no true edge: average precision is undefined")
+    scores, hits = np.concatenate(scores), np.concatenate(hits)
+    # one step per distinct score, highest first: tied pairs are retrieved together, so the order of
+    # the scenes and pairs does not matter (the step-wise sum scikit-learn also uses)
+    levels, group = np.unique(-scores, return_inverse=True)
+    found = np.bincount(group, weights=hits, minlength=len(levels))
+    retrieved = np.cumsum(np.bincount(group, minlength=len(levels)))
+    precision = np.cumsum(found) / retrieved
+    return float(np.sum(found * precision) / positives)
+
+
+def predict_edges(model: nn.Module, records: Sequence[SceneRecord], image_size: int, boxes: str = "gt",
+                  threshold: float = 0.5, batch: int = 8) -> list[np.ndarray]:
+    """The predicted edges ``(k, 2)`` of each record, on its ground-truth or predicted boxes: the
+    scored pairs whose sigmoid is at least ``threshold``."""
+    return threshold_edges(edge_probabilities(model, records, image_size, boxes, batch), threshold)
 
 
 def score(records: Sequence[SceneRecord], predicted: Sequence[np.ndarray], boxes: str = "gt",
@@ -191,17 +254,16 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
         while len(queue) < batch:  # shuffled passes over the scenes, so a batch holds distinct scenes
             queue += torch.randperm(len(records), generator=generator).tolist()
         chunk, queue = [records[k] for k in queue[:batch]], queue[batch:]
-        if sum(len(model.candidate_pairs(r.boxes, image_size)) for r in chunk) < 2:
-            schedule.step()  # batch norm needs two pairs; such a batch teaches nothing anyway
-            continue
-        loss = batch_loss(model, chunk, image_size, weight)
-        optimiser.zero_grad()
-        loss.backward()
-        optimiser.step()
+        if sum(len(model.candidate_pairs(r.boxes, image_size)) for r in chunk) >= 2:
+            loss = batch_loss(model, chunk, image_size, weight)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            history["loss"].append(float(loss.detach()))
+        # else: batch norm needs two pairs, and such a batch teaches nothing anyway; it still counts
         schedule.step()
-        history["loss"].append(float(loss.detach()))
         seconds += time.perf_counter() - start
-        check(t)
+        check(t)  # also after a skipped batch, so every run has every checkpoint
     history["seconds"] = seconds
     return history
 

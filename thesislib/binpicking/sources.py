@@ -388,30 +388,36 @@ def check_source(data_source: str, data_root: str | None) -> Path | None:
     return root
 
 
-def real_splits(data_source: str, root: Path, n_train: int, n_val: int):
-    """Training and held-out images of a real source, at most ``n_train`` and ``n_val`` of each
-    (only those are read), and the images left out as ``(image_id, reason)``: VMRD's own
-    ``trainval`` and ``test`` splits, skipping annotations that contradict themselves; for a
-    COCO-style file, the last ``n_val`` images (by id) are held out and the ones before them train."""
+def real_splits(data_source: str, root: Path, n_train: int, n_val: int, n_test: int):
+    """Training, validation and test images of a real source, at most ``n_train``, ``n_val`` and
+    ``n_test`` of each (only those are read), and the images left out as ``(image_id, reason)``.
+
+    VMRD: its own ``trainval`` split trains; its ``test`` split is held out, the first images
+    validating (thresholds are chosen there) and the next ones testing, skipping annotations that
+    contradict themselves. A COCO-style file: the last images (by id) are held out the same way and
+    the ones before them train. Each of the three splits gets at least one image, or
+    ``ValueError``."""
     skipped: list = []
     if data_source == "vmrd":
         overlap = set(vmrd_split_ids(root, "trainval")) & set(vmrd_split_ids(root, "test"))
         if overlap:
             raise ValueError(f"{root}: image {sorted(overlap)[0]} is in both trainval and test")
         train = load_vmrd(root, "trainval", limit=n_train, skipped=skipped)
-        held_out = load_vmrd(root, "test", limit=n_val, skipped=skipped)
+        held_out = load_vmrd(root, "test", limit=n_val + n_test, skipped=skipped)
     elif data_source == "coco":
         records = load_coco(root)
-        if len(records) < 2:
-            raise ValueError(f"{root} holds {len(records)} image(s); training and validation need at least 2")
-        k = min(n_val, len(records) - 1)
+        if len(records) < 3:
+            raise ValueError(f"{root} holds {len(records)} image(s); training, validation and test need at least 3")
+        k = min(n_val + n_test, len(records) - 1)
         train, held_out = records[:-k][:n_train], records[-k:]
     else:
         raise ValueError(f"data_source must be vmrd or coco for real_splits; got {data_source!r}")
-    if not train or not held_out:
-        raise ValueError(f"{root}: training and validation need at least one image each "
-                         f"(found {len(train)} and {len(held_out)})")
-    return train, held_out, skipped
+    k_val = min(n_val, len(held_out) - 1)
+    val, test = held_out[:k_val], held_out[k_val:][:n_test]
+    if not train or not val or not test:
+        raise ValueError(f"{root}: training, validation and test need at least one image each "
+                         f"(found {len(train)}, {len(val)} and {len(test)})")
+    return train, val, test, skipped
 
 
 def letterbox(image: np.ndarray, boxes: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
