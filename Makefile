@@ -21,13 +21,15 @@ NB ?= 01_graph_metrics
 PROFILE ?= smoke
 ARGS ?=
 
-.PHONY: help setup book test unit notebooks book-smoke lab rerun bench strip clean
+.PHONY: help setup book test unit notebooks book-smoke lab rerun publish-full bench strip clean
 
 help:
 	@echo "make book    set up, execute every notebook at the book profile, build _build/html"
 	@echo "make test    set up, run unit/property tests, nbmake at the smoke profile, smoke book build (-W)"
 	@echo "make lab     set up and open JupyterLab on notebooks/"
 	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill re-run of one notebook"
+	@echo "             (other parameters than the profile's go to results/custom/<hash>/, full runs to results/unpublished/)"
+	@echo "make publish-full NB=01_graph_metrics   run one notebook at full and write results/full/ (clean tree only)"
 	@echo "make bench   run the benchmark scripts"
 	@echo "make strip   remove outputs from the notebooks before committing (nbstripout)"
 	@echo "make clean   remove the build and generated data (keeps results/full)"
@@ -66,6 +68,13 @@ lab: setup
 rerun: setup
 	@mkdir -p _build/rerun
 	THESISLIB_PROFILE=$(PROFILE) $(BIN)/papermill notebooks/$(NB).ipynb _build/rerun/$(NB)-$(PROFILE).ipynb -p profile $(PROFILE) $(ARGS)
+
+publish-full: setup
+	@test -z "$$(git status --porcelain -- . ':(exclude)results')" || \
+		{ echo "publish-full refuses a tree with uncommitted changes: commit them first, so the result names its code"; exit 1; }
+	@mkdir -p _build/rerun
+	THESISLIB_PROFILE=full THESISLIB_PUBLISH=1 $(BIN)/papermill notebooks/$(NB).ipynb _build/rerun/$(NB)-full.ipynb -p profile full
+	@echo "Published results/full/$(NB).json: review it, then commit it."
 
 bench: setup
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f; done

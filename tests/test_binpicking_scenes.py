@@ -1,5 +1,6 @@
 """Simulated bins: determinism, masks and boxes, labels on hand-built scenes, data sets."""
 
+import json
 import os
 
 import numpy as np
@@ -200,3 +201,23 @@ def test_dataset_is_atomic_resumable_and_keyed_on_its_configuration(tmp_path, mo
     # another configuration or seed never shares the folder
     other = dataset_module.dataset_folder(tmp_path, SceneConfig(**{**SMALL.__dict__, "min_occlusion_pixels": 5}), 3)
     assert other != folder and dataset_module.dataset_folder(tmp_path, SMALL, 4) != folder
+
+
+def test_a_damaged_shard_is_named_and_remade(tmp_path):
+    """A shard truncated after it was written: the reader names it and the way to remake it
+    (it used to fail with a bare BadZipFile), and generate_dataset remakes it instead of serving it."""
+    folder = generate_dataset(tmp_path, n_scenes=8, seed=5, config=SMALL, workers=1, progress=False)
+    shard = folder / "shard-00000.npz"
+    manifest = json.loads((folder / "manifest.json").read_text())["shards"]
+    assert manifest["shard-00000.npz"]["bytes"] == shard.stat().st_size
+    whole = shard.read_bytes()
+    shard.write_bytes(whole[: len(whole) // 3])
+    with pytest.raises(ValueError, match=r"shard .*shard-00000.npz is missing, unrecorded or damaged.*generate_dataset"):
+        BinSceneDataset(folder)[0]
+    generate_dataset(tmp_path, n_scenes=8, seed=5, config=SMALL, workers=1, progress=False)
+    assert shard.read_bytes() == whole  # remade, byte for byte the same scenes
+    assert BinSceneDataset(folder)[0]["boxes"].shape[1] == 4
+    # same size, other bytes: the checksum catches what the size cannot
+    shard.write_bytes(bytes(len(whole)))
+    generate_dataset(tmp_path, n_scenes=8, seed=5, config=SMALL, workers=1, progress=False)
+    assert shard.read_bytes() == whole

@@ -12,7 +12,7 @@ from thesislib.stats import compare, compare_f1, f1_from_counts
 def _record(metrics):
     """A results record as the page reads it: through the results file's JSON round trip, which
     writes an unbounded interval's infinities as null."""
-    return {"metrics": json.loads(json.dumps(jsonable(metrics)))}
+    return {"metrics": json.loads(json.dumps(jsonable(metrics))), "provenance": {"code": {}}}  # today's code
 
 
 def test_rows_for_every_claim_even_without_results():
@@ -151,6 +151,25 @@ def test_vmrd_row_appears_with_a_vmrd_results_file():
 def test_a_stale_results_file_is_named_not_fatal():
     rows = {r["where"]: r for r in comparison_rows({"06_vehicle_distances": _record({"best_val_mae_m": {}})}, {})}
     assert rows["§4.5, Table 4.2"]["ours"] == STALE and rows["§4.5, Table 4.2"]["verdict"] == STALE
+
+
+def test_a_full_result_made_by_older_code_is_provisional(tmp_path):
+    """A committed full result whose modules have changed since is marked, naming them, and its
+    verdict is provisional."""
+    module = tmp_path / "thesislib" / "graphs" / "metrics.py"
+    module.parent.mkdir(parents=True)
+    module.write_text("x = 1\n")
+    from thesislib.claims import older_code
+    from thesislib.results import _file_hash
+
+    record = {"provenance": {"code": {"thesislib/graphs/metrics.py": _file_hash(module)}}}
+    assert older_code(record, tmp_path) is None
+    module.write_text("x = 2\n")
+    assert older_code(record, tmp_path) == "made by older code: graphs/metrics.py changed since"
+    lc = {"n": [5], "log10_c4": [6.0], "log10_c3": [4.8], "enumeration_agrees": True}
+    full = {"01_graph_metrics": {"metrics": {"labelling_counts": lc}, "provenance": {}}}  # no hashes, no revision
+    row = {r["where"]: r for r in comparison_rows({}, full)}["§3.3"]
+    assert row["ours_full"].endswith("(made by code of unknown revision)") and row["verdict"] == "provisional: agrees"
 
 
 def test_the_comparison_page_shows_both_tables():

@@ -9,6 +9,7 @@ from scipy.spatial import cKDTree
 
 from thesislib.camera import WideAngleCamera, box_corners
 from thesislib.results import atomic_write_npz
+from thesislib.shards import record_shard
 from thesislib.traffic import VehiclePairs
 from thesislib.traffic.dataset import FRAMES_PER_SHARD
 from thesislib.traffic.distance import (DistanceModule, TrainConfig, count_parameters, evaluate, frame_batch,
@@ -39,6 +40,7 @@ def fake_dataset(folder, per_frame=(3, 2, 4, 3, 1, 3, 2, 3), seed=0):
               "yaw": yaw, "size": size, "visible_fraction": np.ones(n)}
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_npz(folder / "shard-00000.npz", arrays)
+    record_shard(folder / "shard-00000.npz")
     return VehiclePairs(folder)
 
 

@@ -163,3 +163,51 @@ def test_relative_results_dir_is_taken_from_the_repository_root(monkeypatch, tmp
     monkeypatch.chdir(root / "notebooks")
     run = Run("x", {"results_dir": "results", "profile": "smoke"})
     assert run.path == root / "results" / "smoke" / "x.json"
+
+
+def test_custom_runs_never_write_over_a_profile(tmp_path, monkeypatch):
+    """A rerun with other parameters than its profile's (the README's `-p seed 3`) goes to
+    results/custom/<hash>/; a full run goes to results/unpublished/ unless it is published."""
+    monkeypatch.delenv("THESISLIB_PUBLISH", raising=False)
+    base = dict(results_dir=str(tmp_path))
+    plain = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", **base))
+    assert plain.path == tmp_path / "book" / "06_vehicle_distances.json" and plain.custom == {}
+    seeded = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", seed=3, **base))
+    sized = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", k_noise=0.1, **base))
+    assert seeded.custom == {"seed": 3} and sized.custom == {"k_noise": 0.1}
+    assert seeded.path.parent.parent.parent == tmp_path / "custom" and seeded.path.parent.name == "book"
+    assert seeded.path != sized.path  # one folder per set of parameters
+    again = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", seed=3, device="cpu", **base))
+    assert again.path == seeded.path  # where it runs does not make it another run
+    assert json.loads(seeded.write({}, device="cpu").read_text())["custom"] == {"seed": 3}
+    # the default value given explicitly is not custom
+    assert Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", k_noise=0.2, **base)).custom == {}
+    full = resolve_notebook("01_graph_metrics", "full", **base)
+    assert Run("01_graph_metrics", full).path == tmp_path / "unpublished" / "full" / "01_graph_metrics.json"
+    monkeypatch.setenv("THESISLIB_PUBLISH", "1")
+    assert Run("01_graph_metrics", full).path == tmp_path / "full" / "01_graph_metrics.json"
+    # a run on other data sets its families itself: that is its variant, not a custom run
+    params = resolve_notebook("03_relationship_models", "smoke", **base)
+    params.update(families="vmrd", ablation_family="vmrd", data_source="vmrd")
+    assert Run("03_relationship_models", params, variant="vmrd", implied=("families", "ablation_family")).custom == {}
+    assert Run("03_relationship_models", params, variant="vmrd").custom == {"families": "vmrd", "ablation_family": "vmrd"}
+
+
+def test_results_name_the_code_that_made_them(tmp_path):
+    """Provenance hashes every thesislib module in use; a module edited since is named."""
+    from thesislib.results import changed_code
+
+    params = resolve_notebook("01_graph_metrics", "smoke", results_dir=str(tmp_path))
+    record = json.loads(Run("01_graph_metrics", params).write({}, device="cpu").read_text())
+    code = record["provenance"]["code"]
+    assert "thesislib/results.py" in code and "thesislib/profiles.py" in code
+    assert changed_code(record) == []
+    root = tmp_path / "repo"
+    for path in code:
+        (root / path).parent.mkdir(parents=True, exist_ok=True)
+        (root / path).write_bytes((repo_root() / path).read_bytes())
+    assert changed_code(record, root) == []
+    (root / "thesislib" / "profiles.py").write_text("# edited\n")
+    (root / "thesislib" / "results.py").unlink()
+    assert changed_code(record, root) == ["thesislib/profiles.py", "thesislib/results.py"]
+    assert changed_code({"provenance": {}}) is None  # neither hashes nor a revision: cannot tell

@@ -148,5 +148,12 @@ def test_pair_dataset_is_deterministic_atomic_and_resumable(tmp_path, monkeypatc
     assert calls == [1] and (folder / "shard-00000.npz").stat().st_mtime_ns == before
     assert len(VehiclePairs(folder)) == len(pairs)
     assert dataset_module.dataset_folder(tmp_path, 3, frame.camera, 30.0) != folder
+    # a truncated shard is named by the reader and remade by the generator
+    whole = shard.read_bytes()
+    shard.write_bytes(whole[: len(whole) // 3])
+    with pytest.raises(ValueError, match=r"shard-00001.npz is missing, unrecorded or damaged.*notebook 06"):
+        VehiclePairs(folder)
+    generate_dataset(tmp_path, n_frames=16, seed=2, workers=1, progress=False)
+    assert shard.read_bytes() == whole
     with pytest.raises(ValueError, match="n_frames"):
         generate_dataset(tmp_path, n_frames=-1)

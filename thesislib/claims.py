@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
+from .results import changed_code
 from .stats import VERDICTS, Comparison
 
 Metrics = Mapping[str, Any]
@@ -219,6 +220,18 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
+def older_code(record: Mapping[str, Any], root=None) -> str | None:
+    """``None`` when ``record`` was made by today's thesislib code; else a note naming the modules
+    changed since (or saying that it cannot tell)."""
+    changed = changed_code(record, root)
+    if changed is None:
+        return "made by code of unknown revision"
+    if not changed:
+        return None
+    names = ", ".join(p.removeprefix("thesislib/") for p in changed[:6]) + (", …" if len(changed) > 6 else "")
+    return f"made by older code: {names} changed since"
+
+
 def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str, Mapping[str, Any]],
                     kind: str | None = None) -> list[dict[str, str]]:
     """One row per claim (of ``kind``, or all): where, statement, thesis, ours (this build's
@@ -242,12 +255,17 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
                 return STALE
 
         ours, ours_full = read(claim.ours, results), read(claim.ours, full)
+        older = older_code(full[claim.notebook]) if ours_full not in (None, STALE) else None
+        if older:
+            ours_full += f" ({older})"
         if claim.ours is None:
             verdict = "not reproduced yet"
         elif ours is None and ours_full is None:
             verdict = f"no results file for {claim.notebook}"
         else:
             verdict = read(claim.verdict, full if claim.notebook in full else results) or "—"
+            if older and claim.notebook in full:
+                verdict = f"provisional: {verdict}"
         rows.append({"where": claim.where, "claim": claim.statement, "thesis": claim.thesis,
                      "ours": ours or "—", "ours_full": ours_full or "—", "verdict": verdict})
     return rows

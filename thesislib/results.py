@@ -2,15 +2,24 @@
 
 Each notebook ends by writing ``<results_dir>/<profile>/<notebook>.json`` holding the resolved
 parameters, the chapter's metrics and where they came from (git revision, package versions,
-device, timings). The book's thesis-vs-reproduction page is built from these files.
+device, timings, a content hash of every thesislib module the run had imported). The book's
+thesis-vs-reproduction page is built from these files.
+
+Results cannot overwrite what they are not: a run whose parameters differ from its profile's
+defaults is a *custom* run and goes to ``<results_dir>/custom/<hash of its parameters>/``; a run
+at the ``full`` profile goes to ``<results_dir>/unpublished/full/`` unless it is published
+(``make publish-full NB=...``, which refuses a tree with uncommitted changes and sets
+``THESISLIB_PUBLISH=1``), so only an explicit step replaces a committed full result.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
 import subprocess
+import sys
 import tempfile
 import time
 from datetime import datetime, timezone
@@ -109,8 +118,77 @@ def _git(*args: str) -> str | None:
     return out.stdout.strip()
 
 
+PUBLISH_ENV = "THESISLIB_PUBLISH"
+# parameters that say where or on what a run happens, not what it computes (a run on other data is
+# named by its variant instead)
+_NOT_CUSTOM = ("profile", "results_dir", "device", "data_dir", "data_source", "data_root")
+
+
+def _file_hash(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
+def code_hashes() -> dict[str, str]:
+    """Content hashes of the thesislib modules imported so far, by path from the repository root:
+    the code that made a result."""
+    root, out = repo_root(), {}
+    for name, module in sorted(sys.modules.items()):
+        path = getattr(module, "__file__", None)
+        if (name == "thesislib" or name.startswith("thesislib.")) and path and path.endswith(".py"):
+            path = Path(path).resolve()
+            try:
+                out[path.relative_to(root).as_posix()] = _file_hash(path)
+            except ValueError:  # an installed copy outside the repository
+                out[f"{name.replace('.', '/')}.py"] = _file_hash(path)
+    return out
+
+
+def changed_code(record: Mapping[str, Any], root: str | os.PathLike | None = None) -> list[str] | None:
+    """The thesislib modules that have changed since ``record`` was written: those whose content
+    hash no longer matches (or that are gone). For a record written before hashes were kept, the
+    thesislib files that differ from its git revision (``git diff``) among those its notebook
+    imports today; ``None`` when neither can tell."""
+    root = Path(root) if root is not None else repo_root()
+    code = record.get("provenance", {}).get("code")
+    if code is not None:
+        return sorted(p for p, h in code.items() if not (root / p).is_file() or _file_hash(root / p) != h)
+    rev = record.get("provenance", {}).get("git_rev")
+    if not rev or rev == "unknown":
+        return None
+    try:
+        out = subprocess.run(["git", "diff", "--name-only", rev, "--", "thesislib"], cwd=root, capture_output=True,
+                             text=True, timeout=20, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    changed = {line for line in out.stdout.splitlines() if line.endswith(".py")}
+    notebook = root / "notebooks" / f"{str(record.get('notebook', '')).split('-')[0]}.ipynb"
+    if notebook.is_file():  # only what the notebook imports today
+        from .codehash import notebook_sources
+
+        changed &= {p.relative_to(root).as_posix() for p in notebook_sources(notebook, root)}
+    return sorted(changed)
+
+
+def custom_changes(notebook: str, params: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters of a run that differ from its profile's defaults (``seed`` from 0), as
+    ``{name: value}``; empty for a run of the profile itself."""
+    from .profiles import NOTEBOOKS
+
+    base = notebook.split("-")[0]
+    table = NOTEBOOKS[base][0][params["profile"]] if base in NOTEBOOKS else {}
+    defaults = {"seed": 0, **table}
+    return {k: v for k, v in params.items() if k not in _NOT_CUSTOM and k in defaults and v != defaults[k]}
+
+
+def params_key(params: Mapping[str, Any]) -> str:
+    """12 hex digits of the hash of a run's parameters (those that change what it computes)."""
+    text = json.dumps({k: v for k, v in jsonable(params).items() if k not in _NOT_CUSTOM}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
 def provenance(device: str, started: float) -> dict[str, Any]:
-    """Where a result came from: git revision and dirty flag, versions, device and timings."""
+    """Where a result came from: git revision and dirty flag, versions, device, timings and the
+    content hashes of the thesislib modules in use."""
     packages = {}
     for name in PACKAGES:
         try:
@@ -127,6 +205,7 @@ def provenance(device: str, started: float) -> dict[str, Any]:
         "device": device,
         "started": datetime.fromtimestamp(started, timezone.utc).isoformat(timespec="seconds"),
         "elapsed_s": round(time.time() - started, 3),
+        "code": code_hashes(),
     }
 
 
@@ -137,12 +216,14 @@ class Run:
     >>> run.write({"f1": 0.5}, device="cpu")      # doctest: +SKIP
     """
 
-    def __init__(self, notebook: str, params: Mapping[str, Any], variant: str | None = None):
+    def __init__(self, notebook: str, params: Mapping[str, Any], variant: str | None = None,
+                 implied: tuple[str, ...] = ()):
         if variant is not None and (not isinstance(variant, str) or not variant.isidentifier()):
             raise ValueError(f"variant must be None or a name of letters, digits and underscores, got {variant!r}")
         self.notebook = notebook
         self.params = dict(params)
         self.variant = variant
+        self.implied = tuple(implied)  # parameters the variant sets (not a choice of the user's)
         self.started = time.time()
 
     @property
@@ -152,14 +233,36 @@ class Run:
         return self.notebook if self.variant is None else f"{self.notebook}-{self.variant}"
 
     @property
+    def custom(self) -> dict[str, Any]:
+        """The parameters that make this a custom run (empty for a run of its profile)."""
+        return {k: v for k, v in custom_changes(self.notebook, self.params).items() if k not in self.implied}
+
+    @property
     def path(self) -> Path:
-        return resolve_results_dir(self.params["results_dir"]) / self.params["profile"] / f"{self.name}.json"
+        """``<results_dir>/<profile>/<name>.json`` for a run of its profile;
+        ``<results_dir>/custom/<params_key>/<profile>/<name>.json`` for a custom run;
+        ``<results_dir>/unpublished/full/<name>.json`` for a ``full`` run not being published."""
+        root, profile = resolve_results_dir(self.params["results_dir"]), self.params["profile"]
+        if self.custom:
+            return root / "custom" / params_key(self.params) / profile / f"{self.name}.json"
+        if profile == "full" and os.environ.get(PUBLISH_ENV) != "1":
+            return root / "unpublished" / profile / f"{self.name}.json"
+        return root / profile / f"{self.name}.json"
+
+    @property
+    def shown(self) -> str:
+        """Where the results file goes, from the repository root when it lies inside it."""
+        try:
+            return self.path.relative_to(repo_root()).as_posix()
+        except ValueError:
+            return str(self.path)
 
     def write(self, metrics: Mapping[str, Any], device: str) -> Path:
         record = {
             "notebook": self.name,
             "profile": self.params["profile"],
             "params": jsonable(self.params),
+            "custom": jsonable(self.custom),
             "metrics": jsonable(metrics),
             "provenance": provenance(device, self.started),
         }

@@ -3,7 +3,7 @@
 
 A data set lives in ``<root>/<family>-<key>/`` where ``key`` hashes everything that defines its
 scenes: the :class:`~thesislib.binpicking.scenes.SceneConfig`, the base seed, the PyBullet version
-and the source of the simulator. A changed configuration or simulator therefore never reuses old
+and the source of every thesislib module the simulator imports (:mod:`thesislib.codehash`). A changed configuration or simulator therefore never reuses old
 files. Scene ``k`` is ``simulate_scene(seed * 1_000_000 + k)``; shards hold ``SHARD_SIZE``
 consecutive scenes and are written to a temporary name, then renamed, so an interrupted run
 leaves only whole shards, which the next run keeps.
@@ -20,12 +20,12 @@ from pathlib import Path
 import numpy as np
 
 from .. import shards
+from ..codehash import source_digest
 from ..results import atomic_write_npz, atomic_write_text, repo_root
 from .scenes import Scene, SceneConfig, simulate_scene
 
 SHARD_SIZE = 8
 SEED_STRIDE = 1_000_000
-_SOURCES = ("objects.py", "scenes.py", "dataset.py")
 
 
 def default_root() -> Path:
@@ -35,9 +35,7 @@ def default_root() -> Path:
 def dataset_key(config: SceneConfig, seed: int) -> str:
     digest = hashlib.sha256(json.dumps({"config": asdict(config), "seed": seed, "shard_size": SHARD_SIZE,
                                         "pybullet": metadata.version("pybullet")}, sort_keys=True).encode())
-    here = Path(__file__).parent
-    for name in _SOURCES:
-        digest.update((here / name).read_bytes())
+    digest.update(source_digest(__name__).encode())  # every thesislib module the generator runs
     return digest.hexdigest()[:12]
 
 
@@ -103,21 +101,25 @@ def generate_dataset(root=None, n_scenes: int = 64, seed: int = 0, family: str =
     atomic_write_text(folder / "config.json", json.dumps({"config": asdict(config), "seed": int(seed),
                                                           "shard_size": SHARD_SIZE}, indent=2) + "\n")
     jobs = [(str(folder), k, int(seed), asdict(config)) for k in todo]
-    shards.run(_make_shard, jobs, SHARD_SIZE, workers, f"simulating {config.family} scenes", "scene", progress)
+    shards.run(_make_shard, jobs, SHARD_SIZE, workers, f"simulating {config.family} scenes", "scene", progress,
+               folder=folder)
     return folder
 
 
+REMAKE = "thesislib.binpicking.generate_dataset (notebook 02, or 03, which calls it)"
+
+
 class _LazyShard:
-    """The arrays of one shard, each read from disk the first time it is asked for."""
+    """The arrays of one shard, each read from disk the first time it is asked for (the shard's
+    size is checked against the folder's manifest first)."""
 
     def __init__(self, path: Path):
-        self.path = path
+        self.path = shards.checked(path, REMAKE)
         self._arrays: dict[str, object] = {}
 
     def __getitem__(self, key: str):
         if key not in self._arrays:
-            with np.load(self.path, allow_pickle=False) as data:
-                value = data[key]
+            value = shards.load(self.path, REMAKE, keys=[key])[key]
             self._arrays[key] = json.loads(value.tobytes().decode()) if key == "meta" else value
         return self._arrays[key]
 

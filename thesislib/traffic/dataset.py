@@ -2,7 +2,8 @@
 
 Frames are simulated in shards of ``FRAMES_PER_SHARD``, written atomically (temporary name, then
 rename) in ``<root>/<key>/``, where ``key`` hashes the settings, the seed, the PyBullet version and
-the simulator's source, so a changed setting never reuses old files and an interrupted run resumes
+the source of every thesislib module the simulator imports (the camera included;
+:mod:`thesislib.codehash`), so a changed setting never reuses old files and an interrupted run resumes
 from its whole shards. Frame ``k`` is ``simulate_frame(seed * 1_000_000 + k)``. Each shard keeps the
 images (so that crops can follow noisy boxes at training time) and, for every detected vehicle,
 its ground truth. :class:`VehiclePairs` serves every pair of detected vehicles of a frame, with
@@ -22,13 +23,13 @@ import numpy as np
 
 from .. import shards
 from ..camera import WideAngleCamera
+from ..codehash import source_digest
 from ..results import atomic_write_npz, atomic_write_text, repo_root
 from .scene import VEHICLE_KINDS, intersection_camera, simulate_frame
 
 FRAMES_PER_SHARD = 8
 SEED_STRIDE = 1_000_000
 KINDS = tuple(VEHICLE_KINDS)
-_SOURCES = ("scene.py", "boxes.py", "dataset.py")
 
 
 def default_root() -> Path:
@@ -40,9 +41,7 @@ def dataset_folder(root, seed: int, camera: WideAngleCamera, max_distance_m: flo
     digest = hashlib.sha256(json.dumps({"seed": seed, "camera": cam, "max_distance_m": max_distance_m,
                                         "per_shard": FRAMES_PER_SHARD, "pybullet": metadata.version("pybullet")},
                                        sort_keys=True).encode())
-    here = Path(__file__).parent
-    for name in _SOURCES:
-        digest.update((here / name).read_bytes())
+    digest.update(source_digest(__name__).encode())  # every thesislib module the generator runs
     return Path(root) / f"frames-{digest.hexdigest()[:12]}"
 
 
@@ -89,7 +88,8 @@ def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int 
     atomic_write_text(folder / "config.json", json.dumps({"seed": int(seed), "camera": cam,
                                                           "max_distance_m": float(max_distance_m)}, indent=2) + "\n")
     jobs = [(str(folder), k, int(seed), cam, float(max_distance_m)) for k in todo]
-    shards.run(_make_shard, jobs, FRAMES_PER_SHARD, workers, "simulating intersections", "frame", progress)
+    shards.run(_make_shard, jobs, FRAMES_PER_SHARD, workers, "simulating intersections", "frame", progress,
+               folder=folder)
     return folder
 
 
@@ -135,9 +135,8 @@ class VehiclePairs:
             raise ValueError(f"n_frames must be an integer in [1, {total}] for {self.folder}, got {n_frames!r}")
         parts = []
         for k, path in enumerate(files[: -(-n // FRAMES_PER_SHARD)]):
-            with np.load(path, allow_pickle=False) as data:
-                parts.append({key: data[key] for key in data.files})
-                parts[-1]["frame"] = parts[-1]["frame"] + k * FRAMES_PER_SHARD
+            parts.append(shards.load(path, "thesislib.traffic.generate_dataset (notebook 06, which calls it)"))
+            parts[-1]["frame"] = parts[-1]["frame"] + k * FRAMES_PER_SHARD
         cat = lambda key: np.concatenate([p[key] for p in parts])
         self.vehicles = {key: cat(key) for key in ("frame", "corners3d", "centroid", "box_corners", "box_mask", "kind",
                                                   "yaw", "size", "visible_fraction")}

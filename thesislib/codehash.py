@@ -1,0 +1,116 @@
+"""Which thesislib source files a module depends on, and one hash of them.
+
+The caches of generated data (simulated scenes, traffic frames) are keyed on the code that makes
+them. Listing those files by hand goes stale the first time a generator starts to import another
+module (the traffic frames' key once left out the camera that projects their boxes), so the list
+is read from the code itself: the ``import`` statements that run when a module is imported,
+followed through thesislib (relative and absolute imports, package ``__init__`` files included),
+parsed with :mod:`ast` without importing anything. Imports inside functions are left out: they run
+only when called (the results writer's look-up of the profiles, say), and following them would tie
+the data caches to modules that do not make the data.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+from pathlib import Path
+
+PACKAGE = "thesislib"
+_ROOT = Path(__file__).resolve().parent.parent  # the folder that holds the package
+
+
+def _module_file(name: str, root: Path) -> Path | None:
+    """The source file of the dotted module ``name`` (a module or a package's ``__init__``)."""
+    base = root.joinpath(*name.split("."))
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def _executed(tree: ast.AST):
+    """The nodes that run when the module is imported: everything but the bodies of functions
+    (an import inside a function runs only when it is called, and is followed from there)."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            continue
+        yield node
+        yield from _executed(node)
+
+
+def _imports(path: Path, name: str, root: Path) -> set[str]:
+    """Dotted names of the thesislib modules that ``path`` (module ``name``) imports."""
+    is_package = path.name == "__init__.py"
+    package = name if is_package else name.rpartition(".")[0]
+    found = set()
+    for node in _executed(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.split(".")[0] == PACKAGE}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1])
+                target = f"{base}.{node.module}" if node.module else base
+            else:
+                target = node.module or ""
+            if target.split(".")[0] != PACKAGE:
+                continue
+            found.add(target)
+            for alias in node.names:  # "from . import x" may name a submodule
+                if _module_file(f"{target}.{alias.name}", root) is not None:
+                    found.add(f"{target}.{alias.name}")
+    # importing a.b.c runs a/__init__ and a/b/__init__ first
+    return found | {".".join(t.split(".")[:k]) for t in found for k in range(1, len(t.split(".")))}
+
+
+def source_files(module: str, root: str | Path | None = None) -> list[Path]:
+    """Every thesislib source file that importing ``module`` (dotted name) would run, sorted."""
+    root = Path(root) if root is not None else _ROOT
+    seen: dict[str, Path] = {}
+    todo = [module]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        path = _module_file(name, root)
+        if path is None:
+            raise ValueError(f"module must be a thesislib module with a source file; no file for {name!r}")
+        seen[name] = path
+        todo += sorted(_imports(path, name, root) - set(seen))
+    return sorted(seen.values())
+
+
+def source_digest(module: str, root: str | Path | None = None) -> str:
+    """sha256 of the paths and contents of :func:`source_files` of ``module``."""
+    root = Path(root) if root is not None else _ROOT
+    digest = hashlib.sha256()
+    for path in source_files(module, root):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def notebook_sources(notebook, root: str | Path | None = None) -> list[Path]:
+    """Every thesislib source file a notebook's code cells import (followed as
+    :func:`source_files` does), from the ``.ipynb`` file ``notebook``."""
+    import json
+
+    root = Path(root) if root is not None else _ROOT
+    cells = json.loads(Path(notebook).read_text(encoding="utf-8"))["cells"]
+    names = set()
+    for cell in cells:
+        if cell.get("cell_type") != "code":
+            continue
+        source = cell["source"] if isinstance(cell["source"], str) else "".join(cell["source"])
+        try:
+            tree = ast.parse(source)
+        except SyntaxError:  # a cell with IPython magics: its imports are found by no parser
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names |= {a.name for a in node.names if a.name.split(".")[0] == PACKAGE}
+            elif isinstance(node, ast.ImportFrom) and not node.level and (node.module or "").split(".")[0] == PACKAGE:
+                names.add(node.module)
+                names |= {f"{node.module}.{a.name}" for a in node.names
+                          if _module_file(f"{node.module}.{a.name}", root) is not None}
+    return sorted({path for name in names for path in source_files(name, root)})
