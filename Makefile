@@ -32,7 +32,7 @@ help:
 	@echo "make publish-full NB=01_graph_metrics   run one notebook at full and write results/full/ (clean tree only)"
 	@echo "make bench   run the benchmark scripts"
 	@echo "make strip   remove outputs from the notebooks before committing (nbstripout)"
-	@echo "make clean   remove the build and generated data (keeps results/full)"
+	@echo "make clean   remove the build and generated data (keeps results/full, results/custom, results/unpublished)"
 
 setup: $(STAMP)
 
@@ -70,11 +70,13 @@ rerun: setup
 	THESISLIB_PROFILE=$(PROFILE) $(BIN)/papermill notebooks/$(NB).ipynb _build/rerun/$(NB)-$(PROFILE).ipynb -p profile $(PROFILE) $(ARGS)
 
 publish-full: setup
+	@git rev-parse HEAD > /dev/null || { echo "publish-full needs a git checkout, so the result names its code"; exit 1; }
 	@test -z "$$(git status --porcelain -- . ':(exclude)results')" || \
 		{ echo "publish-full refuses a tree with uncommitted changes: commit them first, so the result names its code"; exit 1; }
 	@mkdir -p _build/rerun
-	THESISLIB_PROFILE=full THESISLIB_PUBLISH=1 $(BIN)/papermill notebooks/$(NB).ipynb _build/rerun/$(NB)-full.ipynb -p profile full
-	@echo "Published results/full/$(NB).json: review it, then commit it."
+	THESISLIB_PROFILE=full THESISLIB_PUBLISH=1 $(BIN)/papermill notebooks/$(NB).ipynb _build/rerun/$(NB)-full.ipynb -p profile full $(ARGS)
+	@echo "Published results/full/$(NB).json: review it, then commit it (a run that could not publish, because"
+	@echo "the tree or the code changed, wrote results/unpublished/full/$(NB).json instead; its notebook says where)."
 
 bench: setup
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f; done

@@ -27,6 +27,14 @@ def test_the_generators_sources_follow_their_imports():
     assert "thesislib/profiles.py" not in bins  # imported only inside a function of the results writer
 
 
+def test_infrastructure_edits_keep_the_data_keys(tree):
+    before = {m: source_digest(m, tree) for m in (BIN, TRAFFIC)}
+    for name in ("results.py", "shards.py", "__init__.py"):
+        with open(tree / "thesislib" / name, "a") as f:
+            f.write("\n# a provenance field\n")
+    assert {m: source_digest(m, tree) for m in (BIN, TRAFFIC)} == before
+
+
 def test_touching_the_camera_changes_the_traffic_key_and_not_the_bins(tree):
     before = {m: source_digest(m, tree) for m in (BIN, TRAFFIC)}
     with open(tree / "thesislib" / "camera.py", "a") as f:
@@ -36,6 +44,7 @@ def test_touching_the_camera_changes_the_traffic_key_and_not_the_bins(tree):
 
 def test_touching_the_spherical_layers_changes_neither(tree):
     before = {m: source_digest(m, tree) for m in (BIN, TRAFFIC)}
+    assert (tree / "thesislib" / "spherical" / "layers.py").is_file()
     with open(tree / "thesislib" / "spherical" / "layers.py", "a") as f:
         f.write("\n# faster\n")
     assert {m: source_digest(m, tree) for m in (BIN, TRAFFIC)} == before

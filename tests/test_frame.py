@@ -172,6 +172,8 @@ def test_custom_runs_never_write_over_a_profile(tmp_path, monkeypatch):
     base = dict(results_dir=str(tmp_path))
     plain = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", **base))
     assert plain.path == tmp_path / "book" / "06_vehicle_distances.json" and plain.custom == {}
+    workers = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", workers=8, **base))
+    assert workers.custom == {} and workers.path == plain.path  # how many processes simulate changes nothing
     seeded = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", seed=3, **base))
     sized = Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", k_noise=0.1, **base))
     assert seeded.custom == {"seed": 3} and sized.custom == {"k_noise": 0.1}
@@ -185,7 +187,9 @@ def test_custom_runs_never_write_over_a_profile(tmp_path, monkeypatch):
     full = resolve_notebook("01_graph_metrics", "full", **base)
     assert Run("01_graph_metrics", full).path == tmp_path / "unpublished" / "full" / "01_graph_metrics.json"
     monkeypatch.setenv("THESISLIB_PUBLISH", "1")
-    assert Run("01_graph_metrics", full).path == tmp_path / "full" / "01_graph_metrics.json"
+    published = Run("01_graph_metrics", full)
+    published._start.update(git_dirty=False, git_rev="abc")  # as from a clean checkout
+    assert published.path == tmp_path / "full" / "01_graph_metrics.json"
     # a run on other data sets its families itself: that is its variant, not a custom run
     params = resolve_notebook("03_relationship_models", "smoke", **base)
     params.update(families="vmrd", ablation_family="vmrd", data_source="vmrd")
@@ -194,20 +198,63 @@ def test_custom_runs_never_write_over_a_profile(tmp_path, monkeypatch):
 
 
 def test_results_name_the_code_that_made_them(tmp_path):
-    """Provenance hashes every thesislib module in use; a module edited since is named."""
+    """Provenance hashes every thesislib module in use (infrastructure left out) as the run starts;
+    a module edited since is named, and so is an edited notebook."""
     from thesislib.results import changed_code
 
     params = resolve_notebook("01_graph_metrics", "smoke", results_dir=str(tmp_path))
     record = json.loads(Run("01_graph_metrics", params).write({}, device="cpu").read_text())
     code = record["provenance"]["code"]
-    assert "thesislib/results.py" in code and "thesislib/profiles.py" in code
+    assert "thesislib/reproducibility.py" in code and "thesislib/results.py" not in code
+    assert record["provenance"]["notebook_code"] and "changed_during_run" not in record["provenance"]
     assert changed_code(record) == []
     root = tmp_path / "repo"
-    for path in code:
+    for path in [*code, "notebooks/01_graph_metrics.ipynb"]:
         (root / path).parent.mkdir(parents=True, exist_ok=True)
         (root / path).write_bytes((repo_root() / path).read_bytes())
     assert changed_code(record, root) == []
-    (root / "thesislib" / "profiles.py").write_text("# edited\n")
-    (root / "thesislib" / "results.py").unlink()
-    assert changed_code(record, root) == ["thesislib/profiles.py", "thesislib/results.py"]
-    assert changed_code({"provenance": {}}) is None  # neither hashes nor a revision: cannot tell
+    first, second = sorted(code)[:2]
+    (root / first).write_text("# edited\n")
+    (root / second).unlink()
+    assert changed_code(record, root) == sorted([first, second])
+    nb = json.loads((root / "notebooks" / "01_graph_metrics.ipynb").read_text())
+    code_cell = next(c for c in nb["cells"] if c["cell_type"] == "code" and "parameters" not in c["metadata"].get("tags", []))
+    code_cell["source"] = "".join(code_cell["source"]) + "\nx = 1"
+    (root / "notebooks" / "01_graph_metrics.ipynb").write_text(json.dumps(nb))
+    assert "notebooks/01_graph_metrics.ipynb" in changed_code(record, root)
+    assert changed_code({"provenance": {}}) is None and changed_code({"provenance": None}) is None
+
+
+def test_records_without_hashes_ask_git_about_their_notebooks_modules():
+    """The committed full files predate the hashes: git names what changed since their revision,
+    among the modules the notebook imports (and the notebook itself)."""
+    from thesislib.results import _git, changed_code
+
+    head = _git("rev-parse", "HEAD")
+    if head is None:
+        pytest.skip("not a git checkout")
+    assert changed_code({"notebook": "01_graph_metrics", "provenance": {"git_rev": head}}) is not None
+    first = _git("rev-list", "--max-parents=0", "HEAD").splitlines()[0]
+    changed = changed_code({"notebook": "04_projection_invariance", "provenance": {"git_rev": first}})
+    assert changed and all(p.startswith(("thesislib/", "notebooks/04")) for p in changed)
+    assert not any(p.startswith(("thesislib/spherical/", "thesislib/binpicking/")) for p in changed)
+
+
+def test_publishing_needs_a_clean_tree_and_unchanged_code(tmp_path, monkeypatch):
+    from thesislib import results as results_module
+
+    monkeypatch.setenv("THESISLIB_PUBLISH", "1")
+    full = resolve_notebook("01_graph_metrics", "full", results_dir=str(tmp_path))
+    run = Run("01_graph_metrics", full)
+    run._start.update(git_dirty=False, git_rev="abc")
+    assert run.path == tmp_path / "full" / "01_graph_metrics.json"
+    run._start["git_dirty"] = True  # uncommitted changes when it started
+    assert run.path.parent == tmp_path / "unpublished" / "full"
+    run._start.update(git_dirty=False, git_rev="unknown")  # no commit to name
+    assert run.path.parent == tmp_path / "unpublished" / "full"
+    run._start["git_rev"] = "abc"
+    monkeypatch.setattr(results_module, "code_hashes", lambda: {p: "edited" for p in run._start["code"]})
+    assert run.path.parent == tmp_path / "unpublished" / "full"  # a module changed while it ran
+    record = json.loads(run.write({}, device="cpu").read_text())
+    assert record["provenance"]["changed_during_run"] == sorted(run._start["code"])
+    assert record["provenance"]["code"] == run._start["code"]  # the hashes of what ran

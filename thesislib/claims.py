@@ -239,7 +239,7 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
     notebook's results file."""
     if kind is not None and kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
-    rows = []
+    rows, older_of = [], {}
     for claim in CLAIMS:
         if kind is not None and claim.kind != kind:
             continue
@@ -255,7 +255,9 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
                 return STALE
 
         ours, ours_full = read(claim.ours, results), read(claim.ours, full)
-        older = older_code(full[claim.notebook]) if ours_full not in (None, STALE) else None
+        if ours_full not in (None, STALE) and claim.notebook not in older_of:  # once per notebook
+            older_of[claim.notebook] = older_code(full[claim.notebook])
+        older = older_of.get(claim.notebook) if ours_full not in (None, STALE) else None
         if older:
             ours_full += f" ({older})"
         if claim.ours is None:

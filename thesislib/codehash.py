@@ -20,10 +20,17 @@ PACKAGE = "thesislib"
 _ROOT = Path(__file__).resolve().parent.parent  # the folder that holds the package
 
 
+# Modules that write, name and check results and data but compute nothing in them: an edit there
+# (a provenance field, a docstring) neither remakes the data sets nor marks results as older.
+INFRASTRUCTURE = ("thesislib/__init__.py", "thesislib/results.py", "thesislib/shards.py", "thesislib/codehash.py",
+                  "thesislib/profiles.py", "thesislib/style.py")
+
+
 def _module_file(name: str, root: Path) -> Path | None:
-    """The source file of the dotted module ``name`` (a module or a package's ``__init__``)."""
+    """The source file of the dotted module ``name`` (a package's ``__init__``, which Python
+    prefers, or a module)."""
     base = root.joinpath(*name.split("."))
-    for path in (base.with_suffix(".py"), base / "__init__.py"):
+    for path in (base / "__init__.py", base.with_suffix(".py")):
         if path.is_file():
             return path
     return None
@@ -31,7 +38,7 @@ def _module_file(name: str, root: Path) -> Path | None:
 
 def _executed(tree: ast.AST):
     """The nodes that run when the module is imported: everything but the bodies of functions
-    (an import inside a function runs only when it is called, and is followed from there)."""
+    (an import inside a function runs only when it is called; it is not followed)."""
     for node in ast.iter_child_nodes(tree):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
             continue
@@ -82,10 +89,13 @@ def source_files(module: str, root: str | Path | None = None) -> list[Path]:
 
 
 def source_digest(module: str, root: str | Path | None = None) -> str:
-    """sha256 of the paths and contents of :func:`source_files` of ``module``."""
+    """sha256 of the paths and contents of :func:`source_files` of ``module``, the
+    :data:`INFRASTRUCTURE` modules left out."""
     root = Path(root) if root is not None else _ROOT
     digest = hashlib.sha256()
     for path in source_files(module, root):
+        if path.relative_to(root).as_posix() in INFRASTRUCTURE:
+            continue
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
 
@@ -114,3 +124,14 @@ def notebook_sources(notebook, root: str | Path | None = None) -> list[Path]:
                 names |= {f"{node.module}.{a.name}" for a in node.names
                           if _module_file(f"{node.module}.{a.name}", root) is not None}
     return sorted({path for name in names for path in source_files(name, root)})
+
+
+def notebook_code_hash(notebook) -> str:
+    """sha256 (16 hex digits) of a notebook's code cells other than its parameters cell: the
+    notebook's own part of the code that made a result (its parameters are in the result)."""
+    import json
+
+    cells = json.loads(Path(notebook).read_text(encoding="utf-8"))["cells"]
+    text = "\0".join((c["source"] if isinstance(c["source"], str) else "".join(c["source"])) for c in cells
+                     if c.get("cell_type") == "code" and "parameters" not in c.get("metadata", {}).get("tags", []))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]

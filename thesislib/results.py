@@ -9,7 +9,9 @@ Results cannot overwrite what they are not: a run whose parameters differ from i
 defaults is a *custom* run and goes to ``<results_dir>/custom/<hash of its parameters>/``; a run
 at the ``full`` profile goes to ``<results_dir>/unpublished/full/`` unless it is published
 (``make publish-full NB=...``, which refuses a tree with uncommitted changes and sets
-``THESISLIB_PUBLISH=1``), so only an explicit step replaces a committed full result.
+``THESISLIB_PUBLISH=1``; the run itself checks again that it started from a clean tree at a known
+commit and that no module changed while it ran), so only an explicit step replaces a committed full
+result. The git revision and the code hashes are taken when the run starts.
 """
 
 from __future__ import annotations
@@ -121,7 +123,7 @@ def _git(*args: str) -> str | None:
 PUBLISH_ENV = "THESISLIB_PUBLISH"
 # parameters that say where or on what a run happens, not what it computes (a run on other data is
 # named by its variant instead)
-_NOT_CUSTOM = ("profile", "results_dir", "device", "data_dir", "data_source", "data_root")
+_NOT_CUSTOM = ("profile", "results_dir", "device", "data_dir", "data_source", "data_root", "workers")
 
 
 def _file_hash(path: Path) -> str:
@@ -130,42 +132,71 @@ def _file_hash(path: Path) -> str:
 
 def code_hashes() -> dict[str, str]:
     """Content hashes of the thesislib modules imported so far, by path from the repository root:
-    the code that made a result."""
+    the code that made a result (the infrastructure of :data:`thesislib.codehash.INFRASTRUCTURE`
+    left out)."""
+    from .codehash import INFRASTRUCTURE
+
     root, out = repo_root(), {}
     for name, module in sorted(sys.modules.items()):
         path = getattr(module, "__file__", None)
         if (name == "thesislib" or name.startswith("thesislib.")) and path and path.endswith(".py"):
             path = Path(path).resolve()
             try:
-                out[path.relative_to(root).as_posix()] = _file_hash(path)
+                key = path.relative_to(root).as_posix()
             except ValueError:  # an installed copy outside the repository
-                out[f"{name.replace('.', '/')}.py"] = _file_hash(path)
+                key = f"{name.replace('.', '/')}{'/__init__' if path.name == '__init__.py' else ''}.py"
+            if key not in INFRASTRUCTURE:
+                out[key] = _file_hash(path)
     return out
 
 
+def _notebook_file(name: str, root: Path) -> Path:
+    return root / "notebooks" / f"{str(name).split('-')[0]}.ipynb"
+
+
+def _notebook_hash(name: str, root: Path) -> str | None:
+    from .codehash import notebook_code_hash
+
+    path = _notebook_file(name, root)
+    try:
+        return notebook_code_hash(path) if path.is_file() else None
+    except (OSError, ValueError, KeyError):
+        return None
+
+
 def changed_code(record: Mapping[str, Any], root: str | os.PathLike | None = None) -> list[str] | None:
-    """The thesislib modules that have changed since ``record`` was written: those whose content
-    hash no longer matches (or that are gone). For a record written before hashes were kept, the
-    thesislib files that differ from its git revision (``git diff``) among those its notebook
-    imports today; ``None`` when neither can tell."""
+    """The code that has changed since ``record`` was written: the thesislib modules whose content
+    hash no longer matches (or that are gone), and its notebook when its code cells changed. For
+    a record written before hashes were kept, the files that differ from its git revision
+    (``git diff``) among those its notebook imports today, and the notebook. ``None`` when neither
+    can tell."""
     root = Path(root) if root is not None else repo_root()
-    code = record.get("provenance", {}).get("code")
+    prov = record.get("provenance") or {}
+    name = record.get("notebook", "")
+    code = prov.get("code")
     if code is not None:
-        return sorted(p for p, h in code.items() if not (root / p).is_file() or _file_hash(root / p) != h)
-    rev = record.get("provenance", {}).get("git_rev")
+        changed = [p for p, h in code.items() if not (root / p).is_file() or _file_hash(root / p) != h]
+        if prov.get("notebook_code") is not None and _notebook_hash(name, root) != prov["notebook_code"]:
+            changed.append(_notebook_file(name, root).relative_to(root).as_posix())
+        return sorted(changed)
+    rev = prov.get("git_rev")
     if not rev or rev == "unknown":
         return None
+    notebook = _notebook_file(name, root)
     try:
-        out = subprocess.run(["git", "diff", "--name-only", rev, "--", "thesislib"], cwd=root, capture_output=True,
-                             text=True, timeout=20, check=True)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    changed = {line for line in out.stdout.splitlines() if line.endswith(".py")}
-    notebook = root / "notebooks" / f"{str(record.get('notebook', '')).split('-')[0]}.ipynb"
-    if notebook.is_file():  # only what the notebook imports today
-        from .codehash import notebook_sources
+        out = subprocess.run(["git", "diff", "--relative", "--name-only", rev, "--", "thesislib", "notebooks"],
+                             cwd=root, capture_output=True, text=True, timeout=20, check=True)
+        changed = {line for line in out.stdout.splitlines() if line.endswith(".py")}
+        wanted = set()
+        if notebook.is_file():  # only what the notebook imports today
+            from .codehash import INFRASTRUCTURE, notebook_sources
 
-        changed &= {p.relative_to(root).as_posix() for p in notebook_sources(notebook, root)}
+            wanted = {p.relative_to(root).as_posix() for p in notebook_sources(notebook, root)} - set(INFRASTRUCTURE)
+        changed &= wanted
+        if notebook.relative_to(root).as_posix() in out.stdout.splitlines():
+            changed.add(notebook.relative_to(root).as_posix())
+    except (OSError, subprocess.SubprocessError, ValueError, KeyError):
+        return None
     return sorted(changed)
 
 
@@ -225,6 +256,11 @@ class Run:
         self.variant = variant
         self.implied = tuple(implied)  # parameters the variant sets (not a choice of the user's)
         self.started = time.time()
+        # the code as the run starts (the notebooks make their Run after their imports): what ran
+        status = _git("status", "--porcelain", "--", ".", ":(exclude)results")
+        self._start = {"git_rev": _git("rev-parse", "HEAD") or "unknown",
+                       "git_dirty": None if status is None else bool(status), "code": code_hashes(),
+                       "notebook_code": _notebook_hash(self.name, repo_root())}
 
     @property
     def name(self) -> str:
@@ -245,9 +281,19 @@ class Run:
         root, profile = resolve_results_dir(self.params["results_dir"]), self.params["profile"]
         if self.custom:
             return root / "custom" / params_key(self.params) / profile / f"{self.name}.json"
-        if profile == "full" and os.environ.get(PUBLISH_ENV) != "1":
+        if profile == "full" and not self.publishable:
             return root / "unpublished" / profile / f"{self.name}.json"
         return root / profile / f"{self.name}.json"
+
+    @property
+    def publishable(self) -> bool:
+        """A full run is published only through ``make publish-full`` (``THESISLIB_PUBLISH=1``),
+        from a clean tree at a known commit, with no thesislib module changed while it ran."""
+        if os.environ.get(PUBLISH_ENV) != "1":
+            return False
+        now = code_hashes()
+        unchanged = all(now.get(p) == h for p, h in self._start["code"].items())
+        return self._start["git_dirty"] is False and self._start["git_rev"] != "unknown" and unchanged
 
     @property
     def shown(self) -> str:
@@ -258,13 +304,20 @@ class Run:
             return str(self.path)
 
     def write(self, metrics: Mapping[str, Any], device: str) -> Path:
+        prov = provenance(device, self.started)
+        now = prov["code"]
+        prov.update(git_rev=self._start["git_rev"], git_dirty=self._start["git_dirty"],
+                    code={**now, **self._start["code"]}, notebook_code=self._start["notebook_code"])
+        moved = sorted(p for p, h in self._start["code"].items() if now.get(p) != h)
+        if moved:  # edited while the run went on: the hashes are the run's, and the file says so
+            prov["changed_during_run"] = moved
         record = {
             "notebook": self.name,
             "profile": self.params["profile"],
             "params": jsonable(self.params),
             "custom": jsonable(self.custom),
             "metrics": jsonable(metrics),
-            "provenance": provenance(device, self.started),
+            "provenance": prov,
         }
         return atomic_write_text(self.path, json.dumps(record, indent=2, allow_nan=False) + "\n")
 

@@ -2,7 +2,10 @@
 
 A data set is a folder of ``shard-00000.npz``, ``shard-00001.npz``, ... each written atomically
 (:func:`thesislib.results.atomic_write_npz`), and a ``manifest.json`` holding each finished
-shard's size and sha256, written by the parent process once the shard is whole. A new run makes
+shard's size and sha256, written by the parent process as each shard is finished. One process at a
+time makes a folder's shards (:func:`locked`, an ``flock`` on ``.lock``): two notebooks that need
+the same data set at once (the test suite runs two) take turns, and the second finds the first's
+shards recorded. A new run makes
 the shards that are missing, not in the manifest, or that no longer match it (a file truncated or
 changed after it was written is remade, never served); a reader checks a shard's size against the
 manifest before loading it and names the shard and the way to remake it when it does not load.
@@ -10,10 +13,13 @@ manifest before loading it and names the shard and the way to remake it when it 
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import zipfile
-from concurrent.futures import ProcessPoolExecutor
+import zlib
+from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Sequence
@@ -48,9 +54,23 @@ def _write_manifest(folder: Path, entries: dict[str, dict]) -> None:
     atomic_write_text(folder / MANIFEST, json.dumps({"shards": dict(sorted(entries.items()))}, indent=1) + "\n")
 
 
+@contextlib.contextmanager
+def locked(folder):
+    """Hold the folder's lock (blocking until another process releases it)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ".lock", "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def prepare(folder, n_items: int, per_shard: int) -> list[int]:
     """Create ``folder``, remove temporary files an interrupted run left and shards that do not
-    match the manifest, and return the indices of the shards still to make for ``n_items`` items."""
+    match the manifest, and return the indices of the shards still to make for ``n_items`` items.
+    Call it, and :func:`run`, holding :func:`locked`."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for stale in folder.glob(".*.tmp*"):
@@ -95,11 +115,20 @@ def run(make: Callable, jobs: Sequence, per_job: int, workers: int, desc: str, u
         for job in jobs:
             done(make(job))
             bar.update(per_job)
-    else:
+    else:  # each shard recorded as soon as it is finished; on an error the queued ones are dropped
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork")) as pool:
-            for made in pool.map(make, jobs):
-                done(made)
-                bar.update(per_job)
+            pending = {pool.submit(make, job) for job in jobs}
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_EXCEPTION)
+                for future in finished:
+                    if future.exception() is None:
+                        done(future.result())
+                        bar.update(per_job)
+                failed = [f for f in finished if f.exception() is not None]
+                if failed:
+                    for future in pending:
+                        future.cancel()
+                    raise failed[0].exception()
     bar.close()
 
 
@@ -123,5 +152,5 @@ def load(path, remake: str, keys: Sequence[str] | None = None) -> dict:
     try:
         with np.load(path, allow_pickle=False) as data:
             return {key: data[key] for key in (data.files if keys is None else keys)}
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
+    except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError, KeyError) as error:
         raise ValueError(f"shard {path} does not load ({error}); {remake} remakes it") from error

@@ -94,8 +94,10 @@ class ThesisComparison(Directive):
 
         root = Path(self.state.document.settings.env.srcdir)
         profile = _profile()
-        current = load_results(root / "results", profile)
-        full = load_results(root / "results", "full") if profile != "full" else current
+        full = load_results(root / "results", "full")
+        # a book built at full shows its own runs (unpublished until make publish-full) beside the committed ones
+        current = load_results(root / "results" / "unpublished", "full") if profile == "full" else \
+            load_results(root / "results", profile)
         kind = self.options.get("kind")
         if kind is not None and kind not in KINDS:
             raise self.error(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
@@ -103,8 +105,9 @@ class ThesisComparison(Directive):
         header = ["Thesis", "Claim", "Thesis's figure", f"Ours ({profile} profile)", "Ours (full profile)",
                   "Verdict" if kind != "design" else "Check"]
         values = [[r["where"], r["claim"], r["thesis"], r["ours"], r["ours_full"], r["verdict"]] for r in rows]
+        where = "results/unpublished/full" if profile == "full" else f"results/{profile}"
         note = nodes.paragraph(text=(f"Built at the {profile} profile from {len(current)} results file(s) under "
-                                     f"results/{profile}/ and {len(full)} under results/full/."))
+                                     f"{where}/ and {len(full)} under results/full/."))
         return [note, _table(header, values, [8, 30, 14, 24, 14, 10])]
 
 

@@ -97,12 +97,13 @@ def generate_dataset(root=None, n_scenes: int = 64, seed: int = 0, family: str =
     if n_scenes >= SEED_STRIDE:
         raise ValueError(f"n_scenes must be below {SEED_STRIDE}, got {n_scenes}")
     folder = dataset_folder(root or default_root(), config, int(seed))
-    todo = shards.prepare(folder, n_scenes, SHARD_SIZE)
-    atomic_write_text(folder / "config.json", json.dumps({"config": asdict(config), "seed": int(seed),
-                                                          "shard_size": SHARD_SIZE}, indent=2) + "\n")
-    jobs = [(str(folder), k, int(seed), asdict(config)) for k in todo]
-    shards.run(_make_shard, jobs, SHARD_SIZE, workers, f"simulating {config.family} scenes", "scene", progress,
-               folder=folder)
+    with shards.locked(folder):  # another process making the same data set finishes first
+        todo = shards.prepare(folder, n_scenes, SHARD_SIZE)
+        atomic_write_text(folder / "config.json", json.dumps({"config": asdict(config), "seed": int(seed),
+                                                              "shard_size": SHARD_SIZE}, indent=2) + "\n")
+        jobs = [(str(folder), k, int(seed), asdict(config)) for k in todo]
+        shards.run(_make_shard, jobs, SHARD_SIZE, workers, f"simulating {config.family} scenes", "scene", progress,
+                   folder=folder)
     return folder
 
 

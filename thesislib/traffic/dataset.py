@@ -83,13 +83,14 @@ def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int 
     if not (isinstance(max_distance_m, (int, float)) and max_distance_m > 0):
         raise ValueError(f"max_distance_m must be a positive number, got {max_distance_m!r}")
     folder = dataset_folder(root or default_root(), int(seed), camera, float(max_distance_m))
-    todo = shards.prepare(folder, n_frames, FRAMES_PER_SHARD)
     cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
-    atomic_write_text(folder / "config.json", json.dumps({"seed": int(seed), "camera": cam,
-                                                          "max_distance_m": float(max_distance_m)}, indent=2) + "\n")
-    jobs = [(str(folder), k, int(seed), cam, float(max_distance_m)) for k in todo]
-    shards.run(_make_shard, jobs, FRAMES_PER_SHARD, workers, "simulating intersections", "frame", progress,
-               folder=folder)
+    with shards.locked(folder):  # another process making the same frames finishes first
+        todo = shards.prepare(folder, n_frames, FRAMES_PER_SHARD)
+        atomic_write_text(folder / "config.json", json.dumps({"seed": int(seed), "camera": cam,
+                                                              "max_distance_m": float(max_distance_m)}, indent=2) + "\n")
+        jobs = [(str(folder), k, int(seed), cam, float(max_distance_m)) for k in todo]
+        shards.run(_make_shard, jobs, FRAMES_PER_SHARD, workers, "simulating intersections", "frame", progress,
+                   folder=folder)
     return folder
 
 
