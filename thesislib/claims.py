@@ -115,7 +115,8 @@ def _spherical_ours(m: Metrics) -> str:
     fmt = lambda v: "—" if v is None else f"{v:.1f} %"
     wins = m["spherical_lower_at_budget"]
     return (f"test, c chosen on validation (spherical {cmp['best_c']['spherical']}, planar {cmp['best_c']['planar']}): "
-            f"p20 after 10 s (2 CPU cores) {fmt(best['spherical'])} vs {fmt(best['planar'])}; mean error after "
+            f"p20 after 10 s ({'2 CPU cores' if m.get('device', 'cpu') == 'cpu' else m['device']}) "
+            f"{fmt(best['spherical'])} vs {fmt(best['planar'])}; mean error after "
             f"{cmp['epochs']} epochs: {_stated(Comparison.from_dict(cmp['best_at_epochs']), 'points')}; spherical lower with an "
             f"interval above 0 for {wins['wins']} of {wins['of']} values of c at the budget")
 

@@ -99,27 +99,29 @@ def loss_fn(model: CircleRPN, images: torch.Tensor, t: dict) -> torch.Tensor:
     obj, reg = model(images)
     B = len(images)
     target = torch.zeros_like(obj)
-    idx = torch.arange(B)
+    idx = torch.arange(B, device=obj.device)
     target[idx, t["a"], t["j"], t["k"]] = 1.0
     n_anchors = obj[0].numel()
-    objectness = F.binary_cross_entropy_with_logits(obj, target, pos_weight=torch.tensor(float(n_anchors - 1)))
+    objectness = F.binary_cross_entropy_with_logits(obj, target,
+                                                    pos_weight=torch.tensor(float(n_anchors - 1), device=obj.device))
     regression = F.smooth_l1_loss(reg[idx, t["a"], :, t["j"], t["k"]], t["reg"], beta=0.1)
     return objectness + regression
 
 
 @torch.no_grad()
 def predict_diameters(model: CircleRPN, images: torch.Tensor, batch: int = 256) -> np.ndarray:
-    """Curved diameter of the highest-objectness anchor of each image."""
+    """Curved diameter of the highest-objectness anchor of each image (on the model's device)."""
     was = model.training
     model.eval()
     out = []
+    device = model.anchors.device
     for s in range(0, len(images), batch):
-        obj, reg = model(images[s:s + batch])
+        obj, reg = model(images[s:s + batch].to(device))
         B, A, J, K = obj.shape
         best = obj.reshape(B, -1).argmax(dim=1)
         a, rest = best // (J * K), best % (J * K)
         j, k = rest // K, rest % K
-        out.append((model.anchors[a] * torch.exp(reg[torch.arange(B), a, 0, j, k])).numpy())
+        out.append((model.anchors[a] * torch.exp(reg[torch.arange(B, device=device), a, 0, j, k])).cpu().numpy())
     model.train(was)
     return np.concatenate(out)
 
@@ -156,10 +158,13 @@ def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_s
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    images, t = torch.as_tensor(train.images), targets(train, model.anchors.tolist())
-    held_out = {"val": (val, torch.as_tensor(val.images))}
+    device = model.anchors.device  # the model's: move it first (CircleRPN(...).to(device))
+    sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)  # a timing waits for the GPU
+    images = torch.as_tensor(train.images).to(device)
+    t = {k: v.to(device) for k, v in targets(train, model.anchors.tolist()).items()}
+    held_out = {"val": (val, torch.as_tensor(val.images).to(device))}
     if test is not None:
-        held_out["test"] = (test, torch.as_tensor(test.images))
+        held_out["test"] = (test, torch.as_tensor(test.images).to(device))
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
     history = {"time_s": [], "epoch": [], "val_ape": [], **{f"{k}_errors": [] for k in held_out}, "epochs": 0}
     n_batches = -(-len(images) // batch_size)
@@ -174,7 +179,7 @@ def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_s
     elapsed, budget_seen = 0.0, False
     evaluate(elapsed, 0)
     for _ in range(max_epochs):
-        order = torch.as_tensor(rng.permutation(len(images)))
+        order = torch.as_tensor(rng.permutation(len(images)), device=device)
         for b, s in enumerate(range(0, len(images), batch_size)):
             start = time.perf_counter()
             idx = order[s:s + batch_size]
@@ -182,6 +187,7 @@ def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_s
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             optimiser.step()
+            sync()
             elapsed += time.perf_counter() - start
             if not budget_seen and elapsed >= budget_s and b < n_batches - 1:  # past the budget mid-epoch
                 budget_seen = True

@@ -100,11 +100,12 @@ def crop_boxes(images, image_index, boxes, size: int = 32):
     import torch
     from torchvision.ops import roi_align
 
-    boxes = torch.as_tensor(boxes, dtype=images.dtype)
+    boxes = torch.as_tensor(boxes, dtype=images.dtype, device=images.device)
     h, w = images.shape[-2:]
     boxes = torch.stack([boxes[:, 0].clamp(0, w), boxes[:, 1].clamp(0, h), boxes[:, 2].clamp(0, w),
                          boxes[:, 3].clamp(0, h)], dim=1)
-    rois = torch.cat([torch.as_tensor(image_index, dtype=images.dtype).reshape(-1, 1), boxes], dim=1)
+    index = torch.as_tensor(image_index, dtype=images.dtype, device=images.device).reshape(-1, 1)
+    rois = torch.cat([index, boxes], dim=1)
     return roi_align(images, rois, output_size=(size, size), spatial_scale=1.0, sampling_ratio=2, aligned=True)
 
 

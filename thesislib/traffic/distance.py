@@ -160,6 +160,17 @@ def frame_batch(data: VehiclePairs, frames, k_noise: float, rng: np.random.Gener
             torch.as_tensor(boxes, dtype=torch.float32), torch.as_tensor(local[pairs]), targets)
 
 
+def _on(device, images, index, boxes, pairs, targets):
+    """A :func:`frame_batch` moved to ``device`` (the model's)."""
+    move = lambda t: None if t is None else t.to(device)
+    return (move(images), move(index), move(boxes), move(pairs),
+            {k: (v.to(device) if torch.is_tensor(v) else v) for k, v in targets.items()})
+
+
+def _device(model: nn.Module) -> torch.device:
+    return next(model.parameters()).device
+
+
 def _errors(outputs, targets):
     p_a, p_b, d = outputs
     return (p_a - targets["p_a"]).norm(dim=1), (p_b - targets["p_b"]).norm(dim=1), (d - targets["d"]).abs()
@@ -187,11 +198,12 @@ def evaluate(model: DistanceModule, data: VehiclePairs, k_noise: float = 0.2, se
                                                            images=model.use_pixels)
         if not len(pairs):
             continue
+        parts["boxes"].append(boxes[pairs].numpy())
+        images, index, boxes, pairs, targets = _on(_device(model), images, index, boxes, pairs, targets)
         outputs = model(images, index, boxes, pairs)
         for name, value in zip(("err_a", "err_b", "err_d"), _errors(outputs, targets)):
-            parts[name].append(value.numpy())
-        parts["d_hat"].append(outputs[2].numpy())
-        parts["boxes"].append(boxes[pairs].numpy())
+            parts[name].append(value.cpu().numpy())
+        parts["d_hat"].append(outputs[2].cpu().numpy())
         parts["pair_ids"].append(targets["pair_ids"])
         parts["frame"].append(data.vehicles["frame"][data.pairs[targets["pair_ids"], 0]])
     model.train(was_training)
@@ -227,9 +239,9 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
         order = rng.permutation(train_data.n_frames)
         for b in range(n_batches):
             frames = order[b * config.frames_per_batch:(b + 1) * config.frames_per_batch]
-            images, index, boxes, pairs, targets = frame_batch(train_data, frames, config.k_noise, rng, config.box_kind,
-                                                               config.target, config.same_offset, swap=True,
-                                                               images=model.use_pixels)
+            images, index, boxes, pairs, targets = _on(_device(model), *frame_batch(
+                train_data, frames, config.k_noise, rng, config.box_kind, config.target, config.same_offset, swap=True,
+                images=model.use_pixels))
             if len(pairs):
                 errors = _errors(model(images, index, boxes, pairs), targets)
                 loss = sum(e.mean() for e in errors)
@@ -258,12 +270,14 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
     return history
 
 
-def train_no_pixel(train_data, val_data, config: TrainConfig, seed: int = 0, progress=None, **module_kwargs):
-    """A fresh D_d^no-pixel, trained: ``(model, history)``."""
+def train_no_pixel(train_data, val_data, config: TrainConfig, seed: int = 0, progress=None, device: str = "cpu",
+                   **module_kwargs):
+    """A fresh D_d^no-pixel, trained on ``device``: ``(model, history)``."""
     torch.manual_seed(seed)
     w, h = train_data.rgb.shape[-1], train_data.rgb.shape[-2]
     model = DistanceModule(use_pixels=False, image_size=(w, h), **module_kwargs)
     model.fit_targets(train_data)
+    model.to(device)
     return model, train(model, train_data, val_data, config, seed, progress)
 
 
@@ -278,6 +292,7 @@ def train_with_pixels(train_data, val_data, config: TrainConfig, boxes_from: Dis
     model = DistanceModule(use_pixels=True, image_size=tuple(int(x) for x in boxes_from.box_scale[:2]),
                            crop_size=boxes_from.crop_size, width=boxes_from.width)
     fresh = {k: v for k, v in model.state_dict().items() if k.startswith("d_pixels.")}
+    model.to(_device(boxes_from))  # on the device of the run it starts from
     model.load_state_dict({**boxes_from.state_dict(), **fresh})
     return model, train(model, train_data, val_data, config, seed, progress)
 
