@@ -200,12 +200,14 @@ def test_custom_runs_never_write_over_a_profile(tmp_path, monkeypatch):
 def test_results_name_the_code_that_made_them(tmp_path):
     """Provenance hashes every thesislib module in use (infrastructure left out) as the run starts;
     a module edited since is named, and so is an edited notebook."""
+    import thesislib.graphs.metrics  # noqa: F401  (in use, whatever else this test session imported)
     from thesislib.results import changed_code
 
     params = resolve_notebook("01_graph_metrics", "smoke", results_dir=str(tmp_path))
     record = json.loads(Run("01_graph_metrics", params).write({}, device="cpu").read_text())
     code = record["provenance"]["code"]
-    assert "thesislib/reproducibility.py" in code and "thesislib/results.py" not in code
+    assert {"thesislib/reproducibility.py", "thesislib/graphs/metrics.py"} <= set(code)
+    assert "thesislib/results.py" not in code
     assert record["provenance"]["notebook_code"] and "changed_during_run" not in record["provenance"]
     assert changed_code(record) == []
     root = tmp_path / "repo"
@@ -235,6 +237,8 @@ def test_records_without_hashes_ask_git_about_their_notebooks_modules():
         pytest.skip("not a git checkout")
     assert changed_code({"notebook": "01_graph_metrics", "provenance": {"git_rev": head}}) is not None
     first = _git("rev-list", "--max-parents=0", "HEAD").splitlines()[0]
+    if first == head:
+        pytest.skip("a clone with one commit has no older revision to compare with")
     changed = changed_code({"notebook": "04_projection_invariance", "provenance": {"git_rev": first}})
     assert changed and all(p.startswith(("thesislib/", "notebooks/04")) for p in changed)
     assert not any(p.startswith(("thesislib/spherical/", "thesislib/binpicking/")) for p in changed)
