@@ -264,6 +264,33 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
             "workers": Spec("int", low=1, high=64, help="processes simulating frames in parallel"),
         },
     ),
+    "08_close_calls": (
+        {
+            "smoke": {"n_train_sequences": 2, "n_val_sequences": 1, "n_test_sequences": 2, "seconds": 15.0, "runs": 2,
+                      "epochs": 2, "train_stride": 5, "k_noise": 0.2, "ttc_s": 1.5, "flow_per_lane_h": 300.0,
+                      "risky_rate": 0.3, "workers": 2},
+            "book": {"n_train_sequences": 4, "n_val_sequences": 3, "n_test_sequences": 16, "seconds": 60.0, "runs": 3,
+                     "epochs": 40, "train_stride": 5, "k_noise": 0.2, "ttc_s": 1.5, "flow_per_lane_h": 300.0,
+                     "risky_rate": 0.3, "workers": 2},
+            "full": {"n_train_sequences": 20, "n_val_sequences": 10, "n_test_sequences": 40, "seconds": 120.0, "runs": 5,
+                     "epochs": 150, "train_stride": 3, "k_noise": 0.2, "ttc_s": 1.5, "flow_per_lane_h": 300.0,
+                     "risky_rate": 0.3, "workers": 2},
+        },
+        {
+            "n_train_sequences": Spec("int", low=1, high=999, help="simulated sequences whose frames train the distance module"),
+            "n_val_sequences": Spec("int", low=1, high=999, help="sequences from another seed: the module's best epoch and each estimator's TTC threshold"),
+            "n_test_sequences": Spec("int", low=1, high=999, help="sequences from a third seed: every reported count, map and AUC"),
+            "seconds": Spec("float", low=5.0, high=3600.0, help="simulated seconds per sequence (10 frames a second, after 30 s of warm-up)"),
+            "runs": Spec("int", low=1, high=50, help="runs: distance-module seeds, each with its own box-noise draws, shared by every estimator"),
+            "epochs": Spec("int", low=1, high=10_000, help="epochs of each distance module (the no-pixel schedule of notebook 06)"),
+            "train_stride": Spec("int", low=1, high=100, help="every train_stride-th frame of the training sequences trains the module"),
+            "k_noise": Spec("float", low=0.0, high=1.0, help="the thesis's box noise, on every box of every frame"),
+            "ttc_s": Spec("float", low=0.1, high=10.0, help="a true close call: time to collision below this (SSAM's default: 1.5 s)"),
+            "flow_per_lane_h": Spec("float", low=10.0, high=1500.0, help="vehicles per hour per lane of the main road (the side road: 0.6 of it)"),
+            "risky_rate": Spec("float", low=0.0, high=1.0, help="share of drivers who accept short gaps and headways"),
+            "workers": Spec("int", low=1, high=64, help="processes simulating sequences in parallel"),
+        },
+    ),
 }
 
 

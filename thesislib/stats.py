@@ -284,3 +284,59 @@ def f1_from_counts(counts) -> np.ndarray:
     """Per-run data-set F1 of ``(runs, items, 3)`` counts ``tp, fp, fn``: shape ``(runs,)``."""
     arr = _as_runs_items(counts, "counts", 3)
     return _f1_score(arr.sum(axis=1), arr.shape[1])
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One arm's statistic with its confidence interval (``value``, ``low``, ``high``), over ``n``
+    runs and ``items`` items, by the two-way jackknife of :func:`compare`."""
+
+    value: float
+    low: float
+    high: float
+    n: int
+    items: int
+    confidence: float
+
+    def as_dict(self) -> dict:
+        return {"value": self.value, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
+                "confidence": self.confidence}
+
+    def __str__(self) -> str:
+        return f"{self.value:.3g} [{self.low:.3g}, {self.high:.3g}]"
+
+
+def estimate(statistic, runs: int, items: int, confidence: float = 0.95) -> Estimate:
+    """The interval of a statistic of one arm (or of a difference computed inside it) that is not a
+    sum over items: a ratio of counts, an AUC, a correlation of maps.
+
+    ``statistic(run_indices, item_indices)`` returns the statistic of those runs and items (the
+    mean over the runs of each run's value). Its variance is the sum of a delete-one-item and a
+    delete-one-run jackknife, with Student's t at the degrees of freedom of the smaller part that
+    carries variance, as :func:`compare` does; an infinite interval when neither varies.
+    """
+    for name, value in (("runs", runs), ("items", items)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
+        raise ValueError(f"confidence must be a number in (0, 1), got {confidence!r}")
+    all_runs, all_items = np.arange(runs), np.arange(items)
+    value = float(statistic(all_runs, all_items))
+    parts, dofs = [], []
+    if items > 1:
+        parts.append(_jackknife_var(np.array([statistic(all_runs, np.delete(all_items, i)) for i in range(items)])))
+        dofs.append(items - 1)
+    if runs > 1:
+        parts.append(_jackknife_var(np.array([statistic(np.delete(all_runs, r), all_items) for r in range(runs)])))
+        dofs.append(runs - 1)
+    variance = float(sum(p for p in parts if np.isfinite(p)))
+    if variance <= 0 or not np.isfinite(value):
+        return Estimate(value, -np.inf, np.inf, int(runs), int(items), float(confidence))
+    half = _scipy_stats.t.ppf(0.5 + confidence / 2, _degrees_of_freedom(parts, dofs, "min")) * np.sqrt(variance)
+    return Estimate(value, value - half, value + half, int(runs), int(items), float(confidence))
+
+
+def verdict_of(estimate_of_difference: Estimate) -> str:
+    """agrees / differs / inconclusive for an :class:`Estimate` of a difference that a claim expects
+    to be positive."""
+    return _verdict(estimate_of_difference.low, estimate_of_difference.high)

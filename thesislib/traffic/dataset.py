@@ -140,13 +140,31 @@ class VehiclePairs:
             parts.append(shards.load(path, "thesislib.traffic.generate_dataset (notebook 06, which calls it)"))
             parts[-1]["frame"] = parts[-1]["frame"] + k * FRAMES_PER_SHARD
         cat = lambda key: np.concatenate([p[key] for p in parts])
-        self.vehicles = {key: cat(key) for key in ("frame", "corners3d", "centroid", "box_corners", "box_mask", "kind",
-                                                  "yaw", "size", "visible_fraction")}
-        keep = self.vehicles["frame"] < n
-        self.vehicles = {key: value[keep] for key, value in self.vehicles.items()}
+        vehicles = {key: cat(key) for key in ("frame", "corners3d", "centroid", "box_corners", "box_mask", "kind",
+                                              "yaw", "size", "visible_fraction")}
+        keep = vehicles["frame"] < n
         self.rgb = torch.from_numpy(cat("rgb")[:n]).permute(0, 3, 1, 2).contiguous()
+        self.image_size = (int(self.rgb.shape[-1]), int(self.rgb.shape[-2]))
         self.seeds = cat("seeds")[:n]
-        self.n_frames = int(n)
+        self._index({key: value[keep] for key, value in vehicles.items()}, int(n))
+        v = self.vehicles
+        self.closest_m = closest_distances(v["centroid"], v["size"], v["yaw"], self.pairs)
+
+    @classmethod
+    def from_arrays(cls, vehicles: dict, n_frames: int, image_size, closest_m) -> "VehiclePairs":
+        """Pairs of vehicles given as arrays (``frame``, ``centroid``, ``box_corners``, ``size``,
+        ``yaw``, ... one row per vehicle), without images (for D_d^no-pixel): notebook 08's frames.
+        ``closest_m(vehicles, pairs)`` returns the closest distance of each pair."""
+        self = cls.__new__(cls)
+        self.folder, self.rgb, self.seeds = None, None, None
+        self.image_size = (int(image_size[0]), int(image_size[1]))
+        self._index({k: np.asarray(v) for k, v in vehicles.items()}, int(n_frames))
+        self.closest_m = np.asarray(closest_m(self.vehicles, self.pairs), dtype=float)
+        return self
+
+    def _index(self, vehicles: dict, n: int) -> None:
+        self.vehicles = vehicles
+        self.n_frames = n
         frames = self.vehicles["frame"]
         self.frame_vehicles = [np.flatnonzero(frames == f) for f in range(n)]
         pairs, self.frame_pairs = [], []
@@ -157,13 +175,14 @@ class VehiclePairs:
         self.pairs = np.concatenate(pairs)
         v = self.vehicles
         self.distance_m = np.linalg.norm(v["centroid"][self.pairs[:, 1]] - v["centroid"][self.pairs[:, 0]], axis=1)
-        self.closest_m = closest_distances(v["centroid"], v["size"], v["yaw"], self.pairs)
 
     def __len__(self) -> int:
         return len(self.pairs)
 
     def float_images(self, frames):
         """Frames ``frames`` as ``(len(frames), 3, H, W)`` float32 in [0, 1]."""
+        if self.rgb is None:
+            raise ValueError("these pairs have no images (VehiclePairs.from_arrays): use a no-pixel module")
         return self.rgb[np.asarray(frames, dtype=np.int64)].float().div_(255.0)
 
     def __getitem__(self, index: int) -> dict:

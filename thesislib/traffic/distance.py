@@ -274,8 +274,7 @@ def train_no_pixel(train_data, val_data, config: TrainConfig, seed: int = 0, pro
                    **module_kwargs):
     """A fresh D_d^no-pixel, trained on ``device``: ``(model, history)``."""
     torch.manual_seed(seed)
-    w, h = train_data.rgb.shape[-1], train_data.rgb.shape[-2]
-    model = DistanceModule(use_pixels=False, image_size=(w, h), **module_kwargs)
+    model = DistanceModule(use_pixels=False, image_size=train_data.image_size, **module_kwargs)
     model.fit_targets(train_data)
     model.to(device)
     return model, train(model, train_data, val_data, config, seed, progress)

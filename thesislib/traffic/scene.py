@@ -109,9 +109,10 @@ def _build_world(client, rng):
         pos = INTERSECTION + ([along * rng.choice([-1, 1]), side * (HALF_ROAD_M + 2.0)] if rng.random() < 0.5
                               else [side * (HALF_ROAD_M + 2.0), along * rng.choice([-1, 1])])
         _static_box(client, [pos[0], pos[1], 1.5], [0.2, 0.2, 1.5], [0.4, 0.28, 0.15, 1])
-        crown = pb.createVisualShape(pb.GEOM_SPHERE, radius=rng.uniform(1.8, 2.8), rgbaColor=[0.15, 0.45, 0.15, 1],
-                                     physicsClientId=client)
-        blockers.append(pb.createMultiBody(0, -1, crown, [pos[0], pos[1], 4.2], physicsClientId=client))
+        radius = rng.uniform(1.8, 2.8)  # the crown: seen in images and blocking rays (notebook 08's visibility)
+        crown = pb.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=[0.15, 0.45, 0.15, 1], physicsClientId=client)
+        solid = pb.createCollisionShape(pb.GEOM_SPHERE, radius=radius, physicsClientId=client)
+        blockers.append(pb.createMultiBody(0, solid, crown, [pos[0], pos[1], 4.2], physicsClientId=client))
     return blockers
 
 

@@ -1,0 +1,189 @@
+"""Safety measures, events, tracks and the close-call pipeline of notebook 08, against known answers."""
+
+import numpy as np
+import pytest
+from scipy import stats as scipy_stats
+
+from thesislib.stats import estimate
+from thesislib.traffic.close_calls import average_precision, match_events, roc_auc
+from thesislib.traffic.movements import conflict_matrix, make_paths, simulate_traffic
+from thesislib.traffic.safety import (extract_events, ground_gaps, ground_homography, pixels_to_ground,
+                                      post_encroachment_time, time_to_collision, ttc_from_distance, vehicle_ttc)
+from thesislib.traffic.scene import intersection_camera
+from thesislib.traffic.separation import closest_distances
+from thesislib.traffic.tracking import track_boxes
+
+
+def test_ttc_head_on_crossing_following_diverging():
+    assert time_to_collision([0, 0], [10, 0], [100, 0], [-10, 0], 2.0) == pytest.approx(98 / 20)
+    # perpendicular paths reaching the origin together: centres sqrt(2) |10 - 10 t| apart
+    assert time_to_collision([-10, 0], [10, 0], [0, -10], [0, 10], 1.0) == pytest.approx(1 - 1 / (10 * np.sqrt(2)))
+    assert time_to_collision([0, 0], [15, 0], [20, 0], [10, 0], 4.0) == pytest.approx(16 / 5)
+    assert time_to_collision([0, 0], [-5, 0], [20, 0], [10, 0], 4.0) == np.inf  # diverging
+    assert time_to_collision([0, 0], [10, 0], [20, 0], [10, 0], 4.0) == np.inf  # following at the same speed
+    assert time_to_collision([0, 0], [10, 0], [50, 5], [-10, 0], 2.0) == np.inf  # passing 5 m apart
+    assert time_to_collision([0, 0], [0, 0], [1, 0], [0, 0], 2.0) == 0.0  # already touching
+
+
+def test_ttc_broadcasts_and_rejects_bad_input():
+    t = time_to_collision(np.zeros((3, 2)), [[10, 0]] * 3, [[100, 0], [50, 0], [-10, 0]], [[-10, 0]] * 3, [2, 2, 2])
+    assert t.shape == (3,) and t[0] == pytest.approx(4.9) and t[1] == pytest.approx(2.4) and t[2] == np.inf
+    with pytest.raises(ValueError, match="radius_m"):
+        time_to_collision([0, 0], [1, 0], [5, 0], [0, 0], -1.0)
+    with pytest.raises(ValueError, match="pos_a"):
+        time_to_collision([0, 0, 0], [1, 0], [5, 0], [0, 0], 1.0)
+
+
+def test_vehicle_ttc_of_a_bus_is_its_length_not_a_disc():
+    """Two buses nose to tail: the first disc pair to touch is the rear of one and the front of the other."""
+    size = np.array([12.0, 2.5, 3.0])
+    t = vehicle_ttc([0, 0], [10, 0], size, 0.0, [20, 0], [0, 0], size, 0.0)
+    assert t == pytest.approx((20 - 12) / 10)
+
+
+def test_ground_gaps_match_bullet_closest_points():
+    rng = np.random.default_rng(0)
+    n = 40
+    xy = rng.uniform(-8, 8, (n, 2))
+    size = np.column_stack([rng.uniform(1.5, 10, n), rng.uniform(0.7, 2.5, n), rng.uniform(1.2, 3, n)])
+    yaw = rng.uniform(-np.pi, np.pi, n)
+    pairs = np.array([(i, i + 1) for i in range(0, n, 2)])
+    centres = np.column_stack([xy, size[:, 2] / 2])
+    expected = closest_distances(centres, size, yaw, pairs)
+    a, b = pairs.T
+    ours = ground_gaps(xy[a], size[a], yaw[a], xy[b], size[b], yaw[b])
+    assert np.allclose(ours, expected, atol=1e-3)
+    assert (ours == 0).any() and (ours > 0).any()  # both overlapping and separate pairs were tried
+
+
+def test_post_encroachment_time():
+    t = np.arange(0, 6, 0.1)
+    a = (t >= 1.0) & (t <= 2.0)
+    b = (t >= 3.5) & (t <= 4.0)
+    assert post_encroachment_time(t, a, b) == pytest.approx(1.5)
+    assert post_encroachment_time(t, b, a) == pytest.approx(1.5)  # whichever comes first
+    assert post_encroachment_time(t, a, a) == 0.0
+    assert np.isnan(post_encroachment_time(t, a, np.zeros_like(a)))
+    with pytest.raises(ValueError, match="increase"):
+        post_encroachment_time(t[::-1], a, b)
+
+
+def test_events_hysteresis_duration_and_gaps():
+    t = np.arange(12) * 0.1
+    v = np.array([5, 1, 1.3, 1, 5, 5, 1, 5, 1, 1, 1, 5], float)
+    # on below 1.2, off above 1.5: the first dip stays one event through 1.3; the single-sample dip is dropped
+    same = lambda got, want: len(got) == len(want) and np.allclose(got, want)
+    assert same(extract_events(v, t, 1.2, 1.5, min_duration_s=0.15), [(0.1, 0.3, 0.1), (0.8, 1.0, 0.8)])
+    # without hysteresis 1.3 ends the first event
+    assert same(extract_events(v, t, 1.2, None)[:2], [(0.1, 0.1, 0.1), (0.3, 0.3, 0.3)])
+    gappy = np.array([1, 1, np.nan, 1, 1, np.nan, np.nan, np.nan, 1, 1, 5, 5], float)
+    assert same(extract_events(gappy, t, 2.0, max_gap_s=0.15), [(0.0, 0.4, 0.0), (0.8, 0.9, 0.8)])
+    with pytest.raises(ValueError, match="off must be at least on"):
+        extract_events(v, t, 2.0, 1.0)
+
+
+def test_ttc_from_a_linear_distance_is_exact():
+    t = np.arange(0, 3, 0.1)
+    d = 20 - 5 * t
+    smoothed, rate, ttc = ttc_from_distance(d, t, window_s=0.5)
+    assert np.isnan(ttc[0])  # one sample is no line
+    assert np.allclose(rate[1:], -5) and np.allclose(smoothed[1:], d[1:])
+    assert np.allclose(ttc[1:], d[1:] / 5)
+    _, _, apart = ttc_from_distance(5 + 2 * t, t)
+    assert np.all(apart[1:] == np.inf)
+
+
+def test_tracker_keeps_identities_through_a_short_occlusion():
+    frames, boxes = [], []
+    for f in range(12):
+        frames.append(f); boxes.append([10 + 3 * f, 10, 40 + 3 * f, 30])  # moving right
+        if not 4 <= f <= 6:  # hidden for three frames
+            frames.append(f); boxes.append([200 - 2 * f, 50, 230 - 2 * f, 80])
+    ids = track_boxes(frames, boxes, max_missed=5)
+    right = ids[np.array(boxes)[:, 1] == 10]
+    left = ids[np.array(boxes)[:, 1] == 50]
+    assert len(set(right)) == 1 and len(set(left)) == 1 and right[0] != left[0]
+    assert len(set(track_boxes(frames, boxes, max_missed=1)[np.array(boxes)[:, 1] == 50])) == 2  # lost without coasting
+    with pytest.raises(ValueError, match="min_iou"):
+        track_boxes(frames, boxes, min_iou=0)
+
+
+def test_homography_is_exact_on_the_ground():
+    camera = intersection_camera()
+    rng = np.random.default_rng(1)
+    ground = rng.uniform(2, 25, (50, 2))
+    pixels = camera.project(np.column_stack([ground, np.zeros(50)]))
+    keep = np.isfinite(pixels).all(1)
+    back = pixels_to_ground(ground_homography(camera), pixels[keep])
+    assert np.allclose(back, ground[keep], atol=1e-3)
+    with pytest.raises(ValueError, match="points_xy"):
+        ground_homography(camera, np.zeros((3, 2)))
+
+
+def test_traffic_is_deterministic_and_checked():
+    a, b = simulate_traffic(4, seconds=5), simulate_traffic(4, seconds=5)
+    for field in ("xy", "yaw", "speed", "size", "path"):
+        assert np.array_equal(getattr(a, field), getattr(b, field), equal_nan=True)
+    assert not np.array_equal(simulate_traffic(5, seconds=5).size, a.size)
+    moving = a.speed[a.present]
+    assert moving.max() <= 14.0 + 1e-9 and moving.min() >= 0  # IDM keeps speeds below the desired
+    with pytest.raises(ValueError, match="risky_rate"):
+        simulate_traffic(0, risky_rate=1.5)
+    with pytest.raises(ValueError, match="seed"):
+        simulate_traffic(-1)
+
+
+def test_paths_conflict_as_they_should():
+    paths = make_paths()
+    conflicts = conflict_matrix(paths)
+    index = {(p.approach, p.movement, k % 4): k for k, p in enumerate(paths)}
+    west_through, east_through = index[(0, "through", 0)], index[(1, "through", 0)]
+    south_through, east_left = index[(2, "through", 0)], index[(1, "left", 2)]
+    assert not conflicts[west_through, east_through]  # opposite directions keep their lanes
+    assert conflicts[west_through, south_through]  # crossing roads
+    assert conflicts[west_through, east_left]  # a left turn crosses the opposing traffic
+    assert np.array_equal(conflicts, conflicts.T)
+
+
+def test_events_match_one_to_one():
+    truth = [{"a": 3, "b": 7, "start": 1.0, "end": 2.0}]
+    vehicle_of_track = np.array([3, 7, 9])
+    hit = {"tracks": (0, 1), "start": 1.5, "end": 2.5}
+    again = {"tracks": (0, 1), "start": 1.8, "end": 2.2}
+    other = {"tracks": (0, 2), "start": 1.5, "end": 2.5}
+    late = {"tracks": (0, 1), "start": 4.5, "end": 5.0}
+    assert match_events([hit, again, other, late], truth, vehicle_of_track)[:3] == (1, 3, 0)
+    assert match_events([], truth, vehicle_of_track)[:3] == (0, 0, 1)
+
+
+def test_auc_and_average_precision_against_definitions():
+    rng = np.random.default_rng(2)
+    scores = rng.integers(0, 5, 60).astype(float)  # ties on purpose
+    labels = rng.random(60) < 0.3
+    pos, neg = scores[labels], scores[~labels]
+    brute = np.mean([(p > n) + 0.5 * (p == n) for p in pos for n in neg])
+    assert roc_auc(scores, labels) == pytest.approx(brute)
+    assert average_precision([3, 2, 1], [True, False, True]) == pytest.approx(0.5 * 1 + 0.5 * 2 / 3)
+    assert average_precision([1, 1, 1], [True, False, False]) == pytest.approx(1 / 3)  # ties count together
+    assert np.isnan(roc_auc([1, 2], [True, True]))
+
+
+def test_estimate_of_a_mean_is_the_t_interval():
+    """With one run, the jackknife of a mean over items is the textbook Student interval."""
+    x = np.array([1.0, 3.0, 2.0, 5.0, 4.0])
+    e = estimate(lambda runs, items: x[items].mean(), 1, len(x))
+    half = scipy_stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+    assert e.value == pytest.approx(3.0) and e.low == pytest.approx(3 - half) and e.high == pytest.approx(3 + half)
+    flat = estimate(lambda runs, items: 1.0, 3, 4)
+    assert flat.low == -np.inf and flat.high == np.inf
+    with pytest.raises(ValueError, match="runs"):
+        estimate(lambda r, i: 0.0, 0, 3)
+
+
+def test_notebook_parameters_are_checked():
+    from thesislib.profiles import resolve_notebook
+
+    with pytest.raises(ValueError, match="ttc_s"):
+        resolve_notebook("08_close_calls", "smoke", ttc_s=-1.0)
+    with pytest.raises(ValueError, match="n_test_sequences"):
+        resolve_notebook("08_close_calls", "smoke", n_test_sequences=0)

@@ -1,0 +1,300 @@
+"""From boxes to close calls: the pipeline of notebook 08 (beyond the thesis).
+
+Per frame the detections' boxes (the thesis's corner boxes with its box noise; no vehicle
+detector) are tracked (:func:`thesislib.traffic.tracking.track_boxes`), and every pair of boxes
+of a frame gets a distance from one **estimator**:
+
+- ``distance_module``: D_d^no-pixel of Section 4.5 trained on the closest distance (notebook 06's
+  extension), which also gives both vehicles' positions;
+- ``homography``: the distance between the ground points of the boxes' bottom centres under a
+  ground-plane homography (a practitioner's calibration, no learning);
+- ``pixel_gap``: the gap between the two boxes in pixels (0 when they overlap);
+- ``oracle``: the true closest distance of the detected pairs, which measures what tracking,
+  smoothing and the TTC rule lose on their own.
+
+Each track pair's distance series becomes a smoothed distance, its rate and a TTC
+(:func:`thesislib.traffic.safety.ttc_from_distance`), in seconds whatever the estimator's unit;
+a close call is an interval where that TTC stays below the estimator's threshold, chosen on
+validation sequences. Events are matched one to one with the ground truth's
+(:func:`thesislib.traffic.sequences.true_events`): same two vehicles, overlapping in time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from scipy.optimize import linear_sum_assignment
+from scipy.stats import rankdata
+
+from .boxes import noisy_boxes
+from .safety import (box_gap_px, causal_line, extract_events, ground_gaps, pixels_to_ground, time_to_collision,
+                     ttc_from_distance)
+from .tracking import track_boxes
+
+ESTIMATORS = ("distance_module", "homography", "pixel_gap", "oracle")
+
+
+def frame_pairs(frames) -> np.ndarray:
+    """Rows ``(i, j)``, ``i < j``, of every two detections of one frame (``frames`` ``(K,)``)."""
+    frames = np.asarray(frames, dtype=np.int64)
+    out = []
+    for f in np.unique(frames):
+        idx = np.flatnonzero(frames == f)
+        a, b = np.triu_indices(len(idx), 1)
+        out.append(np.column_stack([idx[a], idx[b]]))
+    return np.concatenate(out).astype(np.int64) if out else np.zeros((0, 2), np.int64)
+
+
+def observed(det: dict, k_noise: float, rng: np.random.Generator) -> dict:
+    """The detections as a camera system sees them: noisy boxes and their track ids."""
+    boxes = noisy_boxes(det["box"], k_noise, rng) if len(det["box"]) else det["box"]
+    return {"boxes": boxes, "track": track_boxes(det["frame"], boxes), "pairs": frame_pairs(det["frame"])}
+
+
+@torch.no_grad()
+def distances(estimator: str, det: dict, seen: dict, model=None, homography=None):
+    """Per pair of ``seen["pairs"]``: the estimator's distance ``(P,)``, the two vehicles' ground
+    positions ``(P, 2, 2)`` (``None`` for ``pixel_gap``, which has no place), and whether the
+    distance is a gap between the vehicles (``distance_module``, ``oracle``) rather than between
+    two points of them (``homography``)."""
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator must be one of {', '.join(ESTIMATORS)}; got {estimator!r}")
+    a, b = seen["pairs"].T
+    boxes = seen["boxes"]
+    if estimator == "distance_module":
+        if model is None:
+            raise ValueError("the distance_module estimator needs model (a trained no-pixel DistanceModule)")
+        device = next(model.parameters()).device
+        model.eval()
+        p_a, p_b, d = model(None, None, torch.as_tensor(boxes, dtype=torch.float32, device=device),
+                            torch.as_tensor(seen["pairs"], device=device))
+        xy = torch.stack([p_a[:, :2], p_b[:, :2]], dim=1).cpu().numpy()
+        return np.maximum(d.cpu().numpy(), 0.0), xy, True
+    if estimator == "homography":
+        if homography is None:
+            raise ValueError("the homography estimator needs homography (thesislib.traffic.safety.ground_homography)")
+        bottom = np.column_stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]])
+        ground = pixels_to_ground(homography, bottom)
+        return np.linalg.norm(ground[a] - ground[b], axis=1), np.stack([ground[a], ground[b]], axis=1), False
+    if estimator == "pixel_gap":
+        return box_gap_px(boxes[a], boxes[b]), None, False
+    gap = ground_gaps(det["centroid"][a, :2], det["size"][a], det["yaw"][a], det["centroid"][b, :2], det["size"][b],
+                      det["yaw"][b])
+    return gap, np.stack([det["centroid"][a, :2], det["centroid"][b, :2]], axis=1), True
+
+
+def track_vehicles(det: dict, track: np.ndarray) -> np.ndarray:
+    """The vehicle most of each track's boxes belong to, ``(tracks,)``."""
+    out = np.full(track.max() + 1 if len(track) else 0, -1, dtype=np.int64)
+    for t in range(len(out)):
+        values, counts = np.unique(det["vehicle"][track == t], return_counts=True)
+        out[t] = values[np.argmax(counts)]
+    return out
+
+
+def pair_series(det: dict, seen: dict, distance: np.ndarray, xy, times: np.ndarray, window_s: float = 0.5,
+                lateral_m: float = 2.0) -> list[dict]:
+    """One series per pair of tracks: ``tracks``, ``frames``, ``d`` (raw), ``ttc``, ``xy`` (the
+    pair's midpoint per frame, or ``None``).
+
+    With positions ``xy`` ``(P, 2, 2)``, each vehicle's position and velocity are the causal
+    least-squares line through its last ``window_s`` seconds of positions; a pair is on a
+    collision course when, holding those velocities, their centres would pass within
+    ``lateral_m`` (about two half widths), and its TTC is then the smoothed distance over the
+    closing speed (``inf`` otherwise) -- so a pair that passes side by side is no close call.
+    Without positions (``pixel_gap``) TTC is the smoothed distance over its closing speed
+    (:func:`thesislib.traffic.safety.ttc_from_distance`).
+    """
+    a, b = seen["pairs"].T
+    ta, tb = seen["track"][a], seen["track"][b]
+    key = np.minimum(ta, tb) * (seen["track"].max() + 1) + np.maximum(ta, tb)
+    frames = det["frame"][a]
+    order = np.lexsort((frames, key))
+    out = []
+    for group in np.split(order, np.flatnonzero(np.diff(key[order])) + 1) if len(order) else []:
+        f = frames[group]
+        if len(f) > 1 and np.any(np.diff(f) == 0):  # two boxes of a frame on one track: keep the first
+            keep = np.concatenate([[True], np.diff(f) > 0])
+            group, f = group[keep], f[keep]
+        t = times[f]
+        first = ta[group[0]] <= tb[group[0]]
+        if xy is None:
+            _, _, ttc = ttc_from_distance(distance[group], t, window_s)
+            mid = None
+        else:
+            p = xy[group] if first else xy[group][:, ::-1]
+            lines = [causal_line(p[:, v, c], t, window_s) for v in (0, 1) for c in (0, 1)]
+            pos = np.stack([np.stack([lines[0][0], lines[1][0]], -1), np.stack([lines[2][0], lines[3][0]], -1)], 1)
+            vel = np.stack([np.stack([lines[0][1], lines[1][1]], -1), np.stack([lines[2][1], lines[3][1]], -1)], 1)
+            gap, _ = causal_line(distance[group], t, window_s)
+            dp, dv = pos[:, 1] - pos[:, 0], vel[:, 1] - vel[:, 0]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                closing = -np.sum(dp * dv, -1) / np.linalg.norm(dp, axis=-1)
+                t_close = -np.sum(dp * dv, -1) / np.sum(dv * dv, -1)
+                miss = np.linalg.norm(dp + np.clip(t_close, 0, None)[:, None] * dv, axis=-1)
+                ttc = np.where((closing > 0) & (miss < lateral_m), np.maximum(gap, 0) / closing, np.inf)
+            ttc = np.where(np.isnan(gap) | np.isnan(closing), np.nan, ttc)
+            mid = p.mean(axis=1)
+        out.append({"tracks": (int(min(ta[group[0]], tb[group[0]])), int(max(ta[group[0]], tb[group[0]]))),
+                    "frames": f, "d": distance[group], "ttc": ttc, "xy": mid})
+    return out
+
+
+def series_events(series: list[dict], times: np.ndarray, ttc_s: float, hysteresis: float = 1.2,
+                  min_duration_s: float = 0.2, max_gap_s: float = 0.5) -> list[dict]:
+    """Close calls of the estimated series: TTC below ``ttc_s`` (ending above ``hysteresis * ttc_s``)
+    for ``min_duration_s``; each with ``tracks``, ``start``, ``end``, ``t_min`` and ``xy``."""
+    events = []
+    for s in series:
+        ttc = np.where(np.isnan(s["ttc"]), np.inf, s["ttc"])
+        if not ttc.min() < ttc_s:
+            continue
+        t = times[s["frames"]]
+        for start, end, t_min in extract_events(s["ttc"], t, ttc_s, hysteresis * ttc_s, min_duration_s, max_gap_s):
+            k = int(np.argmin(np.abs(t - t_min)))
+            events.append({"tracks": s["tracks"], "start": start, "end": end, "t_min": t_min,
+                           "xy": None if s["xy"] is None else s["xy"][k].tolist()})
+    return events
+
+
+def match_events(estimated: list[dict], truth: list[dict], vehicle_of_track: np.ndarray,
+                 tolerance_s: float = 1.0) -> tuple[int, int, int, list[tuple[int, int]]]:
+    """``(tp, fp, fn, matches)``: estimated events matched one to one (``linear_sum_assignment``,
+    largest overlap) to true events of the same two vehicles whose intervals, widened by
+    ``tolerance_s``, overlap. ``matches`` lists ``(estimated index, true index)``."""
+    if not estimated or not truth:
+        return 0, len(estimated), len(truth), []
+    score = np.zeros((len(estimated), len(truth)))
+    for i, e in enumerate(estimated):
+        pair = {int(vehicle_of_track[e["tracks"][0]]), int(vehicle_of_track[e["tracks"][1]])}
+        for j, g in enumerate(truth):
+            if pair == {g["a"], g["b"]}:
+                overlap = min(e["end"], g["end"]) - max(e["start"], g["start"]) + 2 * tolerance_s
+                if overlap > 0:
+                    score[i, j] = overlap
+    rows, cols = linear_sum_assignment(-score)
+    matches = [(int(r), int(c)) for r, c in zip(rows, cols) if score[r, c] > 0]
+    return len(matches), len(estimated) - len(matches), len(truth) - len(matches), matches
+
+
+def anticipation(series: list[dict], truth: list[dict], vehicle_of_track: np.ndarray, times: np.ndarray,
+                 lead_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Scores and labels for predicting, from frames up to ``t - lead_s`` only, whether a pair is in a
+    close call at ``t``: the sample at ``t`` of a track pair scores ``-TTC`` estimated at
+    ``t - lead_s`` (constant velocity: the ranking of the TTC then), labelled by the truth at ``t``."""
+    step = float(np.median(np.diff(times))) if len(times) > 1 else 1.0
+    shift = int(round(lead_s / step))
+    events_of = {}
+    for g in truth:
+        events_of.setdefault(frozenset((g["a"], g["b"])), []).append((g["start"], g["end"]))
+    scores, labels = [], []
+    for s in series:
+        target = s["frames"] + shift
+        ok = (target < len(times)) & ~np.isnan(s["ttc"])
+        if not ok.any():
+            continue
+        t = times[target[ok]]
+        pair = frozenset((int(vehicle_of_track[s["tracks"][0]]), int(vehicle_of_track[s["tracks"][1]])))
+        label = np.zeros(len(t), bool)
+        for start, end in events_of.get(pair, ()):
+            label |= (t >= start - 1e-9) & (t <= end + 1e-9)
+        scores.append(-np.minimum(s["ttc"][ok], 1e6))
+        labels.append(label)
+    if not scores:
+        return np.zeros(0), np.zeros(0, bool)
+    return np.concatenate(scores), np.concatenate(labels)
+
+
+def roc_auc(scores, labels) -> float:
+    """Area under the ROC curve (the Mann-Whitney statistic, ties counted half); ``nan`` without both
+    classes."""
+    scores, labels = np.asarray(scores, float), np.asarray(labels, bool)
+    n_pos, n_neg = labels.sum(), (~labels).sum()
+    if not n_pos or not n_neg:
+        return float("nan")
+    ranks = rankdata(scores)
+    return float((ranks[labels].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
+
+
+def average_precision(scores, labels) -> float:
+    """Area under the precision-recall curve as a sum of precision at each recall step, tied scores
+    taken together; ``nan`` without positives."""
+    scores, labels = np.asarray(scores, float), np.asarray(labels, bool)
+    if not labels.any():
+        return float("nan")
+    order = np.argsort(-scores, kind="stable")
+    s, y = scores[order], labels[order]
+    last = np.concatenate([np.flatnonzero(np.diff(s) != 0), [len(s) - 1]])  # end of each group of ties
+    tp = np.cumsum(y)[last]
+    precision = tp / (last + 1)
+    recall_step = np.diff(np.concatenate([[0], tp])) / labels.sum()
+    return float(np.sum(precision * recall_step))
+
+
+def roc_curve(scores, labels, points: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """False- and true-positive rates at ``points`` thresholds (for a figure)."""
+    scores, labels = np.asarray(scores, float), np.asarray(labels, bool)
+    cuts = np.unique(np.quantile(scores, np.linspace(0, 1, points)))[::-1]
+    tpr = np.array([(scores[labels] >= c).mean() for c in cuts])
+    fpr = np.array([(scores[~labels] >= c).mean() for c in cuts])
+    return np.concatenate([[0], fpr, [1]]), np.concatenate([[0], tpr, [1]])
+
+
+def heatmap(points, extent, cell_m: float = 2.5, sigma_cells: float = 1.0) -> np.ndarray:
+    """Smoothed counts of event locations ``(n, 2)`` on a grid over ``extent`` = (x0, x1, y0, y1)."""
+    from scipy.ndimage import gaussian_filter
+
+    x0, x1, y0, y1 = extent
+    bins = (np.arange(x0, x1 + cell_m / 2, cell_m), np.arange(y0, y1 + cell_m / 2, cell_m))
+    points = np.asarray(points, float).reshape(-1, 2)
+    counts, _, _ = np.histogram2d(points[:, 0], points[:, 1], bins=bins)
+    return gaussian_filter(counts, sigma_cells)
+
+
+def map_agreement(a: np.ndarray, b: np.ndarray) -> float:
+    """Pearson correlation of two heatmaps' cells (``nan`` when one is flat)."""
+    a, b = a.ravel(), b.ravel()
+    if a.std() == 0 or b.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def estimated_series(det: dict, seen: dict, times: np.ndarray, estimator: str, model=None, homography=None,
+                     window_s: float = 0.5) -> tuple[list[dict], np.ndarray]:
+    """One sequence through one estimator: its track-pair series and each track's vehicle."""
+    d, xy, _ = distances(estimator, det, seen, model, homography)
+    return pair_series(det, seen, d, xy, times, window_s), track_vehicles(det, seen["track"])
+
+
+def event_counts(series: list[dict], vehicle_of_track: np.ndarray, truth: list[dict], times: np.ndarray,
+                 ttc_s: float) -> tuple[np.ndarray, list[dict], list[tuple[int, int]]]:
+    """``[tp, fp, fn]`` of one sequence at threshold ``ttc_s``, its estimated events and the matches."""
+    events = series_events(series, times, ttc_s)
+    tp, fp, fn, matches = match_events(events, truth, vehicle_of_track)
+    return np.array([tp, fp, fn], float), events, matches
+
+
+def training_pairs(sequences, stride: int, image_size):
+    """The detections of every ``stride``-th frame of ``sequences`` (``[(traffic, detections)]``) as
+    :class:`thesislib.traffic.dataset.VehiclePairs` for D_d^no-pixel, the closest distance between
+    ground rectangles as the target."""
+    from .dataset import VehiclePairs
+
+    if isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
+        raise ValueError(f"stride must be a positive integer, got {stride!r}")
+    rows = {k: [] for k in ("frame", "centroid", "box_corners", "size", "yaw")}
+    n_frames = 0
+    for _, det in sequences:
+        keep = det["frame"] % stride == 0
+        frames, local = np.unique(det["frame"][keep], return_inverse=True)
+        rows["frame"].append(local + n_frames)
+        n_frames += len(frames)
+        for key, source in (("centroid", "centroid"), ("box_corners", "box"), ("size", "size"), ("yaw", "yaw")):
+            rows[key].append(det[source][keep])
+    v = {k: np.concatenate(x) for k, x in rows.items()}
+    n = len(v["frame"])
+    v.update(box_mask=v["box_corners"], kind=np.zeros(n, np.int64), visible_fraction=np.ones(n),
+             corners3d=np.zeros((n, 8, 3)))
+    gap = lambda veh, p: ground_gaps(veh["centroid"][p[:, 0], :2], veh["size"][p[:, 0]], veh["yaw"][p[:, 0]],
+                                     veh["centroid"][p[:, 1], :2], veh["size"][p[:, 1]], veh["yaw"][p[:, 1]])
+    return VehiclePairs.from_arrays(v, n_frames, image_size, gap)
