@@ -53,10 +53,8 @@ def observed(det: dict, k_noise: float, rng: np.random.Generator) -> dict:
 
 @torch.no_grad()
 def distances(estimator: str, det: dict, seen: dict, model=None, homography=None):
-    """Per pair of ``seen["pairs"]``: the estimator's distance ``(P,)``, the two vehicles' ground
-    positions ``(P, 2, 2)`` (``None`` for ``pixel_gap``, which has no place), and whether the
-    distance is a gap between the vehicles (``distance_module``, ``oracle``) rather than between
-    two points of them (``homography``)."""
+    """Per pair of ``seen["pairs"]``: the estimator's distance ``(P,)`` and the two vehicles' ground
+    positions ``(P, 2, 2)`` (``None`` for ``pixel_gap``, which has no place)."""
     if estimator not in ESTIMATORS:
         raise ValueError(f"estimator must be one of {', '.join(ESTIMATORS)}; got {estimator!r}")
     a, b = seen["pairs"].T
@@ -69,18 +67,18 @@ def distances(estimator: str, det: dict, seen: dict, model=None, homography=None
         p_a, p_b, d = model(None, None, torch.as_tensor(boxes, dtype=torch.float32, device=device),
                             torch.as_tensor(seen["pairs"], device=device))
         xy = torch.stack([p_a[:, :2], p_b[:, :2]], dim=1).cpu().numpy()
-        return np.maximum(d.cpu().numpy(), 0.0), xy, True
+        return np.maximum(d.cpu().numpy(), 0.0), xy
     if estimator == "homography":
         if homography is None:
             raise ValueError("the homography estimator needs homography (thesislib.traffic.safety.ground_homography)")
         bottom = np.column_stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]])
         ground = pixels_to_ground(homography, bottom)
-        return np.linalg.norm(ground[a] - ground[b], axis=1), np.stack([ground[a], ground[b]], axis=1), False
+        return np.linalg.norm(ground[a] - ground[b], axis=1), np.stack([ground[a], ground[b]], axis=1)
     if estimator == "pixel_gap":
-        return box_gap_px(boxes[a], boxes[b]), None, False
+        return box_gap_px(boxes[a], boxes[b]), None
     gap = ground_gaps(det["centroid"][a, :2], det["size"][a], det["yaw"][a], det["centroid"][b, :2], det["size"][b],
                       det["yaw"][b])
-    return gap, np.stack([det["centroid"][a, :2], det["centroid"][b, :2]], axis=1), True
+    return gap, np.stack([det["centroid"][a, :2], det["centroid"][b, :2]], axis=1)
 
 
 def track_vehicles(det: dict, track: np.ndarray) -> np.ndarray:
@@ -262,7 +260,7 @@ def map_agreement(a: np.ndarray, b: np.ndarray) -> float:
 def estimated_series(det: dict, seen: dict, times: np.ndarray, estimator: str, model=None, homography=None,
                      window_s: float = 0.5) -> tuple[list[dict], np.ndarray]:
     """One sequence through one estimator: its track-pair series and each track's vehicle."""
-    d, xy, _ = distances(estimator, det, seen, model, homography)
+    d, xy = distances(estimator, det, seen, model, homography)
     return pair_series(det, seen, d, xy, times, window_s), track_vehicles(det, seen["track"])
 
 
