@@ -4,6 +4,7 @@ simulated source written as COCO and read back."""
 import json
 
 import numpy as np
+import torch
 import pytest
 
 from real_data import COCO_IMAGES, VMRD_IMAGES, VMRD_SPLITS, write_coco, write_vmrd
@@ -158,8 +159,9 @@ def test_letterbox_scales_boxes_with_the_image():
 
 def test_to_tensors_gives_what_notebook_03_reads(coco):
     images, labels = to_tensors(load_coco(coco), 48)
-    assert images.shape == (3, 3, 48, 48) and 0 <= images.min() and images.max() <= 1
-    assert set(labels[0]) >= {"boxes", "edges", "tags", "physical_edges"}
+    assert images.shape == (3, 3, 48, 48) and images.dtype == torch.uint8  # a quarter of float32's memory
+    assert set(labels[0]) >= {"boxes", "edges", "tags", "physical_edges", "visible_pixels"}
+    assert labels[0]["visible_pixels"] is None  # a COCO file does not say how much of an object is visible
     # image 1 is 90 wide, 60 high: scaled by 48 / 90 on both axes; its first box is [10.5, 5, 30.5, 20]
     np.testing.assert_allclose(labels[0]["boxes"][0], np.array([10.5, 5.0, 30.5, 20.0]) * 48 / 90, rtol=1e-6)
     assert images[0, :, 32:].max() == 0  # 60 * 48 / 90 = 32 rows of image, then padding

@@ -50,7 +50,8 @@ class LabelledImage:
     ``image`` is ``(H, W, 3)`` uint8 RGB; ``boxes`` ``(N, 4)`` float32 ``x1, y1, x2, y2`` in
     continuous pixels; ``edges`` ``(E, 2)`` int64, ``(tail, head)`` with tail obstructing head;
     ``names`` the N class names; ``tags`` the simulator's difficulty tags where known (else the
-    2-cycle tag only, from the edges); ``physical_edges`` the lift label (simulator only).
+    2-cycle tag only, from the edges); ``physical_edges`` the lift label, ``depth`` the ``(H, W)``
+    depth in metres and ``visible_pixels`` each object's visible pixel count (simulator only).
     """
 
     image: np.ndarray
@@ -60,6 +61,8 @@ class LabelledImage:
     image_id: str
     tags: dict = field(default_factory=dict)
     physical_edges: np.ndarray | None = None
+    depth: np.ndarray | None = None
+    visible_pixels: np.ndarray | None = None
 
     def __post_init__(self):
         self.boxes = np.asarray(self.boxes, np.float32).reshape(-1, 4)
@@ -353,7 +356,8 @@ def load_simulated(root, family: str, n_scenes: int, image_size: int, seed: int,
     for k in range(n_scenes):
         a = data.scene_arrays(k)
         records.append(LabelledImage(a["rgb"], a["boxes"], a["edges"], a["kinds"], f"{family}-{a['seed']}",
-                                     a["tags"], a["physical_edges"]))
+                                     a["tags"], a["physical_edges"], a["depth"],
+                                     a["visible_masks"].reshape(len(a["boxes"]), -1).sum(1)))
     return records
 
 
@@ -420,9 +424,10 @@ def real_splits(data_source: str, root: Path, n_train: int, n_val: int, n_test: 
     return train, val, test, skipped
 
 
-def letterbox(image: np.ndarray, boxes: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Resize ``image`` so its longer side is ``size`` (aspect kept), pad it to ``size`` x ``size``
-    at the bottom and right with black, and scale ``boxes`` alongside."""
+def letterbox(image: np.ndarray, boxes: np.ndarray, size: int, nearest: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Resize ``image`` (``(H, W, C)`` or ``(H, W)``) so its longer side is ``size`` (aspect kept),
+    pad it to ``size`` x ``size`` at the bottom and right with zeros, and scale ``boxes``
+    alongside. ``nearest`` resamples without mixing pixels (for depth maps)."""
     import cv2
 
     h, w = image.shape[:2]
@@ -430,24 +435,38 @@ def letterbox(image: np.ndarray, boxes: np.ndarray, size: int) -> tuple[np.ndarr
     new_w, new_h = max(1, round(w * scale)), max(1, round(h * scale))
     if (new_w, new_h) != (w, h):
         shrink = new_w < w or new_h < h
-        image = cv2.resize(image, (new_w, new_h), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
-    out = np.zeros((size, size, 3), np.uint8)
+        mode = cv2.INTER_NEAREST if nearest else cv2.INTER_AREA if shrink else cv2.INTER_LINEAR
+        image = cv2.resize(image, (new_w, new_h), interpolation=mode)
+    out = np.zeros((size, size) + image.shape[2:], image.dtype)
     out[:new_h, :new_w] = image
     factors = np.array([new_w / w, new_h / h, new_w / w, new_h / h], np.float32)
     return out, (np.asarray(boxes, np.float32) * factors).astype(np.float32)
 
 
-def to_tensors(records: Sequence[LabelledImage], image_size: int):
-    """Images ``(N, 3, S, S)`` float in [0, 1] (letterboxed to ``image_size``) and one label dict
-    per image (``boxes``, ``edges``, ``tags``, ``physical_edges``, ``names``, ``image_id``), as
-    notebook 03 consumes them."""
+def to_tensors(records: Sequence[LabelledImage], image_size: int, depth: bool = False):
+    """Images ``(N, C, S, S)`` as uint8 (letterboxed to ``image_size``; ``C`` is 3, or 4 with
+    ``depth``: the depth map as :func:`~thesislib.binpicking.detector.depth_channel` makes it,
+    quantised to 0-255) and one label dict per image (``boxes``, ``edges``, ``tags``,
+    ``physical_edges``, ``names``, ``image_id``, ``visible_pixels`` scaled to the new size or
+    ``None``), as notebook 03 consumes them. uint8 keeps a quarter of float32's memory; the
+    detector converts each batch."""
     import torch
 
-    images = torch.empty(len(records), 3, image_size, image_size)
+    from .detector import depth_channel
+
+    images = torch.empty(len(records), 4 if depth else 3, image_size, image_size, dtype=torch.uint8)
     labels = []
     for k, r in enumerate(records):
         image, boxes = letterbox(r.image, r.boxes, image_size)
-        images[k] = torch.from_numpy(image).permute(2, 0, 1).float() / 255.0
+        images[k, :3] = torch.from_numpy(image).permute(2, 0, 1)
+        if depth:
+            if r.depth is None:
+                raise ValueError(f"image {r.image_id} has no depth map; depth=True needs the simulator's scenes")
+            d, _ = letterbox(np.where(np.isfinite(r.depth), r.depth, np.inf).astype(np.float32), r.boxes, image_size, nearest=True)
+            d[d == 0] = np.inf  # the padding holds no surface
+            images[k, 3] = (depth_channel(d) * 255).round().to(torch.uint8)
+        scale = image_size / max(r.image.shape[:2])  # letterbox's factor: areas scale by its square
+        visible = None if r.visible_pixels is None else np.asarray(r.visible_pixels, np.float64) * scale ** 2
         labels.append({"boxes": boxes, "edges": r.edges, "tags": r.tags, "physical_edges": r.physical_edges,
-                       "names": r.names, "image_id": r.image_id})
+                       "names": r.names, "image_id": r.image_id, "visible_pixels": visible})
     return images, labels
