@@ -1,0 +1,188 @@
+"""The detector of Chapter 3: ignored regions, the score threshold, anchors, depth, the cache, and
+training where ``device`` says."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from thesislib.binpicking.detector import (_ranked_hits, anchor_sizes_for, as_float, choose_score_threshold, depth_channel,
+                                           detect, drop_ignored, feature_maps, make_detector, train_detector)
+from thesislib.binpicking.detector_cache import DetectorSettings, cached_detector, detector_key
+from thesislib.binpicking.relation_models import GraphNetwork
+from thesislib.binpicking.relation_training import SceneRecord, edge_probabilities, train_relations, without_fragments
+from thesislib.binpicking.sources import LabelledImage, to_tensors
+
+DEVICES = ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device"))]
+
+
+def _anchor_labels(model, anchors, boxes, labels):
+    target = {"boxes": torch.tensor(boxes, dtype=torch.float32), "labels": torch.tensor(labels)}
+    return model.rpn.assign_targets_to_anchors([torch.tensor(anchors, dtype=torch.float32)], [target])[0][0]
+
+
+def test_an_ignored_box_makes_no_positive_anchor_and_no_negative_near_it():
+    model = make_detector(64, channels=8, width=8)
+    anchors = [[0, 0, 10, 10], [0, 0, 10, 11], [40, 40, 50, 50]]
+    as_object = _anchor_labels(model, anchors, [[0, 0, 10, 10]], [1])
+    as_ignored = _anchor_labels(model, anchors, [[0, 0, 10, 10]], [-1])
+    assert as_object.tolist() == [1.0, 1.0, 0.0]
+    assert as_ignored.tolist() == [-1.0, -1.0, 0.0]  # neither object nor background; far anchors stay negative
+    # a real object keeps its positive anchor even where an ignored box overlaps it
+    both = _anchor_labels(model, anchors, [[0, 0, 10, 10], [0, 0, 9, 9]], [1, -1])
+    assert both.tolist()[:2] == [1.0, 1.0]
+
+
+def test_the_box_head_skips_proposals_of_an_ignored_box():
+    model = make_detector(64, channels=8, width=8)
+    proposals = [torch.tensor([[0, 0, 10, 10], [30, 30, 40, 40], [50, 50, 60, 60]], dtype=torch.float32)]
+    gt = [torch.tensor([[0, 0, 10, 10], [30, 30, 40, 40]], dtype=torch.float32)]
+    _, labels = model.roi_heads.assign_targets_to_proposals(proposals, gt, [torch.tensor([1, -1])])
+    assert labels[0].tolist() == [1, -1, 0]
+    sampled = model.roi_heads.fg_bg_sampler(labels)  # the sampler draws positives (>= 1) and negatives (0) only
+    assert sampled[0][0][1] == 0 and sampled[1][0][1] == 0
+
+
+def test_training_with_ignored_boxes_runs_and_validates_its_arguments():
+    torch.manual_seed(0)
+    model = make_detector(64, channels=8, width=8)
+    images = (torch.rand(2, 3, 64, 64) * 255).to(torch.uint8)
+    boxes = [np.array([[5, 5, 30, 30], [40, 40, 43, 43]], np.float32), np.array([[10, 20, 50, 60]], np.float32)]
+    ignore = [np.array([False, True]), np.array([False])]
+    seen = []
+    losses = train_detector(model, images, boxes, iterations=3, batch=2, progress=False, ignore=ignore,
+                            checkpoints=[2], on_checkpoint=lambda t, s: seen.append((t, s)))
+    assert len(losses) == 3 and all(np.isfinite(losses)) and [t for t, _ in seen] == [2] and seen[0][1] > 0
+    with pytest.raises(ValueError, match="ignore needs one entry per image"):
+        train_detector(model, images, boxes, iterations=1, ignore=ignore[:1])
+    with pytest.raises(ValueError, match="warm_up"):
+        train_detector(model, images, boxes, iterations=1, warm_up=1.0)
+    with pytest.raises(ValueError, match="in_channels"):
+        make_detector(64, in_channels=2)
+
+
+def _box_f1_by_brute_force(gt, detections, t):
+    kept = [(b[s >= t], s[s >= t]) for b, s in detections]
+    _, hits, n_gt = _ranked_hits(gt, kept, 0.5)
+    tp = hits.sum()
+    p, r = (tp / len(hits) if len(hits) else 0.0), tp / n_gt
+    return 2 * p * r / (p + r) if tp else 0.0
+
+
+def test_the_score_threshold_maximises_box_f1_recomputed_at_every_threshold():
+    rng = np.random.default_rng(3)
+    gt, detections = [], []
+    for _ in range(6):
+        g = rng.uniform(0, 50, (4, 2))
+        g = np.concatenate([g, g + rng.uniform(8, 20, (4, 2))], 1).astype(np.float32)
+        jitter = g[rng.integers(0, 4, 7)] + rng.normal(0, 3, (7, 4)).astype(np.float32)
+        gt.append(g)
+        detections.append((jitter, rng.uniform(0, 1, 7).astype(np.float32)))
+    chosen = choose_score_threshold(gt, detections)
+    grid = np.round(np.arange(0.05, 0.951, 0.05), 2)
+    brute = [_box_f1_by_brute_force(gt, detections, t) for t in grid]
+    assert chosen["f1"] == pytest.approx(max(brute))
+    assert chosen["threshold"] == pytest.approx(grid[int(np.argmax(brute))])
+    with pytest.raises(ValueError, match="no box"):
+        choose_score_threshold([np.zeros((0, 4))], [(np.zeros((0, 4)), np.zeros(0))])
+
+
+def test_drop_ignored_removes_only_detections_of_ignored_objects():
+    gt = np.array([[0, 0, 10, 10], [20, 20, 30, 30]], np.float32)
+    boxes = np.array([[0, 0, 10, 11], [20, 20, 30, 30], [50, 50, 60, 60]], np.float32)
+    kept, scores = drop_ignored(boxes, np.array([0.9, 0.8, 0.7]), gt, np.array([False, True]))
+    assert kept.tolist() == boxes[[0, 2]].tolist() and scores.tolist() == pytest.approx([0.9, 0.7])
+
+
+def test_without_fragments_reindexes_objects_and_edges():
+    boxes = torch.tensor([[0, 0, 10, 10], [20, 20, 30, 30], [40, 40, 50, 50]], dtype=torch.float32)
+    record = SceneRecord(torch.zeros(4, 2, 2), boxes, np.array([[0, 1], [1, 2], [2, 0]]),
+                         pred_boxes=np.array([[20, 20, 30, 30], [40, 40, 50, 50]], np.float32))
+    (out,) = without_fragments([record], [np.array([False, True, False])])
+    assert out.boxes.tolist() == boxes[[0, 2]].tolist()
+    assert out.edges.tolist() == [[1, 0]]  # 2 -> 0 survives as 1 -> 0; the edges of object 1 go
+    assert out.pred_boxes.tolist() == [[40, 40, 50, 50]]
+
+
+def test_anchor_sizes_span_the_objects_geometrically():
+    sides = np.arange(10, 110, dtype=np.float32)
+    boxes = [np.stack([np.zeros_like(sides), np.zeros_like(sides), sides, sides], 1)]
+    sizes = anchor_sizes_for(boxes, count=3, low=0, high=100)
+    assert sizes == (10, 33, 109)  # 10, sqrt(10 * 109), 109
+    with pytest.raises(ValueError, match="at least one box"):
+        anchor_sizes_for([np.zeros((0, 4))])
+
+
+def test_depth_channel_is_relative_to_the_median_and_far_where_nothing_was_hit():
+    depth = np.array([[1.0, 1.1], [np.inf, 0.9]])
+    out = depth_channel(depth, span_m=0.2)
+    np.testing.assert_allclose(out.numpy(), [[0.5, 0.75], [1.0, 0.25]], atol=1e-6)
+    # the same relief seen from a camera 0.5 m higher gives the same channel
+    np.testing.assert_allclose(depth_channel(depth + 0.5, span_m=0.2).numpy(), out.numpy(), atol=1e-6)
+
+
+def test_to_tensors_gives_uint8_images_with_a_depth_channel_and_scaled_visibility():
+    image = np.full((40, 80, 3), 200, np.uint8)
+    depth = np.full((40, 80), 1.0, np.float32)
+    record = LabelledImage(image, [[0, 0, 40, 20]], np.zeros((0, 2)), ("box",), "a", depth=depth,
+                           visible_pixels=np.array([400]))
+    images, labels = to_tensors([record], 40, depth=True)
+    assert images.dtype == torch.uint8 and images.shape == (1, 4, 40, 40)
+    assert images[0, 3, :20].float().mean() == pytest.approx(128, abs=1)  # the median depth maps to 0.5
+    assert images[0, 3, 20:].min() == 255  # the padding is far
+    assert labels[0]["visible_pixels"].tolist() == pytest.approx([100.0])  # half the side: a quarter of the area
+    assert as_float(images).max() <= 1.0
+    with pytest.raises(ValueError, match="no depth map"):
+        to_tensors([LabelledImage(image, [[0, 0, 4, 4]], np.zeros((0, 2)), ("box",), "b")], 40, depth=True)
+
+
+def _tiny_data():
+    torch.manual_seed(0)
+    images = (torch.rand(3, 3, 64, 64) * 255).to(torch.uint8)
+    boxes = [np.array([[5, 5, 30, 30]], np.float32)] * 3
+    return images, boxes
+
+
+def test_the_detector_cache_trains_once_reads_after_and_retrains_a_corrupt_checkpoint(tmp_path, monkeypatch):
+    import thesislib.binpicking.detector_cache as cache
+
+    monkeypatch.setattr(DetectorSettings, "make", lambda self: make_detector(self.image_size, channels=8, width=8,
+                                                                             in_channels=self.in_channels))
+    images, boxes = _tiny_data()
+    settings = DetectorSettings(image_size=64, iterations=2, batch=2)
+    first, info = cached_detector(tmp_path, images, boxes, settings, evaluate=lambda m: {"bin": 0.5}, checkpoints=[1, 2])
+    assert not info["cached"] and [c["iteration"] for c in info["curve"]] == [1, 2]
+    folder = tmp_path / "detectors" / info["key"]
+    assert sorted(p.name for p in folder.iterdir()) == ["detector.pt", "info.json"]
+    second, again = cached_detector(tmp_path, images, boxes, settings)
+    assert again["cached"] and again["curve"] == info["curve"]
+    assert all(torch.equal(a, b) for a, b in zip(first.state_dict().values(), second.state_dict().values()))
+    # another setting or other data is another key
+    assert detector_key(images, boxes, None, DetectorSettings(image_size=64, iterations=3, batch=2)) != info["key"]
+    assert detector_key(images.flip(-1), boxes, None, settings) != info["key"]
+    assert detector_key(images, boxes, [np.array([True])] * 3, settings) != info["key"]
+    # a truncated checkpoint fails its checksum and is trained again
+    weights = folder / "detector.pt"
+    weights.write_bytes(weights.read_bytes()[:100])
+    third, redone = cached_detector(tmp_path, images, boxes, settings)
+    assert not redone["cached"] and json.loads((folder / "info.json").read_text())["bytes"] == weights.stat().st_size
+    assert cache.load_cached(folder, settings)[0] is not None
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_detector_and_relations_train_and_predict_on_the_given_device(device):
+    images, boxes = _tiny_data()
+    model = make_detector(64, channels=8, width=8)
+    train_detector(model, images, boxes, iterations=1, batch=2, progress=False, device=device)
+    assert next(model.parameters()).device.type == device
+    dets = detect(model, images)
+    maps = feature_maps(model, images, dtype=torch.float16)
+    assert isinstance(dets[0][0], np.ndarray) and maps.dtype == torch.float16 and maps.device.type == device
+    relations = GraphNetwork(in_channels=8, width=4, vec=8, hidden=16, margin=2.0)
+    box = torch.tensor([[0, 0, 30, 30], [20, 20, 50, 50], [10, 25, 40, 60]], dtype=torch.float32)
+    records = [SceneRecord(maps[k].cpu(), box, np.array([[0, 1], [2, 1]]), pred_boxes=box.numpy()) for k in range(3)]
+    history = train_relations(relations, records, 64, iterations=2, batch=2, progress=False, device=device)
+    assert next(relations.parameters()).device.type == device and len(history["loss"]) == 2
+    (pairs, probabilities), *_ = edge_probabilities(relations, records, 64, "pred")
+    assert isinstance(probabilities, np.ndarray) and len(pairs) == len(probabilities)

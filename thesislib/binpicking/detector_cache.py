@@ -1,0 +1,146 @@
+"""The detector of notebook 03, trained once and kept.
+
+Training the detector is the longest single step of Chapter 3 on a CPU, and every relationship
+run, the ablation and any later notebook (the picking notebook) uses the same one. So it is kept
+under ``data/binpicking/detectors/<key>/``: ``detector.pt`` (the state dict, loaded with
+``weights_only=True``) and ``info.json`` (its settings, the training time, the AP-against-time
+curve measured during training, and the checkpoint's size and sha256). ``key`` hashes what
+defines the trained weights: the training images, boxes and ignored marks (their bytes), the
+:class:`DetectorSettings`, the source of the detector code (:mod:`thesislib.codehash`) and the
+torch version. Both files are written atomically, ``info.json`` last, so a folder without it is
+incomplete; a checkpoint whose size or checksum disagrees with ``info.json`` is trained again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+import torch
+
+from ..codehash import source_digest
+from ..results import atomic_write_text
+from .detector import make_detector, train_detector
+
+
+@dataclass(frozen=True)
+class DetectorSettings:
+    """Everything that shapes the trained detector besides its data."""
+
+    image_size: int
+    iterations: int
+    in_channels: int = 3  # 3: RGB; 4: RGB-D
+    width: int = 32  # the backbone's width (its last 3x3 convolution has 4 * width channels)
+    batch: int = 4
+    lr: float | None = None  # None: 0.02 per 16 images (the linear scaling rule)
+    warm_up: float = 0.05
+    anchor_sizes: tuple[int, ...] | None = None  # None: make_detector's default
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("image_size", "iterations", "batch", "width"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if self.in_channels not in (3, 4):
+            raise ValueError(f"in_channels must be 3 (RGB) or 4 (RGB-D), got {self.in_channels!r}")
+
+    def make(self):
+        return make_detector(self.image_size, width=self.width, in_channels=self.in_channels,
+                             anchor_sizes=self.anchor_sizes)
+
+
+def detector_key(images, boxes: Sequence[np.ndarray], ignore: Sequence[np.ndarray] | None,
+                 settings: DetectorSettings) -> str:
+    """12 hex digits of the sha256 of the training data's bytes (``images``: a tensor, or any
+    sequence of ``(C, S, S)`` tensors), the settings, the detector's code and the torch version."""
+    digest = hashlib.sha256()
+    digest.update(json.dumps({"settings": asdict(settings), "torch": torch.__version__, "images": len(images),
+                              "shape": list(images[0].shape), "dtype": str(images[0].dtype)}, sort_keys=True).encode())
+    digest.update(source_digest(__name__).encode())
+    for k in range(len(images)):
+        digest.update(images[k].contiguous().numpy().tobytes())
+    for k, b in enumerate(boxes):
+        digest.update(np.ascontiguousarray(b, np.float32).tobytes() + b"|")
+        if ignore is not None:
+            digest.update(np.ascontiguousarray(ignore[k], bool).tobytes() + b"|")
+    return digest.hexdigest()[:12]
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _atomic_save(state: dict, path: Path) -> None:
+    buffer = io.BytesIO()
+    torch.save(state, buffer)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(buffer.getvalue())
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_cached(folder: Path, settings: DetectorSettings):
+    """``(model, info)`` from a complete, intact cache folder, else ``None`` (with the reason)."""
+    info_path, weights = folder / "info.json", folder / "detector.pt"
+    if not info_path.is_file() or not weights.is_file():
+        return None, "not trained yet"
+    info = json.loads(info_path.read_text())
+    if weights.stat().st_size != info["bytes"] or _sha256(weights) != info["sha256"]:
+        return None, f"{weights} fails its checksum in info.json; training again"
+    model = settings.make()
+    model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
+    return model, info
+
+
+def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], settings: DetectorSettings,
+                    ignore: Sequence[np.ndarray] | None = None, device: str | torch.device = "cpu",
+                    checkpoints: Sequence[int] = (), evaluate: Callable | None = None,
+                    progress: bool = False) -> tuple[torch.nn.Module, dict]:
+    """The detector trained with ``settings`` on ``images`` ``(N, C, S, S)`` (uint8 or float in
+    [0, 1]; a tensor or any sequence of images, such as a ``ConcatDataset`` of views) and their ``boxes`` (and ``ignore`` marks), from ``root/detectors/<key>/`` when it
+    is there and intact, else trained (on ``device``) and stored. ``evaluate(model)`` (for
+    example the AP on held-out training scenes) is called at each of ``checkpoints`` during
+    training, and its results kept in ``info["curve"]`` with the training seconds so far.
+
+    Returns the model on ``device`` and ``info``, whose ``"cached"`` says whether it was read."""
+    key = detector_key(images, boxes, ignore, settings)
+    folder = Path(root) / "detectors" / key
+    model, info = load_cached(folder, settings)
+    if model is not None:
+        return model.to(device), {**info, "cached": True, "key": key}
+    if info != "not trained yet":
+        print(info)
+    folder.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(settings.seed)
+    model = settings.make()
+    curve, marks = [], set(checkpoints if evaluate is not None else ())
+
+    def check(t, seconds):
+        curve.append({"iteration": t, "seconds": round(seconds, 2), **(evaluate(model) if t in marks else {})})
+
+    losses = train_detector(model, images, boxes, settings.iterations, batch=settings.batch, lr=settings.lr,
+                            seed=settings.seed, ignore=ignore, warm_up=settings.warm_up, device=device,
+                            checkpoints=sorted(marks | {settings.iterations}), on_checkpoint=check,
+                            progress=progress)
+    weights = folder / "detector.pt"
+    _atomic_save({k: v.cpu() for k, v in model.state_dict().items()}, weights)
+    info = {"settings": asdict(settings), "seconds": round(curve[-1]["seconds"], 1),
+            "curve": [c for c in curve if len(c) > 2], "loss_first_last": [float(np.mean(losses[:10])), float(np.mean(losses[-10:]))],
+            "device": str(torch.device(device)), "bytes": weights.stat().st_size, "sha256": _sha256(weights)}
+    atomic_write_text(folder / "info.json", json.dumps(info, indent=1) + "\n")
+    return model, {**info, "cached": False, "key": key}
