@@ -41,16 +41,16 @@ def make_model(kind: str, width: int, margin: float, in_channels: int = 256, edg
 
 
 def load_scenes(root, family: str, n_scenes: int, image_size: int, seed: int, workers: int,
-                physical: bool = False) -> tuple[torch.Tensor, list[dict]]:
+                physical: bool = False, depth: bool = False) -> tuple[torch.Tensor, list[dict]]:
     """The simulated data set of ``family`` (made if missing, else read from its cache) as
-    :func:`~thesislib.binpicking.sources.to_tensors` gives it: images ``(N, 3, S, S)`` in [0, 1]
-    and the labels of each scene (no masks)."""
-    return to_tensors(load_simulated(root, family, n_scenes, image_size, seed, workers, physical), image_size)
+    :func:`~thesislib.binpicking.sources.to_tensors` gives it: uint8 images ``(N, 3, S, S)``
+    (``(N, 4, S, S)`` with ``depth``) and the labels of each scene (no masks)."""
+    return to_tensors(load_simulated(root, family, n_scenes, image_size, seed, workers, physical), image_size, depth)
 
 
 def train_with_curves(model, train: Sequence[SceneRecord], val: Sequence[SceneRecord], image_size: int,
                       iterations: int, checkpoints: int, seed: int, imbalance: str, n_track: int | None = None,
-                      progress: bool = True) -> dict:
+                      progress: bool = True, device=None) -> dict:
     """Train ``model`` (ground-truth boxes) and record F1 at ``checkpoints`` evenly spaced iteration
     counts (and at 0) on the first ``n_track`` training scenes (default: as many as ``val``) with
     ground-truth boxes, and on ``val`` with the detector's and with ground-truth boxes."""
@@ -60,7 +60,7 @@ def train_with_curves(model, train: Sequence[SceneRecord], val: Sequence[SceneRe
     marks = sorted({0, *np.linspace(0, iterations, checkpoints + 1).round().astype(int).tolist()})
     history = train_relations(model, train, image_size, iterations, seed=seed, imbalance=imbalance,
                               checkpoints=marks, on_checkpoint=lambda m: evaluate(m, sets, image_size),
-                              progress=progress)
+                              progress=progress, device=device)
     curves = {"iterations": history["checkpoints"],
               **{name: [e[name] for e in history["evaluations"]] for name in CURVE_SETS}}
     return {"curves": curves, "final": {name: curves[name][-1] for name in CURVE_SETS},
@@ -76,12 +76,17 @@ def held_out_scores(model, val: Sequence[SceneRecord], test: Sequence[SceneRecor
     the test scenes hold no edge to find)."""
     threshold, val_f1 = choose_threshold(val, edge_probabilities(model, val, image_size, boxes), boxes)
     probabilities = edge_probabilities(model, test, image_size, boxes)
-    counts = scene_counts(test, threshold_edges(probabilities, threshold), boxes)
-    out = {"threshold": threshold, "val_f1": val_f1, "test_f1": float(f1_from_counts(counts[None])[0]),
-           "counts": counts}
+    out = {"threshold": threshold, "val_f1": val_f1, **test_scores(test, probabilities, threshold, boxes)}
     if boxes == "gt":  # undefined (None) when the test scenes hold no true edge
         out["test_ap"] = edge_average_precision(test, probabilities) if any(len(r.edges) for r in test) else None
     return out
+
+
+def test_scores(test: Sequence[SceneRecord], probabilities, threshold: float, boxes: str) -> dict:
+    """``test_f1`` (the data set's F1) and the per-scene ``counts`` ``(scenes, 3)`` of tp, fp, fn at
+    ``threshold``, from :func:`~thesislib.binpicking.relation_training.edge_probabilities`."""
+    counts = scene_counts(test, threshold_edges(probabilities, threshold), boxes)
+    return {"test_f1": float(f1_from_counts(counts[None])[0]), "counts": counts}
 
 
 def main_effects(counts: dict[str, np.ndarray]) -> dict[str, Comparison]:

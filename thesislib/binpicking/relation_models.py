@@ -238,9 +238,9 @@ class GraphNetwork(nn.Module):
 
 def pair_targets(pairs: torch.Tensor, edges: torch.Tensor | Sequence, n: int) -> torch.Tensor:
     """1.0 where ``(a, b)`` of ``pairs`` is an edge of ``edges`` (an ``(E, 2)`` array), else 0.0."""
-    adjacency = torch.zeros(n, n)
-    edges = torch.as_tensor(edges, dtype=torch.long).reshape(-1, 2)
+    adjacency = torch.zeros(n, n, device=pairs.device)
+    edges = torch.as_tensor(edges, dtype=torch.long, device=pairs.device).reshape(-1, 2)
     if len(edges):
         adjacency[edges[:, 0], edges[:, 1]] = 1.0
-    return adjacency[pairs[:, 0], pairs[:, 1]] if len(pairs) else torch.zeros(0)
+    return adjacency[pairs[:, 0], pairs[:, 1]] if len(pairs) else torch.zeros(0, device=pairs.device)
 

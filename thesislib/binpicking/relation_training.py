@@ -61,6 +61,29 @@ def make_records(features: torch.Tensor, scenes: Sequence[dict], detections=None
     return out
 
 
+def without_fragments(records: Sequence[SceneRecord], fragments: Sequence[np.ndarray],
+                      iou_threshold: float = 0.5) -> list[SceneRecord]:
+    """The records with the ground-truth objects marked in ``fragments`` (one boolean ``(n,)``
+    array per record) removed, with their edges, and the detector's boxes that match one of them
+    (best IoU >= ``iou_threshold``, :func:`~thesislib.binpicking.detector.drop_ignored`) dropped:
+    the scenes as an annotator who skipped the fragments would have labelled them."""
+    from .detector import drop_ignored
+
+    out = []
+    for r, frag in zip(records, fragments):
+        frag = np.asarray(frag, bool).reshape(-1)
+        keep = np.flatnonzero(~frag)
+        new_index = np.full(len(frag), -1)
+        new_index[keep] = np.arange(len(keep))
+        edges = new_index[np.asarray(r.edges, np.int64).reshape(-1, 2)]
+        edges = edges[(edges >= 0).all(1)]
+        pred, _ = drop_ignored(r.pred_boxes, np.zeros(len(r.pred_boxes)), r.boxes.numpy(), frag, iou_threshold)
+        physical = None if r.physical_edges is None else new_index[r.physical_edges]
+        out.append(SceneRecord(r.features, r.boxes[torch.as_tensor(keep, dtype=torch.long)], edges, pred, {},
+                               None if physical is None else physical[(physical >= 0).all(1)]))
+    return out
+
+
 def _batches(n: int, batch: int):
     for start in range(0, n, batch):
         yield range(start, min(n, start + batch))
@@ -85,12 +108,25 @@ def positive_weight(model: nn.Module, records: Sequence[SceneRecord], image_size
     return {"ratio": ratio, "sqrt": ratio ** 0.5, "none": 1.0}[imbalance]
 
 
+def model_device(model: nn.Module) -> torch.device:
+    """Where ``model``'s parameters are: the batches of its training and evaluation go there."""
+    return next(model.parameters()).device
+
+
+def _inputs(records: Sequence[SceneRecord], box_list: Sequence, device: torch.device):
+    """A batch on ``device``: the records' maps (stored in any precision) as float32, and boxes."""
+    features = torch.stack([r.features for r in records]).to(device=device, dtype=torch.float32)
+    return features, [torch.as_tensor(b, dtype=torch.float32).to(device) for b in box_list]
+
+
 def batch_loss(model: nn.Module, records: Sequence[SceneRecord], image_size: int, pos_weight: float) -> torch.Tensor:
-    features = torch.stack([r.features for r in records]).float()
-    outputs = model(features, [r.boxes for r in records], image_size)
+    device = model_device(model)
+    features, boxes = _inputs(records, [r.boxes for r in records], device)
+    outputs = model(features, boxes, image_size)
     logits = torch.cat([lg for _, lg in outputs])
     targets = torch.cat([pair_targets(p, r.edges, len(r.boxes)) for (p, _), r in zip(outputs, records)])
-    return nn.functional.binary_cross_entropy_with_logits(logits, targets, pos_weight=torch.tensor(pos_weight))
+    return nn.functional.binary_cross_entropy_with_logits(logits, targets,
+                                                          pos_weight=torch.tensor(pos_weight, device=device))
 
 
 @torch.no_grad()
@@ -104,9 +140,10 @@ def edge_probabilities(model: nn.Module, records: Sequence[SceneRecord], image_s
     out = []
     for index in _batches(len(records), batch):
         chunk = [records[k] for k in index]
-        box_list = [r.boxes if boxes == "gt" else torch.as_tensor(r.pred_boxes) for r in chunk]
-        outputs = model(torch.stack([r.features for r in chunk]).float(), box_list, image_size)
-        out += [(pairs.numpy().reshape(-1, 2), torch.sigmoid(logits).numpy()) for pairs, logits in outputs]
+        features, box_list = _inputs(chunk, [r.boxes if boxes == "gt" else r.pred_boxes for r in chunk],
+                                     model_device(model))
+        outputs = model(features, box_list, image_size)
+        out += [(pairs.cpu().numpy().reshape(-1, 2), torch.sigmoid(logits).cpu().numpy()) for pairs, logits in outputs]
     return out
 
 
@@ -219,13 +256,15 @@ def evaluate(model: nn.Module, sets: dict[str, tuple[Sequence[SceneRecord], str]
 def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size: int, iterations: int,
                     batch: int = 4, lr: float = 1e-3, seed: int = 0, imbalance: str = "ratio",
                     checkpoints: Sequence[int] = (),
-                    on_checkpoint: Callable[[nn.Module], dict] | None = None, progress: bool = True) -> dict:
+                    on_checkpoint: Callable[[nn.Module], dict] | None = None, progress: bool = True,
+                    device: str | torch.device | None = None) -> dict:
     """AdamW (weight decay 1e-4) with a cosine learning rate over ``iterations`` batches of
     ``batch`` scenes, taken in order from shuffled passes over ``records`` (seeded), and the
     positive weight of :func:`positive_weight` with ``imbalance``. At each iteration count in
     ``checkpoints`` (0 = before training) ``on_checkpoint(model)`` is called and its result kept. Returns ``{"loss": [...],
     "checkpoints": [...], "evaluations": [...], "pos_weight": w, "seconds": s}``; ``seconds`` counts
-    training only."""
+    training only. The model moves to ``device`` (default: where it is); the records' maps may stay
+    on the CPU, each batch is moved."""
     for name, value in (("iterations", iterations), ("batch", batch)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
@@ -234,6 +273,9 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
     bad = [c for c in checkpoints if not 0 <= c <= iterations]
     if bad:
         raise ValueError(f"checkpoints must lie in [0, iterations={iterations}], got {bad}")
+    if device is not None:
+        model.to(device)
+    synchronise = model_device(model).type == "cuda"
     generator = torch.Generator().manual_seed(seed)
     weight = positive_weight(model, records, image_size, imbalance)
     optimiser = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=1e-4)
@@ -262,6 +304,8 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
             history["loss"].append(float(loss.detach()))
         # else: batch norm needs two pairs, and such a batch teaches nothing anyway; it still counts
         schedule.step()
+        if synchronise:
+            torch.cuda.synchronize()
         seconds += time.perf_counter() - start
         check(t)  # also after a skipped batch, so every run has every checkpoint
     history["seconds"] = seconds
@@ -322,12 +366,19 @@ def difficulty_scores(records: Sequence[SceneRecord], predicted: Sequence[np.nda
 @torch.no_grad()
 def time_prediction(model: nn.Module, features: torch.Tensor, boxes: torch.Tensor, image_size: int,
                     repeats: int = 5) -> float:
-    """Median seconds of one forward pass on one image (eval mode, no gradients)."""
+    """Median seconds of one forward pass on one image (eval mode, no gradients), on the model's
+    device (CUDA synchronised before each clock reading)."""
     model.eval()
+    device = model_device(model)
+    features, box_list = features[None].to(device=device, dtype=torch.float32), [boxes.to(device)]
     times = []
     for _ in range(repeats + 1):
+        if device.type == "cuda":
+            torch.cuda.synchronize()
         start = time.perf_counter()
-        model(features[None].float(), [boxes], image_size)
+        model(features, box_list, image_size)
+        if device.type == "cuda":
+            torch.cuda.synchronize()
         times.append(time.perf_counter() - start)
     return float(np.median(times[1:]))
 
