@@ -151,3 +151,14 @@ def test_jobs_interleave_the_kinds():
         for c in channels:  # for each c, each kind goes first in half the runs
             firsts = [a[0] for a, _ in pairs if a[1] == c]
             assert firsts.count("planar") == firsts.count("spherical") == 2
+
+
+@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
+    not torch.cuda.is_available(), reason="no CUDA device"))])
+def test_the_rpn_trains_and_predicts_on_the_given_device(device):
+    train, val = random_caps(64, np.random.default_rng(1)), random_caps(32, np.random.default_rng(2))
+    model = CircleRPN("planar", 1).to(device)
+    history = train_for(model, train, val, budget_s=1e9, seed=0, max_epochs=1)
+    assert next(model.parameters()).device.type == device and history["epochs"] == 1
+    diameters = predict_diameters(model, torch.as_tensor(val.images))  # images on the CPU, moved batch by batch
+    assert isinstance(diameters, np.ndarray) and diameters.shape == (32,)

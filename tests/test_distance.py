@@ -243,3 +243,15 @@ def test_off_axis_angle():
     angles = off_axis_angle_deg(camera, np.array([centre, edge]))
     assert angles[0] == pytest.approx(0.0, abs=1e-9)
     assert angles[1] == pytest.approx(camera.hfov_deg / 2, abs=0.2)
+
+
+@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
+    not torch.cuda.is_available(), reason="no CUDA device"))])
+def test_the_distance_modules_train_and_evaluate_on_the_given_device(data, device):
+    config = TrainConfig(epochs=1, frames_per_batch=4, lr=1e-3, k_noise=0.2, restart_epochs=1)
+    no_pixel, _ = train_no_pixel(data, data, config, seed=0, width=16, device=device)
+    assert next(no_pixel.parameters()).device.type == device
+    with_pixels, _ = train_with_pixels(data, data, config, no_pixel, seed=0)
+    assert next(with_pixels.parameters()).device.type == device
+    result = evaluate(with_pixels, data, k_noise=0.2, seed=0)
+    assert isinstance(result["err_d"], np.ndarray) and np.isfinite(result["mae_d"])
