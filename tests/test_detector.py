@@ -11,7 +11,7 @@ from thesislib.binpicking.detector import (_ranked_hits, anchor_sizes_for, as_fl
                                            detect, drop_ignored, feature_maps, make_detector, train_detector)
 from thesislib.binpicking.detector_cache import DetectorSettings, cached_detector, detector_key
 from thesislib.binpicking.relation_models import GraphNetwork
-from thesislib.binpicking.relation_training import SceneRecord, edge_probabilities, train_relations, without_fragments
+from thesislib.binpicking.relation_training import SceneRecord, edge_probabilities, fragment_free_counts, train_relations
 from thesislib.binpicking.sources import LabelledImage, to_tensors
 
 DEVICES = ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device"))]
@@ -95,14 +95,42 @@ def test_drop_ignored_removes_only_detections_of_ignored_objects():
     assert kept.tolist() == boxes[[0, 2]].tolist() and scores.tolist() == pytest.approx([0.9, 0.7])
 
 
-def test_without_fragments_reindexes_objects_and_edges():
+def test_fragment_free_counts_score_the_same_predictions_without_the_fragments():
     boxes = torch.tensor([[0, 0, 10, 10], [20, 20, 30, 30], [40, 40, 50, 50]], dtype=torch.float32)
-    record = SceneRecord(torch.zeros(4, 2, 2), boxes, np.array([[0, 1], [1, 2], [2, 0]]),
-                         pred_boxes=np.array([[20, 20, 30, 30], [40, 40, 50, 50]], np.float32))
-    (out,) = without_fragments([record], [np.array([False, True, False])])
-    assert out.boxes.tolist() == boxes[[0, 2]].tolist()
-    assert out.edges.tolist() == [[1, 0]]  # 2 -> 0 survives as 1 -> 0; the edges of object 1 go
-    assert out.pred_boxes.tolist() == [[40, 40, 50, 50]]
+    # detections of objects 1 and 2 (the fragment is object 1), and one invented box
+    pred = np.array([[20, 20, 30, 30], [40, 40, 50, 50], [70, 70, 80, 80]], np.float32)
+    record = SceneRecord(torch.zeros(4, 2, 2), boxes, np.array([[0, 1], [1, 2], [2, 0]]), pred_boxes=pred)
+    pairs = np.array([[0, 1], [1, 0], [1, 2], [2, 1]])  # indices into pred
+    probabilities = [(pairs, np.array([0.9, 0.2, 0.8, 0.9]))]
+    fragment = [np.array([False, True, False])]
+    # with every object: predicted 0->1 (gt 1->2, tp), 2->1 (invented box -> gt 2: fp), 1->2 (gt 2 -> invented: fp);
+    # missed: 0->1 and 2->0 (object 0 undetected)
+    assert fragment_free_counts([record], probabilities, 0.5, [np.zeros(3, bool)]).tolist() == [[1, 2, 2]]
+    # without the fragment: gt keeps 2->0 only (renumbered 1->0); the detection of the fragment goes with the one
+    # predicted edge touching it (0->1, the true positive); the two edges between object 2 and the invented box stay
+    # false positives, and 2->0 is still missed
+    assert fragment_free_counts([record], probabilities, 0.5, fragment).tolist() == [[0, 2, 1]]
+    with pytest.raises(ValueError, match="fragments of record 0 mark 2 objects"):
+        fragment_free_counts([record], probabilities, 0.5, [np.array([False, True])])
+
+
+def test_vertical_flips_move_the_boxes_with_the_image(monkeypatch):
+    """A training batch flipped top-bottom carries its boxes flipped too (checked on the targets the
+    model receives)."""
+    seen = []
+    model = make_detector(64, channels=8, width=8)
+    original = model.forward
+    monkeypatch.setattr(model, "forward", lambda images, targets: seen.append((images, targets)) or original(images, targets))
+    image = torch.zeros(3, 64, 64)
+    image[:, 5:15, 10:40] = 1.0
+    boxes = [np.array([[10, 5, 40, 15]], np.float32)]
+    train_detector(model, image[None], boxes, iterations=8, batch=1, progress=False, seed=1)
+    for images, targets in seen:
+        (x1, y1, x2, y2), = targets[0]["boxes"].round().int().tolist()
+        rows = images[0][0].sum(1).nonzero().flatten()
+        cols = images[0][0].sum(0).nonzero().flatten()
+        assert (y1, y2 - 1, x1, x2 - 1) == (int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max()))
+    assert len({tuple(t[0]["boxes"][0].tolist()) for _, t in seen}) == 4  # all four flips were drawn
 
 
 def test_anchor_sizes_span_the_objects_geometrically():
@@ -162,6 +190,13 @@ def test_the_detector_cache_trains_once_reads_after_and_retrains_a_corrupt_check
     assert detector_key(images, boxes, None, DetectorSettings(image_size=64, iterations=3, batch=2)) != info["key"]
     assert detector_key(images.flip(-1), boxes, None, settings) != info["key"]
     assert detector_key(images, boxes, [np.array([True])] * 3, settings) != info["key"]
+    assert detector_key(images, boxes, None, settings, device="cuda") != info["key"]  # a GPU's detector is not the CPU's
+    # the RGB detector's key is the same whether the images were loaded with a depth channel or not
+    with_depth = torch.cat([images, torch.zeros(3, 1, 64, 64, dtype=torch.uint8)], 1)
+    assert detector_key(with_depth[:, :3], boxes, None, settings) == info["key"]
+    monkeypatch.setattr(cache, "source_digest", lambda name: "other code")
+    assert detector_key(images, boxes, None, settings) != info["key"]
+    monkeypatch.undo()
     # a truncated checkpoint fails its checksum and is trained again
     weights = folder / "detector.pt"
     weights.write_bytes(weights.read_bytes()[:100])
@@ -181,8 +216,20 @@ def test_detector_and_relations_train_and_predict_on_the_given_device(device):
     assert isinstance(dets[0][0], np.ndarray) and maps.dtype == torch.float16 and maps.device.type == device
     relations = GraphNetwork(in_channels=8, width=4, vec=8, hidden=16, margin=2.0)
     box = torch.tensor([[0, 0, 30, 30], [20, 20, 50, 50], [10, 25, 40, 60]], dtype=torch.float32)
-    records = [SceneRecord(maps[k].cpu(), box, np.array([[0, 1], [2, 1]]), pred_boxes=box.numpy()) for k in range(3)]
+    # the maps stay where the detector computed them, as in notebook 03; boxes and edges on the CPU
+    records = [SceneRecord(maps[k], box, np.array([[0, 1], [2, 1]]), pred_boxes=box.numpy()) for k in range(3)]
     history = train_relations(relations, records, 64, iterations=2, batch=2, progress=False, device=device)
     assert next(relations.parameters()).device.type == device and len(history["loss"]) == 2
     (pairs, probabilities), *_ = edge_probabilities(relations, records, 64, "pred")
     assert isinstance(probabilities, np.ndarray) and len(pairs) == len(probabilities)
+
+
+def test_the_perfect_module_keeps_the_true_edges_between_found_objects():
+    from thesislib.binpicking.relation_training import oracle_edges, trivial_scores
+
+    boxes = torch.tensor([[0, 0, 10, 10], [20, 20, 30, 30], [40, 40, 50, 50]], dtype=torch.float32)
+    pred = np.array([[40, 40, 50, 51], [70, 70, 80, 80], [0, 0, 10, 10]], np.float32)  # objects 2, none, 0
+    record = SceneRecord(torch.zeros(4, 2, 2), boxes, np.array([[0, 1], [2, 0], [1, 2]]), pred_boxes=pred)
+    assert oracle_edges(record).tolist() == [[0, 2]]  # 2 -> 0 between their detections; edges of object 1 lost
+    oracle = trivial_scores([record], "pred")["oracle"]
+    assert oracle["precision"] == 1.0 and oracle["recall"] == pytest.approx(1 / 3)

@@ -59,7 +59,12 @@ def test_overrides_beat_profile_defaults():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(n_val=13), r"n_val and n_test must leave at least 4 training scenes"),
+        (dict(n_val=11), r"n_val, n_test and detector_holdout must leave the detector at least 4 training scenes"),
+        (dict(detector_holdout=9), r"detector_holdout must leave the detector at least 4"),
+        (dict(fragment_pixels=-1), r"fragment_pixels must be in \[0, 65536\]"),
+        (dict(score_threshold=1.5), r"score_threshold must be in \[0, 1\]"),
+        (dict(rgbd_runs=-1), r"rgbd_runs must be in \[0, 50\]"),
+        (dict(rgbd_runs=2), r"rgbd_runs must be at most runs"),
         (dict(families="bin, table"), "families must be distinct values of bin, table"),
         (dict(families="bin,bin"), "families must be distinct values"),
         (dict(families="table"), "ablation_family must be one of families"),
@@ -73,6 +78,9 @@ def test_relationship_notebook_checks_its_parameters_before_work(kwargs, match):
     with pytest.raises(ValueError, match=match):
         resolve_notebook("03_relationship_models", "smoke", **kwargs)
     assert resolve_notebook("03_relationship_models", "smoke", families="table", ablation_family="table")["families"] == "table"
+    # the score threshold is chosen unless given
+    assert resolve_notebook("03_relationship_models", "smoke")["score_threshold"] is None
+    assert resolve_notebook("03_relationship_models", "smoke", score_threshold=0.3)["score_threshold"] == 0.3
 
 
 def test_unknown_notebook():

@@ -25,7 +25,8 @@ class Spec:
     """What one profile-dependent parameter may be.
 
     ``kind`` is ``"int"``, ``"float"`` or ``"str"``; ``low``/``high`` bound numbers
-    (inclusive); ``choices`` restricts strings.
+    (inclusive); ``choices`` restricts strings; ``optional`` lets a profile's default be ``None``
+    (its meaning in ``help``), which an explicit value overrides.
     """
 
     kind: str
@@ -33,8 +34,11 @@ class Spec:
     high: float | None = None
     choices: tuple[str, ...] | None = None
     help: str = ""
+    optional: bool = False
 
     def check(self, name: str, value: Any) -> Any:
+        if value is None and self.optional:
+            return None
         if self.kind == "int":
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"{name} must be an integer{self._range()}, got {value!r}")
@@ -168,17 +172,21 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
     "03_relationship_models": (
         {
             "smoke": {"n_scenes": 16, "image_size": 128, "n_val": 3, "n_test": 3, "families": "bin,table",
-                      "ablation_family": "bin", "detector_iterations": 4, "iterations": 6, "ablation_iterations": 4,
-                      "runs": 1, "ablation_runs": 2, "checkpoints": 2, "width": 8, "margin": 2.0, "imbalance": "ratio",
-                      "score_threshold": 0.5, "timing_objects": "2,4", "n_physical": 1, "workers": 2},
+                      "ablation_family": "bin", "detector_iterations": 4, "detector_width": 16, "detector_lr": 0.04, "detector_holdout": 2,
+                      "fragment_pixels": 100, "iterations": 6, "ablation_iterations": 4,
+                      "runs": 1, "ablation_runs": 2, "rgbd_runs": 1, "checkpoints": 2, "width": 8, "margin": 2.0,
+                      "imbalance": "ratio", "score_threshold": None, "timing_objects": "2,4", "n_physical": 1, "workers": 2},
             "book": {"n_scenes": 240, "image_size": 256, "n_val": 40, "n_test": 40, "families": "bin,table",
-                     "ablation_family": "bin", "detector_iterations": 500, "iterations": 400, "ablation_iterations": 150,
-                     "runs": 3, "ablation_runs": 3, "checkpoints": 5, "width": 16, "margin": 4.0, "imbalance": "ratio",
-                     "score_threshold": 0.5, "timing_objects": "2,4,8,12,16,20,25,30", "n_physical": 8, "workers": 2},
+                     "ablation_family": "bin", "detector_iterations": 1500, "detector_width": 48, "detector_lr": 0.04, "detector_holdout": 16,
+                     "fragment_pixels": 100, "iterations": 400, "ablation_iterations": 150,
+                     "runs": 3, "ablation_runs": 3, "rgbd_runs": 1, "checkpoints": 5, "width": 16, "margin": 4.0,
+                     "imbalance": "ratio", "score_threshold": None, "timing_objects": "2,4,8,12,16,20,25,30", "n_physical": 8,
+                     "workers": 2},
             "full": {"n_scenes": 5000, "image_size": 256, "n_val": 500, "n_test": 500, "families": "bin,table",
-                     "ablation_family": "bin", "detector_iterations": 20000, "iterations": 100000,
-                     "ablation_iterations": 100000, "runs": 5, "ablation_runs": 3, "checkpoints": 20, "width": 64,
-                     "margin": 4.0, "imbalance": "ratio", "score_threshold": 0.5,
+                     "ablation_family": "bin", "detector_iterations": 20000, "detector_width": 64, "detector_lr": 0.04, "detector_holdout": 200,
+                     "fragment_pixels": 100, "iterations": 100000,
+                     "ablation_iterations": 100000, "runs": 5, "ablation_runs": 3, "rgbd_runs": 5, "checkpoints": 20, "width": 64,
+                     "margin": 4.0, "imbalance": "ratio", "score_threshold": None,
                      "timing_objects": "2,4,8,12,16,20,25,30", "n_physical": 100, "workers": 2},
         },
         {
@@ -189,15 +197,20 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
             "families": Spec("str", help="families trained and compared, from bin, table, separated by commas (the thesis: two data sets)"),
             "ablation_family": Spec("str", choices=("bin", "table"), help="family of the 2^3 ablation (one of families)"),
             "detector_iterations": Spec("int", low=1, help="training batches (4 images) of the one detector, on both families"),
+            "detector_width": Spec("int", low=4, high=256, help="the detector backbone's width (channels of its first stride-4 convolutions; its stride-8 map has 4 x width before the 256-channel projection)"),
+            "detector_lr": Spec("float", low=1e-5, high=1.0, help="the detector's peak learning rate at batch 4 (SGD, warm-up, cosine; from the sweep of benchmarks/detector_schedule.py on the validation scenes)"),
+            "detector_holdout": Spec("int", low=1, high=999_999, help="training scenes per family held out from the detector: its learning curve and its score threshold"),
+            "fragment_pixels": Spec("int", low=0, high=65_536, help="objects with fewer visible pixels (at 256 x 256) are ignored regions of the detector's loss (0: none)"),
             "iterations": Spec("int", low=1, help="training batches (4 scenes) of each relationship model (the thesis: about 10^5)"),
             "ablation_iterations": Spec("int", low=1, help="training batches of each ablation variant (equal to iterations: the full model's runs are reused as its first seeds)"),
             "runs": Spec("int", low=1, high=50, help="seeds of each relationship model per family (the thesis: 3 and 2)"),
             "ablation_runs": Spec("int", low=1, high=50, help="seeds of each of the 2^3 ablation variants"),
+            "rgbd_runs": Spec("int", low=0, high=50, help="seeds of each relationship model on the RGB-D detector's maps, beyond the thesis (0: no RGB-D rows; fewer than runs: exploratory)"),
             "checkpoints": Spec("int", low=1, high=1000, help="evaluations along each training curve, after iteration 0"),
             "width": Spec("int", low=2, high=256, help="channels of the relationship modules' maps after the first 1x1 convolution (the thesis: 256)"),
             "margin": Spec("float", low=0.0, high=64.0, help="the margin ε_m of B∩m, in pixels"),
             "imbalance": Spec("str", choices=("ratio", "sqrt", "none"), help="loss weight of positive pairs: the negative/positive ratio, its square root, or 1"),
-            "score_threshold": Spec("float", low=0.0, high=1.0, help="detector score above which a box is an object for the relationship modules"),
+            "score_threshold": Spec("float", low=0.0, high=1.0, optional=True, help="detector score from which a box is an object for the relationship modules (None: the best box F1 on the held-out training scenes)"),
             "timing_objects": Spec("str", help="object counts of the prediction-time scenes, integers in [2, 60] separated by commas"),
             "n_physical": Spec("int", low=0, high=10_000, help="held-out scenes per family also labelled by lifting each object"),
             "workers": Spec("int", low=1, high=64, help="processes simulating scenes in parallel"),
@@ -297,12 +310,14 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
 # Constraints between a notebook's resolved parameters: (test, message) pairs.
 CONSTRAINTS: dict[str, tuple[tuple[Callable[[dict], bool], str], ...]] = {
     "03_relationship_models": (
-        (lambda p: p["n_val"] + p["n_test"] <= p["n_scenes"] - 4,
-         "n_val and n_test must leave at least 4 training scenes (n_val + n_test <= n_scenes - 4)"),
+        (lambda p: p["n_val"] + p["n_test"] + p["detector_holdout"] <= p["n_scenes"] - 4,
+         "n_val, n_test and detector_holdout must leave the detector at least 4 training scenes "
+         "(n_val + n_test + detector_holdout <= n_scenes - 4)"),
         (lambda p: _names_ok(p["families"], ("bin", "table")), "families must be distinct values of bin, table separated by commas"),
         (lambda p: p["ablation_family"] in p["families"].split(","), "ablation_family must be one of families"),
         (lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations"),
         (lambda p: _counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas"),
+        (lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)"),
     ),
     "05_spherical_disks": (
         (lambda p: _channels_ok(p["channels"]),

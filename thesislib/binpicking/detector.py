@@ -263,11 +263,14 @@ def feature_maps(model: FasterRCNN, images: torch.Tensor, batch: int = 8,
     relationship modules cast each crop back to float32)."""
     model.eval()
     device = next(model.parameters()).device
-    maps = []
+    maps = None  # filled in place: no second copy of the maps, even for a moment
     for start in range(0, len(images), batch):
         normalised, _ = model.transform(list(as_float(images[start:start + batch].to(device))))
-        maps.append(model.backbone(normalised.tensors).to(dtype))
-    return torch.cat(maps)
+        chunk = model.backbone(normalised.tensors).to(dtype)
+        if maps is None:
+            maps = torch.empty((len(images), *chunk.shape[1:]), dtype=dtype, device=device)
+        maps[start:start + len(chunk)] = chunk
+    return maps if maps is not None else torch.empty(0, model.backbone.out_channels, 0, 0, dtype=dtype)
 
 
 def _ranked_hits(gt_boxes: Sequence[np.ndarray], detections: Sequence[tuple[np.ndarray, np.ndarray]],

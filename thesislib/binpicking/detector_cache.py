@@ -24,6 +24,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 import torch
+import torchvision
 
 from ..codehash import source_digest
 from ..results import atomic_write_text
@@ -58,11 +59,15 @@ class DetectorSettings:
 
 
 def detector_key(images, boxes: Sequence[np.ndarray], ignore: Sequence[np.ndarray] | None,
-                 settings: DetectorSettings) -> str:
+                 settings: DetectorSettings, device: str | torch.device = "cpu") -> str:
     """12 hex digits of the sha256 of the training data's bytes (``images``: a tensor, or any
-    sequence of ``(C, S, S)`` tensors), the settings, the detector's code and the torch version."""
+    sequence of ``(C, S, S)`` tensors), the settings, the detector's code, the torch and
+    torchvision versions and the kind of device it trains on (a GPU's arithmetic differs from the
+    CPU's, so a CPU run never reads a GPU-trained detector)."""
     digest = hashlib.sha256()
-    digest.update(json.dumps({"settings": asdict(settings), "torch": torch.__version__, "images": len(images),
+    digest.update(json.dumps({"settings": asdict(settings), "torch": torch.__version__,
+                              "torchvision": torchvision.__version__, "device": torch.device(device).type,
+                              "images": len(images),
                               "shape": list(images[0].shape), "dtype": str(images[0].dtype)}, sort_keys=True).encode())
     digest.update(source_digest(__name__).encode())
     for k in range(len(images)):
@@ -118,7 +123,7 @@ def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], set
     training, and its results kept in ``info["curve"]`` with the training seconds so far.
 
     Returns the model on ``device`` and ``info``, whose ``"cached"`` says whether it was read."""
-    key = detector_key(images, boxes, ignore, settings)
+    key = detector_key(images, boxes, ignore, settings, device)
     folder = Path(root) / "detectors" / key
     model, info = load_cached(folder, settings)
     if model is not None:

@@ -12,7 +12,7 @@ import torch
 from ..stats import Comparison, compare_f1, f1_from_counts
 from .relation_models import GraphNetwork, VmrnBaseline
 from .relation_training import (SceneRecord, choose_threshold, edge_average_precision, edge_probabilities, evaluate,
-                                scene_counts, threshold_edges, train_relations)
+                                fragment_free_counts, scene_counts, threshold_edges, train_relations)
 from .sources import load_simulated, to_tensors
 
 MODEL_KINDS = ("baseline", "gn")
@@ -86,6 +86,14 @@ def test_scores(test: Sequence[SceneRecord], probabilities, threshold: float, bo
     """``test_f1`` (the data set's F1) and the per-scene ``counts`` ``(scenes, 3)`` of tp, fp, fn at
     ``threshold``, from :func:`~thesislib.binpicking.relation_training.edge_probabilities`."""
     counts = scene_counts(test, threshold_edges(probabilities, threshold), boxes)
+    return {"test_f1": float(f1_from_counts(counts[None])[0]), "counts": counts}
+
+
+def fragment_free_scores(model, test: Sequence[SceneRecord], image_size: int, threshold: float,
+                         fragments: Sequence[np.ndarray]) -> dict:
+    """:func:`test_scores` of ``model``'s predictions on the detector's boxes, scored without the
+    ``fragments`` (:func:`~thesislib.binpicking.relation_training.fragment_free_counts`)."""
+    counts = fragment_free_counts(test, edge_probabilities(model, test, image_size, "pred"), threshold, fragments)
     return {"test_f1": float(f1_from_counts(counts[None])[0]), "counts": counts}
 
 

@@ -21,7 +21,7 @@ import torch
 from torch import nn
 from tqdm.auto import tqdm
 
-from ..graphs.metrics import EdgeConfusion, VmrnConfusion, edge_confusion, vmrn_confusion
+from ..graphs.metrics import EdgeConfusion, VmrnConfusion, assign_vertices, edge_confusion, vmrn_confusion
 from ..stats import f1_from_counts
 from .relation_models import ordered_pairs, pair_targets
 
@@ -61,26 +61,35 @@ def make_records(features: torch.Tensor, scenes: Sequence[dict], detections=None
     return out
 
 
-def without_fragments(records: Sequence[SceneRecord], fragments: Sequence[np.ndarray],
-                      iou_threshold: float = 0.5) -> list[SceneRecord]:
-    """The records with the ground-truth objects marked in ``fragments`` (one boolean ``(n,)``
-    array per record) removed, with their edges, and the detector's boxes that match one of them
-    (best IoU >= ``iou_threshold``, :func:`~thesislib.binpicking.detector.drop_ignored`) dropped:
-    the scenes as an annotator who skipped the fragments would have labelled them."""
-    from .detector import drop_ignored
+def _reindexed(edges: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """``edges`` between kept vertices only, renumbered over the kept vertices."""
+    index = np.full(len(keep), -1)
+    index[keep] = np.arange(int(keep.sum()))
+    edges = index[np.asarray(edges, np.int64).reshape(-1, 2)]
+    return edges[(edges >= 0).all(1)]
 
-    out = []
-    for r, frag in zip(records, fragments):
+
+def fragment_free_counts(records: Sequence[SceneRecord], probabilities, threshold: float,
+                         fragments: Sequence[np.ndarray], iou_threshold: float = 0.5) -> np.ndarray:
+    """Per-scene ``tp, fp, fn`` ``(scenes, 3)`` of the edges predicted on the detector's boxes (the
+    ``probabilities`` of :func:`edge_probabilities` with ``boxes="pred"``, at ``threshold``), scored
+    as if the ground-truth objects marked in ``fragments`` (one boolean ``(n,)`` array per record)
+    had never been labelled: they and their edges leave the ground truth, and the detections the
+    thesis's metric assigns to them (its one-to-one IoU assignment) leave the predictions, with every
+    predicted edge that touches one. The predictions themselves are the headline's, made with all
+    the detections: only the scoring changes."""
+    out = np.zeros((len(records), 3), np.int64)
+    for k, (r, (pairs, p), frag) in enumerate(zip(records, probabilities, fragments)):
         frag = np.asarray(frag, bool).reshape(-1)
-        keep = np.flatnonzero(~frag)
-        new_index = np.full(len(frag), -1)
-        new_index[keep] = np.arange(len(keep))
-        edges = new_index[np.asarray(r.edges, np.int64).reshape(-1, 2)]
-        edges = edges[(edges >= 0).all(1)]
-        pred, _ = drop_ignored(r.pred_boxes, np.zeros(len(r.pred_boxes)), r.boxes.numpy(), frag, iou_threshold)
-        physical = None if r.physical_edges is None else new_index[r.physical_edges]
-        out.append(SceneRecord(r.features, r.boxes[torch.as_tensor(keep, dtype=torch.long)], edges, pred, {},
-                               None if physical is None else physical[(physical >= 0).all(1)]))
+        gt, pred = r.boxes.numpy(), np.asarray(r.pred_boxes, np.float32).reshape(-1, 4)
+        if len(frag) != len(gt):
+            raise ValueError(f"fragments of record {k} mark {len(frag)} objects; it has {len(gt)}")
+        _, pred_to_gt = assign_vertices(gt, pred, iou_threshold)
+        keep_pred = ~((pred_to_gt >= 0) & frag[np.maximum(pred_to_gt, 0)]) if len(pred) else np.zeros(0, bool)
+        predicted = np.asarray(pairs, np.int64).reshape(-1, 2)[np.asarray(p) >= threshold]
+        c = edge_confusion(gt[~frag], _reindexed(r.edges, ~frag), pred[keep_pred], _reindexed(predicted, keep_pred),
+                           iou_threshold)
+        out[k] = c.tp, c.fp_total, c.fn_total
     return out
 
 
@@ -224,8 +233,20 @@ def score(records: Sequence[SceneRecord], predicted: Sequence[np.ndarray], boxes
     return {"thesis": {**thesis.as_dict(), **thesis.scores()}, "vmrn": vmrn.as_dict()}
 
 
+def oracle_edges(record: SceneRecord, iou_threshold: float = 0.5) -> np.ndarray:
+    """The edges a perfect relationship module would predict on the detector's boxes: each true
+    edge whose two objects are both assigned a detection (the thesis's metric's one-to-one IoU
+    assignment), between those detections. Its F1 is the ceiling that the detector leaves."""
+    gt_to_pred, _ = assign_vertices(record.boxes.numpy(), np.asarray(record.pred_boxes, np.float32).reshape(-1, 4),
+                                    iou_threshold)
+    edges = gt_to_pred[np.asarray(record.edges, np.int64).reshape(-1, 2)] if len(gt_to_pred) else np.zeros((0, 2), np.int64)
+    return edges[(edges >= 0).all(1)]
+
+
 def trivial_scores(records: Sequence[SceneRecord], boxes: str = "gt") -> dict[str, dict]:
-    """The thesis's scores of predicting no edge at all and of predicting every ordered pair."""
+    """The thesis's scores of predicting no edge at all and of predicting every ordered pair, and
+    with the detector's boxes (``boxes="pred"``) also of the perfect relationship module
+    (:func:`oracle_edges`), the ceiling the detector leaves."""
     out = {}
     for name in ("all_negative", "all_positive"):
         predicted = []
@@ -233,6 +254,8 @@ def trivial_scores(records: Sequence[SceneRecord], boxes: str = "gt") -> dict[st
             n = len(r.boxes) if boxes == "gt" else len(r.pred_boxes)
             predicted.append(np.zeros((0, 2), np.int64) if name == "all_negative" else ordered_pairs(n).numpy())
         out[name] = score(records, predicted, boxes)["thesis"]
+    if boxes == "pred":
+        out["oracle"] = score(records, [oracle_edges(r) for r in records], boxes)["thesis"]
     return out
 
 
