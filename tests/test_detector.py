@@ -233,3 +233,12 @@ def test_the_perfect_module_keeps_the_true_edges_between_found_objects():
     assert oracle_edges(record).tolist() == [[0, 2]]  # 2 -> 0 between their detections; edges of object 1 lost
     oracle = trivial_scores([record], "pred")["oracle"]
     assert oracle["precision"] == 1.0 and oracle["recall"] == pytest.approx(1 / 3)
+
+
+def test_large_maps_spill_to_a_disk_backed_tensor_with_the_same_values(tmp_path):
+    images, _ = _tiny_data()
+    model = make_detector(64, channels=8, width=8)
+    in_memory = feature_maps(model, images, dtype=torch.float16)
+    spilled = feature_maps(model, images, dtype=torch.float16, spill_bytes=0, folder=tmp_path)
+    assert torch.equal(in_memory, spilled) and spilled.dtype == torch.float16
+    assert list(tmp_path.iterdir()) == []  # the file is unlinked at once; its pages live with the tensor

@@ -257,10 +257,14 @@ def detect(model: FasterRCNN, images: torch.Tensor, batch: int = 8) -> list[tupl
 
 @torch.no_grad()
 def feature_maps(model: FasterRCNN, images: torch.Tensor, batch: int = 8,
-                 dtype: torch.dtype = torch.float32) -> torch.Tensor:
+                 dtype: torch.dtype = torch.float32, spill_bytes: float | None = None, folder=None) -> torch.Tensor:
     """The backbone's ``(N, channels, S / 8, S / 8)`` maps of the normalised images (eval mode),
     on the model's device, stored as ``dtype`` (``torch.float16`` halves their memory; the
-    relationship modules cast each crop back to float32)."""
+    relationship modules cast each crop back to float32).
+
+    On the CPU, maps larger than ``spill_bytes`` are written to a file in ``folder`` that is
+    memory-mapped and unlinked at once (:func:`disk_backed`): the operating system keeps what fits
+    in memory and reads the rest back from disk, so a data set's maps need not fit in RAM."""
     model.eval()
     device = next(model.parameters()).device
     maps = None  # filled in place: no second copy of the maps, even for a moment
@@ -268,9 +272,25 @@ def feature_maps(model: FasterRCNN, images: torch.Tensor, batch: int = 8,
         normalised, _ = model.transform(list(as_float(images[start:start + batch].to(device))))
         chunk = model.backbone(normalised.tensors).to(dtype)
         if maps is None:
-            maps = torch.empty((len(images), *chunk.shape[1:]), dtype=dtype, device=device)
+            shape = (len(images), *chunk.shape[1:])
+            size = math.prod(shape) * chunk.element_size()
+            if device.type == "cpu" and spill_bytes is not None and size > spill_bytes:
+                maps = disk_backed(shape, dtype, folder)
+            else:
+                maps = torch.empty(shape, dtype=dtype, device=device)
         maps[start:start + len(chunk)] = chunk
     return maps if maps is not None else torch.empty(0, model.backbone.out_channels, 0, 0, dtype=dtype)
+
+
+def disk_backed(shape: Sequence[int], dtype: torch.dtype, folder=None) -> torch.Tensor:
+    """A CPU tensor of ``shape`` backed by a memory-mapped file in ``folder`` (default: the
+    system's temporary folder) that is unlinked at once, so it vanishes with the tensor."""
+    import tempfile
+
+    numpy_dtype = torch.empty(0, dtype=dtype).numpy().dtype
+    with tempfile.NamedTemporaryFile(dir=folder, prefix="maps-", suffix=".bin") as handle:
+        array = np.memmap(handle.name, dtype=numpy_dtype, mode="w+", shape=tuple(shape))
+    return torch.from_numpy(array)
 
 
 def _ranked_hits(gt_boxes: Sequence[np.ndarray], detections: Sequence[tuple[np.ndarray, np.ndarray]],
