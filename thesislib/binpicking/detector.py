@@ -93,7 +93,7 @@ def anchor_sizes_for(boxes: Sequence[np.ndarray], count: int = 4, low: float = 2
     """``count`` anchor sizes (the side of a square anchor, pixels), spaced geometrically from the
     ``low``-th to the ``high``-th percentile of ``sqrt(area)`` of the training ``boxes``: anchors
     sized to the objects, not to ImageNet's."""
-    b = np.concatenate([np.asarray(x, np.float64).reshape(-1, 4) for x in boxes])
+    b = np.concatenate([np.zeros((0, 4))] + [np.asarray(x, np.float64).reshape(-1, 4) for x in boxes])
     if not len(b):
         raise ValueError("boxes must hold at least one box to size the anchors")
     side = np.sqrt(np.clip(b[:, 2] - b[:, 0], 1, None) * np.clip(b[:, 3] - b[:, 1], 1, None))
