@@ -76,13 +76,13 @@ def held_out_scores(model, val: Sequence[SceneRecord], test: Sequence[SceneRecor
     the test scenes hold no edge to find)."""
     threshold, val_f1 = choose_threshold(val, edge_probabilities(model, val, image_size, boxes), boxes)
     probabilities = edge_probabilities(model, test, image_size, boxes)
-    out = {"threshold": threshold, "val_f1": val_f1, **test_scores(test, probabilities, threshold, boxes)}
+    out = {"threshold": threshold, "val_f1": val_f1, **scores_at(test, probabilities, threshold, boxes)}
     if boxes == "gt":  # undefined (None) when the test scenes hold no true edge
         out["test_ap"] = edge_average_precision(test, probabilities) if any(len(r.edges) for r in test) else None
     return out
 
 
-def test_scores(test: Sequence[SceneRecord], probabilities, threshold: float, boxes: str) -> dict:
+def scores_at(test: Sequence[SceneRecord], probabilities, threshold: float, boxes: str) -> dict:
     """``test_f1`` (the data set's F1) and the per-scene ``counts`` ``(scenes, 3)`` of tp, fp, fn at
     ``threshold``, from :func:`~thesislib.binpicking.relation_training.edge_probabilities`."""
     counts = scene_counts(test, threshold_edges(probabilities, threshold), boxes)
@@ -91,7 +91,7 @@ def test_scores(test: Sequence[SceneRecord], probabilities, threshold: float, bo
 
 def fragment_free_scores(model, test: Sequence[SceneRecord], image_size: int, threshold: float,
                          fragments: Sequence[np.ndarray]) -> dict:
-    """:func:`test_scores` of ``model``'s predictions on the detector's boxes, scored without the
+    """:func:`scores_at` of ``model``'s predictions on the detector's boxes, scored without the
     ``fragments`` (:func:`~thesislib.binpicking.relation_training.fragment_free_counts`)."""
     counts = fragment_free_counts(test, edge_probabilities(model, test, image_size, "pred"), threshold, fragments)
     return {"test_f1": float(f1_from_counts(counts[None])[0]), "counts": counts}
