@@ -110,7 +110,9 @@ def run(make: Callable, jobs: Sequence, per_job: int, workers: int, desc: str, u
 
     manifest = read_manifest(folder)
     done = lambda made: _record(Path(folder), manifest, made)
-    bar = tqdm(total=len(jobs) * per_job, desc=desc, unit=unit, disable=not progress or not jobs, mininterval=20)
+    # disable=None: a bar on a terminal only, never in an executed notebook's page
+    bar = tqdm(total=len(jobs) * per_job, desc=desc, unit=unit, disable=None if progress and jobs else True,
+               mininterval=20)
     if workers == 1 or len(jobs) <= 1:
         for job in jobs:
             done(make(job))

@@ -32,7 +32,7 @@ from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.faster_rcnn import FastRCNNPredictor, TwoMLPHead
 from torchvision.models.detection.rpn import RegionProposalNetwork
 from torchvision.ops import MultiScaleRoIAlign, box_iou
-from tqdm.auto import tqdm
+from tqdm import tqdm
 
 FEATURE_STRIDE = 8
 
@@ -214,7 +214,8 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
     marks, seconds = set(checkpoints), 0.0
     model.train()
     losses = []
-    for t in tqdm(range(1, iterations + 1), desc="training the detector", unit="it", disable=not progress):
+    # disable=None: a bar on a terminal only, never in an executed notebook's page
+    for t in tqdm(range(1, iterations + 1), desc="training the detector", unit="it", disable=None if progress else True):
         start = time.perf_counter()
         index = torch.randint(len(images), (batch,), generator=generator).tolist()
         flips = (torch.rand(batch, 2, generator=generator) < 0.5).tolist()

@@ -19,7 +19,7 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 from torch import nn
-from tqdm.auto import tqdm
+from tqdm import tqdm
 
 from ..graphs.metrics import EdgeConfusion, VmrnConfusion, assign_vertices, edge_confusion, vmrn_confusion
 from ..stats import f1_from_counts
@@ -313,7 +313,8 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
             history["evaluations"].append(on_checkpoint(model))
 
     check(0)
-    for t in tqdm(range(1, iterations + 1), desc="training relations", unit="it", disable=not progress):
+    # disable=None: a bar on a terminal only, never in an executed notebook's page
+    for t in tqdm(range(1, iterations + 1), desc="training relations", unit="it", disable=None if progress else True):
         start = time.perf_counter()
         model.train()
         while len(queue) < batch:  # shuffled passes over the scenes, so a batch holds distinct scenes
