@@ -270,3 +270,12 @@ def test_publishing_needs_a_clean_tree_and_unchanged_code(tmp_path, monkeypatch)
     record = json.loads(run.write({}, device="cpu").read_text())
     assert record["provenance"]["changed_during_run"] == sorted(run._start["code"])
     assert record["provenance"]["code"] == run._start["code"]  # the hashes of what ran
+
+
+def test_a_cpu_only_notebook_records_cpu_whatever_device_it_was_given(tmp_path):
+    from thesislib.profiles import CPU_ONLY
+
+    for notebook, expected in (("04_projection_invariance", "cpu"), ("05_spherical_disks", "cuda")):
+        params = resolve_notebook(notebook, "smoke", results_dir=str(tmp_path))
+        record = json.loads(Run(notebook, params).write({}, device="cuda").read_text())
+        assert (notebook in CPU_ONLY) == (expected == "cpu") and record["provenance"]["device"] == expected

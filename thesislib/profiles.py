@@ -335,6 +335,10 @@ CONSTRAINTS: dict[str, tuple[tuple[Callable[[dict], bool], str], ...]] = {
 }
 
 
+# Notebooks whose work runs on the CPU whatever ``device`` says (graph metrics, the simulator,
+# symbolic checks): they still refuse a device the machine lacks, and their results record ``cpu``.
+CPU_ONLY = ("01_graph_metrics", "02_bin_scenes", "04_projection_invariance")
+
 CHANNELS = (1, 2, 3, 5, 7, 9, 11, 13)  # the channel hyperparameters of the thesis's Table 4.1
 
 

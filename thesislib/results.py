@@ -304,7 +304,11 @@ class Run:
             return str(self.path)
 
     def write(self, metrics: Mapping[str, Any], device: str) -> Path:
-        prov = provenance(device, self.started)
+        """Write the results file atomically. ``device`` is where the work ran; a notebook of
+        :data:`~thesislib.profiles.CPU_ONLY` records ``cpu`` whatever device it was given."""
+        from .profiles import CPU_ONLY
+
+        prov = provenance("cpu" if self.notebook in CPU_ONLY else device, self.started)
         now = prov["code"]
         prov.update(git_rev=self._start["git_rev"], git_dirty=self._start["git_dirty"],
                     code={**now, **self._start["code"]}, notebook_code=self._start["notebook_code"])
