@@ -194,9 +194,9 @@ def test_the_detector_cache_trains_once_reads_after_and_retrains_a_corrupt_check
     # the RGB detector's key is the same whether the images were loaded with a depth channel or not
     with_depth = torch.cat([images, torch.zeros(3, 1, 64, 64, dtype=torch.uint8)], 1)
     assert detector_key(with_depth[:, :3], boxes, None, settings) == info["key"]
-    monkeypatch.setattr(cache, "source_digest", lambda name: "other code")
-    assert detector_key(images, boxes, None, settings) != info["key"]
-    monkeypatch.undo()
+    with monkeypatch.context() as patched:  # other detector code: the small model stays patched in
+        patched.setattr(cache, "source_digest", lambda name: "other code")
+        assert detector_key(images, boxes, None, settings) != info["key"]
     # a truncated checkpoint fails its checksum and is trained again
     weights = folder / "detector.pt"
     weights.write_bytes(weights.read_bytes()[:100])
