@@ -284,21 +284,35 @@ def _inside(client: int, body: int, family: str) -> bool:
     return abs(pos[0]) < limit and abs(pos[1]) < limit and pos[2] > -0.02
 
 
+def raise_body(client: int, body: int, lift_m: float, steps: int = 120, max_force: float = 20.0) -> float:
+    """The gripper of the lift label: ``body`` held by a fixed constraint that rises by ``lift_m``
+    over the first 3/4 of ``steps`` at most ``max_force`` newtons, then let go. Returns how far
+    the body rose (it stays short of ``lift_m`` when something pins it down)."""
+    pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+    cid = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos, childFrameOrientation=orn,
+                              physicsClientId=client)
+    for s in range(steps):
+        target = [pos[0], pos[1], pos[2] + lift_m * min(1.0, (s + 1) / (0.75 * steps))]
+        pb.changeConstraint(cid, target, orn, maxForce=max_force, physicsClientId=client)
+        pb.stepSimulation(physicsClientId=client)
+    risen = pb.getBasePositionAndOrientation(body, physicsClientId=client)[0][2] - pos[2]
+    pb.removeConstraint(cid, physicsClientId=client)
+    return float(risen)
+
+
+def positions(client: int, bodies: list[int]) -> np.ndarray:
+    """``(len(bodies), 3)`` base positions in metres."""
+    return np.array([pb.getBasePositionAndOrientation(b, physicsClientId=client)[0] for b in bodies]).reshape(-1, 3)
+
+
 def lift_label(client: int, bodies: list[int], config: SceneConfig, steps: int = 120) -> np.ndarray:
     """Edges ``(i, j)``: lifting ``j`` by ``lift_m`` moves ``i`` by more than ``move_tolerance_m``."""
     edges = []
     for j, body in enumerate(bodies):
         state = pb.saveState(physicsClientId=client)
-        before = np.array([pb.getBasePositionAndOrientation(b, physicsClientId=client)[0] for b in bodies])
-        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
-        cid = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos, childFrameOrientation=orn,
-                                  physicsClientId=client)
-        for s in range(steps):
-            target = [pos[0], pos[1], pos[2] + config.lift_m * min(1.0, (s + 1) / (0.75 * steps))]
-            pb.changeConstraint(cid, target, orn, maxForce=20.0, physicsClientId=client)
-            pb.stepSimulation(physicsClientId=client)
-        after = np.array([pb.getBasePositionAndOrientation(b, physicsClientId=client)[0] for b in bodies])
-        pb.removeConstraint(cid, physicsClientId=client)
+        before = positions(client, bodies)
+        raise_body(client, body, config.lift_m, steps)
+        after = positions(client, bodies)
         pb.restoreState(stateId=state, physicsClientId=client)
         pb.removeState(state, physicsClientId=client)
         moved = np.linalg.norm(after - before, axis=1) > config.move_tolerance_m
@@ -306,16 +320,20 @@ def lift_label(client: int, bodies: list[int], config: SceneConfig, steps: int =
     return np.asarray(edges, dtype=np.int64).reshape(-1, 2)
 
 
-def simulate_scene(seed: int, n_objects: int | None = None, family: str = "bin", image_size: int = 256,
-                   config: SceneConfig | None = None) -> Scene:
-    """Drop objects, let them settle, render and label one scene; the same seed gives the same
-    scene byte for byte. ``config`` overrides ``family`` and ``image_size`` when given."""
-    config = config or SceneConfig(family=family, image_size=image_size)
+def _check_seed(seed, n_objects) -> None:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     if n_objects is not None and (isinstance(n_objects, bool) or not isinstance(n_objects, (int, np.integer))
                                   or not 0 <= n_objects <= 60):
         raise ValueError(f"n_objects must be None or an integer in [0, 60], got {n_objects!r}")
+
+
+def build_scene(seed: int, n_objects: int | None, config: SceneConfig) -> tuple[int, list[int], list[str], dict]:
+    """The settled simulation of scene ``seed``, left running: ``(client, bodies, kinds, camera)``,
+    the bodies that stayed in the tray or on the table. The caller disconnects the client. The
+    same arguments give the same simulation, so a scene can be built again to act in it (the
+    picking notebook) after :func:`simulate_scene` labelled it."""
+    _check_seed(seed, n_objects)
     rng = np.random.default_rng([int(seed), FAMILIES.index(config.family)])
     n = int(rng.integers(config.min_objects, config.max_objects + 1)) if n_objects is None else int(n_objects)
     client, _ = new_client(config.family)
@@ -336,7 +354,19 @@ def simulate_scene(seed: int, n_objects: int | None = None, family: str = "bin",
             if k not in inside:
                 pb.removeBody(b, physicsClientId=client)
         bodies, kinds = [bodies[k] for k in inside], [kinds[k] for k in inside]
-        camera = _camera(rng, config.family)
+        return client, bodies, kinds, _camera(rng, config.family)
+    except BaseException:
+        pb.disconnect(physicsClientId=client)
+        raise
+
+
+def simulate_scene(seed: int, n_objects: int | None = None, family: str = "bin", image_size: int = 256,
+                   config: SceneConfig | None = None) -> Scene:
+    """Drop objects, let them settle, render and label one scene; the same seed gives the same
+    scene byte for byte. ``config`` overrides ``family`` and ``image_size`` when given."""
+    config = config or SceneConfig(family=family, image_size=image_size)
+    client, bodies, kinds, camera = build_scene(seed, n_objects, config)
+    try:
         scene, kept = render_and_label(client, bodies, camera, config, kinds, seed=int(seed))
         if config.physical:
             scene.physical_edges = lift_label(client, kept, config)
