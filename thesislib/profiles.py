@@ -304,6 +304,23 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
             "workers": Spec("int", low=1, high=64, help="processes simulating sequences in parallel"),
         },
     ),
+    "09_picking_order": (
+        {
+            "smoke": {"n_scenes": 2, "model_runs": 1, "policies": "oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",
+                      "settle_steps": 120, "max_picks": 30},
+            "book": {"n_scenes": 12, "model_runs": 1, "policies": "oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",
+                     "settle_steps": 240, "max_picks": 30},
+            "full": {"n_scenes": 300, "model_runs": 3, "policies": "oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",
+                     "settle_steps": 240, "max_picks": 30},
+        },
+        {
+            "n_scenes": Spec("int", low=1, high=999_999, help="picking scenes per family: the first of notebook 03's test scenes (one target each)"),
+            "model_runs": Spec("int", low=1, high=50, help="seeds of each learned model (notebook 03's runs 0, 1, ...), each a run of its policies"),
+            "policies": Spec("str", help="policies compared, from oracle, gn, baseline, gn_closed, baseline_closed, depth, random, direct, everything, separated by commas"),
+            "settle_steps": Spec("int", low=0, high=10_000, help="simulation steps (240 a second) the scene settles after each removal"),
+            "max_picks": Spec("int", low=0, high=1000, help="removals before the target is lifted, at most"),
+        },
+    ),
 }
 
 
@@ -318,6 +335,16 @@ CONSTRAINTS: dict[str, tuple[tuple[Callable[[dict], bool], str], ...]] = {
         (lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations"),
         (lambda p: _counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas"),
         (lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)"),
+    ),
+    "09_picking_order": (
+        (lambda p: p["n_scenes"] <= NOTEBOOKS["03_relationship_models"][0][p["profile"]]["n_test"],
+         "n_scenes must be at most notebook 03's n_test at this profile (the picking scenes are its test scenes)"),
+        (lambda p: p["model_runs"] <= NOTEBOOKS["03_relationship_models"][0][p["profile"]]["runs"],
+         "model_runs must be at most notebook 03's runs at this profile (the learned policies use its trained models)"),
+        (lambda p: _names_ok(p["policies"], ("oracle", "gn", "baseline", "gn_closed", "baseline_closed", "depth", "random",
+                                              "direct", "everything")),
+         "policies must be distinct values of oracle, gn, baseline, gn_closed, baseline_closed, depth, random, direct, "
+         "everything separated by commas"),
     ),
     "05_spherical_disks": (
         (lambda p: _channels_ok(p["channels"]),

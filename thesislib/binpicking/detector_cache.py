@@ -14,10 +14,7 @@ incomplete; a checkpoint whose size or checksum disagrees with ``info.json`` is 
 from __future__ import annotations
 
 import hashlib
-import io
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable, Sequence
@@ -27,7 +24,7 @@ import torch
 import torchvision
 
 from ..codehash import source_digest
-from ..results import atomic_write_text
+from .checkpoints import load_checkpoint, save_checkpoint
 from .detector import make_detector, train_detector
 
 
@@ -79,37 +76,9 @@ def detector_key(images, boxes: Sequence[np.ndarray], ignore: Sequence[np.ndarra
     return digest.hexdigest()[:12]
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _atomic_save(state: dict, path: Path) -> None:
-    buffer = io.BytesIO()
-    torch.save(state, buffer)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(buffer.getvalue())
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def load_cached(folder: Path, settings: DetectorSettings):
     """``(model, info)`` from a complete, intact cache folder, else ``None`` (with the reason)."""
-    info_path, weights = folder / "info.json", folder / "detector.pt"
-    if not info_path.is_file() or not weights.is_file():
-        return None, "not trained yet"
-    info = json.loads(info_path.read_text())
-    if weights.stat().st_size != info["bytes"] or _sha256(weights) != info["sha256"]:
-        return None, f"{weights} fails its checksum in info.json; training again"
-    model = settings.make()
-    model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
-    return model, info
+    return load_checkpoint(folder, "detector", settings.make())
 
 
 def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], settings: DetectorSettings,
@@ -130,7 +99,6 @@ def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], set
         return model.to(device), {**info, "cached": True, "key": key}
     if info != "not trained yet":
         print(info)
-    folder.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(settings.seed)
     model = settings.make()
     curve, marks = [], set(checkpoints if evaluate is not None else ())
@@ -142,10 +110,8 @@ def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], set
                             seed=settings.seed, ignore=ignore, warm_up=settings.warm_up, device=device,
                             checkpoints=sorted(marks | {settings.iterations}), on_checkpoint=check,
                             progress=progress)
-    weights = folder / "detector.pt"
-    _atomic_save({k: v.cpu() for k, v in model.state_dict().items()}, weights)
-    info = {"settings": asdict(settings), "seconds": round(curve[-1]["seconds"], 1),
-            "curve": [c for c in curve if len(c) > 2], "loss_first_last": [float(np.mean(losses[:10])), float(np.mean(losses[-10:]))],
-            "device": str(torch.device(device)), "bytes": weights.stat().st_size, "sha256": _sha256(weights)}
-    atomic_write_text(folder / "info.json", json.dumps(info, indent=1) + "\n")
+    info = save_checkpoint(folder, "detector", model, {
+        "settings": asdict(settings), "seconds": round(curve[-1]["seconds"], 1),
+        "curve": [c for c in curve if len(c) > 2], "loss_first_last": [float(np.mean(losses[:10])), float(np.mean(losses[-10:]))],
+        "device": str(torch.device(device))})
     return model, {**info, "cached": False, "key": key}

@@ -56,6 +56,7 @@ import torch
 
 from ..graphs import ObstructionGraph
 from ..graphs.metrics import assign_vertices
+from ..stats import compare, estimate, verdict_of
 from .detector import detect, feature_maps
 from .scenes import Scene, SceneConfig, _boxes, _render, build_scene, positions, raise_body, render_and_label
 
@@ -345,3 +346,38 @@ def policy_outcomes(episodes: dict[str, list[Episode]], key: Callable[[Episode],
     """``{policy: (episodes,)}`` of ``key`` (success as 0/1, removals, disturbance), in the same
     episode order for every policy, ready for :func:`thesislib.stats.compare` (paired by episode)."""
     return {name: np.array([float(key(e)) for e in eps]) for name, eps in episodes.items()}
+
+
+def _runs_items(values) -> np.ndarray:
+    arr = np.asarray(values, dtype=float)
+    return arr[None] if arr.ndim == 1 else arr
+
+
+def mean_interval(values) -> dict:
+    """The mean of a policy's per-episode outcomes ``(episodes,)`` or ``(runs, episodes)`` with its
+    95 % interval over episodes (and runs): :func:`thesislib.stats.estimate`."""
+    arr = _runs_items(values)
+    est = estimate(lambda r, i: arr[np.ix_(r, i)].mean(), arr.shape[0], arr.shape[1])
+    return est.as_dict()
+
+
+def compare_policies(better, worse, lower_is_better: bool = False) -> dict:
+    """``better`` against ``worse``, per-episode outcomes of the same episodes, ``(episodes,)`` for
+    a policy with no trained model or ``(runs, episodes)`` for one run per model seed (an arm of one
+    run is repeated to pair with the other's runs). With at least two runs,
+    :func:`thesislib.stats.compare` (paired by seed and episode); with one, the interval of the
+    mean paired difference over episodes (:func:`thesislib.stats.estimate`), which for a learned
+    policy is conditional on its one trained model; ``interval_over`` says which."""
+    a, b = _runs_items(better), _runs_items(worse)
+    if a.shape[1] != b.shape[1]:
+        raise ValueError(f"both policies must be scored on the same episodes: {a.shape[1]} and {b.shape[1]}")
+    runs = max(len(a), len(b))
+    a, b = (np.repeat(x, runs, axis=0) if len(x) == 1 else x for x in (a, b))
+    if len(a) != len(b):
+        raise ValueError(f"runs of the two policies differ: {len(a)} and {len(b)}")
+    if runs >= 2:
+        return {**compare(a, b, lower_is_better=lower_is_better).as_dict(), "interval_over": "model seeds and episodes"}
+    diff = (b - a if lower_is_better else a - b)[0]
+    est = estimate(lambda r, i: diff[i].mean(), 1, len(diff))
+    return {"effect": est.value, "low": est.low, "high": est.high, "n": 1, "items": est.items,
+            "verdict": verdict_of(est), "interval_over": "episodes"}
