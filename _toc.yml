@@ -8,6 +8,7 @@ parts:
           - file: notebooks/01_graph_metrics
           - file: notebooks/02_bin_scenes
           - file: notebooks/03_relationship_models
+          - file: notebooks/09_picking_order
   - caption: "Chapter 4 — distances between vehicles"
     chapters:
       - file: book/chapter4

@@ -83,6 +83,24 @@ def test_relationship_notebook_checks_its_parameters_before_work(kwargs, match):
     assert resolve_notebook("03_relationship_models", "smoke", score_threshold=0.3)["score_threshold"] == 0.3
 
 
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(n_scenes=4), r"n_scenes must be at most notebook 03's n_test"),  # smoke: 3 test scenes per family
+        (dict(n_scenes=0), r"n_scenes must be in \[1, 999999\]"),
+        (dict(model_runs=2), r"model_runs must be at most notebook 03's runs"),
+        (dict(policies="oracle,greedy"), "policies must be distinct values of oracle, gn"),
+        (dict(policies="oracle,oracle"), "policies must be distinct values"),
+        (dict(settle_steps=-1), r"settle_steps must be in \[0, 10000\]"),
+        (dict(max_picks=1.5), "max_picks must be an integer"),
+    ],
+)
+def test_picking_notebook_checks_its_parameters_before_work(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        resolve_notebook("09_picking_order", "smoke", **kwargs)
+    assert resolve_notebook("09_picking_order", "smoke", policies="direct")["policies"] == "direct"
+
+
 def test_unknown_notebook():
     with pytest.raises(ValueError, match="notebook must be one of"):
         resolve_notebook("99_nothing", "smoke")
