@@ -60,7 +60,7 @@ notebooks: setup
 
 book-smoke: setup
 	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/jupyter-book build . -W --keep-going --path-output _build/smoke
-	$(BIN)/python tools/check_book_html.py _build/smoke/_build/html
+	$(BIN)/python tools/check_book_html.py _build/smoke/_build/html --strict
 	@echo "Smoke book: $(abspath _build/smoke/_build/html/index.html)"
 
 lab: setup

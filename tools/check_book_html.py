@@ -3,9 +3,9 @@
 A rendered page holds results, figures and deliberate messages only: no warning that prints where
 the book was built (a package's path under the virtual environment) and no tqdm bar. Run by
 ``make book-smoke`` (part of ``make test``) on the smoke book:
-``python tools/check_book_html.py _build/smoke/_build/html [--strict]``. A build path fails the
-check; progress bars are listed, and fail it only with ``--strict`` (notebooks 01, 04, 05 and 06
-still print some: the house issue's work).
+``python tools/check_book_html.py _build/smoke/_build/html --strict``. A build path always fails
+the check; progress bars are listed, and fail it with ``--strict`` (which ``make book-smoke``
+passes: tqdm bars are drawn on terminals only, ``disable=None``).
 """
 
 import re

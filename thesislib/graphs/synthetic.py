@@ -125,7 +125,7 @@ def detector_sweep(seed: int, rates, vary: str, n_scenes: int, n_objects: int, *
     out = {"rates": [], "thesis": {"precision": [], "recall": [], "f1": []},
            "fp_types": {str(k): [] for k in range(1, 5)}, "fn_types": {str(k): [] for k in range(1, 5)},
            "vmrn": {"recall": [], "precision": [], "image_accuracy": []}}
-    for r_index, rate in enumerate(tqdm(list(rates), desc=f"sweeping {vary}", disable=not progress)):
+    for r_index, rate in enumerate(tqdm(list(rates), desc=f"sweeping {vary}", disable=None if progress else True)):
         rates_now = {"miss_rate": miss_rate, "hallucination_rate": hallucination_rate, vary: float(rate)}
         total, vmrn = 0, 0
         for s in range(n_scenes):

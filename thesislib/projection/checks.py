@@ -93,7 +93,8 @@ def check_prop41(rng, n_transforms: int = 1000, n_pairs: int = 200, progress: bo
     from tqdm import tqdm
 
     per_kind, holds, worst = {}, True, 0.0
-    for kind in tqdm(MOTION_KINDS, desc="Proposition 4.1, kinds of motion", disable=not progress):
+    for kind in tqdm(MOTION_KINDS, desc="Proposition 4.1, kinds of motion",
+                     disable=None if progress else True):
         changes, witnesses, agree = [], [], 0
         for _ in range(n_transforms):
             motion = random_motion(rng, kind)
