@@ -39,11 +39,14 @@ latex:
 sphinx:
   extra_extensions:
     - sphinx_proof
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon
     - sphinx-mathjax-offline
   local_extensions:
     companion: book/_ext
   config:
     numfig: true
+    autodoc_member_order: bysource
     numfig_secnum_depth: 0
     bibtex_reference_style: author_year
     bibtex_default_style: plain

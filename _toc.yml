@@ -22,4 +22,5 @@ parts:
       - file: book/reproduce
       - file: book/thesis_vs_reproduction
       - file: book/contributing
+      - file: book/api
       - file: book/bibliography

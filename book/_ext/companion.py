@@ -7,6 +7,7 @@
 - **The thesis-vs-reproduction table** (directive ``thesis-comparison``), generated from the
   results files at build time, after every notebook has run.
 - **The profile tables** of the notebooks (directive ``profile-table``), from ``thesislib.profiles``.
+- **The API reference** (directive ``thesislib-api``): every module of ``thesislib``, by autodoc.
 """
 
 from __future__ import annotations
@@ -127,6 +128,30 @@ class ProfileTable(Directive):
         return [_table(["parameter", "meaning", *PROFILES], rows, [14, 40, 10, 10, 10])]
 
 
+class ThesislibApi(Directive):
+    """Every module of ``thesislib``, found by walking the package, each as a section with its
+    ``automodule`` documentation: a new module is on the page without editing it."""
+
+    has_content = False
+
+    def run(self):
+        import pkgutil
+
+        from docutils.statemachine import StringList
+        from sphinx.util.nodes import nested_parse_with_titles
+
+        import thesislib
+
+        names = ["thesislib", *sorted(m.name for m in pkgutil.walk_packages(thesislib.__path__, "thesislib."))]
+        lines = []
+        for name in names:
+            lines += [f"``{name}``", "-" * (len(name) + 4), "", f".. automodule:: {name}", "   :members:", ""]
+        holder = nodes.section()
+        holder.document = self.state.document
+        nested_parse_with_titles(self.state, StringList(lines, source="thesislib-api"), holder)
+        return holder.children
+
+
 def setup(app):
     app.add_config_value("companion_code_hash", "", "env")
     app.connect("config-inited", on_config_inited, priority=900)
@@ -134,4 +159,5 @@ def setup(app):
     app.connect("env-before-read-docs", on_env_before_read_docs)
     app.add_directive("thesis-comparison", ThesisComparison)
     app.add_directive("profile-table", ProfileTable)
+    app.add_directive("thesislib-api", ThesislibApi)
     return {"version": "0.1", "parallel_read_safe": False, "parallel_write_safe": True}

@@ -36,7 +36,7 @@ def random_caps(n: int, rng: np.random.Generator, b: int = 16, diameter_range=(n
                 max_lat_deg: float = 45.0, max_lon_deg: float = 72.0, anywhere: bool = False,
                 antialias: bool = False, reading: str = "diameter", supersample: int = 4) -> Caps:
     """``n`` random caps as binary masks on the grid of bandwidth ``b`` (``antialias``: the fraction
-    of each pixel's area inside the cap, from ``supersample``² area-weighted samples)."""
+    of each pixel's area inside the cap, from ``supersample`` x ``supersample`` area-weighted samples)."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise ValueError(f"n must be a non-negative integer, got {n!r}")
     b = check_bandwidth("b", b)
