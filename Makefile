@@ -55,11 +55,15 @@ test: setup
 unit: setup
 	$(NONET) $(BIN)/python -m pytest -n 2 tests
 
+# Every notebook executes once: nbmake runs copies under _build/executed/ and keeps their outputs
+# there (never in the working tree), and the smoke book renders those copies without executing.
 notebooks: setup
-	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 notebooks
+	@rm -rf _build/executed && mkdir -p _build/executed && cp -r notebooks _build/executed/
+	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite _build/executed/notebooks
 
-book-smoke: setup
-	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/jupyter-book build . -W --keep-going --path-output _build/smoke
+book-smoke: notebooks
+	$(BIN)/python tools/stage_smoke_book.py _build/executed/notebooks _build/smoke-src
+	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/jupyter-book build _build/smoke-src -W --keep-going --path-output _build/smoke
 	$(BIN)/python tools/check_book_html.py _build/smoke/_build/html --strict
 	@echo "Smoke book: $(abspath _build/smoke/_build/html/index.html)"
 
