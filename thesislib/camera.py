@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import integer
+
 @dataclass(frozen=True)
 class WideAngleCamera:
     height_m: float = 12.0  # a few metres above street-light height
@@ -43,8 +45,7 @@ class WideAngleCamera:
             raise ValueError(f"pitch_deg must be in [-90, 90], got {self.pitch_deg!r}")
         for name in ("width", "height"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 8:
-                raise ValueError(f"{name} must be an integer number of pixels >= 8, got {value!r}")
+            integer(name, value, low=8, unit="pixels")
         pos = np.array([0.0, 0.0, self.height_m]) if self.position is None else np.asarray(self.position, float)
         object.__setattr__(self, "position", pos)
 

@@ -15,6 +15,8 @@ import os
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
+from .checks import integer
+
 PROFILES = ("smoke", "book", "full")
 DEVICES = ("auto", "cpu", "cuda")
 PROFILE_ENV = "THESISLIB_PROFILE"
@@ -104,8 +106,7 @@ def resolve(
     (``profile``, ``seed``, ``device``, ``results_dir`` and the sized ones).
     """
     check_profile(profile)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    integer("seed", seed, low=0)
     check_device(device)
     if not isinstance(results_dir, (str, os.PathLike)) or not str(results_dir):
         raise ValueError(f"results_dir must be a non-empty path, got {results_dir!r}")

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import number
+
 
 def _check_rate(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-        raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
-    return float(value)
+    return number(name, value, low=0.0, high=1.0)
 
 
 def _overlapping_pairs(boxes: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import integer
 from .grid import check_bandwidth, s2_grid, s2_points
 
 READINGS = ("diameter", "radius")
@@ -37,8 +38,7 @@ def random_caps(n: int, rng: np.random.Generator, b: int = 16, diameter_range=(n
                 antialias: bool = False, reading: str = "diameter", supersample: int = 4) -> Caps:
     """``n`` random caps as binary masks on the grid of bandwidth ``b`` (``antialias``: the fraction
     of each pixel's area inside the cap, from ``supersample`` x ``supersample`` area-weighted samples)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"n must be a non-negative integer, got {n!r}")
+    integer("n", n, low=0)
     b = check_bandwidth("b", b)
     low, high = diameter_range
     if not 0 < low < high <= np.pi:

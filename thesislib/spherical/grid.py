@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import integer
+
 
 def check_bandwidth(name: str, b) -> int:
-    if isinstance(b, bool) or not isinstance(b, (int, np.integer)) or b < 1:
-        raise ValueError(f"{name} must be a positive integer, got {b!r}")
-    return int(b)
+    return integer(name, b, low=1)
 
 
 def s2_grid(b: int) -> tuple[np.ndarray, np.ndarray]:

@@ -27,14 +27,14 @@ import numpy as np
 import torch
 from torch import nn
 
+from ..checks import integer
 from .grid import check_bandwidth, s2_near_identity_grid, so3_near_identity_grid
 from .transforms import s2_analysis, so3_analysis, so3_synthesis_half, spherical_harmonics_at, wigner_D_at
 
 
 def _check_layer(in_channels, out_channels, b_in, b_out):
     for name, value in (("in_channels", in_channels), ("out_channels", out_channels)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        integer(name, value, low=1)
     check_bandwidth("b_in", b_in)
     check_bandwidth("b_out", b_out)
     if b_out > b_in:

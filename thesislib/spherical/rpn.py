@@ -23,6 +23,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from ..checks import integer
 from .caps import Caps
 from .grid import s2_grid, s2_points
 from .layers import S2Conv, SO3Conv
@@ -39,8 +40,7 @@ class CircleRPN(nn.Module):
         super().__init__()
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
-        if isinstance(c, bool) or not isinstance(c, int) or c < 1:
-            raise ValueError(f"c must be a positive integer, got {c!r}")
+        integer("c", c, low=1)
         if b != 4 * FEATURE_BANDWIDTH:
             raise ValueError(f"b must be {4 * FEATURE_BANDWIDTH} (32 x 32 images, as in the thesis); got {b!r}")
         self.kind, self.c, self.b = kind, c, b
@@ -154,8 +154,7 @@ def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_s
     if not (isinstance(budget_s, (int, float)) and math.isfinite(budget_s) and budget_s > 0):
         raise ValueError(f"budget_s must be a positive number of seconds, got {budget_s!r}")
     for name, value, low in (("max_epochs", max_epochs, 1), ("min_epochs", min_epochs, 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        integer(name, value, low=low)
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     device = model.anchors.device  # the model's: move it first (CircleRPN(...).to(device))

@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
+from ..checks import integer
+
 
 def _minus_i_jy(l: int) -> np.ndarray:
     m = np.arange(-l, l)
@@ -23,8 +25,7 @@ def _minus_i_jy(l: int) -> np.ndarray:
 
 def wigner_d(l: int, beta) -> np.ndarray:
     """``d^l(beta)``: ``(2l+1, 2l+1)`` for a scalar ``beta``, ``(..., 2l+1, 2l+1)`` for an array."""
-    if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or l < 0:
-        raise ValueError(f"l must be a non-negative integer, got {l!r}")
+    integer("l", l, low=0)
     beta = np.asarray(beta, float)
     generator = _minus_i_jy(int(l))
     flat = np.array([expm(b * generator) for b in beta.reshape(-1)])

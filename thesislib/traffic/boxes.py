@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import number
+
 
 def corner_box(pixels: np.ndarray) -> np.ndarray:
     """The thesis's 2D box: the axis-aligned box around the projected 3D corners ``(8, 2)``
@@ -22,8 +24,7 @@ def noisy_boxes(boxes, k_noise: float, rng: np.random.Generator, same_offset: bo
     size). Boxes are ``(..., 4)`` as ``x1, y1, x2, y2``; a corner pair that crosses is swapped back
     so the result is always a valid box.
     """
-    if isinstance(k_noise, bool) or not isinstance(k_noise, (int, float)) or not np.isfinite(k_noise) or k_noise < 0:
-        raise ValueError(f"k_noise must be a non-negative number, got {k_noise!r}")
+    number("k_noise", k_noise, low=0)
     boxes = np.asarray(boxes, dtype=float)
     if boxes.shape[-1:] != (4,):
         raise ValueError(f"boxes must have shape (..., 4) as x1, y1, x2, y2; got {boxes.shape}")

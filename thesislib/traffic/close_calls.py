@@ -26,6 +26,7 @@ import torch
 from scipy.optimize import linear_sum_assignment
 from scipy.stats import rankdata
 
+from ..checks import integer
 from .boxes import noisy_boxes
 from .safety import (box_gap_px, causal_line, extract_events, ground_gaps, pixels_to_ground, time_to_collision,
                      ttc_from_distance)
@@ -278,8 +279,7 @@ def training_pairs(sequences, stride: int, image_size):
     ground rectangles as the target."""
     from .dataset import VehiclePairs
 
-    if isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
-        raise ValueError(f"stride must be a positive integer, got {stride!r}")
+    integer("stride", stride, low=1)
     rows = {k: [] for k in ("frame", "centroid", "box_corners", "size", "yaw")}
     n_frames = 0
     for _, det in sequences:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import integer
 from .. import shards
 from ..camera import WideAngleCamera
 from ..codehash import source_digest
@@ -76,8 +77,7 @@ def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int 
     """Make (or reuse) at least ``n_frames`` frames; returns the data set's folder."""
     camera = camera or intersection_camera()
     for name, value, low in (("n_frames", n_frames, 0), ("seed", seed, 0), ("workers", workers, 1)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        integer(name, value, low=low)
     if n_frames >= SEED_STRIDE:
         raise ValueError(f"n_frames must be below {SEED_STRIDE}, got {n_frames}")
     if not (isinstance(max_distance_m, (int, float)) and max_distance_m > 0):
@@ -133,8 +133,7 @@ class VehiclePairs:
             raise ValueError(f"folder {self.folder} has no or missing shards; run generate_dataset first")
         total = len(files) * FRAMES_PER_SHARD
         n = total if n_frames is None else n_frames
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 0 < n <= total:
-            raise ValueError(f"n_frames must be an integer in [1, {total}] for {self.folder}, got {n_frames!r}")
+        integer("n_frames", n, low=1, high=total, unit=f"for {self.folder}")
         parts = []
         for k, path in enumerate(files[: -(-n // FRAMES_PER_SHARD)]):
             parts.append(shards.load(path, "thesislib.traffic.generate_dataset (notebook 06, which calls it)"))

@@ -25,6 +25,7 @@ import torch
 from torch import nn
 from torchvision.models.resnet import BasicBlock
 
+from ..checks import integer, number
 from .boxes import noisy_boxes
 from .dataset import VehiclePairs, crop_boxes
 
@@ -116,12 +117,10 @@ class TrainConfig:
     def __post_init__(self):
         for name, low in (("epochs", 1), ("frames_per_batch", 1), ("restart_epochs", 1), ("eval_seed", 0)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+            integer(name, value, low=low)
         for name in ("lr", "weight_decay", "k_noise"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+            number(name, value, low=0)
         if self.lr == 0:
             raise ValueError("lr must be positive, got 0")
         if self.box_kind not in BOX_KINDS:

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import integer
+
 SSAM_TTC_S = 1.5  # SSAM's default maximum TTC of a conflict
 SEVERE_PET_S = 1.5  # a severe crossing conflict
 SSAM_PET_S = 5.0  # SSAM's default maximum PET of a conflict
@@ -68,8 +70,7 @@ def vehicle_discs(xy, size, yaw, per_vehicle: int = 3) -> tuple[np.ndarray, np.n
     its heading. The discs have the half width as radius and are spread evenly along the length,
     the outer ones touching the front and rear.
     """
-    if isinstance(per_vehicle, bool) or not isinstance(per_vehicle, int) or per_vehicle < 1:
-        raise ValueError(f"per_vehicle must be a positive integer, got {per_vehicle!r}")
+    integer("per_vehicle", per_vehicle, low=1)
     xy, size, yaw = np.asarray(xy, float), np.asarray(size, float), np.asarray(yaw, float)
     length, width = size[..., 0], size[..., 1]
     radius = width / 2

@@ -25,6 +25,7 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
+from ..checks import integer
 from ..camera import WideAngleCamera, box_corners
 from .boxes import corner_box
 
@@ -227,11 +228,8 @@ def simulate_sequence(seed: int, n_frames: int = 1, dt_s: float = 0.5, n_vehicle
     """Frames of one intersection: vehicles keep their lanes and speeds, ``dt_s`` apart."""
     camera = camera or intersection_camera()
     for name, value, low in (("n_frames", n_frames, 1), ("seed", seed, 0)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-    if n_vehicles is not None and (isinstance(n_vehicles, bool) or not isinstance(n_vehicles, (int, np.integer))
-                                   or not 0 <= n_vehicles <= 80):
-        raise ValueError(f"n_vehicles must be None or an integer in [0, 80], got {n_vehicles!r}")
+        integer(name, value, low=low)
+    integer("n_vehicles", n_vehicles, low=0, high=80, optional=True)
     if not (isinstance(max_distance_m, (int, float)) and max_distance_m > 0):
         raise ValueError(f"max_distance_m must be a positive number, got {max_distance_m!r}")
     if not (isinstance(dt_s, (int, float)) and dt_s >= 0):

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
+from ..checks import integer
 from .. import shards
 from ..camera import WideAngleCamera, box_corners
 from ..codehash import source_digest
@@ -211,8 +212,7 @@ def generate_sequences(n_sequences: int, seed: int = 0, seconds: float = 60.0, r
     camera = camera or intersection_camera()
     for name, value, low, high in (("n_sequences", n_sequences, 1, 999), ("seed", seed, 0, 2 ** 40),
                                    ("workers", workers, 1, 64)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
-            raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+        integer(name, value, low=low, high=high)
     simulate_traffic(0, seconds=0.1, warm_up_s=0.0, **traffic_settings)  # validates the settings before any work
     cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
     settings = {"camera": cam, "max_distance_m": float(max_distance_m), "min_visible": float(min_visible),

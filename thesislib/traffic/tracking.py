@@ -15,6 +15,8 @@ import torch
 from scipy.optimize import linear_sum_assignment
 from torchvision.ops import box_iou
 
+from ..checks import integer
+
 
 def track_boxes(frames, boxes, min_iou: float = 0.2, max_missed: int = 5) -> np.ndarray:
     """Track ids ``(K,)`` for boxes ``(K, 4)`` seen in frames ``frames`` ``(K,)`` (integers, any
@@ -25,8 +27,7 @@ def track_boxes(frames, boxes, min_iou: float = 0.2, max_missed: int = 5) -> np.
         raise ValueError(f"frames must give one frame per box: {frames.shape} for {len(boxes)} boxes")
     if not 0 < min_iou <= 1:
         raise ValueError(f"min_iou must be in (0, 1], got {min_iou!r}")
-    if isinstance(max_missed, bool) or not isinstance(max_missed, (int, np.integer)) or max_missed < 0:
-        raise ValueError(f"max_missed must be a non-negative integer, got {max_missed!r}")
+    integer("max_missed", max_missed, low=0)
     ids = np.full(len(boxes), -1, dtype=np.int64)
     tracks: list[dict] = []  # last box, velocity per frame, last frame seen
     if not len(boxes):
