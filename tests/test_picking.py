@@ -7,8 +7,8 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from thesislib.binpicking.picking import (PickingConfig, PickingScene, choose_target, removal_order, run_episode,
-                                          summarise)
+from thesislib.binpicking.picking import (PickingConfig, PickingScene, choose_target, compare_policies, mean_interval,
+                                          removal_order, run_episode, summarise)
 from thesislib.binpicking.scenes import SceneConfig, _camera, new_client
 from thesislib.graphs import ObstructionGraph
 
@@ -55,7 +55,7 @@ def test_oracle_clears_the_top_box_and_a_direct_lift_fails(two_box_stack):
     assert top.success and two_box_stack.targets() == [0]
 
 
-def test_everything_always_succeeds_at_the_worst_cost(two_box_stack):
+def test_everything_succeeds_with_the_most_removals(two_box_stack):
     beside = PickingScene.make(1, CONFIG, build=stack(extra=((0.02, 0.02, 0.02, -0.15, 0.1), (0.02, 0.02, 0.02, 0.1, -0.15))))
     for scene in (two_box_stack, beside):
         target = 0
@@ -90,35 +90,56 @@ def test_cycle_rule_on_hand_built_graphs():
 
 
 def test_hand_built_two_cycle_episode_follows_the_rule(two_box_stack):
-    scene = PickingScene.make(3, CONFIG, build=stack(sizes=((0.06, 0.06, 0.015), (0.02, 0.02, 0.015), (0.02, 0.02, 0.015)),
+    # a plate with a small box (1) and a larger one (2) on it: the larger shows more pixels
+    scene = PickingScene.make(3, CONFIG, build=stack(sizes=((0.06, 0.06, 0.015), (0.015, 0.015, 0.015), (0.025, 0.025, 0.015)),
                                                    offsets=((0, 0), (-0.03, 0), (0.03, 0))))
-    assert scene.scene.n == 3
-    # as if the two small boxes on the plate were interlocked: a 2-cycle between them, both on the plate
+    assert scene.scene.n == 3 and scene._visible[2] > scene._visible[1]
+    # as if the two boxes on the plate were interlocked: a 2-cycle between them, both on the plate
     scene.scene.edges = np.array([[1, 2], [2, 1], [1, 0], [2, 0]])
-    first = 1 if scene._visible[1] >= scene._visible[2] else 2
     episode = run_episode(scene, 0, "oracle")
-    assert episode.removed == [first, 3 - first] and episode.success
+    assert episode.removed == [2, 1] and episode.success  # the more visible member of the cycle first, not index order
+    scene.scene.edges = np.array([[1, 2], [2, 1], [1, 0]])  # only 1 lies on the plate; 2 obstructs it through the cycle
+    assert run_episode(scene, 0, "oracle").removed == [2, 1]
+
+
+def tiny_perception(image_size):
+    """A real detector and graph network, untrained (the plumbing, not the skill)."""
+    import torch
+
+    from thesislib.binpicking.detector import make_detector
+    from thesislib.binpicking.picking import Perception
+    from thesislib.binpicking.relation_experiment import make_model
+
+    torch.manual_seed(0)
+    return Perception(make_detector(image_size, channels=8, width=4), make_model("gn", 4, 2.0, in_channels=8),
+                      score_threshold=0.0, edge_threshold=0.5, image_size=image_size)
 
 
 def test_same_seed_same_episode_byte_for_byte():
     config = SceneConfig(family="bin", image_size=96)
+    perception = tiny_perception(96)
     runs = []
     for _ in range(2):
         scene = PickingScene.make(11, config, n_objects=6)
         target = choose_target(scene, np.random.default_rng(0))
         assert target is not None
-        runs.append(json.dumps([run_episode(scene, target, p).as_dict() for p in ("oracle", "random", "depth")]))
+        episodes = [run_episode(scene, target, p) for p in ("oracle", "random", "depth", "everything")]
+        episodes.append(run_episode(scene, target, "gn_closed", perception=perception))
+        runs.append(json.dumps([e.as_dict() for e in episodes]))
     assert runs[0] == runs[1]
+    assert json.loads(runs[0])[-1]["observations"] >= 1  # the real detector and model saw the renders
 
 
 def test_summary_and_bad_parameters(two_box_stack):
     episodes = [run_episode(two_box_stack, 0, p) for p in ("oracle", "direct")]
-    s = summarise(episodes)
-    assert s["success"] == 0.5 and s["removed"] == 0.5 and s["episodes"] == 2
+    s = summarise([episodes])
+    assert s["success"] == 0.5 and s["removed"] == 0.5 and s["episodes"] == 2 and s["runs"] == 1
+    assert summarise([episodes, episodes[::-1]])["runs"] == 2
     with pytest.raises(ValueError, match="policy"):
         run_episode(two_box_stack, 0, "greedy")
-    with pytest.raises(ValueError, match="target"):
-        run_episode(two_box_stack, 5, "oracle")
+    for bad in (5, -1, 1.0, True):
+        with pytest.raises(ValueError, match="target must be an integer in"):
+            run_episode(two_box_stack, bad, "oracle")
     with pytest.raises(ValueError, match="perception"):
         run_episode(two_box_stack, 0, "gn")
     with pytest.raises(ValueError, match="lift_m"):
@@ -127,6 +148,37 @@ def test_summary_and_bad_parameters(two_box_stack):
         PickingConfig(move_tolerance_m=0.1)
     with pytest.raises(ValueError, match="settle_steps"):
         PickingConfig(settle_steps=-1)
+
+
+def test_disturbance_counts_what_a_pick_drags_along():
+    """Removing the bottom box first drags the top one (removed next): the order shows in the cost."""
+    three = PickingScene.make(5, CONFIG, build=stack(sizes=((0.05, 0.05, 0.02), (0.04, 0.04, 0.015), (0.025, 0.025, 0.015)),
+                                                   offsets=((0, 0), (0.005, 0), (0.01, 0)), extra=((0.02, 0.02, 0.02, 0.15, 0.1),)))
+    good = run_episode(three, 3, "everything")  # top-most first: nothing is dragged
+    three.scene.edges = np.array([[0, 3]])  # a label that makes the oracle lift the bottom box first
+    bad = run_episode(three, 3, "oracle")
+    assert good.success and bad.removed == [0]
+    assert bad.disturbance_m > 0.05 > good.disturbance_m  # the two boxes on the bottom one rode up with it
+
+
+def test_policy_comparisons():
+    better, worse = np.array([1, 1, 0, 1, 1, 0, 1, 1.0]), np.array([0, 1, 0, 0, 1, 0, 0, 1.0])
+    c = compare_policies(better, worse)
+    assert c["effect"] == pytest.approx(0.375) and c["low"] < 0.375 < c["high"] and c["interval_over"] == "episodes"
+    assert compare_policies(worse, better)["effect"] == pytest.approx(-0.375)
+    assert compare_policies(worse, better, lower_is_better=True)["effect"] == pytest.approx(0.375)
+    one_model = compare_policies(better, worse, learned=True)
+    assert one_model["verdict"] == "inconclusive" and one_model["effect"] == c["effect"]
+    # three model runs against a policy without a model: the latter is repeated to pair with them
+    runs = np.stack([better, better, np.roll(better, 1)])
+    seeded = compare_policies(runs, worse, learned=True)
+    assert seeded["n"] == 3 and seeded["interval_over"] == "model seeds and episodes"
+    assert seeded["effect"] == pytest.approx(runs.mean() - worse.mean())
+    with pytest.raises(ValueError, match="same episodes"):
+        compare_policies(better, worse[:4])
+    m = mean_interval(better)
+    assert m["value"] == pytest.approx(0.75) and m["low"] < 0.75 < m["high"] and m["items"] == 8
+    assert not np.isfinite(mean_interval(np.ones(5))["low"])  # no spread: no interval, never certainty
 
 
 def test_a_perfect_perception_plans_as_the_oracle():

@@ -12,11 +12,16 @@ move_tolerance_m`` (something pins it); it is taken out all the same (the robot 
 the failure is counted.
 
 **Success.** The target, lifted by the same gripper, rises by at least ``lift_m -
-move_tolerance_m`` while no object left in the scene moves by more than ``move_tolerance_m``:
-the lift label's own test. **Costs**: the objects removed, those of them that the ground truth
-did not require (not in ``must_clear_before(target)``), the pick failures, and the disturbance,
-the summed displacement of the objects left in the scene from the start of the episode to the
-end of the target's lift.
+move_tolerance_m`` while no object left in the scene moves by more than ``move_tolerance_m`` (the
+lift label's test of what moves, and a test that the target rose). "Every object" includes those
+too hidden to be vertices of the labelled scene (fewer than ``min_visible_pixels``): they are in
+the simulation, no policy can see or remove them, and their motion counts. **Costs**: the objects
+removed, those of them that the ground truth did not require (not in
+``must_clear_before(target)``), the pick failures, and the *disturbance*: for every object other
+than the target, how far it has moved from where the episode found it, measured just before it is
+picked or, for an object still there, at the end of the target's lift, summed. So an object that a
+pick drags along costs its displacement even when it is removed later, and the order of removals
+shows in the cost.
 
 **Planning from a graph** (:func:`removal_order`): everything that obstructs the target directly
 or through others (``ObstructionGraph.must_clear_before``), obstructors before what they
@@ -33,12 +38,14 @@ object of the new plan removed); ``depth`` removes every object whose axis-align
 overlaps the target's in the horizontal plane and whose centre is higher than the target's,
 top-most first (a practitioner's rule, here with the simulator's exact geometry as its depth
 sensor); ``random`` removes as many objects as the oracle, drawn at random among the others;
-``direct`` lifts the target at once. ``everything`` removes every other object, top-most first:
-a reference whose success is certain and whose cost is the worst.
+``direct`` lifts the target at once. ``everything`` removes every other visible object, top-most
+first: the most removals any policy makes, which succeeds unless an object too hidden to be seen
+(and so to be removed) rests on the target.
 
 A learned policy maps its detections to objects by the one-to-one IoU >= 0.5 assignment of the
-metrics of Section 3.5 against the objects' visible boxes in the same render. A detection with no
-object (a false positive) cannot be grasped and is skipped. When no detection is the target, the
+metrics of Section 3.5 against the objects' visible boxes in the same render (the simulator's
+knowledge of which object a grasp at a box would meet). A detection with no object (a false
+positive) is a grasp at nothing: it is skipped, at no cost. When no detection is the target, the
 policy has nothing to plan with and lifts the target at once (counted as ``target_missed``).
 """
 
@@ -54,6 +61,7 @@ import numpy as np
 import pybullet as pb
 import torch
 
+from ..checks import integer
 from ..graphs import ObstructionGraph
 from ..graphs.metrics import assign_vertices
 from ..stats import compare, estimate, verdict_of
@@ -68,8 +76,8 @@ POLICIES = ("oracle", *LEARNED, *(f"{k}_closed" for k in LEARNED), "depth", "ran
 class PickingConfig:
     """The gripper and the physics of an episode (the lift label's values by default)."""
 
-    lift_m: float = 0.08
-    move_tolerance_m: float = 0.01
+    lift_m: float = SceneConfig.lift_m
+    move_tolerance_m: float = SceneConfig.move_tolerance_m
     lift_steps: int = 120
     max_force: float = 20.0  # newtons
     settle_steps: int = 240  # 1 s at 240 Hz after each removal
@@ -173,6 +181,8 @@ class Episode:
     max_moved_m: float  # the largest displacement of a remaining object during the target's lift
     target_missed: int = 0  # observations in which no detection was the target (learned policies)
     observations: int = 0
+    hidden: int = 0  # objects in the simulation too hidden to be vertices (never removable)
+    stopped_at_max_picks: bool = False
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -229,12 +239,13 @@ class PickingScene:
 
     @contextmanager
     def live(self):
-        """The scene's simulation built again (the caller acts in it), disconnected afterwards."""
+        """The scene's simulation built again (the caller acts in it), disconnected afterwards:
+        ``(client, hidden)``, ``hidden`` the bodies in it that are not vertices (too hidden)."""
         client, bodies, _, _ = self.build()
         try:
             if not set(self.bodies) <= set(bodies):
                 raise RuntimeError(f"scene {self.seed} did not build again as it was labelled")
-            yield client
+            yield client, [b for b in bodies if b not in self.bodies]
         finally:
             pb.disconnect(physicsClientId=client)
 
@@ -268,15 +279,16 @@ def run_episode(scene: PickingScene, target: int, policy: str, config: PickingCo
     arguments give the same episode."""
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
-    if target not in range(scene.scene.n):
-        raise ValueError(f"target must be an object index in [0, {scene.scene.n}), got {target!r}")
+    integer("target", target, low=0, high=scene.scene.n - 1, unit="(an object of the scene)")
     learned = policy.removesuffix("_closed")
     if learned in LEARNED and perception is None:
         raise ValueError(f"policy {policy!r} needs a perception (the detector and a relationship model)")
     needed = scene.graph.must_clear_before(target)
     others = [v for v in range(scene.scene.n) if v != target]
-    with scene.live() as client:
-        start = positions(client, scene.bodies)
+    with scene.live() as (client, hidden):
+        bodies = [scene.bodies[v] for v in others] + hidden  # every object but the target, seen or not
+        start = positions(client, bodies)
+        moved_by = np.zeros(len(bodies))  # displacement from the start, frozen when an object is picked
         remaining, removed, failed, missed, looks = list(others), [], 0, 0, 0
 
         def plan() -> list[int]:
@@ -286,9 +298,9 @@ def run_episode(scene: PickingScene, target: int, policy: str, config: PickingCo
             if policy == "depth":
                 return above_target(client, scene.bodies, remaining, target)
             if policy == "everything":
-                return above_target(client, scene.bodies, remaining, target) + sorted(
-                    set(remaining) - set(above_target(client, scene.bodies, remaining, target)),
-                    key=lambda v: -_footprints(client, [scene.bodies[v]])[0, 5])
+                above = above_target(client, scene.bodies, remaining, target)
+                tops = _footprints(client, scene.bodies)[:, 5]
+                return above + sorted(set(remaining) - set(above), key=lambda v: (-tops[v], v))
             if policy == "random":
                 rng = np.random.default_rng([scene.seed, target, 7])
                 k = len(removal_order(scene.graph, target, scene._visible))
@@ -305,6 +317,8 @@ def run_episode(scene: PickingScene, target: int, policy: str, config: PickingCo
             v = queue.pop(0)
             if v not in remaining:
                 continue
+            k = others.index(v)
+            moved_by[k] = np.linalg.norm(positions(client, [scene.bodies[v]])[0] - start[k])
             rise = raise_body(client, scene.bodies[v], config.lift_m, config.lift_steps, config.max_force)
             failed += rise < config.lift_m - config.move_tolerance_m
             pb.removeBody(scene.bodies[v], physicsClientId=client)
@@ -314,18 +328,19 @@ def run_episode(scene: PickingScene, target: int, policy: str, config: PickingCo
                 pb.stepSimulation(physicsClientId=client)
             if policy.endswith("_closed"):
                 queue = plan()
-        left = [scene.bodies[v] for v in remaining]
-        before = positions(client, left)
+        stopped = bool(queue) and len(removed) >= config.max_picks
+        left = [k for k, v in enumerate(others) if v in remaining] + list(range(len(others), len(bodies)))
+        before = positions(client, [bodies[k] for k in left])
         rise = raise_body(client, scene.bodies[target], config.lift_m, config.lift_steps, config.max_force)
-        after = positions(client, left)
+        after = positions(client, [bodies[k] for k in left])
     moved = np.linalg.norm(after - before, axis=1)
-    drift = np.linalg.norm(after - start[remaining], axis=1) if remaining else np.zeros(0)
+    moved_by[left] = np.linalg.norm(after - start[left], axis=1)
     max_moved = float(moved.max()) if len(moved) else 0.0
     return Episode(policy=policy, family=scene.config.family, seed=scene.seed, target=int(target),
                    success=bool(rise >= config.lift_m - config.move_tolerance_m and max_moved <= config.move_tolerance_m),
                    removed=removed, unnecessary=int(sum(v not in needed for v in removed)), failed_picks=int(failed),
-                   disturbance_m=float(drift.sum()), target_rise_m=float(rise), max_moved_m=max_moved,
-                   target_missed=int(missed), observations=int(looks))
+                   disturbance_m=float(moved_by.sum()), target_rise_m=float(rise), max_moved_m=max_moved,
+                   target_missed=int(missed), observations=int(looks), hidden=len(hidden), stopped_at_max_picks=stopped)
 
 
 def choose_target(scene: PickingScene, rng: np.random.Generator) -> int | None:
@@ -334,18 +349,24 @@ def choose_target(scene: PickingScene, rng: np.random.Generator) -> int | None:
     return int(rng.choice(targets)) if targets else None
 
 
-def summarise(episodes: list[Episode]) -> dict:
-    """Success rate and mean costs of one policy's episodes (the results file's ``policies``)."""
-    mean = lambda key: float(np.mean([getattr(e, key) for e in episodes])) if episodes else None
-    return {"success": mean("success"), "removed": float(np.mean([len(e.removed) for e in episodes])) if episodes else None,
-            "unnecessary": mean("unnecessary"), "disturbance_m": mean("disturbance_m"),
-            "failed_picks": mean("failed_picks"), "episodes": len(episodes)}
+OUTCOMES = {"success": lambda e: e.success, "removed": lambda e: len(e.removed), "unnecessary": lambda e: e.unnecessary,
+            "disturbance_m": lambda e: e.disturbance_m, "failed_picks": lambda e: e.failed_picks,
+            "target_missed": lambda e: e.target_missed > 0, "stopped_at_max_picks": lambda e: e.stopped_at_max_picks}
 
 
-def policy_outcomes(episodes: dict[str, list[Episode]], key: Callable[[Episode], float]) -> dict[str, np.ndarray]:
-    """``{policy: (episodes,)}`` of ``key`` (success as 0/1, removals, disturbance), in the same
-    episode order for every policy, ready for :func:`thesislib.stats.compare` (paired by episode)."""
-    return {name: np.array([float(key(e)) for e in eps]) for name, eps in episodes.items()}
+def outcomes(runs: list[list[Episode]], key: str) -> np.ndarray:
+    """``(runs, episodes)`` of one outcome (:data:`OUTCOMES`) of a policy's episodes, one list of
+    episodes per model run (one list for a policy without a model)."""
+    return np.array([[float(OUTCOMES[key](e)) for e in eps] for eps in runs]).reshape(len(runs), -1)
+
+
+def summarise(runs: list[list[Episode]]) -> dict:
+    """Mean outcomes of one policy over all its runs and episodes (the results file's
+    ``policies``): success rate, removals, unnecessary removals, disturbance, failed picks."""
+    n = len(runs[0]) if runs else 0
+    mean = lambda key: float(outcomes(runs, key).mean()) if n else None
+    return {"success": mean("success"), "removed": mean("removed"), "unnecessary": mean("unnecessary"),
+            "disturbance_m": mean("disturbance_m"), "failed_picks": mean("failed_picks"), "episodes": n, "runs": len(runs)}
 
 
 def _runs_items(values) -> np.ndarray:
@@ -361,13 +382,14 @@ def mean_interval(values) -> dict:
     return est.as_dict()
 
 
-def compare_policies(better, worse, lower_is_better: bool = False) -> dict:
+def compare_policies(better, worse, lower_is_better: bool = False, learned: bool = False) -> dict:
     """``better`` against ``worse``, per-episode outcomes of the same episodes, ``(episodes,)`` for
     a policy with no trained model or ``(runs, episodes)`` for one run per model seed (an arm of one
     run is repeated to pair with the other's runs). With at least two runs,
     :func:`thesislib.stats.compare` (paired by seed and episode); with one, the interval of the
-    mean paired difference over episodes (:func:`thesislib.stats.estimate`), which for a learned
-    policy is conditional on its one trained model; ``interval_over`` says which."""
+    mean paired difference over episodes (:func:`thesislib.stats.estimate`); when an arm is a
+    ``learned`` policy with one trained model, that interval is conditional on the model, and the
+    verdict is ``"inconclusive"`` (no verdict from a single run). ``interval_over`` says which."""
     a, b = _runs_items(better), _runs_items(worse)
     if a.shape[1] != b.shape[1]:
         raise ValueError(f"both policies must be scored on the same episodes: {a.shape[1]} and {b.shape[1]}")
@@ -380,4 +402,5 @@ def compare_policies(better, worse, lower_is_better: bool = False) -> dict:
     diff = (b - a if lower_is_better else a - b)[0]
     est = estimate(lambda r, i: diff[i].mean(), 1, len(diff))
     return {"effect": est.value, "low": est.low, "high": est.high, "n": 1, "items": est.items,
-            "verdict": verdict_of(est), "interval_over": "episodes"}
+            "verdict": "inconclusive" if learned else verdict_of(est), "method": "jackknife", "confidence": est.confidence,
+            "interval_over": "episodes, one trained model (no verdict from a single run)" if learned else "episodes"}
