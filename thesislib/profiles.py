@@ -309,7 +309,7 @@ NOTEBOOKS: dict[str, tuple[dict[str, dict[str, Any]], dict[str, Spec]]] = {
         {
             "smoke": {"n_scenes": 2, "model_runs": 1, "policies": "oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",
                       "settle_steps": 120, "max_picks": 30},
-            "book": {"n_scenes": 12, "model_runs": 1, "policies": "oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",
+            "book": {"n_scenes": 12, "model_runs": 3, "policies": "oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",
                      "settle_steps": 240, "max_picks": 30},
             "full": {"n_scenes": 300, "model_runs": 3, "policies": "oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",
                      "settle_steps": 240, "max_picks": 30},

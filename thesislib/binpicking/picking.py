@@ -61,7 +61,7 @@ import numpy as np
 import pybullet as pb
 import torch
 
-from ..checks import integer
+from ..checks import integer, number
 from ..graphs import ObstructionGraph
 from ..graphs.metrics import assign_vertices
 from ..stats import compare, estimate, verdict_of
@@ -85,15 +85,11 @@ class PickingConfig:
 
     def __post_init__(self):
         for name in ("lift_m", "move_tolerance_m", "max_force"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a positive number, got {value!r}")
+            number(name, getattr(self, name), low=0, open_low=True)
         if self.move_tolerance_m >= self.lift_m:
             raise ValueError(f"move_tolerance_m ({self.move_tolerance_m}) must be smaller than lift_m ({self.lift_m})")
         for name, low in (("lift_steps", 1), ("settle_steps", 0), ("max_picks", 0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+            integer(name, getattr(self, name), low=low)
 
 
 def removal_order(graph: ObstructionGraph, target: int, visible_pixels) -> list[int]:
