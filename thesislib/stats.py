@@ -42,6 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats as _scipy_stats
 
+from .checks import integer, number
+
 VERDICTS = ("agrees", "differs", "inconclusive")
 METHODS = ("jackknife", "bootstrap")
 
@@ -118,10 +120,8 @@ def _check_options(paired, confidence, n_boot, method, dof_rule):
         raise ValueError(f"dof must be one of {', '.join(DOF_RULES)}; got {dof_rule!r}")
     if not isinstance(paired, (bool, np.bool_)):
         raise ValueError(f"paired must be True or False, got {paired!r}")
-    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
-        raise ValueError(f"confidence must be a number in (0, 1), got {confidence!r}")
-    if isinstance(n_boot, bool) or not isinstance(n_boot, (int, np.integer)) or n_boot < 100:
-        raise ValueError(f"n_boot must be an integer >= 100, got {n_boot!r}")
+    number("confidence", confidence, low=0, high=1, open_low=True, open_high=True)
+    integer("n_boot", n_boot, low=100)
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
 
@@ -316,10 +316,8 @@ def estimate(statistic, runs: int, items: int, confidence: float = 0.95) -> Esti
     carries variance, as :func:`compare` does; an infinite interval when neither varies.
     """
     for name, value in (("runs", runs), ("items", items)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
-        raise ValueError(f"confidence must be a number in (0, 1), got {confidence!r}")
+        integer(name, value, low=1)
+    number("confidence", confidence, low=0, high=1, open_low=True, open_high=True)
     all_runs, all_items = np.arange(runs), np.arange(items)
     value = float(statistic(all_runs, all_items))
     parts, dofs = [], []

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import integer
 from .. import shards
 from ..codehash import source_digest
 from ..results import atomic_write_npz, atomic_write_text, repo_root
@@ -88,12 +89,9 @@ def generate_dataset(root=None, n_scenes: int = 64, seed: int = 0, family: str =
     Whole shards already on disk are reused; missing ones are simulated by ``workers`` processes.
     """
     config = config or SceneConfig(family=family)
-    if isinstance(n_scenes, bool) or not isinstance(n_scenes, (int, np.integer)) or n_scenes < 0:
-        raise ValueError(f"n_scenes must be a non-negative integer, got {n_scenes!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or not 1 <= workers <= 64:
-        raise ValueError(f"workers must be an integer in [1, 64], got {workers!r}")
+    integer("n_scenes", n_scenes, low=0)
+    integer("seed", seed, low=0)
+    integer("workers", workers, low=1, high=64)
     if n_scenes >= SEED_STRIDE:
         raise ValueError(f"n_scenes must be below {SEED_STRIDE}, got {n_scenes}")
     folder = dataset_folder(root or default_root(), config, int(seed))

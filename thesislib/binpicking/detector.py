@@ -34,6 +34,8 @@ from torchvision.models.detection.rpn import RegionProposalNetwork
 from torchvision.ops import MultiScaleRoIAlign, box_iou
 from tqdm import tqdm
 
+from ..checks import integer
+
 FEATURE_STRIDE = 8
 
 
@@ -112,8 +114,7 @@ def make_detector(image_size: int, channels: int = 256, width: int = 32, max_det
     ``image_size`` pixels, which it does not resize, with ``in_channels`` 3 (RGB) or 4 (RGB and a
     depth channel in [0, 1], see :func:`depth_channel`). ``anchor_sizes``: four sides in pixels
     (:func:`anchor_sizes_for`), else 16-128 scaled to the image size."""
-    if isinstance(image_size, bool) or not isinstance(image_size, int) or image_size < 32:
-        raise ValueError(f"image_size must be an integer >= 32, got {image_size!r}")
+    integer("image_size", image_size, low=32)
     if in_channels not in (3, 4):
         raise ValueError(f"in_channels must be 3 (RGB) or 4 (RGB-D), got {in_channels!r}")
     scale = image_size / 256
@@ -190,8 +191,7 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
     probability 1/2 each (a top-down view of a pile has no preferred side). SGD with momentum 0.9
     and weight decay 1e-4, gradients clipped to norm 10."""
     for name, value, low in (("iterations", iterations, 1), ("batch", batch, 1)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        integer(name, value, low=low)
     if len(images) != len(boxes) or len(images) == 0:
         raise ValueError(f"images and boxes must be non-empty and of one length; got {len(images)} and {len(boxes)}")
     if ignore is not None and len(ignore) != len(boxes):

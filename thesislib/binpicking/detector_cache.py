@@ -9,6 +9,8 @@ defines the trained weights: the training images, boxes and ignored marks (their
 :class:`DetectorSettings`, the source of the detector code (:mod:`thesislib.codehash`) and the
 torch version. Both files are written atomically, ``info.json`` last, so a folder without it is
 incomplete; a checkpoint whose size or checksum disagrees with ``info.json`` is trained again.
+A process that finds another one training the same detector (nbmake runs notebooks 03 and 09 side
+by side) waits for it on the folder's lock, then reads what it wrote.
 """
 
 from __future__ import annotations
@@ -23,7 +25,9 @@ import numpy as np
 import torch
 import torchvision
 
+from ..checks import integer
 from ..codehash import source_digest
+from ..shards import locked
 from .checkpoints import load_checkpoint, save_checkpoint
 from .detector import make_detector, train_detector
 
@@ -45,8 +49,7 @@ class DetectorSettings:
     def __post_init__(self):
         for name in ("image_size", "iterations", "batch", "width"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            integer(name, value, low=1)
         if self.in_channels not in (3, 4):
             raise ValueError(f"in_channels must be 3 (RGB) or 4 (RGB-D), got {self.in_channels!r}")
 
@@ -94,24 +97,25 @@ def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], set
     Returns the model on ``device`` and ``info``, whose ``"cached"`` says whether it was read."""
     key = detector_key(images, boxes, ignore, settings, device)
     folder = Path(root) / "detectors" / key
-    model, info = load_cached(folder, settings)
-    if model is not None:
-        return model.to(device), {**info, "cached": True, "key": key}
-    if info != "not trained yet":
-        print(info)
-    torch.manual_seed(settings.seed)
-    model = settings.make()
-    curve, marks = [], set(checkpoints if evaluate is not None else ())
+    with locked(folder):  # a process training the same detector finishes first; this one then reads it
+        model, info = load_cached(folder, settings)
+        if model is not None:
+            return model.to(device), {**info, "cached": True, "key": key}
+        if info != "not trained yet":
+            print(info)
+        torch.manual_seed(settings.seed)
+        model = settings.make()
+        curve, marks = [], set(checkpoints if evaluate is not None else ())
 
-    def check(t, seconds):
-        curve.append({"iteration": t, "seconds": round(seconds, 2), **(evaluate(model) if t in marks else {})})
+        def check(t, seconds):
+            curve.append({"iteration": t, "seconds": round(seconds, 2), **(evaluate(model) if t in marks else {})})
 
-    losses = train_detector(model, images, boxes, settings.iterations, batch=settings.batch, lr=settings.lr,
-                            seed=settings.seed, ignore=ignore, warm_up=settings.warm_up, device=device,
-                            checkpoints=sorted(marks | {settings.iterations}), on_checkpoint=check,
-                            progress=progress)
-    info = save_checkpoint(folder, "detector", model, {
-        "settings": asdict(settings), "seconds": round(curve[-1]["seconds"], 1),
-        "curve": [c for c in curve if len(c) > 2], "loss_first_last": [float(np.mean(losses[:10])), float(np.mean(losses[-10:]))],
-        "device": str(torch.device(device))})
-    return model, {**info, "cached": False, "key": key}
+        losses = train_detector(model, images, boxes, settings.iterations, batch=settings.batch, lr=settings.lr,
+                                seed=settings.seed, ignore=ignore, warm_up=settings.warm_up, device=device,
+                                checkpoints=sorted(marks | {settings.iterations}), on_checkpoint=check,
+                                progress=progress)
+        info = save_checkpoint(folder, "detector", model, {
+            "settings": asdict(settings), "seconds": round(curve[-1]["seconds"], 1),
+            "curve": [c for c in curve if len(c) > 2], "loss_first_last": [float(np.mean(losses[:10])), float(np.mean(losses[-10:]))],
+            "device": str(torch.device(device))})
+        return model, {**info, "cached": False, "key": key}

@@ -19,6 +19,8 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
+from ..checks import number
+
 
 def _check_boxes(boxes: torch.Tensor, name: str) -> torch.Tensor:
     if not isinstance(boxes, torch.Tensor) or boxes.ndim != 2 or boxes.shape[1] != 4:
@@ -42,8 +44,7 @@ def intersection_margin_boxes(boxes_a: torch.Tensor, boxes_b: torch.Tensor, marg
     ``[0, width] x [0, height]``; elsewhere ``boxes[k]`` is meaningless (zeros).
     """
     a, b = _check_boxes(boxes_a, "boxes_a"), _check_boxes(boxes_b, "boxes_b")
-    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or margin < 0:
-        raise ValueError(f"margin must be a non-negative number of pixels, got {margin!r}")
+    number("margin", margin, low=0, unit="of pixels")
     height, width = (image_size, image_size) if isinstance(image_size, int) else image_size
     low = torch.maximum(a[:, :2], b[:, :2]) - margin
     high = torch.minimum(a[:, 2:], b[:, 2:]) + margin

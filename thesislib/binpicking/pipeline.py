@@ -11,7 +11,8 @@ picking episodes) uses the very models notebook 03 trained and reports on, read 
   later build, or notebook 09, reads it instead of training again. ``key``
   (:func:`relation_key`) hashes the detector's key, the family's images and labels, the splits,
   the score threshold, the settings, the code that trains and scores (:mod:`thesislib.codehash`)
-  and the torch version and device kind.
+  and the torch version and device kind. A process that finds another one training the same run
+  waits for it on the folder's lock, then reads it.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import torchvision
 from torch.utils.data import ConcatDataset, Subset
 
 from ..codehash import source_digest
+from ..shards import locked
 from .checkpoints import load_checkpoint, save_checkpoint
 from .detector import anchor_sizes_for, average_precision, choose_score_threshold, detect
 from .detector_cache import DetectorSettings, cached_detector
@@ -150,25 +152,26 @@ def relation_run(root, key: str, settings: RelationSettings, records: Callable[[
     boxes, the test AP; ``"pred_no_fragments"`` when ``test_fragments`` are known. ``out["cached"]``
     says whether it was read."""
     folder = Path(root) / "relations" / key
-    fresh = lambda: make_model(settings.kind, settings.width, settings.margin, in_channels)
-    model, info = load_checkpoint(folder, "model", fresh())
-    if model is None:
-        if info != "not trained yet":
-            print(info)
-        rec = records()
-        torch.manual_seed(settings.seed)
-        model = fresh()
-        out = train_with_curves(model, rec["train"], rec["val"], image_size, settings.iterations, settings.checkpoints,
-                                settings.seed, settings.imbalance, progress=False, device=device)
-        out["held_out"] = {boxes: held_out_scores(model, rec["val"], rec["test"], image_size, boxes) for boxes in ("pred", "gt")}
-        if test_fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
-            out["held_out"]["pred_no_fragments"] = fragment_free_scores(
-                model, rec["test"], image_size, out["held_out"]["pred"]["threshold"], test_fragments)
-        info = save_checkpoint(folder, "model", model, {"settings": asdict(settings), "device": str(torch.device(device)),
-                                                        "written": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                                                        "out": _plain(out)})
-        return model.to(device), {**out, "cached": False, "key": key}
-    out = info["out"]
-    for scores in out["held_out"].values():
-        scores["counts"] = np.asarray(scores["counts"], dtype=np.int64).reshape(-1, 3)
-    return model.to(device), {**out, "cached": True, "key": key}
+    with locked(folder):  # a process training the same run finishes first; this one then reads it
+        fresh = lambda: make_model(settings.kind, settings.width, settings.margin, in_channels)
+        model, info = load_checkpoint(folder, "model", fresh())
+        if model is None:
+            if info != "not trained yet":
+                print(info)
+            rec = records()
+            torch.manual_seed(settings.seed)
+            model = fresh()
+            out = train_with_curves(model, rec["train"], rec["val"], image_size, settings.iterations, settings.checkpoints,
+                                    settings.seed, settings.imbalance, progress=False, device=device)
+            out["held_out"] = {boxes: held_out_scores(model, rec["val"], rec["test"], image_size, boxes) for boxes in ("pred", "gt")}
+            if test_fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
+                out["held_out"]["pred_no_fragments"] = fragment_free_scores(
+                    model, rec["test"], image_size, out["held_out"]["pred"]["threshold"], test_fragments)
+            info = save_checkpoint(folder, "model", model, {"settings": asdict(settings), "device": str(torch.device(device)),
+                                                            "written": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                                                            "out": _plain(out)})
+            return model.to(device), {**out, "cached": False, "key": key}
+        out = info["out"]
+        for scores in out["held_out"].values():
+            scores["counts"] = np.asarray(scores["counts"], dtype=np.int64).reshape(-1, 3)
+        return model.to(device), {**out, "cached": True, "key": key}

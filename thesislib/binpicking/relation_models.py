@@ -31,6 +31,7 @@ import torch
 from torch import nn
 from torchvision.ops import roi_align
 
+from ..checks import integer, number
 from .pair_boxes import crop_to_box, intersection_margin_boxes, union_boxes
 
 EDGE_BOXES = ("intersection", "union")
@@ -55,8 +56,7 @@ def _check_inputs(features: torch.Tensor, boxes: Sequence[torch.Tensor], image_s
         raise ValueError(f"features must be (B, C, h, w), got {tuple(features.shape)}")
     if len(boxes) != len(features):
         raise ValueError(f"boxes must hold one (N, 4) tensor per image: {len(boxes)} for {len(features)} images")
-    if isinstance(image_size, bool) or not isinstance(image_size, int) or image_size < 1:
-        raise ValueError(f"image_size must be a positive integer, got {image_size!r}")
+    integer("image_size", image_size, low=1)
     return features.shape[-1] / image_size  # roi_align's spatial scale
 
 
@@ -133,10 +133,8 @@ class GraphNetwork(nn.Module):
         if edge_box == "intersection" and pairs == "all":
             raise ValueError("pairs='all' needs edge_box='union': B∩m is undefined for pairs too far apart")
         self.pairs = pairs
-        if isinstance(blocks, bool) or not isinstance(blocks, int) or blocks < 1:
-            raise ValueError(f"blocks must be a positive integer (middle GN blocks), got {blocks!r}")
-        if isinstance(margin, bool) or not isinstance(margin, (int, float)) or margin < 0:
-            raise ValueError(f"margin must be a non-negative number of pixels, got {margin!r}")
+        integer("blocks", blocks, low=1, unit="(middle GN blocks)")
+        number("margin", margin, low=0, unit="of pixels")
         self.crop, self.margin, self.edge_box = crop, float(margin), edge_box
         self.embeddings, self.message_passing = bool(embeddings), bool(message_passing)
         pooled = width * 16

@@ -21,6 +21,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from ..checks import integer
 from ..graphs.metrics import EdgeConfusion, VmrnConfusion, assign_vertices, edge_confusion, vmrn_confusion
 from ..stats import f1_from_counts
 from .relation_models import ordered_pairs, pair_targets
@@ -289,8 +290,7 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
     training only. The model moves to ``device`` (default: where it is); the records' maps may stay
     on the CPU, each batch is moved."""
     for name, value in (("iterations", iterations), ("batch", batch)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        integer(name, value, low=1)
     if not records:
         raise ValueError("records must hold at least one training scene")
     bad = [c for c in checkpoints if not 0 <= c <= iterations]

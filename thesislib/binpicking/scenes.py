@@ -31,6 +31,7 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
+from ..checks import integer, number
 from ..graphs import ObstructionGraph
 from .objects import KIND_WEIGHTS, KINDS, add_object
 
@@ -63,19 +64,14 @@ class SceneConfig:
     def __post_init__(self):
         if self.family not in FAMILIES:
             raise ValueError(f"family must be one of {', '.join(FAMILIES)}; got {self.family!r}")
-        if isinstance(self.image_size, bool) or not isinstance(self.image_size, (int, np.integer)) or self.image_size < 64:
-            raise ValueError(f"image_size must be an integer >= 64 pixels, got {self.image_size!r}")
+        integer("image_size", self.image_size, low=64, unit="pixels")
         for name in ("min_objects", "max_objects", "min_visible_pixels", "min_occlusion_pixels",
                      "small_overlap_pixels", "settle_steps"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-                raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+            integer(name, getattr(self, name), low=0)
         if self.min_objects > self.max_objects:
             raise ValueError(f"min_objects ({self.min_objects}) must not exceed max_objects ({self.max_objects})")
         for name in ("depth_tolerance_m", "small_overlap_fraction", "lift_m", "move_tolerance_m"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+            number(name, getattr(self, name), low=0)
 
     def pixels(self, count_at_256: int) -> int:
         """A pixel threshold given at 256 x 256, scaled to this image size."""
@@ -321,11 +317,8 @@ def lift_label(client: int, bodies: list[int], config: SceneConfig, steps: int =
 
 
 def _check_seed(seed, n_objects) -> None:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    if n_objects is not None and (isinstance(n_objects, bool) or not isinstance(n_objects, (int, np.integer))
-                                  or not 0 <= n_objects <= 60):
-        raise ValueError(f"n_objects must be None or an integer in [0, 60], got {n_objects!r}")
+    integer("seed", seed, low=0)
+    integer("n_objects", n_objects, low=0, high=60, optional=True)
 
 
 def build_scene(seed: int, n_objects: int | None, config: SceneConfig) -> tuple[int, list[int], list[str], dict]:

@@ -22,6 +22,8 @@ from typing import Iterable, Literal
 import networkx as nx
 import numpy as np
 
+from ..checks import integer
+
 C3_CLASSES = ("a_obstructs_b", "b_obstructs_a", "no_relationship")
 C4_CLASSES = ("neither", "a_obstructs_b", "b_obstructs_a", "both")
 TwoCyclePolicy = Literal["raise", "a_obstructs_b", "b_obstructs_a", "no_relationship"]
@@ -54,9 +56,7 @@ class ObstructionGraph:
     ``(i, j)`` for which object ``i`` obstructs object ``j``."""
 
     def __init__(self, n: int, edges: Iterable = ()):
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise ValueError(f"n must be a non-negative integer number of objects, got {n!r}")
-        self.n = int(n)
+        self.n = integer("n", n, low=0, unit="number of objects")
         self.edges = as_edge_array(edges, self.n)
 
     @classmethod
@@ -192,8 +192,7 @@ def count_labellings(n: int) -> dict[str, int]:
     n(n-1)/2 unordered pairs (the same number: it is a bijection); c3 one of 3 to each unordered
     pair -- fewer, so c3 cannot represent every scene.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"n must be a non-negative integer, got {n!r}")
+    integer("n", n, low=0)
     pairs = n * (n - 1) // 2
     return {"c2": 2 ** (2 * pairs), "c4": 4**pairs, "c3": 3**pairs}
 
