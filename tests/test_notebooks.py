@@ -119,3 +119,15 @@ def test_notebook_03_refuses_a_bad_data_root_before_any_work(tmp_path):
                                                "results_dir": str(tmp_path / "results")},
                                    cwd=str(ROOT / "notebooks"), progress_bar=False)
     assert not (tmp_path / "results").exists()
+
+
+def test_run_time_table_reads_the_results_files_provenance():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "book" / "_ext"))
+    from companion import _duration, _run_cell
+
+    assert _duration(42.4) == "42 s" and _duration(60) == "1 min 00 s" and _duration(3725.6) == "62 min 06 s"
+    record = {"provenance": {"elapsed_s": 148.2, "device": "cpu", "started": "2026-12-15T05:37:05+00:00"}}
+    assert _run_cell(record) == "2 min 28 s (cpu, 2026-12-15)"
+    assert _run_cell(None) == "not in this build"

@@ -8,6 +8,8 @@
   results files at build time, after every notebook has run.
 - **The profile tables** of the notebooks (directive ``profile-table``), from ``thesislib.profiles``.
 - **The API reference** (directive ``thesislib-api``): every module of ``thesislib``, by autodoc.
+- **The run times** (directive ``run-times``): each notebook's ``elapsed_s`` in this build and in
+  its committed full run, from the results files' provenance.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from docutils import nodes
 from docutils.parsers.rst import Directive
 
 COMPARISON_DOC = "book/thesis_vs_reproduction"
+REPRODUCE_DOC = "book/reproduce"  # its run-time table reads the results files too
+RESULTS_DOCS = (REPRODUCE_DOC, COMPARISON_DOC)
 
 
 def code_hash(root: Path, profile: str) -> str:
@@ -50,15 +54,16 @@ def on_config_inited(app, config):
 
 
 def on_env_get_outdated(app, env, added, changed, removed):
-    # The comparison page depends on the results files, which the notebooks rewrite: always re-read it.
-    return [COMPARISON_DOC] if COMPARISON_DOC in env.found_docs else []
+    # The pages that read the results files, which the notebooks rewrite: always re-read them.
+    return [doc for doc in RESULTS_DOCS if doc in env.found_docs]
 
 
 def on_env_before_read_docs(app, env, docnames):
-    # Read the comparison page last, once every notebook of this build has written its results.
-    if COMPARISON_DOC in docnames:
-        docnames.remove(COMPARISON_DOC)
-        docnames.append(COMPARISON_DOC)
+    # Read those pages last, once every notebook of this build has written its results.
+    for doc in RESULTS_DOCS:
+        if doc in docnames:
+            docnames.remove(doc)
+            docnames.append(doc)
 
 
 def _table(header, rows, widths):
@@ -128,6 +133,41 @@ class ProfileTable(Directive):
         return [_table(["parameter", "meaning", *PROFILES], rows, [14, 40, 10, 10, 10])]
 
 
+def _duration(seconds: float) -> str:
+    seconds = round(seconds)
+    return f"{seconds} s" if seconds < 60 else f"{seconds // 60} min {seconds % 60:02d} s"
+
+
+def _run_cell(record) -> str:
+    if record is None:
+        return "not in this build"
+    prov = record["provenance"]
+    return f"{_duration(prov['elapsed_s'])} ({prov['device']}, {prov['started'][:10]})"
+
+
+class RunTimes(Directive):
+    """Each notebook's wall-clock time in this build and in its committed full run, read from the
+    results files' provenance (``elapsed_s``, the device, the date): no time is typed by hand."""
+
+    has_content = False
+
+    def run(self):
+        from thesislib.profiles import NOTEBOOKS
+        from thesislib.results import load_results
+
+        root = Path(self.state.document.settings.env.srcdir)
+        profile = _profile()
+        current = load_results(root / "results", profile)
+        full = load_results(root / "results", "full")
+        rows = [[name, _run_cell(current.get(name)),
+                 _run_cell(full[name]) if name in full else "not committed"] for name in NOTEBOOKS]
+        total = sum(r["provenance"]["elapsed_s"] for n, r in current.items() if n in NOTEBOOKS)
+        note = nodes.paragraph(text=(f"Wall-clock time of each notebook (kernel start excluded) in the build of this page, "
+                                     f"at the {profile} profile: {_duration(total)} in all, from the results files under "
+                                     f"results/{profile}/; and in the committed full-profile runs under results/full/."))
+        return [note, _table(["notebook", f"this build ({profile})", "committed full run"], rows, [20, 20, 20])]
+
+
 class ThesislibApi(Directive):
     """Every module of ``thesislib``, found by walking the package, each as a section with its
     ``automodule`` documentation: a new module is on the page without editing it."""
@@ -160,4 +200,5 @@ def setup(app):
     app.add_directive("thesis-comparison", ThesisComparison)
     app.add_directive("profile-table", ProfileTable)
     app.add_directive("thesislib-api", ThesislibApi)
+    app.add_directive("run-times", RunTimes)
     return {"version": "0.1", "parallel_read_safe": False, "parallel_write_safe": True}
