@@ -53,7 +53,7 @@ test: setup
 	@echo "All checks passed."
 
 unit: setup
-	$(NONET) $(BIN)/python -m pytest -n 2 tests
+	$(NONET) $(BIN)/python -m pytest -n 2 --durations=12 tests
 
 # Every notebook executes once: nbmake runs copies under _build/executed/ and keeps their outputs
 # there (never in the working tree), and the smoke book renders those copies without executing.

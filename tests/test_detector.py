@@ -182,7 +182,7 @@ def test_the_detector_cache_trains_once_reads_after_and_retrains_a_corrupt_check
     first, info = cached_detector(tmp_path, images, boxes, settings, evaluate=lambda m: {"bin": 0.5}, checkpoints=[1, 2])
     assert not info["cached"] and [c["iteration"] for c in info["curve"]] == [1, 2]
     folder = tmp_path / "detectors" / info["key"]
-    assert sorted(p.name for p in folder.iterdir()) == ["detector.pt", "info.json"]
+    assert sorted(p.name for p in folder.iterdir()) == [".lock", "detector.pt", "info.json"]  # .lock: one trainer at a time
     second, again = cached_detector(tmp_path, images, boxes, settings)
     assert again["cached"] and again["curve"] == info["curve"]
     assert all(torch.equal(a, b) for a, b in zip(first.state_dict().values(), second.state_dict().values()))

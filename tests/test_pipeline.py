@@ -54,6 +54,22 @@ def test_a_relationship_run_trains_once_and_reads_the_same_numbers(tmp_path):
     assert not third["cached"] and calls == [1, 1]
 
 
+def test_two_processes_asking_for_one_run_train_it_once(tmp_path):
+    """The folder's lock: the second caller waits for the first to train, then reads its run."""
+    import threading
+
+    records, calls, outs = _records(10, 0), [], []
+    lazy = lambda: calls.append(1) or records
+    key = relation_key("detector", _family(), 0.5, SETTINGS, None, "cpu")
+    work = lambda: outs.append(relation_run(tmp_path, key, SETTINGS, lazy, S, None, "cpu", in_channels=8)[1])
+    threads = [threading.Thread(target=work) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert calls == [1] and sorted(o["cached"] for o in outs) == [False, True]
+
+
 def test_the_key_follows_data_settings_detector_and_device():
     family = _family()
     key = relation_key("detector", family, 0.5, SETTINGS, None, "cpu")
