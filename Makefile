@@ -55,14 +55,15 @@ test: setup
 unit: setup
 	$(NONET) $(BIN)/python -m pytest -n 2 --durations=12 tests
 
-# Every notebook executes once: nbmake runs copies under _build/executed/ and keeps their outputs
-# there (never in the working tree), and the smoke book renders those copies without executing.
+# Every notebook executes once: nbmake runs copies under .executed/ (git-ignored; nbmake skips any
+# path through a _build folder) and keeps their outputs there, never in the committed notebooks,
+# and the smoke book renders those copies without executing them again.
 notebooks: setup
-	@rm -rf _build/executed && mkdir -p _build/executed && cp -r notebooks _build/executed/
-	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite _build/executed/notebooks
+	@rm -rf .executed && mkdir -p .executed && cp -r notebooks .executed/
+	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite .executed/notebooks
 
 book-smoke: notebooks
-	$(BIN)/python tools/stage_smoke_book.py _build/executed/notebooks _build/smoke-src
+	$(BIN)/python tools/stage_smoke_book.py .executed/notebooks _build/smoke-src
 	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/jupyter-book build _build/smoke-src -W --keep-going --path-output _build/smoke
 	$(BIN)/python tools/check_book_html.py _build/smoke/_build/html --strict
 	@echo "Smoke book: $(abspath _build/smoke/_build/html/index.html)"
@@ -87,7 +88,7 @@ bench: setup
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f; done
 
 clean:
-	rm -rf _build data results/smoke results/book
+	rm -rf _build .executed data results/smoke results/book
 
 strip: setup
 	$(BIN)/nbstripout notebooks/*.ipynb

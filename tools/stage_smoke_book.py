@@ -1,8 +1,9 @@
 """Stage the smoke book's sources so that Jupyter Book renders the notebooks nbmake has executed.
 
 ``make test`` runs every notebook once: nbmake executes copies of them under
-``_build/executed/notebooks/`` (``--overwrite`` keeps their outputs there, outside the working
-tree, so no output is ever committed), and the smoke book is built from
+``.executed/notebooks/`` (git-ignored; ``--overwrite`` keeps their outputs there, so no output
+reaches a committed notebook; nbmake skips any path through a ``_build`` folder), and the smoke
+book is built from
 ``_build/smoke-src/``, which this script fills with links to the repository's pages, package,
 results and contributing guide, the executed notebooks in place of the committed ones, and a copy
 of ``_config.yml`` that does not execute anything. Usage:
