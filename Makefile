@@ -52,15 +52,19 @@ test: setup
 	$(MAKE) --no-print-directory unit notebooks book-smoke
 	@echo "All checks passed."
 
+# Two workers, one thread each: two torch processes that each take both cores slow each other
+# down many times over (the unit tests took 5 min 58 s so, 1 min 05 s with one thread each).
+ONE_THREAD := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+
 unit: setup
-	$(NONET) $(BIN)/python -m pytest -n 2 --durations=12 tests
+	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --durations=12 tests
 
 # Every notebook executes once: nbmake runs copies under .executed/ (git-ignored; nbmake skips any
 # path through a _build folder) and keeps their outputs there, never in the committed notebooks,
 # and the smoke book renders those copies without executing them again.
 notebooks: setup
 	@rm -rf .executed && mkdir -p .executed && cp -r notebooks .executed/
-	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite .executed/notebooks
+	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite .executed/notebooks
 
 book-smoke: notebooks
 	$(BIN)/python tools/stage_smoke_book.py .executed/notebooks _build/smoke-src
