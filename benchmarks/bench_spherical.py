@@ -4,8 +4,8 @@ One training step (forward, backward, Adam step) of ``S2Conv(1, c, 16, 8)`` → 
 ``SO3Conv(c, c, 8, 4)`` on a batch of 32 images of 32 × 32, at channel widths c = 3 and 13,
 for :mod:`thesislib.spherical.layers` (FFTs over the azimuthal angles, half spectra of real
 signals) and :mod:`thesislib.spherical.dense` (the same spectra with every azimuthal sum a dense
-matrix product, in the style of e3nn's ``ToS2Grid``/``FromS2Grid``), measured alternately in the
-same run. Target: ours at least 1.2 times faster at c = 13.
+matrix product), measured alternately in the same run. e3nn's own primitives, the maintained
+peer, are not in this benchmark yet. Target: ours at least 1.2 times faster at c = 13.
 Run: ``.venv/bin/python benchmarks/bench_spherical.py [repeats]``.
 """
 
