@@ -5,6 +5,7 @@ picking episodes) uses the very models notebook 03 trained and reports on, read 
   slices (the last ``n_test`` scenes are the test scenes);
 - :func:`chapter_detector` -- the one detector of all families (:func:`cached_detector`), its
   score threshold chosen on the training scenes held out from it, and what notebook 03 reports of it;
+- :func:`family_records` -- a family's records for the relationship modules;
 - :func:`relation_run` -- one seed of one relationship model on one family: trained with its
   learning curves, its decision thresholds chosen on the validation scenes, scored on the test
   scenes, and kept under ``root/relations/<key>/`` (weights and every number of the run), so a
@@ -32,9 +33,10 @@ from torch.utils.data import ConcatDataset, Subset
 from ..codehash import source_digest
 from ..shards import locked
 from .checkpoints import load_checkpoint, save_checkpoint
-from .detector import anchor_sizes_for, average_precision, choose_score_threshold, detect
+from .detector import anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps
 from .detector_cache import DetectorSettings, cached_detector
 from .relation_experiment import fragment_free_scores, held_out_scores, make_model, train_with_curves
+from .relation_training import make_records
 
 
 def split_family(images: torch.Tensor, labels: list[dict], n_train: int, n_val: int) -> dict:
@@ -94,6 +96,18 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
                       "held_out_box_f1": chosen, "held_out_scenes": int(sum(s.stop - s.start for s in held.values())),
                       "ignored_objects": int(sum(m.sum() for m in ignore)) if ignore else 0,
                       "training_objects": int(sum(len(b) for b in boxes))}
+
+
+def family_records(detector: torch.nn.Module, family: dict, score_threshold: float, folder=None) -> dict:
+    """A family's ``{"train", "val", "test"}`` records as notebook 03 makes them: the detector's
+    half-precision maps (memory-mapped under ``folder`` past 2 GB) and, for the held-out scenes,
+    its boxes kept from ``score_threshold``."""
+    maps = feature_maps(detector, family["images"], dtype=torch.float16, spill_bytes=2e9, folder=folder)
+    out = {"train": make_records(maps[family["train"]], family["labels"][family["train"]])}
+    for split in ("val", "test"):
+        out[split] = make_records(maps[family[split]], family["labels"][family[split]],
+                                  detect(detector, family["images"][family[split]]), score_threshold)
+    return out
 
 
 @dataclass(frozen=True)
