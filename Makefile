@@ -62,9 +62,12 @@ unit: setup
 # Every notebook executes once: nbmake runs copies under .executed/ (git-ignored; nbmake skips any
 # path through a _build folder) and keeps their outputs there, never in the committed notebooks,
 # and the smoke book renders those copies without executing them again.
+# Their results files (results/smoke/, emptied first so that none is left from an older run) are then
+# checked against each chapter's metrics schema and claims.
 notebooks: setup
-	@rm -rf .executed && mkdir -p .executed && cp -r notebooks .executed/
+	@rm -rf .executed results/smoke && mkdir -p .executed && cp -r notebooks .executed/
 	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite .executed/notebooks
+	THESISLIB_RESULTS=results/smoke $(NONET) $(BIN)/python -m pytest -q tests/test_results_files.py
 
 book-smoke: notebooks
 	$(BIN)/python tools/stage_smoke_book.py .executed/notebooks _build/smoke-src

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from thesislib.profiles import parse_channels
+from thesislib.spherical.chapters import parse_channels
 from thesislib.spherical import quadrature_weights, s2_grid
 from thesislib.spherical.caps import random_caps
 from thesislib.spherical.rpn import (CircleRPN, absolute_percentage_error, count_parameters, errors_at,

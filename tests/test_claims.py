@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from thesislib.claims import CLAIMS, STALE, comparison_rows
+from thesislib.claims import STALE, all_claims, comparison_rows
 from thesislib.results import jsonable
 from thesislib.stats import compare, compare_f1, f1_from_counts
 
@@ -17,8 +17,8 @@ def _record(metrics):
 
 def test_rows_for_every_claim_even_without_results():
     rows = comparison_rows({}, {})
-    shown = [c for c in CLAIMS if not c.optional]
-    assert len(rows) == len(shown) < len(CLAIMS)  # the VMRD row waits for a VMRD results file
+    shown = [c for c in all_claims() if not c.optional]
+    assert len(rows) == len(shown) < len(all_claims())  # the VMRD row waits for a VMRD results file
     for claim, row in zip(shown, rows):
         expected = "not reproduced yet" if claim.ours is None else f"no results file for {claim.notebook}"
         assert row["verdict"] == expected and row["ours"] == "—"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from thesislib import __version__
-from thesislib.profiles import NOTEBOOKS, PROFILES, Spec, resolve, resolve_notebook
+from thesislib.profiles import PROFILES, Param, chapters, resolve, resolve_notebook
 from thesislib.reproducibility import choose_device, seed_everything
 from thesislib.results import Run, atomic_write_text, jsonable, load_results, repo_root
 
@@ -18,13 +18,13 @@ def test_version_is_exposed():
     assert version("thesislib") == __version__
 
 
-@pytest.mark.parametrize("notebook", sorted(NOTEBOOKS))
+@pytest.mark.parametrize("notebook", sorted(chapters()))
 @pytest.mark.parametrize("profile", PROFILES)
-def test_every_profile_resolves(notebook, profile):
+def test_every_profile_resolves_to_its_values(notebook, profile):
     params = resolve_notebook(notebook, profile)
     assert params["profile"] == profile and params["seed"] == 0
-    table, specs = NOTEBOOKS[notebook]
-    assert set(table[profile]) == set(specs)
+    chapter = chapters()[notebook]
+    assert {k: params[k] for k in chapter.params} == chapter.defaults(profile)
 
 
 @pytest.mark.parametrize(
@@ -36,10 +36,10 @@ def test_every_profile_resolves(notebook, profile):
         (dict(seed=1.5), "seed"),
         (dict(n_scenes=-3), "n_scenes must be"),
         (dict(n_scenes=0), "n_scenes must be"),
-        (dict(n_scenes=True), "n_scenes must be an integer"),
-        (dict(n_scenes="ten"), "n_scenes must be an integer"),
-        (dict(max_rate=1.5), r"max_rate must be in \[0, 1\]"),
-        (dict(max_rate=float("nan")), "max_rate must be a finite number"),
+        (dict(n_scenes=True), "n_scenes must be a positive integer, got True"),
+        (dict(n_scenes="ten"), "n_scenes must be a positive integer, got 'ten'"),
+        (dict(max_rate=1.5), r"max_rate must be a number in \[0, 1\], got 1.5"),
+        (dict(max_rate=float("nan")), r"max_rate must be a number in \[0, 1\], got nan"),
         (dict(n_sceens=3), "unknown parameter"),
         (dict(results_dir=""), "results_dir"),
     ],
@@ -53,7 +53,7 @@ def test_bad_parameters_name_the_parameter(kwargs, match):
 def test_overrides_beat_profile_defaults():
     params = resolve_notebook("01_graph_metrics", "smoke", n_scenes=7, seed=3)
     assert params["n_scenes"] == 7 and params["seed"] == 3
-    assert params["n_rates"] == NOTEBOOKS["01_graph_metrics"][0]["smoke"]["n_rates"]
+    assert params["n_rates"] == chapters()["01_graph_metrics"].params["n_rates"].smoke
 
 
 @pytest.mark.parametrize(
@@ -61,9 +61,9 @@ def test_overrides_beat_profile_defaults():
     [
         (dict(n_val=11), r"n_val, n_test and detector_holdout must leave the detector at least 4 training scenes"),
         (dict(detector_holdout=9), r"detector_holdout must leave the detector at least 4"),
-        (dict(fragment_pixels=-1), r"fragment_pixels must be in \[0, 65536\]"),
-        (dict(score_threshold=1.5), r"score_threshold must be in \[0, 1\]"),
-        (dict(rgbd_runs=-1), r"rgbd_runs must be in \[0, 50\]"),
+        (dict(fragment_pixels=-1), r"fragment_pixels must be an integer in \[0, 65536\]"),
+        (dict(score_threshold=1.5), r"score_threshold must be None or a number in \[0, 1\]"),
+        (dict(rgbd_runs=-1), r"rgbd_runs must be an integer in \[0, 50\]"),
         (dict(rgbd_runs=2), r"rgbd_runs must be at most runs"),
         (dict(families="bin, table"), "families must be distinct values of bin, table"),
         (dict(families="bin,bin"), "families must be distinct values"),
@@ -87,11 +87,11 @@ def test_relationship_notebook_checks_its_parameters_before_work(kwargs, match):
     "kwargs, match",
     [
         (dict(n_scenes=4), r"n_scenes must be at most notebook 03's n_test"),  # smoke: 3 test scenes per family
-        (dict(n_scenes=0), r"n_scenes must be in \[1, 999999\]"),
+        (dict(n_scenes=0), r"n_scenes must be an integer in \[1, 999999\]"),
         (dict(model_runs=2), r"model_runs must be at most notebook 03's runs"),
         (dict(policies="oracle,greedy"), "policies must be distinct values of oracle, gn"),
         (dict(policies="oracle,oracle"), "policies must be distinct values"),
-        (dict(settle_steps=-1), r"settle_steps must be in \[0, 10000\]"),
+        (dict(settle_steps=-1), r"settle_steps must be an integer in \[0, 10000\]"),
         (dict(max_picks=1.5), "max_picks must be an integer"),
     ],
 )
@@ -106,13 +106,16 @@ def test_unknown_notebook():
         resolve_notebook("99_nothing", "smoke")
 
 
-def test_spec_choices():
-    spec = Spec("str", choices=("bin", "table"))
-    assert spec.check("family", "bin") == "bin"
+def test_param_choices_bounds_and_kinds():
+    param = Param("str", "bin", "bin", "table", "a family", choices=("bin", "table"))
+    assert param.check("family", "bin") == "bin" and param.default("full") == "table"
     with pytest.raises(ValueError, match="family must be one of bin, table"):
-        spec.check("family", "shelf")
-    with pytest.raises(ValueError, match="x must be"):
-        resolve("smoke", {"smoke": {"x": 5}}, {"x": Spec("int", high=3)})
+        param.check("family", "shelf")
+    with pytest.raises(ValueError, match=r"x must be an integer <= 3, got 5"):
+        resolve("smoke", {"x": Param("int", 5, 1, 1, "a count", high=3)})
+    assert resolve("book", {"x": Param("int", 5, 1, 1, "a count", high=3)})["x"] == 1
+    with pytest.raises(TypeError, match="kind must be one of int, float, str"):
+        Param("list", [], [], [], "no lists")
 
 
 def test_seeding_is_reproducible():
@@ -129,7 +132,7 @@ def test_device_choice():
     import torch
 
     assert choose_device("cpu") == "cpu"
-    assert choose_device("auto") in ("cpu", "cuda")
+    assert choose_device("auto") == ("cuda" if torch.cuda.is_available() else "cpu")
     with pytest.raises(ValueError, match="device must be one of"):
         choose_device("gpu")
     if not torch.cuda.is_available():
@@ -291,9 +294,7 @@ def test_publishing_needs_a_clean_tree_and_unchanged_code(tmp_path, monkeypatch)
 
 
 def test_a_cpu_only_notebook_records_cpu_whatever_device_it_was_given(tmp_path):
-    from thesislib.profiles import CPU_ONLY
-
     for notebook, expected in (("04_projection_invariance", "cpu"), ("05_spherical_disks", "cuda")):
         params = resolve_notebook(notebook, "smoke", results_dir=str(tmp_path))
         record = json.loads(Run(notebook, params).write({}, device="cuda").read_text())
-        assert (notebook in CPU_ONLY) == (expected == "cpu") and record["provenance"]["device"] == expected
+        assert chapters()[notebook].cpu_only == (expected == "cpu") and record["provenance"]["device"] == expected

@@ -9,15 +9,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-CONVENTIONAL = {"profile", "seed", "results_dir", "device"}
+CONVENTIONAL_ORDER = ("profile", "seed", "results_dir", "device")
+CONVENTIONAL = set(CONVENTIONAL_ORDER)
 
 
 def cells(path):
     return json.loads(path.read_text())["cells"]
 
 
-def test_there_are_notebooks():
-    assert NOTEBOOKS
+def test_every_notebook_has_a_chapter_and_every_chapter_a_notebook():
+    from thesislib.profiles import chapters
+
+    assert sorted(p.stem for p in NOTEBOOKS) == sorted(chapters())
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
@@ -49,21 +52,46 @@ def test_parameters_cell(path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
-def test_notebook_is_in_the_toc_and_profiles(path):
-    from thesislib.profiles import NOTEBOOKS as TABLES
-
+def test_notebook_is_in_the_toc_and_writes_its_chapters_results(path):
     assert f"notebooks/{path.stem}" in (ROOT / "_toc.yml").read_text()
-    assert path.stem in TABLES
     assert f"Run(\"{path.stem}\"" in "".join("".join(c["source"]) for c in cells(path))
 
 
-def test_papermill_documents_every_parameter():
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_parameters_cell_is_the_chapters(path):
+    """The cell declares exactly the chapter's parameters, None (the profile's value) for each
+    profile-dependent one, each option's default, and the chapter's meanings as comments, which
+    papermill shows: tools/parameters_cell.py writes it."""
     import papermill
 
-    params = papermill.inspect_notebook(str(ROOT / "notebooks" / "01_graph_metrics.ipynb"))
-    assert {"profile", "seed", "results_dir", "device", "n_scenes"} <= set(params)
-    assert all(p["help"] for p in params.values())
-    assert params["seed"]["inferred_type_name"] == "int"
+    from thesislib.profiles import chapters
+
+    chapter = chapters()[path.stem]
+    first = [c for c in cells(path) if c["cell_type"] == "code"][0]
+    assert "".join(first["source"]) == chapter.parameters_cell(), "run: python tools/parameters_cell.py"
+    shown = papermill.inspect_notebook(str(path))
+    assert list(shown) == [*CONVENTIONAL_ORDER, *chapter.options, *chapter.params]
+    for name, param in chapter.params.items():
+        assert shown[name]["default"] == "None" and shown[name]["help"].startswith(param.help)
+        assert shown[name]["inferred_type_name"] == f"Optional[{param.kind}]"
+    for name, option in chapter.options.items():
+        assert shown[name]["help"] == option.help and ast.literal_eval(shown[name]["default"]) == option.default
+    assert shown["seed"]["inferred_type_name"] == "int" and shown["seed"]["help"] == chapter.seed_help
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_opens_with_the_thesis_and_its_computed_run_time(path):
+    first = cells(path)[0]
+    assert first["cell_type"] == "markdown" and "".join(first["source"]).startswith("# ")
+    assert "{cite}`thesis`" in "".join(first["source"]) or "thesis" in "".join(first["source"]).lower()
+    assert f"```{{run-time}} {path.stem}\n```" in "".join(first["source"])
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_setup_cells_collapse_in_the_book(path):
+    code = [c for c in cells(path) if c["cell_type"] == "code"]
+    assert "hide-cell" in code[0]["metadata"]["tags"] and "hide-input" in code[1]["metadata"]["tags"]
+    assert "resolve_notebook(" in "".join(code[1]["source"])
 
 
 def test_readme_shows_the_ci_command():

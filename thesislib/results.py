@@ -203,10 +203,10 @@ def changed_code(record: Mapping[str, Any], root: str | os.PathLike | None = Non
 def custom_changes(notebook: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """The parameters of a run that differ from its profile's defaults (``seed`` from 0), as
     ``{name: value}``; empty for a run of the profile itself."""
-    from .profiles import NOTEBOOKS
+    from .profiles import chapters
 
     base = notebook.split("-")[0]
-    table = NOTEBOOKS[base][0][params["profile"]] if base in NOTEBOOKS else {}
+    table = chapters()[base].defaults(params["profile"]) if base in chapters() else {}
     defaults = {"seed": 0, **table}
     return {k: v for k, v in params.items() if k not in _NOT_CUSTOM and k in defaults and v != defaults[k]}
 
@@ -304,11 +304,12 @@ class Run:
             return str(self.path)
 
     def write(self, metrics: Mapping[str, Any], device: str) -> Path:
-        """Write the results file atomically. ``device`` is where the work ran; a notebook of
-        :data:`~thesislib.profiles.CPU_ONLY` records ``cpu`` whatever device it was given."""
-        from .profiles import CPU_ONLY
+        """Write the results file atomically. ``device`` is where the work ran; a notebook whose
+        chapter is ``cpu_only`` records ``cpu`` whatever device it was given."""
+        from .profiles import chapters
 
-        prov = provenance("cpu" if self.notebook in CPU_ONLY else device, self.started)
+        base = chapters().get(self.notebook.split("-")[0])
+        prov = provenance("cpu" if base is not None and base.cpu_only else device, self.started)
         now = prov["code"]
         prov.update(git_rev=self._start["git_rev"], git_dirty=self._start["git_dirty"],
                     code={**now, **self._start["code"]}, notebook_code=self._start["notebook_code"])

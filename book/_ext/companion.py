@@ -89,7 +89,7 @@ def _table(header, rows, widths):
 
 
 class ThesisComparison(Directive):
-    """The rows of :data:`thesislib.claims.CLAIMS` with this build's and the committed full results."""
+    """The rows of the chapters' claims (:func:`thesislib.claims.all_claims`) with this build's and the committed full results."""
 
     has_content = False
     option_spec = {"kind": lambda text: text.strip()}
@@ -118,18 +118,18 @@ class ThesisComparison(Directive):
 
 
 class ProfileTable(Directive):
-    """The profile defaults of one notebook, from ``thesislib.profiles.NOTEBOOKS``."""
+    """The profile values of one notebook's parameters, from its chapter object."""
 
     required_arguments = 1
 
     def run(self):
-        from thesislib.profiles import NOTEBOOKS, PROFILES
+        from thesislib.profiles import PROFILES, chapters
 
         name = self.arguments[0]
-        if name not in NOTEBOOKS:
-            raise self.error(f"unknown notebook {name!r}; known: {', '.join(NOTEBOOKS)}")
-        table, specs = NOTEBOOKS[name]
-        rows = [[key, spec.help, *(str(table[p][key]) for p in PROFILES)] for key, spec in specs.items()]
+        if name not in chapters():
+            raise self.error(f"unknown notebook {name!r}; known: {', '.join(chapters())}")
+        params = chapters()[name].params
+        rows = [[key, p.help, *(str(p.default(profile)) for profile in PROFILES)] for key, p in params.items()]
         return [_table(["parameter", "meaning", *PROFILES], rows, [14, 40, 10, 10, 10])]
 
 
@@ -152,7 +152,7 @@ class RunTimes(Directive):
     has_content = False
 
     def run(self):
-        from thesislib.profiles import NOTEBOOKS
+        from thesislib.profiles import chapters
         from thesislib.results import load_results
 
         root = Path(self.state.document.settings.env.srcdir)
@@ -160,12 +160,35 @@ class RunTimes(Directive):
         current = load_results(root / "results", profile)
         full = load_results(root / "results", "full")
         rows = [[name, _run_cell(current.get(name)),
-                 _run_cell(full[name]) if name in full else "not committed"] for name in NOTEBOOKS]
-        total = sum(r["provenance"]["elapsed_s"] for n, r in current.items() if n in NOTEBOOKS)
+                 _run_cell(full[name]) if name in full else "not committed"] for name in chapters()]
+        total = sum(r["provenance"]["elapsed_s"] for n, r in current.items() if n in chapters())
         note = nodes.paragraph(text=(f"Wall-clock time of each notebook (kernel start excluded) in the build of this page, "
                                      f"at the {profile} profile: {_duration(total)} in all, from the results files under "
                                      f"results/{profile}/; and in the committed full-profile runs under results/full/."))
         return [note, _table(["notebook", f"this build ({profile})", "committed full run"], rows, [20, 20, 20])]
+
+
+class RunTime(Directive):
+    """One notebook's run time, for its opening cell: in this build (its results file, written when
+    it ran) and in the committed full run, read from their provenance."""
+
+    required_arguments = 1
+
+    def run(self):
+        from thesislib.profiles import chapters
+        from thesislib.results import load_results
+
+        name = self.arguments[0]
+        if name not in chapters():
+            raise self.error(f"unknown notebook {name!r}; known: {', '.join(chapters())}")
+        root = Path(self.state.document.settings.env.srcdir)
+        profile = _profile()
+        current = load_results(root / "results", profile).get(name)
+        full = load_results(root / "results", "full").get(name) if profile != "full" else None
+        parts = [f"{_run_cell(current) if current else 'not run yet'} at the {profile} profile in this build"]
+        if profile != "full":
+            parts.append(f"{_run_cell(full)} at full (committed)" if full else "the full profile not committed")
+        return [nodes.paragraph(text="Time to run: " + "; ".join(parts) + " (wall clock, from the results files).")]
 
 
 class ThesislibApi(Directive):
@@ -201,4 +224,5 @@ def setup(app):
     app.add_directive("profile-table", ProfileTable)
     app.add_directive("thesislib-api", ThesislibApi)
     app.add_directive("run-times", RunTimes)
+    app.add_directive("run-time", RunTime)
     return {"version": "0.1", "parallel_read_safe": False, "parallel_write_safe": True}

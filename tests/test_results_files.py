@@ -1,0 +1,66 @@
+"""Real results files against their chapters: every field of the schema is there and of its type,
+nothing undeclared was written, and every claim reads its numbers from the file.
+
+Without ``THESISLIB_RESULTS`` this runs notebooks 01 and 04 at ``smoke`` (seconds each) and checks
+their files; ``make notebooks`` sets it to the folder that nbmake's runs of every notebook wrote,
+so each chapter is checked against a file its notebook really made.
+"""
+
+import os
+from pathlib import Path
+
+import pytest
+
+from thesislib.claims import STALE, all_claims, comparison_rows
+from thesislib.profiles import chapters
+from thesislib.results import load_results
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICK = ("01_graph_metrics", "04_projection_invariance")
+
+
+@pytest.fixture(scope="module")
+def smoke_results(tmp_path_factory):
+    given = os.environ.get("THESISLIB_RESULTS")
+    if given:
+        records = load_results(Path(given).parent, Path(given).name)
+        assert set(records) >= set(chapters()), f"{given} lacks {sorted(set(chapters()) - set(records))}"
+        return records
+    import papermill
+
+    out = tmp_path_factory.mktemp("results")
+    for name in QUICK:
+        papermill.execute_notebook(str(ROOT / "notebooks" / f"{name}.ipynb"), str(out / f"{name}.ipynb"),
+                                   parameters={"profile": "smoke", "results_dir": str(out)},
+                                   cwd=str(ROOT / "notebooks"), progress_bar=False)
+    records = load_results(out, "smoke")
+    assert set(records) == set(QUICK)
+    return records
+
+
+def test_every_file_matches_its_chapters_schema(smoke_results):
+    for name, record in smoke_results.items():
+        chapter = chapters()[name.split("-")[0]]
+        assert chapter.check_metrics(record["metrics"]) == [], name
+        assert record["params"]["profile"] == "smoke"
+
+
+def test_every_claim_reads_its_numbers_from_a_real_file(smoke_results):
+    rows = comparison_rows(smoke_results, {})
+    shown = [r for r, c in zip(rows, [c for c in all_claims() if not c.optional]) if c.notebook in smoke_results]
+    assert len(shown) == sum(c.notebook in smoke_results for c in all_claims() if not c.optional) > 0
+    for row in shown:
+        assert row["ours"] not in ("—", STALE) and row["verdict"] not in ("—", STALE), row
+        assert not row["verdict"].startswith("no results file"), row
+
+
+def test_a_claim_that_reads_an_undeclared_field_fails():
+    chapter = chapters()["01_graph_metrics"]
+    view = chapter.view({"labelling_counts": {}})
+    with pytest.raises(AttributeError, match="'sweep_mis' is not a metric of 01_graph_metrics"):
+        view.sweep_mis
+    with pytest.raises(KeyError):
+        view.sweep_miss  # declared, but this file lacks it (older code): the page says so
+    assert chapter.check_metrics({"labelling_counts": []})[:1] == ["missing field 'worked_example'"]
+    assert "'labelling_counts' is a list, the schema says <class 'dict'>" in chapter.check_metrics({"labelling_counts": []})
+    assert "undeclared field 'extra'" in chapter.check_metrics({"extra": 1})

@@ -1,0 +1,248 @@
+"""The chapter objects of notebooks 02 (simulated bins), 03 (relationship models) and 09 (picking
+order): their parameters, metrics, claims."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from ..claims import Claim, stated
+from ..profiles import Chapter, Field, Option, Param, counts_ok, names_ok
+from ..stats import Comparison
+from .picking import POLICIES
+
+FAMILY_NAMES = ("bin", "table")
+DATA_DIR = Option("data/binpicking", "where data sets and trained models are cached (relative: from the repository root)")
+
+
+# --------------------------------------------------------------------------- 02: simulated bins
+
+def _two_cycles_ours(m) -> str:
+    st = m.statistics
+    return "; ".join(f"{family}: {100 * st[family]['scenes_with_two_cycle']:.0f} % of {st[family]['scenes']} scenes "
+                     f"have a 2-cycle, {100 * st[family]['edges_in_two_cycle']:.0f} % of edges lie in one" for family in st)
+
+
+def _two_cycles_verdict(m) -> str:
+    found = any(v["scenes_with_two_cycle"] > 0 for v in m.statistics.values())
+    return ("holds (2-cycles occur and our labels keep them: our interlocking shapes make them)" if found
+            else "does not hold (no 2-cycle found)")
+
+
+BIN_SCENES = Chapter(
+    notebook="02_bin_scenes",
+    title="Simulated bins and their obstruction labels (Sections 3.2, 3.4)",
+    params={
+        "n_scenes": Param("int", 16, 240, 5000, "scenes simulated per family (bin, table); notebook 03 trains on them",
+                          low=1, high=999_999),
+        "image_size": Param("int", 128, 256, 256, "rendered image side in pixels", low=64, high=1024),
+        "n_physical": Param("int", 2, 12, 200, "scenes per family also labelled by lifting each object", low=0),
+        "workers": Param("int", 2, 2, 2, "processes simulating scenes in parallel", low=1, high=64),
+    },
+    options={"data_dir": DATA_DIR},
+    metrics={
+        "datasets": Field(dict, "per family: the data set's cache folder, its scene count and the seconds it took"),
+        "cycle_examples": Field(dict, "per family: a scene with 2-cycles, its 2-cycles and its longest cycle"),
+        "smallest_overlap_pixels": Field(dict, "per family: the overlap threshold (pixels) of the occlusion label"),
+        "statistics": Field(dict, "per family: objects and edges per scene, class imbalance, cycle shares, difficulty tags"),
+        "threshold_sweep": Field(dict, "per family: edges and imbalance against the overlap threshold"),
+        "physical_agreement": Field(dict, "per family: precision, recall, F1 of the occlusion label against the lift label"),
+        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+    },
+    claims=(
+        Claim("two_cycles_missing", "§3.2, §3.6", "Real clutter has 2-cycles, which MetaGraspNetV2's and VMRD's "
+              "labels lack.", "2-cycles absent from the labels", "02_bin_scenes", _two_cycles_ours, _two_cycles_verdict,
+              kind="design"),
+    ),
+    seed_help="base random seed; scene k of a data set uses seed * 1000000 + k",
+    device_help="auto | cpu | cuda (the simulator runs on the CPU only)",
+    cpu_only=True,
+)
+
+
+# --------------------------------------------------------------------------- 03: relationship models
+
+def _mean(values) -> float:
+    return sum(values) / len(values)
+
+
+def _box_gap_ours(m) -> str:
+    f = m.f1
+    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn']['test_gt_boxes']):.3f} with GT boxes vs "
+                     f"{_mean(f[family]['gn']['test_pred_boxes']):.3f} with predicted boxes" for family in f)
+
+
+def _box_gap_verdict(m) -> str:
+    return "; ".join(f"`{family}`: " + stated(Comparison.from_dict(c["gn_gt_vs_pred_boxes"]), "F1")
+                     for family, c in m.comparisons.items())
+
+
+def _gn_ours(family: str) -> Callable:
+    def ours(m) -> str:
+        f, c = m.f1[family], m.comparisons[family]
+        span = lambda v: "—" if None in v else f"{min(v):.3f}" if len(v) == 1 else f"{min(v):.3f}–{max(v):.3f}"
+        return (f"`{family}`, test F1 with predicted boxes: GN {span(f['gn']['test_pred_boxes'])} vs baseline "
+                f"{span(f['baseline']['test_pred_boxes'])}; with GT boxes {span(f['gn']['test_gt_boxes'])} vs "
+                f"{span(f['baseline']['test_gt_boxes'])}, {stated(Comparison.from_dict(c['f1_gt_boxes']), 'F1')}; "
+                f"AP (GT boxes) {span(f['gn']['test_ap_gt_boxes'])} vs {span(f['baseline']['test_ap_gt_boxes'])}")
+    return ours
+
+
+def _gn_verdict(family: str) -> Callable:
+    def verdict(m) -> str:
+        # run k of both models shares seed k and the test scenes: paired by run and by scene
+        return "predicted boxes: " + stated(Comparison.from_dict(m.comparisons[family]["f1_pred_boxes"]), "F1")
+    return verdict
+
+
+RELATIONSHIP_MODELS = Chapter(
+    notebook="03_relationship_models",
+    title="The VMRN-like baseline against the graph network (Sections 3.4-3.6)",
+    params={
+        "n_scenes": Param("int", 16, 240, 5000, "scenes per family (the data sets of notebook 02); the last n_val + "
+                          "n_test are held out", low=8, high=999_999),
+        "image_size": Param("int", 128, 256, 256, "rendered image side in pixels", low=64, high=1024),
+        "n_val": Param("int", 3, 40, 500, "validation scenes per family (before the test scenes): curves and decision "
+                       "thresholds", low=1, high=999_999),
+        "n_test": Param("int", 3, 40, 500, "test scenes per family (the last ones): every reported score; nothing is "
+                        "chosen on them", low=1, high=999_999),
+        "families": Param("str", "bin,table", "bin,table", "bin,table", "families trained and compared, from bin, "
+                          "table, separated by commas (the thesis: two data sets)"),
+        "ablation_family": Param("str", "bin", "bin", "bin", "family of the 2^3 ablation (one of families)",
+                                 choices=FAMILY_NAMES),
+        "detector_iterations": Param("int", 4, 1500, 20000, "training batches (4 images) of the one detector, on both "
+                                     "families", low=1),
+        "detector_width": Param("int", 16, 48, 64, "the detector backbone's width (channels of its first stride-4 "
+                                "convolutions; its stride-8 map has 4 x width before the 256-channel projection)",
+                                low=4, high=256),
+        "detector_lr": Param("float", 0.04, 0.04, 0.04, "the detector's peak learning rate at batch 4 (SGD, warm-up, "
+                             "cosine; from the sweep of benchmarks/detector_schedule.py on the validation scenes)",
+                             low=1e-5, high=1.0),
+        "detector_holdout": Param("int", 2, 16, 200, "training scenes per family held out from the detector: its "
+                                  "learning curve and its score threshold", low=1, high=999_999),
+        "fragment_pixels": Param("int", 100, 100, 100, "objects with fewer visible pixels (at 256 x 256) are ignored "
+                                 "regions of the detector's loss (0: none)", low=0, high=65_536),
+        "iterations": Param("int", 6, 400, 100000, "training batches (4 scenes) of each relationship model (the "
+                            "thesis: about 10^5)", low=1),
+        "ablation_iterations": Param("int", 4, 150, 100000, "training batches of each ablation variant (equal to "
+                                     "iterations: the full model's runs are reused as its first seeds)", low=1),
+        "runs": Param("int", 1, 3, 5, "seeds of each relationship model per family (the thesis: 3 and 2)", low=1, high=50),
+        "ablation_runs": Param("int", 2, 3, 3, "seeds of each of the 2^3 ablation variants", low=1, high=50),
+        "rgbd_runs": Param("int", 1, 1, 5, "seeds of each relationship model on the RGB-D detector's maps, beyond the "
+                           "thesis (0: no RGB-D rows; fewer than runs: exploratory)", low=0, high=50),
+        "checkpoints": Param("int", 2, 5, 20, "evaluations along each training curve, after iteration 0", low=1, high=1000),
+        "width": Param("int", 8, 16, 64, "channels of the relationship modules' maps after the first 1x1 convolution "
+                       "(the thesis: 256)", low=2, high=256),
+        "margin": Param("float", 2.0, 4.0, 4.0, "the margin ε_m of B∩m, in pixels", low=0.0, high=64.0),
+        "imbalance": Param("str", "ratio", "ratio", "ratio", "loss weight of positive pairs: the negative/positive "
+                           "ratio, its square root, or 1", choices=("ratio", "sqrt", "none")),
+        "score_threshold": Param("float", None, None, None, "detector score from which a box is an object for the "
+                                 "relationship modules (None: the best box F1 on the held-out training scenes)",
+                                 low=0.0, high=1.0, optional=True),
+        "timing_objects": Param("str", "2,4", "2,4,8,12,16,20,25,30", "2,4,8,12,16,20,25,30", "object counts of the "
+                                "prediction-time scenes, integers in [2, 60] separated by commas"),
+        "n_physical": Param("int", 1, 8, 100, "held-out scenes per family also labelled by lifting each object",
+                            low=0, high=10_000),
+        "workers": Param("int", 2, 2, 2, "processes simulating scenes in parallel", low=1, high=64),
+    },
+    constraints=(
+        (lambda p: p["n_val"] + p["n_test"] + p["detector_holdout"] <= p["n_scenes"] - 4,
+         "n_val, n_test and detector_holdout must leave the detector at least 4 training scenes "
+         "(n_val + n_test + detector_holdout <= n_scenes - 4)"),
+        (lambda p: names_ok(p["families"], FAMILY_NAMES), "families must be distinct values of bin, table separated by commas"),
+        (lambda p: p["ablation_family"] in p["families"].split(","), "ablation_family must be one of families"),
+        (lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations"),
+        (lambda p: counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas"),
+        (lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)"),
+    ),
+    options={
+        "data_dir": DATA_DIR,
+        "data_source": Option("simulated", "simulated | vmrd | coco: our simulated bins, a VMRD folder, or a COCO-style "
+                              "file (Reproduce page)"),
+        "data_root": Option(None, "the VMRD folder or the COCO-style JSON file; unused for simulated", "Optional[str]"),
+    },
+    metrics={
+        "data": Field(dict, "per family: scenes in each split, objects and edges per scene, skipped images"),
+        "detector": Field(dict, "the RGB (and RGB-D) detector: cache key, learning curve, AP on test, score threshold"),
+        "trivial": Field(dict, "per family: the scores of the all-negative and all-positive predictors"),
+        "edge_box_coverage": Field(dict, "per family: the share of true edges whose B∩m box is not empty"),
+        "f1": Field(dict, "per family and model: F1 (and AP) of every run on train, validation and test, both box kinds"),
+        "curves": Field(dict, "per family and model: each run's F1 along training"),
+        "seconds": Field(dict, "training seconds of the detectors and of every run"),
+        "read_from_cache": Field(dict, "per family and model: which runs were read from the relationship cache"),
+        "metric_comparison": Field(dict, "the thesis's typed counts against VMRN's triplet metric on the same predictions"),
+        "test_counts": Field(dict, "per family, model and run: the (tp, fp, fn) of every test scene"),
+        "comparisons": Field(dict, "per family: GN against the baseline and GT against predicted boxes (thesislib.stats)"),
+        "detector_recall_by_visible_pixels": Field(dict, "detector recall by the objects' visible pixel counts"),
+        "rgbd": Field(dict, "the models on the RGB-D detector's maps, and their differences from RGB"),
+        "parameters": Field(dict, "trainable parameters of each model"),
+        "ablation": Field(dict, "the 2^3 ablation's variants: F1 and AP of every run"),
+        "ablation_effects": Field(dict, "the ablation's main effects, with intervals"),
+        "by_difficulty": Field(dict, "F1 on the edges of each difficulty tag, per family and model"),
+        "physical": Field(dict, "per family: the models' scores against the lift label"),
+        "inference_time_vs_n": Field(dict, "prediction time against the object count, and its power-law fit"),
+    },
+    claims=(
+        Claim("pred_boxes_lower_f1", "§3.6, Figs 3.9–3.10", "F1 with predicted boxes lies far below F1 with "
+              "ground-truth boxes (ours: the graph network on the test scenes, both kinds of boxes).",
+              "large gap between GT-box and predicted-box F1", "03_relationship_models", _box_gap_ours, _box_gap_verdict),
+        Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
+              "F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on validation).",
+              "GN above baseline over 10^5 iterations", "03_relationship_models", _gn_ours("bin"), _gn_verdict("bin")),
+        Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
+              "at least modestly better (our stand-in: the table family).", "modest improvement",
+              "03_relationship_models", _gn_ours("table"), _gn_verdict("table")),
+        Claim("gn_beats_baseline_vmrd", "§3.6, Fig 3.10 (VMRD)", "On VMRD itself (a researcher's run of notebook 03 "
+              "with data_source = vmrd) the graph network is at least modestly better.", "modest improvement",
+              "03_relationship_models-vmrd", _gn_ours("vmrd"), _gn_verdict("vmrd"), optional=True),
+    ),
+    seed_help="base random seed; run k of a model uses seed + k, the held-out lift scenes data seed seed + 1",
+    device_help="auto | cpu | cuda: where the detector and the relationship modules train and predict",
+)
+
+
+# --------------------------------------------------------------------------- 09: picking order
+
+def _notebook_03(profile: str, name: str):
+    return RELATIONSHIP_MODELS.params[name].default(profile)
+
+
+PICKING_ORDER = Chapter(
+    notebook="09_picking_order",
+    title="Beyond the thesis: does a better graph pick better?",
+    params={
+        "n_scenes": Param("int", 2, 12, 300, "picking scenes per family: the first of notebook 03's test scenes (one "
+                          "target each)", low=1, high=999_999),
+        "model_runs": Param("int", 1, 3, 3, "seeds of each learned model (notebook 03's runs 0, 1, ...), each a run of "
+                            "its policies", low=1, high=50),
+        "policies": Param("str", *(("oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",) * 3),
+                          "policies compared, from " + ", ".join(POLICIES) + ", separated by commas"),
+        "settle_steps": Param("int", 120, 240, 240, "simulation steps (240 a second) the scene settles after each removal",
+                              low=0, high=10_000),
+        "max_picks": Param("int", 30, 30, 30, "removals before the target is lifted, at most", low=0, high=1000),
+    },
+    constraints=(
+        (lambda p: p["n_scenes"] <= _notebook_03(p["profile"], "n_test"),
+         "n_scenes must be at most notebook 03's n_test at this profile (the picking scenes are its test scenes)"),
+        (lambda p: p["model_runs"] <= _notebook_03(p["profile"], "runs"),
+         "model_runs must be at most notebook 03's runs at this profile (the learned policies use its trained models)"),
+        (lambda p: names_ok(p["policies"], POLICIES),
+         "policies must be distinct values of " + ", ".join(POLICIES) + " separated by commas"),
+    ),
+    options={"data_dir": Option("data/binpicking", "notebook 03's cache of data sets, detectors and relationship models")},
+    metrics={
+        "device": Field(str, "where the models predicted"),
+        "upstream": Field(dict, "notebook 03's parameters at this profile that the picking scenes and models come from"),
+        "detector": Field(dict, "the detector read from notebook 03's cache, and its score threshold"),
+        "models": Field(dict, "the relationship models read from (or trained into) notebook 03's cache"),
+        "episodes": Field(list, "every episode's scene: family, seed, target, object count, objects to clear first, "
+                                "difficulty tags"),
+        "policies": Field(dict, "per policy: success, removals, unnecessary removals, disturbance, with intervals"),
+        "comparisons": Field(dict, "the policies' comparisons (thesislib.stats): effect, interval, verdict"),
+        "by_group": Field(dict, "success per policy by difficulty tag and by family"),
+        "outcomes": Field(dict, "per policy: every episode's outcome"),
+        "seconds": Field(dict, "seconds spent on the models (reading or training) and on the episodes"),
+        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+    },
+    seed_help="notebook 03's base seed (its models' seeds, its data sets); the targets are drawn from it too",
+    device_help="auto | cpu | cuda: where the detector and the relationship models predict (and train, if not cached)",
+)

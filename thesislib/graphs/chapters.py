@@ -1,0 +1,64 @@
+"""The chapter object of notebook 01 (directed obstruction graphs and their metrics)."""
+
+from __future__ import annotations
+
+from ..claims import Claim
+from ..profiles import Chapter, Field, Param
+
+
+def _counts_ours(m) -> str:
+    lc = m.labelling_counts
+    n = lc["n"].index(5)
+    return (f"n = 5: 10^{lc['log10_c4'][n]:.2f} c4 vs 10^{lc['log10_c3'][n]:.2f} c3 labellings; "
+            f"enumeration for n ≤ 4 {'agrees' if lc['enumeration_agrees'] else 'DISAGREES'}")
+
+
+def _counts_verdict(m) -> str:
+    lc = m.labelling_counts
+    fewer = all(c3 < c4 for c3, c4 in zip(lc["log10_c3"], lc["log10_c4"]))
+    return "agrees" if lc["enumeration_agrees"] and fewer else "differs"
+
+
+def _detector_gap_ours(m) -> str:
+    s, f = m.sweep_miss, m.sweep_hallucination
+    return (f"perfect classifier: F1 {s['thesis']['f1'][0]:.2f} → {s['thesis']['f1'][-1]:.2f} as the miss rate goes "
+            f"0 → {s['rates'][-1]:.2f}; → {f['thesis']['f1'][-1]:.2f} at hallucination rate {f['rates'][-1]:.2f}")
+
+
+def _detector_gap_verdict(m) -> str:
+    s, f = m.sweep_miss["thesis"]["f1"], m.sweep_hallucination["thesis"]["f1"]
+    return ("holds (detector errors alone lower F1: a property of the metric)" if s[-1] < s[0] and f[-1] < f[0]
+            else "does not hold")
+
+
+GRAPH_METRICS = Chapter(
+    notebook="01_graph_metrics",
+    title="Directed obstruction graphs and their metrics (Sections 3.1, 3.3, 3.5)",
+    params={
+        "n_scenes": Param("int", 20, 400, 5000, "random scenes scored per rate", low=1),
+        "n_objects": Param("int", 8, 10, 10, "objects per random scene", low=0, high=200),
+        "n_rates": Param("int", 3, 11, 21, "points on each sweep of a detector's error rate", low=2, high=101),
+        "max_rate": Param("float", 0.5, 0.5, 0.5, "largest miss / hallucination rate swept", low=0.0, high=1.0),
+        "edge_error": Param("float", 0.0, 0.0, 0.0, "probability that the simulated classifier flips an ordered pair",
+                            low=0.0, high=1.0),
+    },
+    metrics={
+        "labelling_counts": Field(dict, "log10 of the numbers of c2, c3 and c4 labellings by object count n, and "
+                                        "whether brute-force enumeration agrees for small n"),
+        "worked_example": Field(dict, "the typed counts and P/R/F1 of the hand-made example of Section 3.5"),
+        "sweep_miss": Field(dict, "P/R/F1 of the thesis's and VMRN's metrics against the simulated detector's miss rate"),
+        "sweep_hallucination": Field(dict, "the same against the hallucination rate"),
+        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+    },
+    claims=(
+        Claim("c3_loses_information", "§3.3", "Ternary pair labels (VMRN's c3) cannot encode every scene; "
+              "four-class pair labels (c4) are equivalent to directed binary labels (c2).",
+              "|C3| = 3^(n(n-1)/2) < |C4| = 4^(n(n-1)/2)", "01_graph_metrics", _counts_ours, _counts_verdict),
+        Claim("detector_errors_lower_f1", "§3.5, Figs 3.9–3.10", "The thesis's F1 counts the detector's misses and "
+              "inventions, so detector errors alone lower it (a perfect relationship classifier on a simulated "
+              "detector).", "part of the gap is the detector's", "01_graph_metrics", _detector_gap_ours,
+              _detector_gap_verdict, kind="design"),
+    ),
+    device_help="auto | cpu | cuda (this notebook computes on the CPU only)",
+    cpu_only=True,
+)

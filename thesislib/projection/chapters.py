@@ -1,0 +1,50 @@
+"""The chapter object of notebook 04 (projection and translation equivariance, Section 4.3)."""
+
+from __future__ import annotations
+
+from ..claims import Claim
+from ..profiles import Chapter, Field, Param
+
+PROPOSITIONS = ("prop_4_1", "prop_4_2", "prop_4_3")
+
+
+def _props_ours(m) -> str:
+    parts = [f"{k[5:].replace('_', '.')}: {'holds' if getattr(m, k)['holds'] else 'FAILS'} ({getattr(m, k)['cases']} "
+             f"cases, worst {getattr(m, k)['largest_violation']:.0e})" for k in PROPOSITIONS]
+    return "; ".join(parts)
+
+
+def _props_verdict(m) -> str:
+    ok = all(getattr(m, k)["holds"] for k in PROPOSITIONS)
+    remark = m.prop_4_1.get("proof_remarks", {})
+    if ok and remark.get("half_turn_same_projections") is False:
+        return "agrees (two proof steps corrected)"
+    return "agrees" if ok else "differs"
+
+
+_PROPOSITION = "{}: whether it holds on every random case, the cases, the largest violation and the symbolic checks"
+
+PROJECTION_INVARIANCE = Chapter(
+    notebook="04_projection_invariance",
+    title="Why rectilinear projection breaks translation equivariance (Section 4.3)",
+    params={
+        "n_transforms": Param("int", 40, 2000, 20000, "random rigid motions tried per kind of the decomposition (4.15)", low=1),
+        "n_pairs": Param("int", 50, 200, 500, "random point pairs each motion is applied to", low=1),
+        "n_configs": Param("int", 300, 5000, 100000, "random configurations for Propositions 4.2 and 4.3", low=1),
+    },
+    metrics={
+        "box_aspect_by_place": Field(dict, "aspect ratio of one vehicle's box at places of the narrow and wide images"),
+        "shape_sweep": Field(dict, "the box's shape as the object moves or turns across the field of view"),
+        "prop_4_1": Field(dict, _PROPOSITION.format("Proposition 4.1") + ", per kind of motion, and the proof's remarks"),
+        "prop_4_2": Field(dict, _PROPOSITION.format("Proposition 4.2")),
+        "prop_4_3": Field(dict, _PROPOSITION.format("Proposition 4.3")),
+        "spherical": Field(dict, "the same checks for the spherical projection (every rotation preserves its distances)"),
+    },
+    claims=(
+        Claim("props_4_1_to_4_3", "§4.3, Props 4.1–4.3", "Rectilinear projection preserves projected distances "
+              "only under rotations about the optical axis (and π-rotations about orthogonal axes); spherical "
+              "projection under all rotations.", "proved", "04_projection_invariance", _props_ours, _props_verdict),
+    ),
+    device_help="auto | cpu | cuda (this notebook computes on the CPU only)",
+    cpu_only=True,
+)

@@ -1,0 +1,122 @@
+"""The chapter object of notebook 05 (spherical against planar convolutions on caps, Section 4.4)."""
+
+from __future__ import annotations
+
+from ..claims import Claim, stated
+from ..profiles import Chapter, Field, Param
+from ..stats import Comparison
+
+# The thesis's Table 4.1: trainable parameters (spherical, planar) of the two RPNs for each channel
+# hyperparameter c, quoted here once; its keys are the values of c the thesis trained.
+TABLE_4_1 = {1: (17833, 5417), 2: (19567, 5864), 3: (21685, 6409), 5: (32095, 9122), 7: (45577, 12619),
+             9: (62131, 16900), 11: (81757, 21965), 13: (104455, 27814)}
+CHANNELS = tuple(TABLE_4_1)
+
+
+def parse_channels(text: str) -> list[int]:
+    """``"1,3,7"`` → ``[1, 3, 7]``; ``ValueError`` unless distinct values of :data:`CHANNELS`."""
+    try:
+        values = [int(v) for v in str(text).split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not values or len(set(values)) != len(values) or any(v not in CHANNELS for v in values):
+        raise ValueError(f"channels must be distinct values of {', '.join(map(str, CHANNELS))} separated by commas; "
+                         f"got {text!r}")
+    return values
+
+
+def _channels_ok(text: str) -> bool:
+    try:
+        return bool(parse_channels(text))
+    except ValueError:
+        return False
+
+
+def _by_c(table: dict) -> dict:
+    """``{kind: {"3": x}}`` (JSON) → ``{kind: {3: x}}``."""
+    return {kind: {int(c): v for c, v in by_c.items()} for kind, by_c in table.items()}
+
+
+def _params_ours(m) -> str:
+    pc = m.param_counts
+    return "; ".join(f"c = {c}: {pc['spherical'][c]:,} spherical vs {pc['planar'][c]:,} planar"
+                     for c in (min(CHANNELS), max(CHANNELS)))
+
+
+def _params_verdict(m) -> str:
+    pc = m.param_counts
+    larger = all(pc["spherical"][c] > pc["planar"][c] for c in pc["spherical"])
+    return ("partly (spherical larger at every c, as in the thesis; our networks are much smaller)" if larger
+            else "differs")
+
+
+def _spherical_ours(m) -> str:
+    best, cmp = m.best_p20_at_10s, m.comparisons
+    fmt = lambda v: "—" if v is None else f"{v:.1f} %"
+    wins = m.spherical_lower_at_budget
+    return (f"test, c chosen on validation (spherical {cmp['best_c']['spherical']}, planar {cmp['best_c']['planar']}): "
+            f"p20 after 10 s ({'2 CPU cores' if m.get('device', 'cpu') == 'cpu' else m.device}) "
+            f"{fmt(best['spherical'])} vs {fmt(best['planar'])}; mean error after "
+            f"{cmp['epochs']} epochs: {stated(Comparison.from_dict(cmp['best_at_epochs']), 'points')}; spherical lower "
+            f"with an interval above 0 for {wins['wins']} of {wins['of']} values of c at the budget")
+
+
+def _spherical_verdict(m) -> str:
+    cmp = m.comparisons
+    return f"at {cmp['budget_s']:g} s: " + stated(Comparison.from_dict(cmp["best_at_budget"]), "points")
+
+
+_BY_KIND_C = "per kind (planar, spherical) and c: "
+
+SPHERICAL_DISKS = Chapter(
+    notebook="05_spherical_disks",
+    title="Spherical against planar convolutions on spherical caps (Sections 2.4, 4.4)",
+    params={
+        "channels": Param("str", "1,3", "1,3,13", ",".join(map(str, CHANNELS)), "channel hyperparameters c trained, "
+                          f"from {', '.join(map(str, CHANNELS))} (the thesis: all)"),
+        "runs": Param("int", 2, 3, 10, "runs per model and c, with their own seeds and training caps", low=1, high=100),
+        "budget_s": Param("float", 1.5, 10.0, 60.0, "seconds of training per run (evaluation not counted); errors read "
+                          "at exactly this time", low=0.1, high=3600.0),
+        "epochs": Param("int", 1, 3, 4, "epochs every run trains at least: the equal-epochs comparison, which does not "
+                        "depend on the machine", low=1, high=10_000),
+        "n_train": Param("int", 256, 2000, 10000, "training caps per run (one epoch)", low=8, high=1_000_000),
+        "n_val": Param("int", 128, 500, 2000, "validation caps, the same for every run: they choose the best c",
+                       low=8, high=1_000_000),
+        "n_test": Param("int", 128, 500, 2000, "test caps, the same for every run: every reported error",
+                        low=8, high=1_000_000),
+        "extra_c": Param("int", 3, 3, 3, "c of both models in the experiments beyond the thesis", low=1, high=13),
+        "reading": Param("str", "diameter", "diameter", "diameter", "what the cap's size d is: its arc length across, "
+                         "or its angular radius (the thesis's formula)", choices=("diameter", "radius")),
+    },
+    constraints=(
+        (lambda p: _channels_ok(p["channels"]),
+         f"channels must be distinct values of {', '.join(map(str, CHANNELS))} separated by commas"),
+        (lambda p: p["extra_c"] in CHANNELS, f"extra_c must be one of {', '.join(map(str, CHANNELS))}"),
+    ),
+    metrics={
+        "device": Field(str, "where the networks trained (the budget's seconds are that device's)"),
+        "param_counts": Field(dict, _BY_KIND_C + "trainable parameters (Table 4.1)", parse=_by_c),
+        "p20_error_curves": Field(dict, _BY_KIND_C + "the 20th-percentile test error against training time"),
+        "p20_error_at_budget": Field(dict, _BY_KIND_C + "the 20th-percentile test error at the budget", parse=_by_c),
+        "p20_error_at_10s": Field(dict, _BY_KIND_C + "the same after 10 s (None when the budget is shorter)", parse=_by_c),
+        "val_mean_error_at_budget": Field(dict, _BY_KIND_C + "the mean validation error at the budget: it chooses c",
+                                          parse=_by_c),
+        "epochs": Field(dict, _BY_KIND_C + "the epochs each run trained"),
+        "epochs_within_budget": Field(dict, _BY_KIND_C + "the epochs each run finished within the budget"),
+        "best_p20_at_10s": Field(dict, "per kind: the 20th-percentile error after 10 s of the c chosen on validation"),
+        "comparisons": Field(dict, "the chosen c of each kind, and spherical against planar at the budget and at "
+                                   "equal epochs (thesislib.stats)"),
+        "extras": Field(dict, "the experiments beyond the thesis at c = extra_c"),
+        "spherical_lower_at_budget": Field(dict, "for how many values of c the spherical network is lower, or higher, "
+                                                 "with an interval excluding 0"),
+    },
+    claims=(
+        Claim("rpn_param_counts", "§4.4, Table 4.1", "Parameter counts of the planar and spherical RPNs for each "
+              "channel setting c.", "Table 4.1", "05_spherical_disks", _params_ours, _params_verdict),
+        Claim("spherical_beats_planar", "§4.4, Fig 4.8", "The spherical RPN reaches a lower error on the cap's curved "
+              "diameter for the same training time (ours: the mean test error of the best c of each, chosen on "
+              "validation).", "≈ 7 % vs > 10 % after 10 s", "05_spherical_disks", _spherical_ours, _spherical_verdict),
+    ),
+    references={"table_4_1": TABLE_4_1},
+    device_help="auto | cpu | cuda: where the networks train (the budget is seconds of that device's time)",
+)

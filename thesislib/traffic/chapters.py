@@ -1,0 +1,164 @@
+"""The chapter objects of notebooks 06 (vehicle distances) and 08 (close calls)."""
+
+from __future__ import annotations
+
+from ..claims import Claim, stated
+from ..profiles import Chapter, Field, Param
+from ..stats import VERDICTS, Comparison
+
+# The thesis's Table 4.2, quoted here once: per run, (validation distance error in metres, best epoch,
+# total epochs) of D_d^no-pixel and of D_d.
+TABLE_4_2 = {
+    "no_pixel": ((1.176, 120, 212), (1.182, 116, 150), (1.146, 115, 150), (1.149, 117, 150), (1.171, 117, 150),
+                 (1.191, 120, 150)),
+    "pixels": ((0.960, 107, 131), (0.944, 114, 135), (0.873, 121, 140)),
+}
+
+
+def table_4_2_span(arm: str) -> str:
+    """``"0.873–0.960"``: the range of the thesis's errors of ``arm``."""
+    errors = [e for e, _, _ in TABLE_4_2[arm]]
+    return f"{min(errors):.3f}–{max(errors):.3f}"
+
+
+def _by_level(table: dict) -> dict:
+    """``{arm: {"0.20": x}}`` (JSON) → ``{arm: {0.2: x}}``."""
+    return {arm: {float(k): v for k, v in levels.items()} for arm, levels in table.items()}
+
+
+def _pixels_ours(m) -> str:
+    t = m.test_mae_m
+    span = lambda v: f"{min(v):.3f}–{max(v):.3f}" if len(v) > 1 else f"{v[0]:.3f}"
+    return (f"test: D_d {span(t['pixels'])} m, control arm {span(t['control'])} m, no-pixel {span(t['no_pixel'])} m "
+            f"({len(t['pixels'])}, {len(t['control'])} and {len(t['no_pixel'])} runs); D_d vs no-pixel, the thesis's "
+            f"comparison: {stated(Comparison.from_dict(m.comparisons['pixels_vs_no_pixel']), 'm')}")
+
+
+def _pixels_verdict(m) -> str:
+    return "against the control arm: " + stated(Comparison.from_dict(m.comparisons["pixels_vs_control"]), "m")
+
+
+def _noise_ours(m) -> str:
+    s = m.noise_sweep
+    first, last = min(s["pixels"]), max(s["pixels"])
+    return (f"test, D_d vs control: k = {first:.2f}: {s['pixels'][first]:.2f} vs {s['control'][first]:.2f} m, "
+            f"k = {last:.2f}: {s['pixels'][last]:.2f} vs {s['control'][last]:.2f} m")
+
+
+def _noise_verdict(m) -> str:
+    by_level = {k: Comparison.from_dict(c) for k, c in m.comparisons["pixels_vs_control_by_noise"].items()}
+    counts = {v: [k for k, c in by_level.items() if c.verdict == v] for v in VERDICTS}
+    if len(counts["agrees"]) == len(by_level):
+        return f"agrees (interval above 0 at all {len(by_level)} levels)"
+    if counts["differs"]:
+        return (f"differs (higher with pixels at k = {', '.join(counts['differs'])}; lower at {len(counts['agrees'])} "
+                f"of {len(by_level)} levels)")
+    return (f"inconclusive at k = {', '.join(counts['inconclusive'])}; agrees at {len(counts['agrees'])} of "
+            f"{len(by_level)} levels")
+
+
+_ARMS = "per arm (no_pixel, pixels, control): "
+
+VEHICLE_DISTANCES = Chapter(
+    notebook="06_vehicle_distances",
+    title="Distances between vehicles from boxes and pixels (Section 4.5)",
+    params={
+        "n_train_frames": Param("int", 16, 240, 1200, "simulated frames for training (every pair of detected vehicles "
+                                "in them)", low=1, high=99_999),
+        "n_val_frames": Param("int", 8, 64, 300, "simulated frames for validation (best epoch), from another seed",
+                              low=1, high=99_999),
+        "n_test_frames": Param("int", 8, 64, 300, "simulated frames for the reported errors, from a third seed; "
+                               "nothing selects on them", low=1, high=99_999),
+        "runs_no_pixel": Param("int", 2, 3, 6, "training runs of D_d^no-pixel (the thesis: 6)", low=1, high=50),
+        "runs_pixels": Param("int", 2, 3, 5, "training runs of D_d, each started from a no-pixel run (the thesis: 3), "
+                             "and as many of its control arm", low=1, high=50),
+        "epochs_no_pixel": Param("int", 3, 120, 150, "epochs of each no-pixel run (the thesis: 150-212)", low=1),
+        "epochs_pixels": Param("int", 2, 20, 135, "epochs of each D_d run (the thesis: 131-140)", low=1),
+        "cosine_periods": Param("int", 1, 3, 3, "periods of the cosine learning rate (warm restarts) per run", low=1),
+        "extra_runs": Param("int", 1, 3, 5, "no-pixel runs per extra experiment (closest distance, mask boxes), paired "
+                            "with the first no-pixel runs", low=1, high=50),
+        "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training and validation (the thesis: 0.2)",
+                         low=0.0, high=1.0),
+        "noise_draws": Param("str", "independent", "independent", "independent", "noise per box corner, or one draw "
+                             "for both corners (a translation)", choices=("independent", "shared")),
+        "crop_size": Param("int", 32, 32, 32, "side of the roi_align crop fed to D_pixels", low=8, high=128),
+        "workers": Param("int", 2, 2, 2, "processes simulating frames in parallel", low=1, high=64),
+    },
+    constraints=(
+        (lambda p: p["runs_pixels"] <= p["runs_no_pixel"],
+         "runs_pixels must be at most runs_no_pixel (each D_d run starts from a no-pixel run's box layers)"),
+        (lambda p: p["extra_runs"] <= p["runs_no_pixel"],
+         "extra_runs must be at most runs_no_pixel (each extra run is paired with the no-pixel run of its seed)"),
+        (lambda p: p["cosine_periods"] <= min(p["epochs_no_pixel"], p["epochs_pixels"]),
+         "cosine_periods must be at most epochs_no_pixel and epochs_pixels (a period lasts at least one epoch)"),
+    ),
+    metrics={
+        "data": Field(dict, "per split: frames, vehicles, pairs and pairs closer than 2 m"),
+        "param_counts": Field(dict, "trainable parameters of D_d^no-pixel and D_d"),
+        "curves": Field(dict, _ARMS + "each run's learning rate, training and validation errors by epoch"),
+        "test_mae_m": Field(dict, _ARMS + "each run's test distance error in metres at its best validation epoch"),
+        "best_val_mae_m": Field(dict, _ARMS + "each run's best validation error"),
+        "runs": Field(dict, _ARMS + "each run's best epoch, total epochs and seconds"),
+        "test_per_frame": Field(dict, "the pairs of every test frame, and every run's error on each frame"),
+        "comparisons": Field(dict, "D_d against its control arm and against no-pixel, overall and at each noise level "
+                                   "(thesislib.stats)"),
+        "noise_sweep": Field(dict, _ARMS + "the mean test error at each box-noise level", parse=_by_level),
+        "noise_sweep_range": Field(dict, _ARMS + "the runs' lowest and highest test error at each level"),
+        "extras": Field(dict, "beyond the thesis: the closest distance as target, mask boxes, error by off-axis angle"),
+    },
+    claims=(
+        Claim("pixels_help_distance", "§4.5, Table 4.2", "Pixels lower the distance error: D_d against the boxes only "
+              "(ours: on test frames, against a control arm given the same second stage without pixels).",
+              f"{table_4_2_span('pixels')} m vs {table_4_2_span('no_pixel')} m", "06_vehicle_distances",
+              _pixels_ours, _pixels_verdict),
+        Claim("pixels_help_under_noise", "§4.5, Fig 4.12", "With pixels the error stays lower across box-noise "
+              "levels k_noise in [0, 0.4] (ours: against the control arm, each level's interval).",
+              "lower at every k_noise", "06_vehicle_distances", _noise_ours, _noise_verdict),
+    ),
+    references={"table_4_2": TABLE_4_2},
+    seed_help="base random seed; run k uses seed + k, the data sets seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
+    device_help="auto | cpu | cuda: where the modules train",
+)
+
+
+CLOSE_CALLS = Chapter(
+    notebook="08_close_calls",
+    title="Beyond the thesis: close calls from the distance module",
+    params={
+        "n_train_sequences": Param("int", 2, 4, 20, "simulated sequences whose frames train the distance module",
+                                   low=1, high=999),
+        "n_val_sequences": Param("int", 1, 3, 10, "sequences from another seed: the module's best epoch and each "
+                                 "estimator's TTC threshold", low=1, high=999),
+        "n_test_sequences": Param("int", 2, 16, 40, "sequences from a third seed: every reported count, map and AUC",
+                                  low=1, high=999),
+        "seconds": Param("float", 15.0, 60.0, 120.0, "simulated seconds per sequence (10 frames a second, after 30 s of "
+                         "warm-up)", low=5.0, high=3600.0),
+        "runs": Param("int", 2, 3, 5, "runs: distance-module seeds, each with its own box-noise draws, shared by every "
+                      "estimator", low=1, high=50),
+        "epochs": Param("int", 2, 40, 150, "epochs of each distance module (the no-pixel schedule of notebook 06)",
+                        low=1, high=10_000),
+        "train_stride": Param("int", 5, 5, 3, "every train_stride-th frame of the training sequences trains the module",
+                              low=1, high=100),
+        "k_noise": Param("float", 0.2, 0.2, 0.2, "the thesis's box noise, on every box of every frame", low=0.0, high=1.0),
+        "ttc_s": Param("float", 1.5, 1.5, 1.5, "a true close call: time to collision below this (SSAM's default: 1.5 s)",
+                       low=0.1, high=10.0),
+        "flow_per_lane_h": Param("float", 300.0, 300.0, 300.0, "vehicles per hour per lane of the main road (the side "
+                                 "road: 0.6 of it)", low=10.0, high=1500.0),
+        "risky_rate": Param("float", 0.3, 0.3, 0.3, "share of drivers who accept short gaps and headways",
+                            low=0.0, high=1.0),
+        "workers": Param("int", 2, 2, 2, "processes simulating sequences in parallel", low=1, high=64),
+    },
+    metrics={
+        "device": Field(str, "where the distance modules trained and predicted"),
+        "data": Field(dict, "per split: sequences, true close calls and simulated hours"),
+        "module": Field(dict, "the distance modules: training pairs, validation errors, best epochs, seconds"),
+        "thresholds_s": Field(dict, "per estimator: the TTC threshold chosen on the validation sequences"),
+        "events": Field(dict, "per estimator: precision and recall of the close calls on test, with intervals"),
+        "comparisons": Field(dict, "the estimators' comparisons (thesislib.stats)"),
+        "location": Field(dict, "per estimator: where the close calls are, against the simulator's"),
+        "anticipation": Field(dict, "per estimator and lead time (s): the AUC of the warning"),
+        "anticipation_detail": Field(dict, "the same with AUC and AP intervals"),
+    },
+    seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
+    device_help="auto | cpu | cuda: where the distance modules train and predict",
+)
