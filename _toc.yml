@@ -16,6 +16,7 @@ parts:
           - file: notebooks/04_projection_invariance
           - file: notebooks/05_spherical_disks
           - file: notebooks/06_vehicle_distances
+          - file: notebooks/07_spherical_distances
           - file: notebooks/08_close_calls
   - caption: Using the companion
     chapters:

@@ -27,10 +27,11 @@ class Claim:
     ours: Callable[[Any], str] | None = None  # our figure, from that notebook's metrics (a MetricsView)
     verdict: Callable[[Any], str] | None = None  # agrees / differs, from that notebook's metrics
     optional: bool = False  # a row only when a results file exists (a run on data we cannot ship)
-    kind: str = "reproduction"  # reproduction: the thesis's claim tested; design: what our data or setup contains
+    kind: str = "reproduction"  # reproduction: the thesis's claim tested; design: what our data or setup contains;
+    # beyond: the thesis's argument tested where the thesis did not
 
 
-KINDS = ("reproduction", "design")
+KINDS = ("reproduction", "design", "beyond")
 STALE = "the results file lacks this claim's numbers (made by older code: rerun its notebook)"
 
 

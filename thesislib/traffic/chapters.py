@@ -1,4 +1,5 @@
-"""The chapter objects of notebooks 06 (vehicle distances) and 08 (close calls)."""
+"""The chapter objects of notebooks 06 (vehicle distances), 07 (spherical distances) and 08 (close
+calls)."""
 
 from __future__ import annotations
 
@@ -161,4 +162,70 @@ CLOSE_CALLS = Chapter(
     },
     seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the distance modules train and predict",
+)
+
+
+# --------------------------------------------------------------------------- 07: spherical distances
+
+def _views_ours(m) -> str:
+    mae = m.mae_m
+    mean = lambda v: sum(v) / len(v)
+    return "; ".join(f"{split}: " + ", ".join(f"{view} {mean(mae[view][split]):.2f} m" for view in
+                                             ("planar", "normalised", "spherical")) for split in ("seen", "unseen"))
+
+
+def _views_verdict(m) -> str:
+    c = m.comparisons
+    return "; ".join(f"{name.replace('_vs_planar_', ' vs planar, ')} poses: "
+                     + stated(Comparison.from_dict(c[name]), "m") for name in
+                     ("spherical_vs_planar_unseen", "normalised_vs_planar_unseen"))
+
+
+SPHERICAL_DISTANCES = Chapter(
+    notebook="07_spherical_distances",
+    title="Beyond the thesis: distance modules that see the image as a sphere, under unseen cameras",
+    params={
+        "n_train_frames": Param("int", 8, 96, 600, "training frames, each from its own camera of the seen poses",
+                                low=1, high=99_999),
+        "n_val_frames": Param("int", 8, 24, 120, "validation frames (seen poses, another seed): each run's best epoch",
+                              low=1, high=99_999),
+        "n_test_frames": Param("int", 8, 32, 200, "test frames of each pose set (seen and unseen poses, their own "
+                               "seeds): every reported error", low=1, high=99_999),
+        "runs": Param("int", 2, 3, 5, "seeds per arm; run k of every arm shares seed k, its batches and its noise",
+                      low=1, high=50),
+        "epochs": Param("int", 2, 12, 60, "epochs of every run (the same for every arm)", low=1, high=10_000),
+        "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training, validation and test (the thesis: 0.2)",
+                         low=0.0, high=1.0),
+        "crop_size": Param("int", 16, 16, 16, "side of every view (the spherical grid: bandwidth crop_size / 2)",
+                           low=8, high=64),
+        "margin": Param("float", 1.25, 1.25, 1.25, "a turned view covers the box's farthest corner ray times this",
+                        low=1.0, high=4.0),
+        "workers": Param("int", 2, 2, 2, "processes simulating frames in parallel", low=1, high=64),
+    },
+    constraints=(
+        (lambda p: p["crop_size"] % 8 == 0, "crop_size must be a multiple of 8 (the spherical grid's bandwidth, halved "
+                                            "twice, stays an integer)"),
+    ),
+    metrics={
+        "device": Field(str, "where the modules trained and predicted"),
+        "data": Field(dict, "per split: frames, pairs, and the pose bands it was drawn from"),
+        "param_counts": Field(dict, "per arm: trainable parameters of the whole module and of its pixel branch"),
+        "mae_m": Field(dict, "per arm and pose set (seen, unseen): each run's test distance error in metres"),
+        "position_mae_m": Field(dict, "per arm and pose set: each run's test position error in metres"),
+        "best_val_mae_m": Field(dict, "per arm: each run's best validation error and its epoch"),
+        "off_axis": Field(dict, "per arm and pose set: bin edges in degrees and the distance error in each bin"),
+        "comparisons": Field(dict, "the arms' comparisons on each pose set (thesislib.stats): effect, interval, verdict"),
+        "cost": Field(dict, "per arm: seconds per training epoch and milliseconds of prediction per pair"),
+        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+    },
+    claims=(
+        Claim("views_under_unseen_cameras", "§4.3–4.5, beyond", "If planar convolutions suffer from the rectilinear "
+              "image's distortion (Section 4.3), a pixel branch that sees each vehicle as a sphere, or as a turned "
+              "pinhole view, should estimate distances better than planar crops under camera poses never seen in "
+              "training (ours: the same D_d and box inputs, only the pixel branch's view differs).",
+              "not tested (the thesis trains D_d on one camera)", "07_spherical_distances", _views_ours,
+              _views_verdict, kind="beyond"),
+    ),
+    seed_help="base random seed; run k uses seed + k, the data sets seeds 4 * seed ... 4 * seed + 3",
+    device_help="auto | cpu | cuda: where the modules train and predict",
 )

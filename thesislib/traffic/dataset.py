@@ -26,6 +26,7 @@ from .. import shards
 from ..camera import WideAngleCamera
 from ..codehash import source_digest
 from ..results import atomic_write_npz, atomic_write_text, repo_root
+from .poses import PoseRanges, camera_from_vector, pose_vector
 from .scene import VEHICLE_KINDS, intersection_camera, simulate_frame
 
 FRAMES_PER_SHARD = 8
@@ -37,25 +38,37 @@ def default_root() -> Path:
     return repo_root() / "data" / "traffic"
 
 
-def dataset_folder(root, seed: int, camera: WideAngleCamera, max_distance_m: float) -> Path:
+def _poses_dict(poses: tuple[PoseRanges, str] | None):
+    return None if poses is None else {"ranges": asdict(poses[0]), "set": poses[1]}
+
+
+def dataset_folder(root, seed: int, camera: WideAngleCamera, max_distance_m: float,
+                   poses: tuple[PoseRanges, str] | None = None) -> Path:
     cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
-    digest = hashlib.sha256(json.dumps({"seed": seed, "camera": cam, "max_distance_m": max_distance_m,
-                                        "per_shard": FRAMES_PER_SHARD, "pybullet": metadata.version("pybullet")},
-                                       sort_keys=True).encode())
+    settings = {"seed": seed, "camera": cam, "max_distance_m": max_distance_m, "per_shard": FRAMES_PER_SHARD,
+                "pybullet": metadata.version("pybullet")}
+    if poses is not None:  # frames of moving cameras: the pose ranges and the set are part of the key
+        settings["poses"] = _poses_dict(poses)
+    digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode())
     digest.update(source_digest(__name__).encode())  # every thesislib module the generator runs
     return Path(root) / f"frames-{digest.hexdigest()[:12]}"
 
 
 def _make_shard(job) -> str:
-    folder, index, seed, camera_dict, max_distance_m = job
-    camera = WideAngleCamera(**camera_dict)
-    frames = [simulate_frame(seed * SEED_STRIDE + index * FRAMES_PER_SHARD + k, camera=camera,
-                             max_distance_m=max_distance_m) for k in range(FRAMES_PER_SHARD)]
+    folder, index, seed, camera_dict, max_distance_m, poses = job
+    seeds = [seed * SEED_STRIDE + index * FRAMES_PER_SHARD + k for k in range(FRAMES_PER_SHARD)]
+    if poses is None:
+        cameras = [WideAngleCamera(**camera_dict)] * len(seeds)
+    else:
+        ranges = PoseRanges(**{k: tuple(v) if isinstance(v, list) else v for k, v in poses["ranges"].items()})
+        cameras = [ranges.camera(s, poses["set"]) for s in seeds]
+    frames = [simulate_frame(s, camera=c, max_distance_m=max_distance_m) for s, c in zip(seeds, cameras)]
     rows = [(f, v) for f, frame in enumerate(frames) for v in frame.detected
             if v["box_corners"] is not None and v["box_mask"] is not None]
     arrays = {
         "rgb": np.stack([frame.rgb for frame in frames]),
         "seeds": np.array([frame.seed for frame in frames], dtype=np.int64),
+        "pose": np.stack([pose_vector(c) for c in cameras]),
         "frame": np.array([f for f, _ in rows], dtype=np.int64),
         "corners3d": np.array([v["corners3d"] for _, v in rows], dtype=np.float64).reshape(-1, 8, 3),
         "centroid": np.array([v["centroid"] for _, v in rows], dtype=np.float64).reshape(-1, 3),
@@ -73,22 +86,30 @@ def _make_shard(job) -> str:
 
 def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int = 2,
                      camera: WideAngleCamera | None = None, max_distance_m: float = 30.0,
-                     progress: bool = True) -> Path:
-    """Make (or reuse) at least ``n_frames`` frames; returns the data set's folder."""
+                     progress: bool = True, poses: tuple[PoseRanges, str] | None = None) -> Path:
+    """Make (or reuse) at least ``n_frames`` frames; returns the data set's folder.
+
+    ``poses = (PoseRanges(...), "seen" | "unseen")`` gives every frame its own camera from that set
+    (:mod:`thesislib.traffic.poses`, notebook 07) instead of ``camera``; each shard stores the poses."""
     camera = camera or intersection_camera()
+    if poses is not None:
+        if not (isinstance(poses, tuple) and len(poses) == 2 and isinstance(poses[0], PoseRanges)):
+            raise ValueError(f"poses must be a (PoseRanges, pose_set) pair, got {poses!r}")
+        poses[0].bands("height_m", poses[1])  # checks the set's name
     for name, value, low in (("n_frames", n_frames, 0), ("seed", seed, 0), ("workers", workers, 1)):
         integer(name, value, low=low)
     if n_frames >= SEED_STRIDE:
         raise ValueError(f"n_frames must be below {SEED_STRIDE}, got {n_frames}")
     if not (isinstance(max_distance_m, (int, float)) and max_distance_m > 0):
         raise ValueError(f"max_distance_m must be a positive number, got {max_distance_m!r}")
-    folder = dataset_folder(root or default_root(), int(seed), camera, float(max_distance_m))
+    folder = dataset_folder(root or default_root(), int(seed), camera, float(max_distance_m), poses)
     cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
     with shards.locked(folder):  # another process making the same frames finishes first
         todo = shards.prepare(folder, n_frames, FRAMES_PER_SHARD)
         atomic_write_text(folder / "config.json", json.dumps({"seed": int(seed), "camera": cam,
-                                                              "max_distance_m": float(max_distance_m)}, indent=2) + "\n")
-        jobs = [(str(folder), k, int(seed), cam, float(max_distance_m)) for k in todo]
+                                                              "max_distance_m": float(max_distance_m),
+                                                              "poses": _poses_dict(poses)}, indent=2) + "\n")
+        jobs = [(str(folder), k, int(seed), cam, float(max_distance_m), _poses_dict(poses)) for k in todo]
         shards.run(_make_shard, jobs, FRAMES_PER_SHARD, workers, "simulating intersections", "frame", progress,
                    folder=folder)
     return folder
@@ -145,6 +166,9 @@ class VehiclePairs:
         self.rgb = torch.from_numpy(cat("rgb")[:n]).permute(0, 3, 1, 2).contiguous()
         self.image_size = (int(self.rgb.shape[-1]), int(self.rgb.shape[-2]))
         self.seeds = cat("seeds")[:n]
+        with_poses = all("pose" in p for p in parts)  # shards written before poses were stored have none
+        self.poses = cat("pose")[:n] if with_poses else None  # (x, y, height, pitch, yaw) of each frame's camera
+        self.cameras = [camera_from_vector(p) for p in self.poses] if with_poses else None
         self._index({key: value[keep] for key, value in vehicles.items()}, int(n))
         v = self.vehicles
         self.closest_m = closest_distances(v["centroid"], v["size"], v["yaw"], self.pairs)
@@ -155,7 +179,7 @@ class VehiclePairs:
         ``yaw``, ... one row per vehicle), without images (for D_d^no-pixel): notebook 08's frames.
         ``closest_m(vehicles, pairs)`` returns the closest distance of each pair."""
         self = cls.__new__(cls)
-        self.folder, self.rgb, self.seeds = None, None, None
+        self.folder, self.rgb, self.seeds, self.poses, self.cameras = None, None, None, None, None
         self.image_size = (int(image_size[0]), int(image_size[1]))
         self._index({k: np.asarray(v) for k, v in vehicles.items()}, int(n_frames))
         self.closest_m = np.asarray(closest_m(self.vehicles, self.pairs), dtype=float)

@@ -75,6 +75,11 @@ class DistanceModule(nn.Module):
         self.register_buffer("position_mean", torch.zeros(3))
         self.register_buffer("metres", torch.tensor(10.0))
 
+    def frame_inputs(self, data: VehiclePairs, frames) -> dict:
+        """What ``forward`` needs beyond the images and boxes of ``frames`` (nothing here; the
+        modules of notebook 07 take each frame's camera)."""
+        return {}
+
     def fit_targets(self, data: VehiclePairs) -> None:
         """Centre and scale the outputs on a training set's positions (stored in the state)."""
         centroids = torch.as_tensor(data.vehicles["centroid"], dtype=torch.float32)
@@ -199,7 +204,7 @@ def evaluate(model: DistanceModule, data: VehiclePairs, k_noise: float = 0.2, se
             continue
         parts["boxes"].append(boxes[pairs].numpy())
         images, index, boxes, pairs, targets = _on(_device(model), images, index, boxes, pairs, targets)
-        outputs = model(images, index, boxes, pairs)
+        outputs = model(images, index, boxes, pairs, **model.frame_inputs(data, frames))
         for name, value in zip(("err_a", "err_b", "err_d"), _errors(outputs, targets)):
             parts[name].append(value.cpu().numpy())
         parts["d_hat"].append(outputs[2].cpu().numpy())
@@ -242,7 +247,7 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
                 train_data, frames, config.k_noise, rng, config.box_kind, config.target, config.same_offset, swap=True,
                 images=model.use_pixels))
             if len(pairs):
-                errors = _errors(model(images, index, boxes, pairs), targets)
+                errors = _errors(model(images, index, boxes, pairs, **model.frame_inputs(train_data, frames)), targets)
                 loss = sum(e.mean() for e in errors)
                 optimiser.zero_grad(set_to_none=True)
                 loss.backward()

@@ -1,0 +1,89 @@
+"""Cameras whose pose changes from frame to frame (notebook 07), in two disjoint sets.
+
+The lens stays the thesis's (150° rectilinear, 640 x 360); the pole stands near one of the four
+corners of the crossing, at a random height, pitch and heading. The two sets split the ranges of
+height and pitch into three bands each: the *seen* poses (training, validation, one test split) take
+both from the outer bands, the *unseen* poses (the other test split) both from the middle band, so
+an unseen pose lies between seen ones without ever being one of them. Heading and pole position are
+drawn alike in both sets. ``PoseRanges.camera(seed, pose_set)`` gives the same camera for the same
+seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..camera import WideAngleCamera
+from ..checks import number
+from .scene import HALF_ROAD_M, INTERSECTION
+
+POSE_SETS = ("seen", "unseen")
+
+
+@dataclass(frozen=True)
+class PoseRanges:
+    """The documented ranges of the camera's pose; every value is checked when made."""
+
+    height_m: tuple[float, float] = (6.0, 15.0)  # pole height
+    pitch_deg: tuple[float, float] = (30.0, 60.0)  # downward tilt of the optical axis
+    yaw_deg: tuple[float, float] = (0.0, 360.0)  # heading, clockwise from +y
+    pole_offset_m: float = 3.0  # the pole stands within this distance of a corner of the crossing
+
+    def __post_init__(self):
+        for name, low, high in (("height_m", 2.0, 50.0), ("pitch_deg", 5.0, 85.0), ("yaw_deg", -360.0, 720.0)):
+            value = getattr(self, name)
+            if not (isinstance(value, tuple) and len(value) == 2):
+                raise ValueError(f"{name} must be a (low, high) pair, got {value!r}")
+            lo = number(f"{name}[0]", value[0], low, high)
+            hi = number(f"{name}[1]", value[1], low, high)
+            if not lo < hi:
+                raise ValueError(f"{name} must have low < high, got {value!r}")
+        number("pole_offset_m", self.pole_offset_m, 0.0, 20.0)
+
+    def bands(self, name: str, pose_set: str) -> list[tuple[float, float]]:
+        """The intervals of ``height_m`` or ``pitch_deg`` that ``pose_set`` draws from."""
+        if pose_set not in POSE_SETS:
+            raise ValueError(f"pose_set must be one of {', '.join(POSE_SETS)}; got {pose_set!r}")
+        lo, hi = getattr(self, name)
+        a, b = lo + (hi - lo) / 3, lo + 2 * (hi - lo) / 3
+        return [(a, b)] if pose_set == "unseen" else [(lo, a), (b, hi)]
+
+    def camera(self, seed: int, pose_set: str) -> WideAngleCamera:
+        """The camera of frame seed ``seed`` in ``pose_set``."""
+        rng = np.random.default_rng([int(seed), 7, POSE_SETS.index(pose_set) if pose_set in POSE_SETS else 0])
+
+        def draw(name):
+            bands = self.bands(name, pose_set)
+            widths = np.array([h - l for l, h in bands])
+            l, h = bands[rng.choice(len(bands), p=widths / widths.sum())]
+            return float(rng.uniform(l, h))
+
+        height, pitch = draw("height_m"), draw("pitch_deg")
+        yaw = float(rng.uniform(*self.yaw_deg))
+        corner = INTERSECTION + rng.choice([-1.0, 1.0], size=2) * (HALF_ROAD_M + 1.5)  # one of the four corners
+        r, t = self.pole_offset_m * np.sqrt(rng.random()), rng.uniform(0, 2 * np.pi)
+        x, y = corner + r * np.array([np.cos(t), np.sin(t)])
+        return WideAngleCamera(height_m=height, pitch_deg=pitch, yaw_deg=yaw, position=np.array([x, y, height]))
+
+    def corners(self) -> np.ndarray:
+        """The four corners of the crossing ``(4, 2)`` that the poles stand near."""
+        return INTERSECTION + np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]]) * (HALF_ROAD_M + 1.5)
+
+    def contains(self, camera: WideAngleCamera, pose_set: str) -> bool:
+        """Whether ``camera``'s height and pitch lie in ``pose_set``'s bands."""
+        inside = lambda v, bands: any(l <= v <= h for l, h in bands)
+        return inside(camera.height_m, self.bands("height_m", pose_set)) and \
+            inside(camera.pitch_deg, self.bands("pitch_deg", pose_set))
+
+
+def pose_vector(camera: WideAngleCamera) -> np.ndarray:
+    """``(x, y, height, pitch, yaw)`` of a camera, metres and degrees: what a results shard stores."""
+    return np.array([camera.position[0], camera.position[1], camera.height_m, camera.pitch_deg, camera.yaw_deg])
+
+
+def camera_from_vector(pose) -> WideAngleCamera:
+    """The inverse of :func:`pose_vector` (the thesis's lens)."""
+    x, y, h, pitch, yaw = (float(v) for v in pose)
+    return WideAngleCamera(height_m=h, pitch_deg=pitch, yaw_deg=yaw, position=np.array([x, y, h]))

@@ -1,0 +1,124 @@
+"""Distance modules whose pixel branch sees the frame as a plane, as turned pinhole views or as a
+sphere (notebook 07), under cameras whose pose changes from frame to frame.
+
+The structure is the thesis's D_d (Section 4.5): a box branch and a pixel branch per vehicle, shared
+by both vehicles, and a head that returns both 3D positions and the distance. Only two things vary:
+
+- what the pixel branch sees (:data:`thesislib.traffic.views.VIEWS`): ``planar`` crops through a
+  small CNN, ``normalised`` turned views through the same CNN, or ``spherical`` caps through
+  ``S2Conv`` → ``SO3Conv`` → the integral over SO(3) (:mod:`thesislib.spherical`);
+- what the box branch sees: ``pixels``, the box's normalised pixel coordinates (notebook 06's
+  input, which cannot know where the camera is), or ``rays``, the world directions of the box's
+  centre and corners and the camera's position (the pose is recorded with each frame).
+
+The channel widths are chosen so that the pixel branches have about the same number of parameters
+(:func:`pixel_branch_parameters`; the tests hold them within 10 %). Training is
+:func:`thesislib.traffic.distance.train`, unchanged: this module's :meth:`frame_inputs` hands each
+batch its frames' cameras.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from ..checks import integer
+from ..spherical.layers import S2Conv, SO3Conv
+from ..spherical.transforms import so3_integrate
+from .distance import DistanceModule
+from .views import VIEWS, box_rays, box_views
+
+BOX_INPUTS = ("pixels", "rays")
+PLANAR_CHANNELS = (8, 16, 24)
+SPHERICAL_CHANNELS = (12, 18)
+
+
+def planar_branch(width: int, channels=PLANAR_CHANNELS) -> nn.Sequential:
+    """Three 3x3 convolutions (the last two with stride 2), mean pooling, one linear layer."""
+    c1, c2, c3 = channels
+    return nn.Sequential(nn.Conv2d(3, c1, 3, padding=1), nn.ReLU(), nn.Conv2d(c1, c2, 3, stride=2, padding=1), nn.ReLU(),
+                         nn.Conv2d(c2, c3, 3, stride=2, padding=1), nn.ReLU(), nn.AdaptiveAvgPool2d(1), nn.Flatten(),
+                         nn.Linear(c3, width), nn.ReLU())
+
+
+class SphericalBranch(nn.Module):
+    """S² signals ``(K, 3, 2b, 2b)`` → ``S2Conv`` (bandwidth b → b/2) → ``SO3Conv`` (b/2 → b/4) →
+    the integral over SO(3) (invariant to every rotation of the cap) → a linear layer."""
+
+    def __init__(self, width: int, b: int, channels=SPHERICAL_CHANNELS):
+        super().__init__()
+        if b % 4 or b < 4:
+            raise ValueError(f"b must be a multiple of 4 of at least 4 (crop_size a multiple of 8), got {b!r}")
+        c1, c2 = channels
+        self.s2 = S2Conv(3, c1, b, b // 2)
+        self.so3 = SO3Conv(c1, c2, b // 2, b // 4)
+        self.out = nn.Sequential(nn.Linear(c2, width), nn.ReLU())
+
+    def forward(self, x):
+        x = torch.relu(self.so3(torch.relu(self.s2(x))))
+        return self.out(so3_integrate(x))
+
+
+class ViewDistanceModule(DistanceModule):
+    """D_d with pixel branch ``view`` and box input ``box_input``; ``forward(images, image_index,
+    boxes, pairs, cameras)`` as :class:`~thesislib.traffic.distance.DistanceModule`'s, with
+    ``cameras[i]`` the camera of ``images[i]``."""
+
+    def __init__(self, view: str, box_input: str = "rays", image_size=(640, 360), crop_size: int = 16,
+                 width: int = 32, margin: float = 1.25):
+        nn.Module.__init__(self)
+        if view not in VIEWS:
+            raise ValueError(f"view must be one of {', '.join(VIEWS)}; got {view!r}")
+        if box_input not in BOX_INPUTS:
+            raise ValueError(f"box_input must be one of {', '.join(BOX_INPUTS)}; got {box_input!r}")
+        integer("crop_size", crop_size, low=8, high=64)
+        integer("width", width, low=4, high=1024)
+        if view == "spherical" and crop_size % 8:
+            raise ValueError(f"crop_size must be a multiple of 8 for the spherical view, got {crop_size}")
+        self.view, self.box_input, self.crop_size, self.width, self.margin = view, box_input, crop_size, width, margin
+        self.use_pixels = True
+        n_in = 4 if box_input == "pixels" else 18
+        self.d_bbox = nn.Sequential(nn.Linear(n_in, width), nn.ReLU(), nn.Linear(width, width), nn.ReLU(),
+                                    nn.Linear(width, width), nn.ReLU())
+        self.d_pixels = SphericalBranch(width, crop_size // 2) if view == "spherical" else planar_branch(width)
+        self.d_head = nn.Sequential(nn.Linear(4 * width, 2 * width), nn.ReLU(), nn.Linear(2 * width, width), nn.ReLU(),
+                                    nn.Linear(width, 7))
+        w, h = image_size
+        self.register_buffer("box_scale", torch.tensor([w, h, w, h], dtype=torch.float32))
+        self.register_buffer("position_mean", torch.zeros(3))
+        self.register_buffer("metres", torch.tensor(10.0))
+
+    def frame_inputs(self, data, frames) -> dict:
+        if getattr(data, "cameras", None) is None:
+            raise ValueError("these pairs carry no cameras: ViewDistanceModule needs a data set with poses")
+        return {"cameras": [data.cameras[f] for f in np.asarray(frames)]}
+
+    def box_features(self, image_index, boxes, cameras) -> torch.Tensor:
+        if self.box_input == "pixels":
+            return boxes / self.box_scale * 2 - 1
+        index = np.asarray(torch.as_tensor(image_index).cpu(), dtype=np.int64)
+        b = boxes.detach().cpu().numpy()
+        rows = np.empty((len(b), 18), dtype=np.float32)
+        for i in np.unique(index):
+            k = np.flatnonzero(index == i)
+            rows[k, :15] = box_rays(cameras[i], b[k]).reshape(len(k), 15)
+            rows[k, 15:] = cameras[i].position / 10.0
+        return torch.from_numpy(rows).to(boxes.device)
+
+    def branch(self, images, image_index, boxes, cameras):
+        features = self.d_bbox(self.box_features(image_index, boxes, cameras))
+        views = box_views(self.view, images, image_index, boxes, cameras, size=self.crop_size, margin=self.margin)
+        return torch.cat([features, self.d_pixels(views - 0.5)], dim=1)
+
+    def forward(self, images, image_index, boxes, pairs, cameras):
+        f = self.branch(images, image_index, boxes, cameras)
+        out = self.d_head(torch.cat([f[pairs[:, 0]], f[pairs[:, 1]]], dim=1))
+        p_a = self.position_mean + self.metres * out[:, 0:3]
+        p_b = self.position_mean + self.metres * out[:, 3:6]
+        return p_a, p_b, self.metres * out[:, 6]
+
+
+def pixel_branch_parameters(model: ViewDistanceModule) -> int:
+    """Trainable parameters of the pixel branch alone."""
+    return sum(p.numel() for p in model.d_pixels.parameters() if p.requires_grad)
