@@ -83,7 +83,7 @@ def test_parameters_cell_is_the_chapters(path):
 def test_notebook_opens_with_the_thesis_and_its_computed_run_time(path):
     first = cells(path)[0]
     assert first["cell_type"] == "markdown" and "".join(first["source"]).startswith("# ")
-    assert "{cite}`thesis`" in "".join(first["source"]) or "thesis" in "".join(first["source"]).lower()
+    assert "{cite}`thesis`" in "".join(first["source"])
     assert f"```{{run-time}} {path.stem}\n```" in "".join(first["source"])
 
 

@@ -95,6 +95,9 @@ class Field:
     parse: Callable[[Any], Any] | None = None
 
 
+SUMMARY = Field(list, "the lines of the notebook's closing summary, computed from its run")
+
+
 class MetricsView:
     """A results file's metrics as fields of its chapter's schema: ``view.param_counts``.
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Callable
 
 from ..claims import Claim, stated
-from ..profiles import Chapter, Field, Option, Param, counts_ok, names_ok
+from ..profiles import SUMMARY, Chapter, Field, Option, Param, counts_ok, names_ok
 from ..stats import Comparison
 from .picking import POLICIES
 
@@ -46,7 +46,7 @@ BIN_SCENES = Chapter(
         "statistics": Field(dict, "per family: objects and edges per scene, class imbalance, cycle shares, difficulty tags"),
         "threshold_sweep": Field(dict, "per family: edges and imbalance against the overlap threshold"),
         "physical_agreement": Field(dict, "per family: precision, recall, F1 of the occlusion label against the lift label"),
-        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+        "summary": SUMMARY,
     },
     claims=(
         Claim("two_cycles_missing", "§3.2, §3.6", "Real clutter has 2-cycles, which MetaGraspNetV2's and VMRD's "
@@ -241,7 +241,7 @@ PICKING_ORDER = Chapter(
         "by_group": Field(dict, "success per policy by difficulty tag and by family"),
         "outcomes": Field(dict, "per policy: every episode's outcome"),
         "seconds": Field(dict, "seconds spent on the models (reading or training) and on the episodes"),
-        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+        "summary": SUMMARY,
     },
     seed_help="notebook 03's base seed (its models' seeds, its data sets); the targets are drawn from it too",
     device_help="auto | cpu | cuda: where the detector and the relationship models predict (and train, if not cached)",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..claims import Claim
-from ..profiles import Chapter, Field, Param
+from ..profiles import SUMMARY, Chapter, Field, Param
 
 
 def _counts_ours(m) -> str:
@@ -48,7 +48,7 @@ GRAPH_METRICS = Chapter(
         "worked_example": Field(dict, "the typed counts and P/R/F1 of the hand-made example of Section 3.5"),
         "sweep_miss": Field(dict, "P/R/F1 of the thesis's and VMRN's metrics against the simulated detector's miss rate"),
         "sweep_hallucination": Field(dict, "the same against the hallucination rate"),
-        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+        "summary": SUMMARY,
     },
     claims=(
         Claim("c3_loses_information", "§3.3", "Ternary pair labels (VMRN's c3) cannot encode every scene; "

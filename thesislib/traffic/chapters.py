@@ -4,7 +4,7 @@ calls)."""
 from __future__ import annotations
 
 from ..claims import Claim, stated
-from ..profiles import Chapter, Field, Param
+from ..profiles import SUMMARY, Chapter, Field, Param
 from ..stats import VERDICTS, Comparison
 
 # The thesis's Table 4.2, quoted here once: per run, (validation distance error in metres, best epoch,
@@ -193,7 +193,7 @@ SPHERICAL_DISTANCES = Chapter(
                                "seeds): every reported error", low=1, high=99_999),
         "runs": Param("int", 2, 3, 5, "seeds per arm; run k of every arm shares seed k, its batches and its noise",
                       low=1, high=50),
-        "epochs": Param("int", 2, 12, 60, "epochs of every run (the same for every arm)", low=1, high=10_000),
+        "epochs": Param("int", 2, 36, 60, "epochs of every run (the same for every arm)", low=1, high=10_000),
         "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training, validation and test (the thesis: 0.2)",
                          low=0.0, high=1.0),
         "crop_size": Param("int", 16, 16, 16, "side of every view (the spherical grid: bandwidth crop_size / 2)",
@@ -216,7 +216,7 @@ SPHERICAL_DISTANCES = Chapter(
         "off_axis": Field(dict, "per arm and pose set: bin edges in degrees and the distance error in each bin"),
         "comparisons": Field(dict, "the arms' comparisons on each pose set (thesislib.stats): effect, interval, verdict"),
         "cost": Field(dict, "per arm: seconds per training epoch and milliseconds of prediction per pair"),
-        "summary": Field(list, "the lines of the notebook's closing summary, computed from its run"),
+        "summary": SUMMARY,
     },
     claims=(
         Claim("views_under_unseen_cameras", "§4.3–4.5, beyond", "If planar convolutions suffer from the rectilinear "

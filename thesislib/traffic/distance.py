@@ -68,6 +68,11 @@ class DistanceModule(nn.Module):
         self.d_bbox = nn.Sequential(nn.Linear(4, width), nn.ReLU(), nn.Linear(width, width), nn.ReLU(),
                                     nn.Linear(width, width), nn.ReLU())
         self.d_pixels = _pixel_branch(width)
+        self._add_head(width, image_size)
+
+    def _add_head(self, width: int, image_size) -> None:
+        """``d_head`` (both vehicles' features to two positions and a distance) and the buffers that
+        scale its inputs and outputs."""
         self.d_head = nn.Sequential(nn.Linear(4 * width, 2 * width), nn.ReLU(), nn.Linear(2 * width, width), nn.ReLU(),
                                     nn.Linear(width, 7))
         w, h = image_size
@@ -95,8 +100,9 @@ class DistanceModule(nn.Module):
             pixels = features.new_zeros(len(boxes), self.width)
         return torch.cat([features, pixels], dim=1)
 
-    def forward(self, images, image_index, boxes, pairs):
-        f = self.branch(images, image_index, boxes)
+    def forward(self, images, image_index, boxes, pairs, **inputs):
+        """``inputs`` are :meth:`frame_inputs`' (none here), passed on to :meth:`branch`."""
+        f = self.branch(images, image_index, boxes, **inputs)
         out = self.d_head(torch.cat([f[pairs[:, 0]], f[pairs[:, 1]]], dim=1))
         p_a = self.position_mean + self.metres * out[:, 0:3]
         p_b = self.position_mean + self.metres * out[:, 3:6]

@@ -82,12 +82,7 @@ class ViewDistanceModule(DistanceModule):
         self.d_bbox = nn.Sequential(nn.Linear(n_in, width), nn.ReLU(), nn.Linear(width, width), nn.ReLU(),
                                     nn.Linear(width, width), nn.ReLU())
         self.d_pixels = SphericalBranch(width, crop_size // 2) if view == "spherical" else planar_branch(width)
-        self.d_head = nn.Sequential(nn.Linear(4 * width, 2 * width), nn.ReLU(), nn.Linear(2 * width, width), nn.ReLU(),
-                                    nn.Linear(width, 7))
-        w, h = image_size
-        self.register_buffer("box_scale", torch.tensor([w, h, w, h], dtype=torch.float32))
-        self.register_buffer("position_mean", torch.zeros(3))
-        self.register_buffer("metres", torch.tensor(10.0))
+        self._add_head(width, image_size)
 
     def frame_inputs(self, data, frames) -> dict:
         if getattr(data, "cameras", None) is None:
@@ -110,13 +105,6 @@ class ViewDistanceModule(DistanceModule):
         features = self.d_bbox(self.box_features(image_index, boxes, cameras))
         views = box_views(self.view, images, image_index, boxes, cameras, size=self.crop_size, margin=self.margin)
         return torch.cat([features, self.d_pixels(views - 0.5)], dim=1)
-
-    def forward(self, images, image_index, boxes, pairs, cameras):
-        f = self.branch(images, image_index, boxes, cameras)
-        out = self.d_head(torch.cat([f[pairs[:, 0]], f[pairs[:, 1]]], dim=1))
-        p_a = self.position_mean + self.metres * out[:, 0:3]
-        p_b = self.position_mean + self.metres * out[:, 3:6]
-        return p_a, p_b, self.metres * out[:, 6]
 
 
 def pixel_branch_parameters(model: ViewDistanceModule) -> int:
