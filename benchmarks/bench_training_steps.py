@@ -31,9 +31,12 @@ from thesislib.spherical.rpn import CircleRPN, loss_fn, targets
 from thesislib.traffic.distance import DistanceModule
 
 
-def detector_step():
+def detector_step(box_roi_pool=None):
+    """``box_roi_pool``: another RoI pooling of the box head (benchmarks/bench_chapter3_runs.py)."""
     torch.manual_seed(0)
     model = make_detector(256, width=48)
+    if box_roi_pool is not None:
+        model.roi_heads.box_roi_pool = box_roi_pool
     model.train()
     opt = torch.optim.SGD(model.parameters(), lr=0.01, momentum=0.9)
     images = list(torch.rand(4, 3, 256, 256))

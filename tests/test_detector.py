@@ -60,6 +60,34 @@ def test_training_with_ignored_boxes_runs_and_validates_its_arguments():
         train_detector(model, images, boxes, iterations=1, warm_up=1.0)
     with pytest.raises(ValueError, match="in_channels"):
         make_detector(64, in_channels=2)
+    with pytest.raises(ValueError, match="precision must be one of fp32, bf16"):
+        train_detector(model, images, boxes, iterations=1, precision="fp16")
+
+
+def test_mixed_precision_training_keeps_float32_weights_and_moves_them():
+    torch.manual_seed(0)
+    model = make_detector(64, channels=8, width=8)
+    before = [p.detach().clone() for p in model.parameters()]
+    images = (torch.rand(2, 3, 64, 64) * 255).to(torch.uint8)
+    boxes = [np.array([[5, 5, 30, 30]], np.float32), np.array([[10, 20, 50, 60]], np.float32)]
+    losses = train_detector(model, images, boxes, iterations=2, batch=2, progress=False, precision="bf16")
+    assert all(np.isfinite(losses))
+    assert all(p.dtype == torch.float32 for p in model.parameters())
+    assert any(not torch.equal(a, b) for a, b in zip(before, model.parameters()))
+
+
+def test_detector_precision_auto_follows_the_hardware(monkeypatch):
+    import thesislib.binpicking.pipeline as pipeline
+
+    monkeypatch.setattr(pipeline, "native_bf16", lambda device: True)
+    assert pipeline.detector_precision("auto", "cpu") == "bf16"
+    monkeypatch.setattr(pipeline, "native_bf16", lambda device: False)
+    assert pipeline.detector_precision("auto", "cpu") == "fp32"
+    assert pipeline.detector_precision("bf16", "cpu") == "bf16"
+    with pytest.raises(ValueError, match="detector_precision must be auto or one of fp32, bf16"):
+        pipeline.detector_precision("half", "cpu")
+    with pytest.raises(ValueError, match="precision must be one of"):
+        DetectorSettings(image_size=64, iterations=1, precision="half")
 
 
 def _box_f1_by_brute_force(gt, detections, t):
@@ -191,6 +219,7 @@ def test_the_detector_cache_trains_once_reads_after_and_retrains_a_corrupt_check
     assert detector_key(images.flip(-1), boxes, None, settings) != info["key"]
     assert detector_key(images, boxes, [np.array([True])] * 3, settings) != info["key"]
     assert detector_key(images, boxes, None, settings, device="cuda") != info["key"]  # a GPU's detector is not the CPU's
+    assert detector_key(images, boxes, None, DetectorSettings(image_size=64, iterations=2, batch=2, precision="bf16")) != info["key"]
     # the RGB detector's key is the same whether the images were loaded with a depth channel or not
     with_depth = torch.cat([images, torch.zeros(3, 1, 64, 64, dtype=torch.uint8)], 1)
     assert detector_key(with_depth[:, :3], boxes, None, settings) == info["key"]

@@ -117,6 +117,9 @@ RELATIONSHIP_MODELS = Chapter(
         "detector_lr": Param("float", 0.04, 0.04, 0.04, "the detector's peak learning rate at batch 4 (SGD, warm-up, "
                              "cosine; from the sweep of benchmarks/detector_schedule.py on the validation scenes)",
                              low=1e-5, high=1.0),
+        "detector_precision": Param("str", "auto", "auto", "auto", "arithmetic of the detector's training: bf16 "
+                                    "(mixed precision), fp32, or auto (bf16 where the device computes it natively)",
+                                    choices=("auto", "bf16", "fp32")),
         "detector_holdout": Param("int", 2, 16, 200, "training scenes per family held out from the detector: its "
                                   "learning curve and its score threshold", low=1, high=999_999),
         "fragment_pixels": Param("int", 100, 100, 100, "objects with fewer visible pixels (at 256 x 256) are ignored "
@@ -142,7 +145,8 @@ RELATIONSHIP_MODELS = Chapter(
                                 "prediction-time scenes, integers in [2, 60] separated by commas"),
         "n_physical": Param("int", 1, 8, 100, "held-out scenes per family also labelled by lifting each object",
                             low=0, high=10_000),
-        "workers": Param("int", 2, 2, 2, "processes simulating scenes in parallel", low=1, high=64),
+        "workers": Param("int", 2, 2, 2, "processes simulating scenes, and training the detectors and the "
+                         "relationship runs side by side (one thread each)", low=1, high=64),
     },
     constraints=(
         (lambda p: p["n_val"] + p["n_test"] + p["detector_holdout"] <= p["n_scenes"] - 4,

@@ -4,8 +4,8 @@ Its backbone yields the 256-channel feature map (stride 8) that the relationship
 as in the thesis. No pretrained weights can be fetched here, so the backbone is a small
 convolutional network trained from scratch with the detector on our simulated scenes. For two CPU
 cores, the RPN's 3x3 convolution is narrowed to 64 channels, and the box head samples 64 RoIs per
-image with one bilinear sample per RoI-align cell (torchvision's CPU RoI-align backward dominates
-an iteration otherwise).
+image with one bilinear sample per RoI-align cell, taken by ``grid_sample``
+(:mod:`~thesislib.binpicking.roi_align`: torchvision's CPU RoI-align backward dominated an iteration).
 
 - :func:`make_detector` -- the detector, for RGB or RGB-D input (:func:`depth_channel`), with
   anchors sized to the training boxes (:func:`anchor_sizes_for`) or for objects of 16-128 pixels.
@@ -31,10 +31,11 @@ from torchvision.models.detection import FasterRCNN
 from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.faster_rcnn import FastRCNNPredictor, TwoMLPHead
 from torchvision.models.detection.rpn import RegionProposalNetwork
-from torchvision.ops import MultiScaleRoIAlign, box_iou
+from torchvision.ops import box_iou
 from tqdm import tqdm
 
 from ..checks import integer
+from .roi_align import SingleScaleRoIAlign
 
 FEATURE_STRIDE = 8
 
@@ -122,7 +123,7 @@ def make_detector(image_size: int, channels: int = 256, width: int = 32, max_det
     if not sizes or any(isinstance(s, bool) or not isinstance(s, int) or s < 1 for s in sizes):
         raise ValueError(f"anchor_sizes must be positive integers, got {anchor_sizes!r}")
     anchors = AnchorGenerator(sizes=(sizes,), aspect_ratios=((0.5, 1.0, 2.0),))
-    pool = MultiScaleRoIAlign(featmap_names=["0"], output_size=7, sampling_ratio=1)
+    pool = SingleScaleRoIAlign("0", output_size=7)  # torchvision's MultiScaleRoIAlign, one sample per cell, faster backward
     model = FasterRCNN(Backbone(channels, width, in_channels), min_size=image_size, max_size=image_size,
                        image_mean=[0.5] * in_channels, image_std=[0.25] * in_channels,
                        rpn_anchor_generator=anchors, rpn_head=LightRPNHead(channels, 3 * len(sizes)),
@@ -166,11 +167,23 @@ def linear_scaled_lr(batch: int, base: float = 0.02, base_batch: int = 16) -> fl
     return base * batch / base_batch
 
 
+PRECISIONS = ("fp32", "bf16")
+
+
+def native_bf16(device: str | torch.device = "cpu") -> bool:
+    """Whether ``device`` computes in bfloat16 natively (a CPU with AVX-512 BF16 or AMX, a GPU
+    that supports it); elsewhere bfloat16 is emulated and slower than float32."""
+    device = torch.device(device)
+    if device.type == "cuda":
+        return torch.cuda.is_bf16_supported()
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
 def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.ndarray], iterations: int,
                    batch: int = 4, lr: float | None = None, seed: int = 0, progress: bool = True,
                    ignore: Sequence[np.ndarray] | None = None, warm_up: float = 0.05,
                    device: str | torch.device = "cpu", checkpoints: Sequence[int] = (),
-                   on_checkpoint=None) -> list[float]:
+                   on_checkpoint=None, precision: str = "fp32") -> list[float]:
     """Train on ``images`` ``(N, C, S, S)`` (uint8, or float in [0, 1]) with their ground-truth ``boxes``; returns the
     total loss of each iteration.
 
@@ -186,6 +199,9 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         ``(C, S, S)`` tensors, such as a ``ConcatDataset`` of views) may stay on the CPU.
     checkpoints, on_checkpoint : ``on_checkpoint(iteration, seconds)`` is called after each of
         those iteration counts with the training time so far (its own time not counted).
+    precision : ``"fp32"``, or ``"bf16"``: the forward pass under ``torch.autocast`` in bfloat16
+        (mixed precision: the weights, the optimiser and the loss stay float32; convolutions and
+        matrix products run in bfloat16, 1.3-1.5 times faster on a CPU with AMX or AVX-512 BF16).
 
     Batches are drawn at random (seeded); each image is flipped left-right and top-bottom with
     probability 1/2 each (a top-down view of a pile has no preferred side). SGD with momentum 0.9
@@ -196,6 +212,8 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         raise ValueError(f"images and boxes must be non-empty and of one length; got {len(images)} and {len(boxes)}")
     if ignore is not None and len(ignore) != len(boxes):
         raise ValueError(f"ignore needs one entry per image; got {len(ignore)} for {len(boxes)} images")
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}; got {precision!r}")
     if not 0.0 <= warm_up < 1.0:
         raise ValueError(f"warm_up must be in [0, 1), got {warm_up!r}")
     lr = linear_scaled_lr(batch) if lr is None else lr
@@ -228,7 +246,8 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
                 image, b = image.flip(-2), torch.stack([b[:, 0], size - b[:, 3], b[:, 2], size - b[:, 1]], dim=1)
             batch_images.append(image)
             batch_targets.append({"boxes": b.to(device), "labels": targets[k]["labels"].to(device)})
-        loss = sum(model(batch_images, batch_targets).values())
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
+            loss = sum(model(batch_images, batch_targets).values())
         optimiser.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(params, 10.0)

@@ -10,7 +10,9 @@ defines the trained weights: the training images, boxes and ignored marks (their
 torch version. Both files are written atomically, ``info.json`` last, so a folder without it is
 incomplete; a checkpoint whose size or checksum disagrees with ``info.json`` is trained again.
 A process that finds another one training the same detector (nbmake runs notebooks 03 and 09 side
-by side) waits for it on the folder's lock, then reads what it wrote.
+by side) waits for it on the folder's lock, then reads what it wrote. A detector trains on one
+thread (:func:`thesislib.parallel.single_thread`), so that notebook 03 can train the RGB and the
+RGB-D detector side by side with the same numbers as one after the other.
 """
 
 from __future__ import annotations
@@ -27,9 +29,10 @@ import torchvision
 
 from ..checks import integer
 from ..codehash import source_digest
+from ..parallel import single_thread
 from ..shards import locked
 from .checkpoints import load_checkpoint, save_checkpoint
-from .detector import make_detector, train_detector
+from .detector import PRECISIONS, make_detector, train_detector
 
 
 @dataclass(frozen=True)
@@ -45,6 +48,7 @@ class DetectorSettings:
     warm_up: float = 0.05
     anchor_sizes: tuple[int, ...] | None = None  # None: make_detector's default
     seed: int = 0
+    precision: str = "fp32"  # "bf16": mixed-precision forward passes (train_detector)
 
     def __post_init__(self):
         for name in ("image_size", "iterations", "batch", "width"):
@@ -52,6 +56,8 @@ class DetectorSettings:
             integer(name, value, low=1)
         if self.in_channels not in (3, 4):
             raise ValueError(f"in_channels must be 3 (RGB) or 4 (RGB-D), got {self.in_channels!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}; got {self.precision!r}")
 
     def make(self):
         return make_detector(self.image_size, width=self.width, in_channels=self.in_channels,
@@ -110,10 +116,11 @@ def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], set
         def check(t, seconds):
             curve.append({"iteration": t, "seconds": round(seconds, 2), **(evaluate(model) if t in marks else {})})
 
-        losses = train_detector(model, images, boxes, settings.iterations, batch=settings.batch, lr=settings.lr,
-                                seed=settings.seed, ignore=ignore, warm_up=settings.warm_up, device=device,
-                                checkpoints=sorted(marks | {settings.iterations}), on_checkpoint=check,
-                                progress=progress)
+        with single_thread():  # the same numbers whether or not another run trains beside it (thesislib.parallel)
+            losses = train_detector(model, images, boxes, settings.iterations, batch=settings.batch, lr=settings.lr,
+                                    seed=settings.seed, ignore=ignore, warm_up=settings.warm_up, device=device,
+                                    checkpoints=sorted(marks | {settings.iterations}), on_checkpoint=check,
+                                    progress=progress, precision=settings.precision)
         info = save_checkpoint(folder, "detector", model, {
             "settings": asdict(settings), "seconds": round(curve[-1]["seconds"], 1),
             "curve": [c for c in curve if len(c) > 2], "loss_first_last": [float(np.mean(losses[:10])), float(np.mean(losses[-10:]))],

@@ -13,7 +13,11 @@ picking episodes) uses the very models notebook 03 trained and reports on, read 
   (:func:`relation_key`) hashes the detector's key, the family's images and labels, the splits,
   the score threshold, the settings, the code that trains and scores (:mod:`thesislib.codehash`)
   and the torch version and device kind. A process that finds another one training the same run
-  waits for it on the folder's lock, then reads it.
+  waits for it on the folder's lock, then reads it. A run trains on one thread
+  (:func:`thesislib.parallel.single_thread`), whether or not others train beside it;
+- :func:`train_side_by_side` -- calls that train and cache models (:func:`chapter_detector`,
+  :func:`relation_run`), ``workers`` at a time (:func:`thesislib.parallel.run_jobs`), so that the
+  notebook's loops then read every model from its cache.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 import torch
@@ -31,9 +35,11 @@ import torchvision
 from torch.utils.data import ConcatDataset, Subset
 
 from ..codehash import source_digest
+from ..parallel import run_jobs, single_thread
 from ..shards import locked
 from .checkpoints import load_checkpoint, save_checkpoint
-from .detector import anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps
+from .detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
+                       native_bf16)
 from .detector_cache import DetectorSettings, cached_detector
 from .relation_experiment import fragment_free_scores, held_out_scores, make_model, train_with_curves
 from .relation_training import make_records
@@ -62,6 +68,16 @@ def detector_slices(data: dict[str, dict], holdout: int) -> tuple[dict[str, rang
             {f: slice(d["train"].stop - hold[f], d["train"].stop) for f, d in data.items()})
 
 
+def detector_precision(choice: str, device) -> str:
+    """``"bf16"`` or ``"fp32"`` as notebook 03's ``detector_precision`` asks; ``"auto"``: bfloat16
+    where ``device`` computes it natively (:func:`~thesislib.binpicking.detector.native_bf16`), else float32."""
+    if choice == "auto":
+        return "bf16" if native_bf16(device) else "fp32"
+    if choice not in PRECISIONS:
+        raise ValueError(f"detector_precision must be auto or one of {', '.join(PRECISIONS)}; got {choice!r}")
+    return choice
+
+
 def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, fragments: dict | None,
                      device, curve: bool = True) -> tuple[torch.nn.Module, dict]:
     """Notebook 03's detector for ``channels`` 3 (RGB) or 4 (RGB-D): trained on the training scenes
@@ -80,7 +96,8 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     objects = boxes if ignore is None else [b[~i] for b, i in zip(boxes, ignore)]  # anchors for what it must find
     settings = DetectorSettings(image_size=params["image_size"], iterations=params["detector_iterations"],
                                 in_channels=channels, width=params["detector_width"], lr=params["detector_lr"],
-                                anchor_sizes=anchor_sizes_for(objects), seed=params["seed"])
+                                anchor_sizes=anchor_sizes_for(objects), seed=params["seed"],
+                                precision=detector_precision(params["detector_precision"], device))
     held_ap = lambda model: {f: average_precision([l["boxes"] for l in d["labels"][held[f]]],
                                                   detect(model, d["images"][held[f], :channels]))["ap"] for f, d in data.items()}
     marks = np.linspace(0, params["detector_iterations"], 7).round().astype(int)[1:].tolist() if curve else []
@@ -92,7 +109,7 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     given = params["score_threshold"]
     threshold = given if given is not None else chosen["threshold"] if chosen else 0.5
     return detector, {"seconds": info["seconds"], "cached": info["cached"], "key": info["key"], "curve": info["curve"],
-                      "device": info["device"], "anchor_sizes": list(settings.anchor_sizes), "score_threshold": threshold,
+                      "device": info["device"], "precision": settings.precision, "anchor_sizes": list(settings.anchor_sizes), "score_threshold": threshold,
                       "held_out_box_f1": chosen, "held_out_scenes": int(sum(s.stop - s.start for s in held.values())),
                       "ignored_objects": int(sum(m.sum() for m in ignore)) if ignore else 0,
                       "training_objects": int(sum(len(b) for b in boxes))}
@@ -175,8 +192,10 @@ def relation_run(root, key: str, settings: RelationSettings, records: Callable[[
             rec = records()
             torch.manual_seed(settings.seed)
             model = fresh()
-            out = train_with_curves(model, rec["train"], rec["val"], image_size, settings.iterations, settings.checkpoints,
-                                    settings.seed, settings.imbalance, progress=False, device=device)
+            with single_thread():  # the same numbers whether or not another run trains beside it (thesislib.parallel)
+                out = train_with_curves(model, rec["train"], rec["val"], image_size, settings.iterations,
+                                        settings.checkpoints, settings.seed, settings.imbalance, progress=False,
+                                        device=device)
             out["held_out"] = {boxes: held_out_scores(model, rec["val"], rec["test"], image_size, boxes) for boxes in ("pred", "gt")}
             if test_fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
                 out["held_out"]["pred_no_fragments"] = fragment_free_scores(
@@ -189,3 +208,12 @@ def relation_run(root, key: str, settings: RelationSettings, records: Callable[[
         for scores in out["held_out"].values():
             scores["counts"] = np.asarray(scores["counts"], dtype=np.int64).reshape(-1, 3)
         return model.to(device), {**out, "cached": True, "key": key}
+
+
+def train_side_by_side(calls: Sequence[Callable[[], tuple]], workers: int, device) -> list[bool]:
+    """Call each of ``calls`` -- functions such as :func:`chapter_detector` or :func:`relation_run`
+    that return ``(model, info)`` and keep the model in a cache, ``info["cached"]`` saying whether
+    it was read from there -- ``workers`` at a time, one thread each
+    (:func:`thesislib.parallel.run_jobs`); returns those flags. Calling the same functions again
+    then reads every model from its cache (the flags say which were trained just now)."""
+    return run_jobs([lambda call=call: bool(call()[1]["cached"]) for call in calls], workers, device)

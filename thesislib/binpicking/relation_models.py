@@ -29,10 +29,10 @@ from typing import Sequence
 
 import torch
 from torch import nn
-from torchvision.ops import roi_align
 
 from ..checks import integer, number
 from .pair_boxes import crop_to_box, intersection_margin_boxes, union_boxes
+from .roi_align import roi_align_single
 
 EDGE_BOXES = ("intersection", "union")
 PAIR_SETS = ("intersection", "all")
@@ -65,8 +65,10 @@ def _crop_1x1(conv: nn.Conv2d, features: torch.Tensor, boxes: Sequence[torch.Ten
     """``conv`` (1x1) of the RoI-align crops of ``boxes``, computed as the crops of ``conv`` applied
     to the whole map: the same numbers (bilinear sampling and averaging are affine combinations
     with weights summing to one, which commute with a 1x1 convolution inside the image), with the
-    crops taken from ``conv.out_channels`` channels instead of ``in_channels``."""
-    return roi_align(conv(features), _rois(boxes), size, scale, 1, aligned=True)
+    crops taken from ``conv.out_channels`` channels instead of ``in_channels``. The crops are
+    torchvision's ``roi_align`` (aligned, one sample per cell) computed by
+    :func:`~thesislib.binpicking.roi_align.roi_align_single`, whose backward pass is faster on the CPU."""
+    return roi_align_single(conv(features), _rois(boxes), size, scale, aligned=True)
 
 
 def _conv_bn(cin: int, cout: int, kernel: int, stride: int = 1) -> nn.Sequential:
