@@ -30,7 +30,7 @@ help:
 	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill re-run of one notebook"
 	@echo "             (other parameters than the profile's go to results/custom/<hash>/, full runs to results/unpublished/)"
 	@echo "make publish-full NB=01_graph_metrics   run one notebook at full and write results/full/ (clean tree only)"
-	@echo "make bench   run the benchmark scripts"
+	@echo "make bench   install the benchmark extras and run the benchmarks/bench_*.py scripts"
 	@echo "make strip   remove outputs from the notebooks before committing (nbstripout)"
 	@echo "make clean   remove the build and generated data (keeps results/full, results/custom, results/unpublished)"
 
@@ -91,8 +91,10 @@ publish-full: setup
 	@echo "Published results/full/$(NB).json: review it, then commit it (a run that could not publish, because"
 	@echo "the tree or the code changed, wrote results/unpublished/full/$(NB).json instead; its notebook says where)."
 
+# benchmark-only extras (e3nn, the peer of the spherical layers), installed here only
 bench: setup
-	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f; done
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r benchmarks/requirements.txt
+	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(BIN)/python $$f; done
 
 clean:
 	rm -rf _build .executed data results/smoke results/book

@@ -1,30 +1,49 @@
-"""Speed of our S² → SO(3) → SO(3) layers against a straightforward dense implementation.
+"""Speed of our S² → SO(3) → SO(3) layers against e3nn's primitives and a dense implementation.
 
 One training step (forward, backward, Adam step) of ``S2Conv(1, c, 16, 8)`` → ReLU →
-``SO3Conv(c, c, 8, 4)`` on a batch of 32 images of 32 × 32, at channel widths c = 3 and 13,
-for :mod:`thesislib.spherical.layers` (FFTs over the azimuthal angles, half spectra of real
-signals) and :mod:`thesislib.spherical.dense` (the same spectra with every azimuthal sum a dense
-matrix product), measured alternately in the same run. e3nn's own primitives, the maintained
-peer, are not in this benchmark yet. Target: ours at least 1.2 times faster at c = 13.
-Run: ``.venv/bin/python benchmarks/bench_spherical.py [repeats]``.
+``SO3Conv(c, c, 8, 4)`` on a batch of 32 images of 32 × 32, at channel widths c = 3 and 13, for
+
+- **ours**, :mod:`thesislib.spherical.layers` (FFTs over the azimuthal angles, half spectra of
+  real signals, real Wigner-d tables);
+- **e3nn** 0.6.0, the maintained peer: the same network on its ``FromS2Grid``, ``o3.Linear`` and
+  ``SO3Grid`` (``benchmarks/e3nn_network.py``; same grids, kernel points and parameter count);
+- **dense**, :mod:`thesislib.spherical.dense` (the same spectra with every azimuthal sum a dense
+  matrix product).
+
+The three are stepped in turns, after ``warm_up`` steps each, so a slow moment of the shared
+machine falls on all of them alike, and the whole measurement is repeated ``rounds`` times: the
+ratios are given for each round, so their spread is visible. Target: ours at least 1.2 times
+faster than e3nn at c = 13. e3nn is a benchmark-only extra (``make bench`` installs
+``benchmarks/requirements.txt``); without it the e3nn column is left out.
+Run alone: ``.venv/bin/python benchmarks/bench_spherical.py [repeats] [rounds]``.
 """
 
 import sys
 import time
 
+import numpy as np
 import torch
 
 from thesislib.spherical.dense import DenseS2Conv, DenseSO3Conv
 from thesislib.spherical.layers import S2Conv, SO3Conv
 
+try:
+    from e3nn_network import E3nnS2Conv, E3nnSO3Conv, check_same_sizes
+except ImportError as error:  # e3nn is not installed: pip install -r benchmarks/requirements.txt
+    print(f"e3nn is not available ({error}); its column is left out")
+    E3nnS2Conv = None
+
 TARGET_RATIO = 1.2
+WARM_UP = 10
 
 
-def stepper(s2, so3, c):
+def network(s2, so3, c):
     torch.manual_seed(0)
-    net = torch.nn.ModuleList([s2(1, c, 16, 8), so3(c, c, 8, 4)])
+    return torch.nn.ModuleList([s2(1, c, 16, 8), so3(c, c, 8, 4)])
+
+
+def stepper(net, x):
     optimiser = torch.optim.Adam(net.parameters(), lr=1e-3)
-    x = torch.randn(32, 1, 32, 32)
 
     def step():
         loss = net[1](torch.relu(net[0](x))).pow(2).mean()
@@ -35,27 +54,38 @@ def stepper(s2, so3, c):
     return step
 
 
-def main(repeats: int = 20) -> None:
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; one step = forward + backward + Adam, batch 32")
-    ok = True
+def main(repeats: int = 20, rounds: int = 3) -> None:
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; one step = forward + backward + Adam, batch 32; "
+          f"{WARM_UP} warm-up steps each, then {repeats} steps in turns, {rounds} rounds")
+    x = torch.randn(32, 1, 32, 32)
+    met = None
     for c in (3, 13):
-        steps = {"ours": stepper(S2Conv, SO3Conv, c), "dense": stepper(DenseS2Conv, DenseSO3Conv, c)}
-        times = {name: [] for name in steps}
-        for step in steps.values():
-            for _ in range(3):
-                step()  # warm-up
-        for _ in range(repeats):  # alternate, so both see the same machine load
-            for name, step in steps.items():
-                start = time.perf_counter()
-                step()
-                times[name].append(time.perf_counter() - start)
-        median = {name: sorted(t)[len(t) // 2] * 1000 for name, t in times.items()}
-        ratio = median["dense"] / median["ours"]
-        print(f"c = {c:2d}: ours {median['ours']:6.1f} ms, dense {median['dense']:6.1f} ms per step (median of {repeats}); "
-              f"dense / ours = {ratio:.2f}")
-        if c == 13:
-            ok = ratio >= TARGET_RATIO
-    print(f"target: dense / ours >= {TARGET_RATIO} at c = 13: {'met' if ok else 'NOT met'}")
+        nets = {"ours": network(S2Conv, SO3Conv, c), "dense": network(DenseS2Conv, DenseSO3Conv, c)}
+        if E3nnS2Conv is not None:
+            nets["e3nn"] = network(E3nnS2Conv, E3nnSO3Conv, c)
+            check_same_sizes(nets["ours"], nets["e3nn"], x)
+        steps = {name: stepper(net, x) for name, net in nets.items()}
+        ratios = {name: [] for name in steps if name != "ours"}
+        for round_ in range(rounds):
+            times = {name: [] for name in steps}
+            for step in steps.values():
+                for _ in range(WARM_UP if round_ == 0 else 2):
+                    step()
+            for _ in range(repeats):
+                for name, step in steps.items():
+                    start = time.perf_counter()
+                    step()
+                    times[name].append(time.perf_counter() - start)
+            median = {name: float(np.median(t)) * 1000 for name, t in times.items()}
+            for name in ratios:
+                ratios[name].append(median[name] / median["ours"])
+            print(f"c = {c:2d}, round {round_ + 1}: " + ", ".join(f"{name} {ms:6.1f} ms" for name, ms in median.items())
+                  + "; " + ", ".join(f"{name} / ours = {r[-1]:.2f}" for name, r in ratios.items()))
+        if c == 13 and "e3nn" in ratios:
+            met = min(ratios["e3nn"]) >= TARGET_RATIO
+            print(f"c = 13: e3nn / ours from {min(ratios['e3nn']):.2f} to {max(ratios['e3nn']):.2f} over {rounds} rounds")
+    if met is not None:
+        print(f"target: e3nn / ours >= {TARGET_RATIO} at c = 13 in every round: {'met' if met else 'NOT met'}")
 
 
 if __name__ == "__main__":

@@ -131,6 +131,32 @@ def test_so3_round_trip_and_integral():
     assert so3_integrate(torch.ones(1, 8, 8, 8, dtype=torch.float64)).item() == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize("b, L", [(4, 4), (8, 4), (8, 8)])
+def test_matrix_and_fft_paths_agree(monkeypatch, b, L):
+    """Small transforms are real matrix products (transforms.DENSE_ENTRIES); with the threshold at
+    0 the same transforms take the FFT path: both must give the same spectra, grids and gradients."""
+    import thesislib.spherical.transforms as transforms
+
+    rng = np.random.default_rng(b * 10 + L)
+    x = torch.tensor(rng.normal(size=(3, 2 * b, 2 * b, 2 * b)), requires_grad=True)
+
+    def run():
+        spectrum = transforms.so3_analysis(x, L)
+        grid = transforms.so3_synthesis_half(spectrum[..., L - 1:], b)  # a real signal's half spectrum: Hermitian
+        grid_conj = transforms.so3_synthesis_half(spectrum[..., L - 1:], b, conjugate=True)
+        gradient, = torch.autograd.grad((grid ** 2).sum() + grid_conj.sum(), x)
+        return spectrum, grid, grid_conj, gradient
+
+    dense = run()
+    analysis = (2 * b) ** 3 * L * (2 * L - 1) * (2 * L + 1) // 3  # entries of each path's matrix
+    synthesis = 2 * (2 * L - 1) * L * (2 * b) ** 2
+    assert min(analysis, synthesis) <= transforms.DENSE_ENTRIES  # a matrix path ran
+    monkeypatch.setattr(transforms, "DENSE_ENTRIES", 0)
+    fft = run()
+    for a, c in zip(dense, fft):
+        torch.testing.assert_close(a, c, rtol=1e-10, atol=1e-10)
+
+
 def test_transforms_reject_bad_shapes():
     with pytest.raises(ValueError, match="L must be at most"):
         s2_analysis(torch.zeros(8, 8), 5)

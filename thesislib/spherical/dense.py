@@ -1,7 +1,7 @@
 """A straightforward reference implementation of the S² and SO(3) convolutions: every azimuthal
 sum is a product with a dense matrix of complex exponentials instead of an FFT, on the same padded
-spectra. (It is not e3nn's method: e3nn's ``ToS2Grid`` / ``FromS2Grid`` use FFTs too.) It computes the same function
-as :mod:`thesislib.spherical.layers` (a test checks it) and is the baseline of
+spectra, complex tables included (it is not e3nn's method, which ``benchmarks/e3nn_network.py``
+builds). It computes the same function as :mod:`thesislib.spherical.layers` (a test checks it) and is the baseline of
 ``benchmarks/bench_spherical.py``.
 """
 

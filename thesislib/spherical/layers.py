@@ -29,7 +29,7 @@ from torch import nn
 
 from ..checks import integer
 from .grid import check_bandwidth, s2_near_identity_grid, so3_near_identity_grid
-from .transforms import s2_analysis, so3_analysis, so3_synthesis_half, spherical_harmonics_at, wigner_D_at
+from .transforms import s2_analysis, so3_analysis, so3_synthesis_half, spherical_harmonics_at, times_pairs, wigner_D_at
 
 
 def _check_layer(in_channels, out_channels, b_in, b_out):
@@ -63,16 +63,21 @@ class S2Conv(nn.Module):
         y = y if self.full_spectrum else y[..., b_out - 1:]
         self.register_buffer("kernel_basis", torch.from_numpy(np.stack([y.real, y.imag], -1)), persistent=False)
 
+    def kernel_pairs(self, dtype) -> torch.Tensor:
+        """The kernel's spectrum ``k_ln`` as real pairs ``(I, O, L, N, 2)`` (real, imaginary) in the
+        real precision of the complex ``dtype``."""
+        basis = self.kernel_basis.to(torch.float64 if dtype == torch.complex128 else torch.float32)
+        return torch.einsum("iop,plnz->iolnz", self.weight.to(basis.dtype), basis)
+
     def kernel_spectrum(self, dtype) -> torch.Tensor:
-        basis = torch.view_as_complex(self.kernel_basis.to(torch.float64 if dtype == torch.complex128 else torch.float32))
-        return torch.einsum("iop,pln->ioln", self.weight.to(basis.dtype), basis)
+        return torch.view_as_complex(self.kernel_pairs(dtype))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if x.dim() != 4 or x.shape[1] != self.in_channels or x.shape[-2:] != (2 * self.b_in, 2 * self.b_in):
             raise ValueError(f"x must be (batch, {self.in_channels}, {2 * self.b_in}, {2 * self.b_in}); got {tuple(x.shape)}")
         f = s2_analysis(x, self.b_out)  # (B, I, L, M)
-        k = self.kernel_spectrum(f.dtype)  # (I, O, L, N)
-        out = so3_synthesis_half(torch.einsum("bilm,ioln->bolmn", f, k), self.b_out, conjugate=True)
+        k = self.kernel_pairs(f.dtype)  # (I, O, L, N, 2)
+        out = so3_synthesis_half(times_pairs("bilm,ioln->bolmn", f, k), self.b_out, conjugate=True)
         return out if self.bias is None else out + self.bias.view(1, -1, 1, 1, 1)
 
 
@@ -96,15 +101,19 @@ class SO3Conv(nn.Module):
         d = d if self.full_spectrum else d[:, :, b_out - 1:, :]
         self.register_buffer("kernel_basis", torch.from_numpy(np.stack([d.real, d.imag], -1)), persistent=False)
 
+    def kernel_pairs(self, dtype) -> torch.Tensor:
+        """The kernel's spectrum ``k^l_kn`` as real pairs ``(I, O, L, K, N, 2)``."""
+        basis = self.kernel_basis.to(torch.float64 if dtype == torch.complex128 else torch.float32)
+        return torch.einsum("iop,plknz->iolknz", self.weight.to(basis.dtype), basis)
+
     def kernel_spectrum(self, dtype) -> torch.Tensor:
-        basis = torch.view_as_complex(self.kernel_basis.to(torch.float64 if dtype == torch.complex128 else torch.float32))
-        return torch.einsum("iop,plkn->iolkn", self.weight.to(basis.dtype), basis)
+        return torch.view_as_complex(self.kernel_pairs(dtype))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         shape = (2 * self.b_in,) * 3
         if x.dim() != 5 or x.shape[1] != self.in_channels or x.shape[-3:] != shape:
             raise ValueError(f"x must be (batch, {self.in_channels}, {', '.join(map(str, shape))}); got {tuple(x.shape)}")
         f = so3_analysis(x, self.b_out)  # (B, I, L, M, N)
-        k = self.kernel_spectrum(f.dtype)  # (I, O, L, K, N)
-        out = so3_synthesis_half(torch.einsum("bilmn,iolkn->bolmk", f, k), self.b_out)
+        k = self.kernel_pairs(f.dtype)  # (I, O, L, K, N, 2)
+        out = so3_synthesis_half(times_pairs("bilmn,iolkn->bolmk", f, k), self.b_out)
         return out if self.bias is None else out + self.bias.view(1, -1, 1, 1, 1)
