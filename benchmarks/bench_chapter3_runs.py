@@ -63,22 +63,25 @@ def in_turns(steps: dict, repeats: int) -> dict:
 
 
 _STEP = None
+_BARRIER = None
 
 
-def _worker(count: int) -> float:
+def _worker(count: int) -> tuple[float, float]:
     torch.set_num_threads(1)
     for _ in range(2):
         _STEP()
-    start = time.perf_counter()
+    _BARRIER.wait()  # both start timing together, after their warm-up
+    start = time.perf_counter()  # CLOCK_MONOTONIC: one clock for every process on Linux
     for _ in range(count):
         _STEP()
-    return time.perf_counter() - start
+    return start, time.perf_counter()
 
 
 def throughput_ratio(make, steps: int) -> tuple[float, float]:
     """Wall seconds of ``steps`` steps in one two-thread process, and of the same steps split over two
-    one-thread processes (forked, the step built before the fork; each warms up with two steps first)."""
-    global _STEP
+    one-thread processes (forked, the step built before the fork; each warms up with two steps, then
+    both start at a barrier, and the time runs from the first start to the last end)."""
+    global _STEP, _BARRIER
     _STEP = make()
     torch.set_num_threads(2)
     for _ in range(2):
@@ -87,10 +90,11 @@ def throughput_ratio(make, steps: int) -> tuple[float, float]:
     for _ in range(steps):
         _STEP()
     one = time.perf_counter() - start
-    with ProcessPoolExecutor(2, mp_context=get_context("fork")) as pool:
-        # each worker times its own steps after its warm-up; the two run at once, so the slower one's is the wall time
-        two = max(pool.map(_worker, [steps // 2, steps - steps // 2]))
-    return one, two
+    context = get_context("fork")
+    _BARRIER = context.Barrier(2)
+    with ProcessPoolExecutor(2, mp_context=context) as pool:
+        spans = list(pool.map(_worker, [steps // 2, steps - steps // 2]))
+    return one, max(end for _, end in spans) - min(begin for begin, _ in spans)
 
 
 def main(repeats: int = 8) -> None:

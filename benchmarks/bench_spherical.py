@@ -3,15 +3,17 @@
 One training step (forward, backward, Adam step) of ``S2Conv(1, c, 16, 8)`` → ReLU →
 ``SO3Conv(c, c, 8, 4)`` on a batch of 32 images of 32 × 32, at channel widths c = 3 and 13, for
 
-- **ours**, :mod:`thesislib.spherical.layers` (FFTs over the azimuthal angles, half spectra of
-  real signals, real Wigner-d tables);
+- **ours**, :mod:`thesislib.spherical.layers` (half spectra of real signals, real Wigner-d tables
+  in batched real products; at these sizes the S² analysis is an FFT, the SO(3) analysis and the
+  azimuthal syntheses single real matrix products);
 - **e3nn** 0.6.0, the maintained peer: the same network on its ``FromS2Grid``, ``o3.Linear`` and
   ``SO3Grid`` (``benchmarks/e3nn_network.py``; same grids, kernel points and parameter count);
-- **dense**, :mod:`thesislib.spherical.dense` (the same spectra with every azimuthal sum a dense
-  matrix product).
+- **dense**, :mod:`thesislib.spherical.dense` (the same padded spectra with complex tables and
+  every azimuthal sum a complex matrix product: the straightforward version of ours).
 
-The three are stepped in turns, after ``warm_up`` steps each, so a slow moment of the shared
-machine falls on all of them alike, and the whole measurement is repeated ``rounds`` times: the
+The three are stepped in turns (the order rotates from round to round), after ``warm_up`` steps
+each, so a slow moment of the shared machine falls on all of them alike, and the whole measurement
+is repeated ``rounds`` times: the
 ratios are given for each round, so their spread is visible. Target: ours at least 1.2 times
 faster than e3nn at c = 13. e3nn is a benchmark-only extra (``make bench`` installs
 ``benchmarks/requirements.txt``); without it the e3nn column is left out.
@@ -71,8 +73,10 @@ def main(repeats: int = 20, rounds: int = 3) -> None:
             for step in steps.values():
                 for _ in range(WARM_UP if round_ == 0 else 2):
                     step()
+            order = list(steps)[round_ % len(steps):] + list(steps)[:round_ % len(steps)]
             for _ in range(repeats):
-                for name, step in steps.items():
+                for name in order:
+                    step = steps[name]
                     start = time.perf_counter()
                     step()
                     times[name].append(time.perf_counter() - start)

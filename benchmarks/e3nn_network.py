@@ -11,7 +11,13 @@ channel on the grid, as ours, so both networks have the same parameters.
 e3nn's layout and conventions differ from ours (real spherical harmonics, its own order of the
 grid's axes and of the rotation's angles), so its outputs are not ours entry by entry; the test
 is one of cost, at the same sizes, band limits, grids and parameter counts (checked in
-:func:`check_same_sizes`). e3nn is a benchmark-only extra (``pip install -e .[bench]``).
+:func:`check_same_sizes`). e3nn is a benchmark-only extra (``pip install -r benchmarks/requirements.txt``;
+``make bench`` does it).
+
+One difference of method, which is what the benchmark measures: e3nn evaluates the first layer's
+680 real coefficients per channel on the 16³ grid with one unfactorised 680 x 4096 matrix product,
+where ours takes the polar sum first, then a 240 x 256 product per polar angle; both analyse the
+second layer's input with one dense matrix (4096 x 84 for e3nn, 4096 x 88 for ours).
 """
 
 from __future__ import annotations

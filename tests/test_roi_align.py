@@ -64,3 +64,25 @@ def test_bad_shapes_name_the_argument():
         roi_align_single(torch.zeros(1, 1, 4, 4), torch.zeros(3, 4), 2, 1.0)
     with pytest.raises(ValueError, match="features must be"):
         roi_align_single(torch.zeros(1, 4, 4), torch.zeros(3, 5), 2, 1.0)
+
+
+def test_half_precision_maps_are_cropped_in_float32_like_torchvision_under_autocast():
+    g = torch.Generator().manual_seed(2)
+    features = torch.randn(2, 4, 32, 32, generator=g).to(torch.bfloat16)
+    rois = _rois(g, 2, 30, 256)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        ours = roi_align_single(features, rois, 7, 1 / 8, False)
+        theirs = roi_align(features, rois, 7, 1 / 8, 1, aligned=False)
+    assert ours.dtype == features.dtype
+    # the same float32 crops up to rounding, then rounded to bfloat16: at most one bfloat16 step apart
+    # (box coordinates in bfloat16 would move the samples by up to a pixel, 1/8 of a cell)
+    torch.testing.assert_close(ours.float(), theirs.float(), rtol=2 ** -7, atol=2 ** -7)
+
+
+def test_the_box_pool_infers_the_scale_as_torchvision_for_non_square_images():
+    g = torch.Generator().manual_seed(3)
+    features = {"0": torch.randn(1, 2, 64, 32, generator=g, dtype=torch.float64)}  # a 512 x 256 portrait image
+    boxes = [_rois(g, 1, 6, 250)[:, 1:].double()]
+    shapes = [(512, 256)]
+    torch.testing.assert_close(SingleScaleRoIAlign("0", 5)(features, boxes, shapes),
+                               MultiScaleRoIAlign(["0"], 5, sampling_ratio=1)(features, boxes, shapes), rtol=1e-9, atol=1e-9)

@@ -148,7 +148,7 @@ def test_matrix_and_fft_paths_agree(monkeypatch, b, L):
         return spectrum, grid, grid_conj, gradient
 
     dense = run()
-    analysis = (2 * b) ** 3 * L * (2 * L - 1) * (2 * L + 1) // 3  # entries of each path's matrix
+    analysis = (2 * b) ** 3 * (L * (2 * L - 1) * (2 * L + 1) // 3 + L)  # entries of each path's matrix
     synthesis = 2 * (2 * L - 1) * L * (2 * b) ** 2
     assert min(analysis, synthesis) <= transforms.DENSE_ENTRIES  # a matrix path ran
     monkeypatch.setattr(transforms, "DENSE_ENTRIES", 0)

@@ -1,21 +1,21 @@
 """Independent training runs side by side: one process per core, one thread per process.
 
-The models of Chapter 3 are small: on two cores, torch's two threads speed one training step of a
-relationship module up by only 1.3-1.5 times over one thread (their tensors are too small to share
-well), while two single-threaded processes, one per core, do twice the work of one. So notebook
-03 trains its independent runs -- the two detectors, the seeds and the ablation's variants -- in
-``workers`` forked processes that each use one thread (``benchmarks/bench_training_steps.py``
-prints the ratio). Two processes that each take both cores slow each other down many times over;
-one thread each does not.
+The models of Chapter 3 are small: on two cores, torch's second thread speeds one training step of
+a relationship module up by far less than twice (their tensors are too small to share well), while
+two single-threaded processes, one per core, do about twice the work of one. So notebook 03 trains
+its independent runs -- the two detectors, the seeds and the ablation's variants -- in ``workers``
+forked processes that each use one thread (``benchmarks/bench_chapter3_runs.py`` measures the
+ratio). Two processes that each take both cores slow each other down many times over; one thread
+each does not. The price: a lone job (one detector, ``workers=1``) also trains on one thread.
 
 - :func:`single_thread` -- a context in which torch computes on one thread. Every cached run
-  trains in it (:func:`~thesislib.binpicking.pipeline.relation_run`,
+  trains and is scored in it (:func:`~thesislib.binpicking.pipeline.relation_run`,
   :func:`~thesislib.binpicking.detector_cache.cached_detector`), in a worker or not, so a run's
   numbers do not depend on how many ran beside it.
 - :func:`run_jobs` -- call each job, ``workers`` at a time, in forked processes (the jobs are
   closures over data already in memory, which the processes share until they write to it), and
   return the results in order. With one worker, or on a GPU, the jobs run here, one after the
-  other.
+  other. (Forking is Linux's way; where a platform has no fork, use ``workers=1``.)
 """
 
 from __future__ import annotations

@@ -171,12 +171,15 @@ PRECISIONS = ("fp32", "bf16")
 
 
 def native_bf16(device: str | torch.device = "cpu") -> bool:
-    """Whether ``device`` computes in bfloat16 natively (a CPU with AVX-512 BF16 or AMX, a GPU
-    that supports it); elsewhere bfloat16 is emulated and slower than float32."""
+    """Whether ``device`` computes in bfloat16 natively: a CPU with AVX-512 BF16 or AMX (oneDNN's
+    bfloat16 kernels), a GPU whose arithmetic has it (not emulated). Elsewhere bfloat16 is emulated
+    and slower than float32."""
     device = torch.device(device)
     if device.type == "cuda":
-        return torch.cuda.is_bf16_supported()
-    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+        with torch.cuda.device(device):
+            return torch.cuda.is_bf16_supported(including_emulation=False)
+    return bool(torch.backends.mkldnn.is_available()
+                and (torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported()))
 
 
 def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.ndarray], iterations: int,
@@ -201,7 +204,8 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         those iteration counts with the training time so far (its own time not counted).
     precision : ``"fp32"``, or ``"bf16"``: the forward pass under ``torch.autocast`` in bfloat16
         (mixed precision: the weights, the optimiser and the loss stay float32; convolutions and
-        matrix products run in bfloat16, 1.3-1.5 times faster on a CPU with AMX or AVX-512 BF16).
+        matrix products run in bfloat16, faster on a CPU with AMX or AVX-512 BF16:
+        ``benchmarks/bench_chapter3_runs.py`` measures it).
 
     Batches are drawn at random (seeded); each image is flipped left-right and top-bottom with
     probability 1/2 each (a top-down view of a pile has no preferred side). SGD with momentum 0.9

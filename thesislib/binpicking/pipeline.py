@@ -196,10 +196,11 @@ def relation_run(root, key: str, settings: RelationSettings, records: Callable[[
                 out = train_with_curves(model, rec["train"], rec["val"], image_size, settings.iterations,
                                         settings.checkpoints, settings.seed, settings.imbalance, progress=False,
                                         device=device)
-            out["held_out"] = {boxes: held_out_scores(model, rec["val"], rec["test"], image_size, boxes) for boxes in ("pred", "gt")}
-            if test_fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
-                out["held_out"]["pred_no_fragments"] = fragment_free_scores(
-                    model, rec["test"], image_size, out["held_out"]["pred"]["threshold"], test_fragments)
+                out["held_out"] = {boxes: held_out_scores(model, rec["val"], rec["test"], image_size, boxes)
+                                   for boxes in ("pred", "gt")}
+                if test_fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
+                    out["held_out"]["pred_no_fragments"] = fragment_free_scores(
+                        model, rec["test"], image_size, out["held_out"]["pred"]["threshold"], test_fragments)
             info = save_checkpoint(folder, "model", model, {"settings": asdict(settings), "device": str(torch.device(device)),
                                                             "written": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                                                             "out": _plain(out)})

@@ -5,9 +5,10 @@ float rounding; ``tests/test_roi_align.py`` compares both, values and gradients,
 boxes inside, across and outside the map) for ``sampling_ratio=1``, the setting of the detector's
 box head and of the relationship modules. The reason for a second path is the backward pass:
 torchvision's CPU kernel of the gradient scatters one sample at a time on one thread, and it took
-a third of a detector training step (89 ms of 250 on two cores, batch 4, 256 RoIs of 256 channels)
-and 15-25 % of a relationship step; ``grid_sample``'s backward is vectorised (the side-by-side
-times are in ``benchmarks/bench_training_steps.py``'s output).
+about a third of a detector training step and a fifth of a relationship module's;
+``grid_sample``'s backward is vectorised (``benchmarks/bench_chapter3_runs.py`` times both side by
+side). Half-precision maps (a detector under bfloat16 autocast) are cropped in float32 and the
+crops returned in the maps' precision, as torchvision's autocast kernel does.
 
 With one sample, output cell ``(i, j)`` of a box ``(x1, y1, x2, y2)`` (in map units after
 ``spatial_scale``, minus half a cell when ``aligned``) reads the map at
@@ -41,6 +42,9 @@ def roi_align_single(features: torch.Tensor, rois: torch.Tensor, output_size: in
     size, (height, width) = int(output_size), features.shape[-2:]
     if len(rois) == 0:
         return features.new_zeros(0, features.shape[1], size, size)
+    if features.dtype in (torch.float16, torch.bfloat16):  # as torchvision under autocast: float32 inside
+        with torch.autocast(features.device.type, enabled=False):
+            return roi_align_single(features.float(), rois.float(), output_size, spatial_scale, aligned).to(features.dtype)
     rois = rois.to(features.dtype)
     offset = 0.5 if aligned else 0.0
     low = rois[:, 1:3] * spatial_scale - offset  # (K, 2): x, y
@@ -81,8 +85,8 @@ class SingleScaleRoIAlign(MultiScaleRoIAlign):
     def forward(self, features: dict[str, torch.Tensor], boxes: Sequence[torch.Tensor],
                 image_shapes: Sequence[tuple[int, int]]) -> torch.Tensor:
         x = features[self.name]
-        largest = max(max(s) for s in image_shapes)
-        scale = 2.0 ** round(math.log2(x.shape[-1] / largest))
+        # torchvision's rule: the map's height over the largest image height, to the nearest power of 2
+        scale = 2.0 ** round(math.log2(x.shape[-2] / max(s[0] for s in image_shapes)))
         rois = torch.cat([torch.cat([torch.full((len(b), 1), float(k), dtype=b.dtype, device=b.device), b], 1)
                           for k, b in enumerate(boxes)])
         return roi_align_single(x, rois, self.size, scale, aligned=False)

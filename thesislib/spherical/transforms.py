@@ -17,7 +17,8 @@ Wigner d matrices precomputed in float64, cast to the signal's precision. The ta
 so a polar sum is one batched real product per order over the real and imaginary parts of the
 spectrum (:func:`_polar_sum`), on contiguous operands: a complex einsum with a complex copy of the
 table did four times the arithmetic, and torch's CPU kernel copied each matrix of its batch
-(about 650 small copies per training step of the benchmark network, a sixth of its time).
+(hundreds of small copies per training step of the benchmark network; its profile is what
+``benchmarks/bench_spherical.py`` improves on).
 """
 
 from __future__ import annotations
@@ -30,8 +31,10 @@ import torch
 from .grid import check_bandwidth, quadrature_weights, s2_grid, so3_grid
 from .wigner import wigner_d_table
 
-# Transforms whose matrix has at most this many entries are one real matrix product (a small grid
-# or a low band limit); larger ones use FFTs over the azimuthal angles.
+# Transforms on grids of at most DENSE_GRID samples per angle whose matrix has at most
+# DENSE_ENTRIES entries are one real matrix product (measured faster than FFTs on the CPU for the
+# 16-sample grids of notebook 05); larger ones use FFTs over the azimuthal angles.
+DENSE_GRID = 16
 DENSE_ENTRIES = 2 ** 21
 
 
@@ -106,6 +109,8 @@ def times_pairs(equation: str, x: torch.Tensor, pairs: torch.Tensor) -> torch.Te
     (``pairs = view_as_real(y)``, ``(..., 2)``), as one real einsum: with ``x = a + ib`` and
     ``y = c + id``, ``[a, b] @ [[c, d], [-d, c]] = [ac - bd, ad + bc]``."""
     (left, right), out = equation.split("->")[0].split(","), equation.split("->")[1]
+    if "y" in equation or "z" in equation:
+        raise ValueError(f"equation must not use the letters y and z, which times_pairs adds; got {equation!r}")
     block = torch.stack([pairs, torch.stack([-pairs[..., 1], pairs[..., 0]], -1)], -2)  # (..., 2 (y), 2 (z))
     product = torch.einsum(f"{left}y,{right}yz->{out}z", torch.view_as_real(x.resolve_conj()), block)
     return torch.view_as_complex(product.contiguous())
@@ -145,14 +150,15 @@ def _half_synthesis_matrix(L: int, K: int, dtype, device: str) -> torch.Tensor:
 
 def dense_half_synthesis(L: int, K: int) -> bool:
     """Whether :func:`_grid_from_half` at band limit ``L`` on ``K`` x ``K`` is a matrix product."""
-    return 2 * (2 * L - 1) * L * K * K <= DENSE_ENTRIES
+    return K <= DENSE_GRID and 2 * (2 * L - 1) * L * K * K <= DENSE_ENTRIES
 
 
 def _grid_from_half(G: torch.Tensor, K: int) -> torch.Tensor:
     """``sum_{m,n} G_mn exp(+i (m alpha_k + n gamma_i))`` on a ``K`` × ``K`` grid, for ``G`` given at
     ``m = -(L-1) .. L-1`` and ``n = 0 .. L-1`` (``(..., 2L-1, L)``) and Hermitian
     (``G_{-m,-n} = conj(G_mn)``, as for every real signal): a real inverse FFT, or, for grids of
-    up to :data:`DENSE_ENTRIES` matrix entries (``S2Conv(., ., ., 8)``: 240 x 256), one real
+    up to :data:`DENSE_GRID` samples and :data:`DENSE_ENTRIES` matrix entries (``S2Conv(., ., ., 8)``:
+    240 x 256), one real
     matrix product (:func:`_half_synthesis_matrix`), which on a CPU saves the zero padding of the
     spectrum and the FFT's own overhead on such small transforms."""
     L = G.shape[-1]
@@ -236,7 +242,8 @@ def so3_analysis(x: torch.Tensor, L: int) -> torch.Tensor:
 
     When the band limit is low for the grid (the matrix of the transform restricted to the
     coefficients that a real signal does not repeat has at most :data:`DENSE_ENTRIES`
-    entries: ``SO3Conv(., ., 8, 4)`` has 4096 x 88), the transform is that one real matrix product
+    entries, on a grid of at most :data:`DENSE_GRID` samples per angle: ``SO3Conv(., ., 8, 4)`` has
+    4096 x 88), the transform is that one real matrix product
     (:func:`_so3_analysis_matrix`), which on a CPU beats a full 2-D
     FFT of which most outputs are thrown away (and whose backward pass pads them back with zeros);
     otherwise FFTs over the azimuthal angles, then the polar sums."""
@@ -244,7 +251,7 @@ def so3_analysis(x: torch.Tensor, L: int) -> torch.Tensor:
     if x.shape[-3:] != (2 * b,) * 3 or b < 1:
         raise ValueError(f"x must end with (2b, 2b, 2b) = (beta, alpha, gamma); got {tuple(x.shape)}")
     _check(L, b)
-    if not x.is_complex() and (2 * b) ** 3 * L * (2 * L - 1) * (2 * L + 1) // 3 <= DENSE_ENTRIES:
+    if not x.is_complex() and 2 * b <= DENSE_GRID and (2 * b) ** 3 * (L * (2 * L - 1) * (2 * L + 1) // 3 + L) <= DENSE_ENTRIES:
         return _dense_so3_analysis(x, L)
     # rfft2 gives sum x exp(-i (m alpha + n gamma)) for n >= 0; we need the + sign: its conjugate,
     # and for n < 0 the value at (-m, -n)
