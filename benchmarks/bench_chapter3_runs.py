@@ -22,7 +22,7 @@ import torch
 from torchvision.ops import MultiScaleRoIAlign, roi_align
 
 import thesislib.binpicking.relation_models as relation_models
-from bench_training_steps import detector_step, relation_step
+from bench_training_steps import detector_step, relation_step, timed_in_turns
 
 ORIGINAL_CROP = relation_models.roi_align_single
 
@@ -52,14 +52,7 @@ def bf16(step):
 
 
 def in_turns(steps: dict, repeats: int) -> dict:
-    times = {name: [] for name in steps}
-    for round_ in range(repeats + 2):
-        for name, step in steps.items():
-            start = time.perf_counter()
-            step()
-            if round_ >= 2:  # two warm-up rounds
-                times[name].append(time.perf_counter() - start)
-    return {name: float(np.median(t)) for name, t in times.items()}
+    return {name: float(np.median(t)) for name, t in timed_in_turns(steps, repeats).items()}
 
 
 _STEP = None

@@ -106,10 +106,8 @@ def distance_step():
     return step
 
 
-def main(repeats: int = 10) -> dict:
-    steps = {"detector (03)": detector_step(), "GN (03)": relation_step("gn"), "baseline (03)": relation_step("baseline"),
-             "planar RPN, c = 13 (05)": rpn_step("planar"), "spherical RPN, c = 13 (05)": rpn_step("spherical"),
-             "D_d (06)": distance_step()}
+def timed_in_turns(steps: dict, repeats: int) -> dict[str, list[float]]:
+    """Seconds of ``repeats`` calls of each step, one call of each in turn, after two warm-up rounds."""
     times = {name: [] for name in steps}
     for round_ in range(repeats + 2):
         for name, step in steps.items():
@@ -117,6 +115,14 @@ def main(repeats: int = 10) -> dict:
             step()
             if round_ >= 2:  # two warm-up rounds
                 times[name].append(time.perf_counter() - start)
+    return times
+
+
+def main(repeats: int = 10) -> dict:
+    steps = {"detector (03)": detector_step(), "GN (03)": relation_step("gn"), "baseline (03)": relation_step("baseline"),
+             "planar RPN, c = 13 (05)": rpn_step("planar"), "spherical RPN, c = 13 (05)": rpn_step("spherical"),
+             "D_d (06)": distance_step()}
+    times = timed_in_turns(steps, repeats)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} thread(s); one training step, {repeats} repeats each")
     print(f"{'model':<28}{'median':>10}{'min':>10}{'max':>10}")
     for name, t in times.items():
