@@ -17,9 +17,17 @@ is repeated ``rounds`` times: the
 ratios are given for each round, so their spread is visible. Target: ours at least 1.2 times
 faster than e3nn at c = 13. e3nn is a benchmark-only extra (``make bench`` installs
 ``benchmarks/requirements.txt``); without it the e3nn column is left out.
-Run alone: ``.venv/bin/python benchmarks/bench_spherical.py [repeats] [rounds]``.
+
+**The allocator.** With glibc's default settings, a freed block of more than its (dynamic) mmap
+threshold goes back to the operating system and the next step faults its pages in again, and the
+threshold a process ends up with depends on its history: from one process to the next, our step
+took 23 or 29 ms, e3nn's 28-31 ms. So the script first asks glibc (``mallopt``) to keep blocks of
+up to 128 MB in its heap, for all three arms alike: what is measured is then arithmetic and memory
+traffic, not page faults. ``--default-allocator`` measures without it.
+Run alone: ``.venv/bin/python benchmarks/bench_spherical.py [repeats] [rounds] [--default-allocator]``.
 """
 
+import ctypes
 import sys
 import time
 
@@ -39,6 +47,17 @@ TARGET_RATIO = 1.2
 WARM_UP = 10
 
 
+def steady_allocator() -> bool:
+    """glibc: serve blocks of up to 128 MB from the heap and keep up to 256 MB of freed memory
+    (``M_MMAP_THRESHOLD`` = -3, ``M_TRIM_THRESHOLD`` = -1), so no step faults its temporaries in
+    again. False where there is no glibc."""
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:
+        return False
+    return bool(libc.mallopt(-3, 128 << 20)) and bool(libc.mallopt(-1, 256 << 20))
+
+
 def network(s2, so3, c):
     torch.manual_seed(0)
     return torch.nn.ModuleList([s2(1, c, 16, 8), so3(c, c, 8, 4)])
@@ -56,9 +75,11 @@ def stepper(net, x):
     return step
 
 
-def main(repeats: int = 20, rounds: int = 3) -> None:
+def main(repeats: int = 20, rounds: int = 3, default_allocator: bool = False) -> None:
+    allocator = "glibc's defaults" if default_allocator else \
+        ("glibc keeps blocks up to 128 MB" if steady_allocator() else "the default allocator (no glibc)")
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; one step = forward + backward + Adam, batch 32; "
-          f"{WARM_UP} warm-up steps each, then {repeats} steps in turns, {rounds} rounds")
+          f"{WARM_UP} warm-up steps each, then {repeats} steps in turns, {rounds} rounds; {allocator}")
     x = torch.randn(32, 1, 32, 32)
     met = None
     for c in (3, 13):
@@ -93,4 +114,7 @@ def main(repeats: int = 20, rounds: int = 3) -> None:
 
 
 if __name__ == "__main__":
-    main(*(int(a) for a in sys.argv[1:]))
+    flags = [a for a in sys.argv[1:] if a.startswith("--")]
+    if set(flags) - {"--default-allocator"}:
+        sys.exit(f"unknown option(s) {', '.join(sorted(set(flags) - {'--default-allocator'}))}; known: --default-allocator")
+    main(*(int(a) for a in sys.argv[1:] if not a.startswith("--")), default_allocator="--default-allocator" in flags)
