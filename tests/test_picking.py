@@ -164,11 +164,17 @@ def test_disturbance_counts_what_a_pick_drags_along():
 def test_policy_comparisons():
     better, worse = np.array([1, 1, 0, 1, 1, 0, 1, 1.0]), np.array([0, 1, 0, 0, 1, 0, 0, 1.0])
     c = compare_policies(better, worse)
-    assert c["effect"] == pytest.approx(0.375) and c["low"] < 0.375 < c["high"] and c["interval_over"] == "episodes"
+    # successes of one run: the exact sign test (3 of 3 discordant episodes decide nothing)
+    assert c["effect"] == pytest.approx(0.375) and c["low"] < 0.375 < c["high"]
+    assert c["interval_over"] == "episodes (exact sign test)" and c["verdict"] == "inconclusive"
     assert compare_policies(worse, better)["effect"] == pytest.approx(-0.375)
     assert compare_policies(worse, better, lower_is_better=True)["effect"] == pytest.approx(0.375)
     one_model = compare_policies(better, worse, learned=True)
-    assert one_model["verdict"] == "inconclusive" and one_model["effect"] == c["effect"]
+    assert one_model["verdict"] == "exploratory" and one_model["effect"] == c["effect"]
+    decided = compare_policies(np.ones(16), np.zeros(16))  # 16 of 16 discordant: p = 2^-16
+    assert decided["verdict"] == "agrees" and decided["method"] == "exact sign test"
+    removals = compare_policies(np.array([1, 2, 1, 3.0]), np.array([2, 4, 2, 5.0]), lower_is_better=True)
+    assert removals["method"] == "jackknife" and removals["effect"] == pytest.approx(1.5)
     # three model runs against a policy without a model: the latter is repeated to pair with them
     runs = np.stack([better, better, np.roll(better, 1)])
     seeded = compare_policies(runs, worse, learned=True)

@@ -4,7 +4,8 @@ and the F1 route against summed counts."""
 import numpy as np
 import pytest
 
-from thesislib.stats import compare, compare_f1, f1_from_counts
+from thesislib.stats import (VERDICTS, Comparison, compare, compare_f1, compare_successes, estimate, f1_from_counts,
+                             family_confidence, runs_to_decide, sign_test_p, verdict)
 
 TRIALS = 400
 
@@ -19,7 +20,7 @@ def hierarchical(rng, runs, items, effect=0.0, run_sd=1.0, item_sd=0.5, noise_sd
     return a, b
 
 
-@pytest.mark.parametrize("runs", [3, 5])
+@pytest.mark.parametrize("runs", [3, 5, 10])
 def test_false_agrees_on_null_data_is_at_most_nominal(runs):
     rng = np.random.default_rng(runs)
     agrees = sum(compare(*hierarchical(rng, runs, 30)).verdict == "agrees" for _ in range(TRIALS))
@@ -28,7 +29,7 @@ def test_false_agrees_on_null_data_is_at_most_nominal(runs):
     assert agrees <= 13, f"{agrees} of {TRIALS} null comparisons said agrees"
 
 
-@pytest.mark.parametrize("runs,items", [(3, 30), (5, 30), (10, 1), (4, 200)])
+@pytest.mark.parametrize("runs,items", [(3, 30), (5, 30), (10, 30), (10, 1), (4, 200)])
 def test_interval_covers_the_true_effect_near_the_nominal_level(runs, items):
     rng = np.random.default_rng(100 + runs)
     hits = 0
@@ -41,14 +42,16 @@ def test_interval_covers_the_true_effect_near_the_nominal_level(runs, items):
 
 
 def test_items_alone_when_runs_agree():
-    # one source of variance only: items (runs identical); the interval must still cover
+    # one source of variance only: items (runs identical); the interval must still cover, at the
+    # runs' degrees of freedom (conservative here: three equal runs are three runs, not certainty)
     rng = np.random.default_rng(7)
     hits = 0
     for _ in range(TRIALS):
         d = rng.normal(0.2, 1.0, 60)
         c = compare(np.tile(d, (3, 1)), np.zeros((3, 60)))
         hits += c.low <= 0.2 <= c.high
-    assert 0.92 * TRIALS <= hits <= 0.99 * TRIALS
+        assert c.dof == 2
+    assert hits >= 0.95 * TRIALS
 
 
 def test_power_on_a_clear_effect():
@@ -79,9 +82,19 @@ def test_orientation_and_verdicts():
     assert same.verdict == "inconclusive" and same.low < 0 < same.high and same.effect == pytest.approx(0)
 
 
-def test_a_single_run_is_never_a_verdict():
-    c = compare(np.array([[0.9, 0.8, 0.95]]), np.array([[0.1, 0.2, 0.1]]))
-    assert c.verdict == "inconclusive" and c.low == -np.inf and c.high == np.inf
+def test_a_single_run_is_judged_on_its_items():
+    # an arm without seeds (a rule, an oracle): the items' interval at items - 1 degrees of freedom
+    from scipy import stats
+
+    d = np.array([0.8, 0.6, 0.85, 0.7])
+    c = compare(d[None], np.zeros((1, 4)))
+    half = stats.t.ppf(0.975, 3) * d.std(ddof=1) / 2
+    assert c.dof == 3 and c.low == pytest.approx(d.mean() - half) and c.verdict == "agrees"
+    # one item and one run: nothing to estimate a spread from
+    single = compare(np.array([0.9]), np.array([0.1]))
+    assert single.verdict == "inconclusive" and single.low == -np.inf and single.high == np.inf
+    # unpaired, one run against several: that run's spread is unknown
+    assert compare(np.ones((1, 4)), np.zeros((3, 4)), paired=False).verdict == "inconclusive"
 
 
 def test_no_spread_is_no_certainty():
@@ -158,7 +171,7 @@ def test_degrees_of_freedom_rules():
     a, b = hierarchical(rng, 3, 100, effect=0.3, run_sd=0.02, item_sd=1.0, noise_sd=0.2)
     narrow, wide = compare(a, b, dof="satterthwaite"), compare(a, b)
     assert narrow.high - narrow.low < 0.7 * (wide.high - wide.low)
-    with pytest.raises(ValueError, match="dof must be one of min, satterthwaite"):
+    with pytest.raises(ValueError, match="dof must be one of runs, satterthwaite"):
         compare(a, b, dof="kenward-roger")
 
 
@@ -197,3 +210,167 @@ def test_f1_main_effect_over_variants():
     assert (single.effect, single.low, single.high) == pytest.approx((plain.effect, plain.low, plain.high))
     with pytest.raises(ValueError, match="variants"):
         compare_f1(on, off[:, :, :3])
+
+
+# --------------------------------------------------------------------------- verdicts with δ and Δ
+
+@pytest.mark.parametrize("low,high,delta,thesis,expected", [
+    (-0.05, 0.05, 0.1, None, "negligible"),     # inside ±δ
+    (-0.05, 0.05, 0.1, 0.24, "negligible"),     # negligible comes first
+    (-0.3, -0.1, 0.1, 0.24, "differs"),         # the opposite direction
+    (-0.039, 0.227, 0.1, 0.24, "smaller"),      # Table 4.2's case: the thesis's gain excluded from above
+    (0.05, 0.2, None, 0.24, "smaller"),         # without δ, "smaller" needs L > 0
+    (-0.05, 0.2, None, 0.24, "inconclusive"),
+    (0.05, 0.3, 0.1, 0.24, "agrees"),           # above zero, and the thesis's effect inside
+    (0.05, 0.3, None, None, "agrees"),
+    (-0.2, 0.3, 0.1, 0.24, "inconclusive"),     # wide: nothing excluded
+    (-0.15, 0.05, 0.1, None, "inconclusive"),   # a practical effect the other way is not excluded
+    (-np.inf, np.inf, 0.1, 0.2, "inconclusive"),
+])
+def test_the_five_verdicts(low, high, delta, thesis, expected):
+    assert verdict(low, high, delta, thesis) == expected
+    assert expected in VERDICTS
+
+
+def test_verdicts_refuse_nonpositive_effect_sizes():
+    with pytest.raises(ValueError, match="smallest_effect must be None or a positive number"):
+        verdict(0.1, 0.2, smallest_effect=0.0)
+    with pytest.raises(ValueError, match="thesis_effect must be None or a positive number"):
+        compare(np.ones(3), np.zeros(3), thesis_effect=-0.2)
+
+
+def test_comparison_records_delta_and_reads_old_files():
+    c = compare(np.array([1.0, 1.2, 0.9]), np.zeros(3), smallest_effect=0.1, thesis_effect=0.5)
+    assert (c.smallest_effect, c.thesis_effect) == (0.1, 0.5)
+    assert Comparison.from_dict(c.as_dict()) == c
+    old = {"effect": 0.1, "low": -0.1, "high": 0.3, "n": 3, "items": 1, "verdict": "inconclusive",
+           "method": "jackknife", "confidence": 0.95}
+    read = Comparison.from_dict(old)
+    assert read.smallest_effect is None and read.thesis_effect is None and read.dof is None
+    assert read.judged(0.5, None).verdict == "negligible"
+
+
+def test_degrees_of_freedom_do_not_jump_when_the_run_part_vanishes():
+    # three identical runs in which the first arm wins 4 of 24 episodes: three runs, 2 degrees of
+    # freedom, never the items' 23 (which said "agrees" while one more success said inconclusive)
+    a, b = np.zeros((3, 24)), np.zeros((3, 24))
+    a[:, :4] = 1
+    identical = compare(a, b)
+    a[0, 5] = 1
+    more = compare(a, b)
+    assert identical.dof == more.dof == 2
+    assert identical.verdict == "inconclusive"
+    assert identical.high - identical.low < more.high - more.low + 0.1
+
+
+def test_family_confidence_is_bonferroni():
+    assert family_confidence(1) == pytest.approx(0.95)
+    assert family_confidence(9) == pytest.approx(1 - 0.05 / 9)
+    with pytest.raises(ValueError, match="m must be a positive integer"):
+        family_confidence(0)
+    a, b = hierarchical(np.random.default_rng(1), 5, 30, effect=0.5)
+    one, family = compare(a, b), compare(a, b, confidence=family_confidence(9))
+    assert family.low < one.low and family.high > one.high and family.effect == one.effect
+
+
+def test_runs_to_decide_from_the_observed_spread():
+    from scipy import stats
+
+    c = compare(np.array([1.0, 2.0, 3.0]), np.zeros(3), smallest_effect=0.5)
+    n = runs_to_decide(c)
+    sd = 1.0  # the differences 1, 2, 3 have standard deviation 1
+    half = lambda runs: stats.t.ppf(0.975, runs - 1) * sd / np.sqrt(runs)
+    assert half(n) < 0.5 <= half(n - 1)
+    assert runs_to_decide(c, smallest_effect=10.0) == 2
+    assert runs_to_decide(compare(np.ones((1, 4)), np.zeros((1, 4)))) is None  # one run
+    assert runs_to_decide(c.judged(None, None)) is None  # no δ
+
+
+# --------------------------------------------------------------------------- 0/1 outcomes
+
+def test_successes_of_one_run_use_the_exact_sign_test():
+    twelve = np.zeros(24)
+    twelve[:12] = 1
+    assert compare_successes(twelve, np.zeros(24)).verdict == "agrees"
+    four = np.zeros(24)
+    four[:4] = 1  # 4 of 4 discordant pairs: one-sided p = 1/16
+    c = compare_successes(four, np.zeros(24))
+    assert c.verdict == "inconclusive" and c.low < 0 < c.high and c.effect == pytest.approx(4 / 24)
+    assert sign_test_p(4, 0) == pytest.approx(1 / 16) and sign_test_p(12, 0) == pytest.approx(1 / 4096)
+    assert compare_successes(np.zeros(24), twelve).verdict == "differs"
+    assert compare_successes(twelve, twelve).verdict == "inconclusive"  # nothing discordant
+    # concordant pairs do not count: a success of both arms is no evidence either way
+    both = np.ones(24)
+    both[12:] = 0
+    assert compare_successes(both, both * 0 + (np.arange(24) < 6)).effect == pytest.approx(6 / 24)
+
+
+def test_successes_of_one_run_are_calibrated_and_cover():
+    rng = np.random.default_rng(12)
+    agrees = covers = 0
+    trials = 2000
+    for _ in range(trials):
+        p = rng.uniform(0.1, 0.9, 40)  # items differ; both arms alike on each
+        a, b = rng.random(40) < p, rng.random(40) < p
+        agrees += compare_successes(a.astype(float), b.astype(float)).verdict == "agrees"
+        u = rng.random(60)
+        d = np.where(u < 0.25, 1, np.where(u < 0.35, -1, 0))
+        c = compare_successes((d == 1).astype(float), (d == -1).astype(float))
+        covers += c.low <= 0.15 <= c.high
+    assert agrees <= 0.025 * trials
+    assert covers >= 0.95 * trials
+
+
+def test_successes_with_clusters_count_clusters():
+    # 12 successes in 3 scenes of 4 targets each: 3 discordant clusters, p = 1/8 > 2.5 %
+    a = np.zeros(24)
+    a[:12] = 1
+    clusters = np.repeat(np.arange(6), 4)
+    assert compare_successes(a, np.zeros(24)).verdict == "agrees"
+    assert compare_successes(a, np.zeros(24), clusters=clusters).verdict == "inconclusive"
+    with pytest.raises(ValueError, match="clusters must have shape"):
+        compare_successes(a, np.zeros(24), clusters=clusters[:5])
+    with pytest.raises(ValueError, match="0/1 outcomes"):
+        compare_successes(a * 0.5, np.zeros(24))
+
+
+@pytest.mark.parametrize("runs", [3, 5, 10])
+def test_successes_of_several_runs_are_calibrated(runs):
+    rng = np.random.default_rng(runs)
+    agrees = 0
+    for _ in range(TRIALS):
+        skill = rng.normal(0, 0.5, (runs, 1))  # a seed's skill, the same law for both arms
+        base = rng.normal(0, 1, (1, 30))
+        p = lambda: 1 / (1 + np.exp(-(base + skill + rng.normal(0, 0.5, (runs, 1)))))
+        a, b = (rng.random((runs, 30)) < p()).astype(float), (rng.random((runs, 30)) < p()).astype(float)
+        agrees += compare_successes(a, b).verdict == "agrees"
+    assert agrees <= 13
+    # clusters are resampled whole: the effect is the plain rate difference
+    a = (rng.random((runs, 30)) < 0.6).astype(float)
+    b = (rng.random((runs, 30)) < 0.4).astype(float)
+    c = compare_successes(a, b, clusters=np.repeat(np.arange(10), 3))
+    assert c.effect == pytest.approx(a.mean() - b.mean()) and c.items == 10
+
+
+# --------------------------------------------------------------------------- estimates
+
+def test_an_undefined_leave_one_out_makes_the_interval_unbounded():
+    # an AUC-like statistic that is undefined when the one positive item is left out
+    values = np.array([0.2, 0.4, 0.9, 0.3])
+    stat = lambda runs, items: values[items].mean() if 2 in items else np.nan
+    e = estimate(stat, 1, 4)
+    assert e.low == -np.inf and e.high == np.inf
+    # and one that is defined everywhere keeps a finite interval
+    assert np.isfinite(estimate(lambda runs, items: values[items].mean(), 1, 4).low)
+
+
+def test_estimate_uses_the_runs_degrees_of_freedom():
+    from scipy import stats
+
+    x = np.array([[1.0, 2.0], [2.0, 3.0], [3.0, 4.0]])  # 3 runs, 2 items
+    e = estimate(lambda r, i: x[np.ix_(r, i)].mean(), 3, 2)
+    loo_items = np.array([x[:, 1].mean(), x[:, 0].mean()])
+    loo_runs = np.array([x[[1, 2]].mean(), x[[0, 2]].mean(), x[[0, 1]].mean()])
+    jack = lambda v: (len(v) - 1) / len(v) * np.sum((v - v.mean()) ** 2)
+    half = stats.t.ppf(0.975, 2) * np.sqrt(jack(loo_items) + jack(loo_runs))
+    assert e.high == pytest.approx(x.mean() + half)

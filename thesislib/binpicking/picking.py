@@ -64,7 +64,7 @@ import torch
 from ..checks import integer, number
 from ..graphs import ObstructionGraph
 from ..graphs.metrics import assign_vertices
-from ..stats import compare, estimate, verdict_of
+from ..stats import EXPLORATORY, compare, compare_successes, estimate
 from .detector import detect, feature_maps
 from .scenes import Scene, SceneConfig, _boxes, _render, build_scene, positions, raise_body, render_and_label
 
@@ -378,14 +378,16 @@ def mean_interval(values) -> dict:
     return est.as_dict()
 
 
-def compare_policies(better, worse, lower_is_better: bool = False, learned: bool = False) -> dict:
+def compare_policies(better, worse, lower_is_better: bool = False, learned: bool = False, *,
+                     confidence: float = 0.95, smallest_effect: float | None = None) -> dict:
     """``better`` against ``worse``, per-episode outcomes of the same episodes, ``(episodes,)`` for
     a policy with no trained model or ``(runs, episodes)`` for one run per model seed (an arm of one
-    run is repeated to pair with the other's runs). With at least two runs,
-    :func:`thesislib.stats.compare` (paired by seed and episode); with one, the interval of the
-    mean paired difference over episodes (:func:`thesislib.stats.estimate`); when an arm is a
-    ``learned`` policy with one trained model, that interval is conditional on the model, and the
-    verdict is ``"inconclusive"`` (no verdict from a single run). ``interval_over`` says which."""
+    run is repeated to pair with the other's runs). 0/1 outcomes (success) go through
+    :func:`thesislib.stats.compare_successes` (with one run, the exact sign test on the discordant
+    episodes), other outcomes through :func:`thesislib.stats.compare` (paired by seed and episode;
+    with one run, the episodes' interval). When an arm is a ``learned`` policy with a single trained
+    model the interval is conditional on that model and the row is ``"exploratory"``: no verdict
+    from one run. ``interval_over`` says which; ``confidence`` is the family's level."""
     a, b = _runs_items(better), _runs_items(worse)
     if a.shape[1] != b.shape[1]:
         raise ValueError(f"both policies must be scored on the same episodes: {a.shape[1]} and {b.shape[1]}")
@@ -393,10 +395,15 @@ def compare_policies(better, worse, lower_is_better: bool = False, learned: bool
     a, b = (np.repeat(x, runs, axis=0) if len(x) == 1 else x for x in (a, b))
     if len(a) != len(b):
         raise ValueError(f"runs of the two policies differ: {len(a)} and {len(b)}")
+    binary = bool(np.all((a == 0) | (a == 1)) and np.all((b == 0) | (b == 1)))
+    if binary and not lower_is_better:
+        c = compare_successes(a, b, confidence=confidence, smallest_effect=smallest_effect)
+    else:
+        c = compare(a, b, lower_is_better=lower_is_better, confidence=confidence, smallest_effect=smallest_effect)
     if runs >= 2:
-        return {**compare(a, b, lower_is_better=lower_is_better).as_dict(), "interval_over": "model seeds and episodes"}
-    diff = (b - a if lower_is_better else a - b)[0]
-    est = estimate(lambda r, i: diff[i].mean(), 1, len(diff))
-    return {"effect": est.value, "low": est.low, "high": est.high, "n": 1, "items": est.items,
-            "verdict": "inconclusive" if learned else verdict_of(est), "method": "jackknife", "confidence": est.confidence,
-            "interval_over": "episodes, one trained model (no verdict from a single run)" if learned else "episodes"}
+        return {**c.as_dict(), "interval_over": "model seeds and episodes"}
+    if learned:
+        return {**c.as_dict(), "verdict": EXPLORATORY,
+                "interval_over": "episodes, one trained model (no verdict from a single run)"}
+    return {**c.as_dict(), "interval_over": "episodes (exact sign test)" if binary and not lower_is_better
+            else "episodes"}
