@@ -175,3 +175,149 @@ def test_equiangular_image_is_shift_invariant_under_rotation_about_the_camera():
     assert np.allclose(sweep["spherical"]["area_px2"], sweep["spherical"]["area_px2"][2], rtol=1e-9)
     rect = np.asarray(sweep["rectilinear"]["area_px2"])
     assert rect[0] > 5 * rect[2] and rect[-1] > 5 * rect[2]
+
+
+# --- Combined motions: judged on the composite, not factor by factor -----------------------------------
+
+HALF_J, HALF_K = rotation_matrix([0, np.pi, 0]), rotation_matrix([0, 0, np.pi])
+ZERO = np.zeros(3)
+
+
+def _largest_pair_change(motion, seed=5, n=300):
+    rng = np.random.default_rng(seed)
+    return checks.relative_change(motion, checks.random_points(rng, n), checks.random_points(rng, n)).max()
+
+
+def _pivot(theta, h):  # turn about ĵ through the point h î of the optical axis
+    R = rotation_matrix([0, theta, 0])
+    return R, (np.eye(3) - R) @ (h * I_HAT)
+
+
+def test_two_half_turns_about_orthogonal_axes_compose_to_a_turn_about_the_axis():
+    product = compose((HALF_K, ZERO), (HALF_J, ZERO))  # two non-trivial c2 factors
+    assert np.allclose(product[0], rotation_matrix([np.pi, 0, 0]))  # a c1: the half-turn about î
+    n1, n2 = np.array([0, 1.0, 0]), np.array([0, np.cos(0.4), np.sin(0.4)])
+    at_angle = compose((rotation_matrix(np.pi * n2), ZERO), (rotation_matrix(np.pi * n1), ZERO))
+    assert np.allclose(at_angle[0], rotation_matrix([0.8, 0, 0]))  # the turn by twice the angle
+    for motion in (product, at_angle):
+        assert checks.composite_witness(motion) is None and preserves_projected_distances(*motion)
+        assert _largest_pair_change(motion) < 1e-9
+
+
+H = rotation_matrix(np.pi * np.array([0, 0.6, 0.8]))
+T = np.array([0.3, 0.2, -0.5])
+
+
+@pytest.mark.parametrize("factors", [
+    [(rotation_matrix([0, 0, 0.7]), ZERO), (rotation_matrix([0, 0, np.pi - 0.7]), ZERO)],  # two tilts: a half-turn
+    [(np.eye(3), 0.8 * I_HAT), (rotation_matrix([1.1, 0, 0]), ZERO), (np.eye(3), -0.8 * I_HAT)],  # along, turn, back
+    [(np.eye(3), T), (H, ZERO), (np.eye(3), -H.T @ T)],  # across and along, a half-turn, cancelled
+    [compose((rotation_matrix([0.5, 0, 0]), ZERO), (_pivot(0.9, 2.0)[0].T, -_pivot(0.9, 2.0)[0].T @ _pivot(0.9, 2.0)[1])),
+     _pivot(0.9, 2.0)],  # A·F⁻¹ and F
+])
+def test_forbidden_factors_whose_product_is_allowed(factors):
+    assert all(checks.composite_witness(f) is not None for f in factors if not preserves_projected_distances(*f))
+    assert sum(not preserves_projected_distances(*f) for f in factors) >= 2
+    product = compose(*factors)
+    assert checks.composite_witness(product) is None and preserves_projected_distances(*product)
+    assert _largest_pair_change(product) < 1e-9
+
+
+@pytest.mark.parametrize("motion", [
+    _pivot(0.3, 1.5),  # the point 1.5 î stays put
+    compose(_pivot(2.0, 4.0), (rotation_matrix([0.7, 0, 0]), ZERO)),
+    checks._translate_then_tilt(0.6, -0.4),  # keeps the optical axis on one ray
+    compose((np.eye(3), [0.2, -0.3, 0.1]), (np.eye(3), [0.4, 0, 0]), (rotation_matrix([0, 0.5, 0.2]), ZERO),
+            (rotation_matrix([1.2, 0, 0]), ZERO)),  # c4·c3·c2·c1, all non-trivial
+    (compose((rotation_matrix([0, 1e-3, 0]), ZERO), (rotation_matrix([0.9, 0, 0]), ZERO))[0], ZERO),  # small tilt
+    (HALF_J @ rotation_matrix([0, 0, 0.05]), ZERO),  # near the half-turns
+    compose((rotation_matrix([1.3, 0, 0]), ZERO), (np.eye(3), [0, 1e-4, 0])),  # allowed with a small translation
+])
+def test_forbidden_composites_are_flagged_with_a_witness(motion):
+    assert not preserves_projected_distances(*motion)
+    found = checks.composite_witness(motion)
+    assert found is not None and found["change"] > 1e-5
+    x, y = found["x"], found["y"]
+    before, after = projected_distance(x, y), projected_distance(apply(motion, x), apply(motion, y))
+    assert abs(after - before) > 1e-6 and after == pytest.approx(found["after"])
+    assert min(abs(x[0]), abs(y[0]), abs(apply(motion, x)[0]), abs(apply(motion, y)[0])) > 1e-3
+    if found["kind"] == "translation":
+        assert before < 1e-12 and apply(motion, x)[0] > 0 and apply(motion, y)[0] > 0  # one ray, images in front
+    assert _largest_pair_change(motion) > 1e-6
+
+
+@settings(max_examples=300, deadline=None)
+@given(quaternions, vectors, st.sampled_from([0.0, 1e-6, 1.0]))
+def test_composite_witness_of_any_motion(q, t, scale):
+    R, t = rot_from_quat(q), scale * t
+    found = checks.composite_witness((R, t))
+    assert (found is None) == preserves_projected_distances(R, t)
+    if found is not None:
+        x, y = found["x"], found["y"]
+        assert found["change"] > 0 and x[0] != 0 and y[0] != 0
+        assert abs(projected_distance(apply((R, t), x), apply((R, t), y)) - projected_distance(x, y)) > 0
+
+
+def test_the_proofs_witnesses_are_blind_to_a_combined_motion():
+    blind = checks.proof_blind_spot()
+    assert min(blind["factor_sizes"].values()) > 0.5  # c4, c3 and c2 all non-trivial
+    assert blind["proof_witness_change"] < 1e-9  # the Prop. 4.3 triplet and the axis pair see nothing
+    assert blind["composite_witness_change"] > 0.1  # the composite's witness does
+    R, t = blind["motion"]
+    a, b, c = prop43_counterexample(rotation_vector(R))
+    images = apply((R, t), np.array([a, b, c]))
+    assert np.all(images[:, 0] > 0) and min(a[0], b[0], c[0]) > 0  # all in front of the camera
+    assert projected_distance(apply((R, t), 3 * I_HAT), apply((R, t), 7 * I_HAT)) < 1e-12
+
+
+def test_search_finds_small_changes_only_for_small_forbidden_parts():
+    rng = np.random.default_rng(7)
+    x, y = checks.random_points(rng, 60), checks.random_points(rng, 60)
+    assert checks.search_smallest_change(rng, x, y, 1e-12, False, 1) < 1e-9  # not vacuous: near-allowed is found
+    for flip in (False, True):
+        assert checks.search_smallest_change(rng, x, y, 1e-2, flip, 2) > 1e-3
+
+
+def test_combined_check_passes_and_catches_a_classifier_that_ignores_translations(monkeypatch):
+    result = checks.check_combined(np.random.default_rng(6), 20, 40, n_starts=1, progress=False)
+    assert result["holds"] and result["allowed_products"]["holds"] and result["largest_violation"] < 1e-9
+    assert result["proof_blind_spot"]["proof_witnesses_blind"] and result["smallest_largest_change"] > 1e-5
+    monkeypatch.setattr(checks, "preserves_projected_distances",
+                        lambda R, t, atol=1e-9: abs(abs(R[0, 0]) - 1.0) <= atol)
+    assert not checks.check_combined(np.random.default_rng(6), 20, 40, n_starts=1, progress=False)["holds"]
+
+
+def test_combined_arguments_are_checked():
+    rng = np.random.default_rng(8)
+    with pytest.raises(ValueError, match="n_transforms must be a positive integer"):
+        checks.check_combined(rng, 0)
+    with pytest.raises(ValueError, match="n_pairs must be a positive integer"):
+        checks.check_combined(rng, 5, 1.5)
+    with pytest.raises(ValueError, match="n_starts must be a positive integer"):
+        checks.check_combined(rng, 5, 5, n_starts=0)
+    with pytest.raises(ValueError, match="D must be a positive number"):
+        checks.composite_witness((np.eye(3), np.ones(3)), D=0)
+    with pytest.raises(ValueError, match="rotation matrix"):
+        checks.composite_witness((np.diag([1.0, 1, -1]), ZERO))
+    with pytest.raises(ValueError, match="kind must be one of"):
+        checks.combined_motion(rng, "twist")
+    with pytest.raises(ValueError, match="size must be a positive number"):
+        checks.search_smallest_change(rng, np.ones((2, 3)), np.ones((2, 3)), 0.0, False, 1)
+
+
+def test_symbolic_combined_motions():
+    result = symbolic.combined_motions()
+    assert result["holds"]
+    ray = result["translation"]
+    assert ray["before_is_zero"] and ray["after_formula_holds"] and ray["zero_only_if_parallel"]
+    assert ray["images_in_front"] and ray["candidates_in_general_position"]
+    values = {"a2": 0.3, "a3": -0.7, "t1": 0.4, "t2": -0.2, "t3": 0.9, "lambda": 1.8, "D": 1.0}
+    a, t, lam = np.array([1, 0.3, -0.7]), np.array([0.4, -0.2, 0.9]), 1.8  # the formula, against numpy
+    numeric = projected_distance(lam * a + t, 2 * lam * a + t) ** 2
+    assert float(ray["after"].subs({sp.Symbol(k, real=True) if k[0] in "at" else sp.Symbol(k, positive=True): v
+                                    for k, v in values.items()})) == pytest.approx(numeric)
+    assert result["tilt"]["maps_to_c2_images"] and result["tilt"]["inverse_c1_keeps_distance"]
+    assert result["allowed"]["R î = î"] and result["allowed"]["R î = -î"]
+    gap = result["proof_gap"]
+    assert gap["c3_c2_moves_axis_points"] and gap["translate_then_turn_keeps_axis_pairs"]
+    assert gap["translate_then_turn_factors"]["c4"] != sp.zeros(3, 1)

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import (I_HAT, angular_distance, compose, prop43_counterexample, preserves_projected_distances,
-               projected_distance, rotation_matrix)
+from ..checks import integer, number
+from . import (I_HAT, _check_rigid, angular_distance, apply, compose, decompose, prop43_counterexample,
+               preserves_projected_distances, projected_distance, rotation_matrix, rotation_vector)
 
 RTOL = 1e-9  # relative change of d_P regarded as "no change" (float64 round-off is about 1e-15)
 
@@ -199,3 +200,278 @@ def check_spherical(rng, n_transforms: int = 1000, n_pairs: int = 200) -> dict:
             "largest_violation": rot_change, "rotation_largest_change_rad": rot_change,
             "translation_smallest_largest_change_rad": min(trans_change),
             "translation_median_largest_change_rad": float(np.median(trans_change))}
+
+
+# --- Combined motions: the composite (R, t) as a whole, not factor by factor ------------------------
+#
+# The proof of Proposition 4.1 argues each factor of (4.15) on its own. "Each forbidden factor changes
+# some d_P" does not give "their product changes some d_P": the forbidden motions are not closed
+# under products (A·F⁻¹ and F are forbidden when F is and A is allowed; their product A is allowed).
+# The functions below build a witness on the composite motion itself and try to break it.
+
+RAY_CANDIDATES = np.array([[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 0.0, 1.0], [1.0, -1.0, -1.0]])
+"""Directions ``a`` (``a · î = 1``) of the images of the translation witness; any three of them are
+linearly independent, so at most one is parallel to a given ``t`` and at most two lie in any plane."""
+
+K_HAT = np.array([0.0, 0.0, 1.0])
+
+
+def _ray_witness(R, t):
+    """Two points on one ray through the camera (so ``d_P = 0``) whose images are not on one ray.
+
+    ``x = λu, y = 2λu`` with ``u = Rᵀa`` go to ``λa + t, 2λa + t``, which lie on one ray only if
+    ``t ∥ a``; ``a`` is the candidate of :data:`RAY_CANDIDATES` furthest from ``t``'s direction (with
+    ``u`` off the plane ``x · î = 0``), preferring ``u`` in front of the camera; ``λ = 1 + 2|t · î|``
+    puts both images in front of the camera.
+    """
+    sines = np.linalg.norm(np.cross(RAY_CANDIDATES, t), axis=1) / (
+        np.linalg.norm(RAY_CANDIDATES, axis=1) * np.linalg.norm(t))
+    u = RAY_CANDIDATES @ R  # row k is (Rᵀ a_k)ᵀ
+    depth = u[:, 0] / np.linalg.norm(u, axis=1)
+    score = sines * np.abs(depth)
+    good = np.flatnonzero(score >= 0.1 * score.max())
+    k = max(good, key=lambda j: (depth[j] > 0, score[j]))
+    lam = 1.0 + 2.0 * abs(t[0])
+    return lam * u[k], 2.0 * lam * u[k]
+
+
+def _tilt_witness(R):
+    """For ``t = 0`` and ``R î ≠ ±î``: write ``R = R_r R_i`` (factors c2, c1 of :func:`decompose`).
+    The motion maps ``R_iᵀ p, R_iᵀ q`` to ``R_r p, R_r q`` and ``R_iᵀ`` keeps ``d_P``, so a pair that
+    ``R_r`` changes gives one that ``R`` changes: the pair ``(b, c)`` of the Prop. 4.3 triplet, or,
+    for a tilt below π/4, a pair meeting Prop. 4.2's premise (first order in the tilt, where the
+    triplet's change is second order); the one changed more."""
+    _, _, (R_r, _), (R_i, _) = decompose(R, np.zeros(3))
+    n = rotation_vector(R_r)
+    theta = float(np.linalg.norm(n))
+    _, b, c = prop43_counterexample(n)
+    pairs = [(b, c)]
+    if theta < np.pi / 4:
+        m = np.cross(I_HAT, n / theta)
+        point = lambda e: np.cos(e) * m + np.sin(e) * I_HAT
+        room = np.pi / 2 - theta  # both points and their images stay on the side of m
+        pairs.append((point(room / 3), point(2 * room / 3)))
+    changes = [float(relative_change((R_r, np.zeros(3)), p[None], q[None])[0]) for p, q in pairs]
+    p, q = pairs[int(np.argmax(changes))]
+    return R_i.T @ p, R_i.T @ q
+
+
+def composite_witness(motion, D: float = 1.0, atol: float = 1e-9):
+    """A pair of points whose projected distance the whole motion ``(R, t)`` changes, or ``None``
+    when :func:`preserves_projected_distances` calls it invariant (with the same ``atol``).
+
+    ``t ≠ 0``: two points on one ray (:func:`_ray_witness`), whatever the rotation; ``t = 0``: the
+    tilt witness (:func:`_tilt_witness`). The witness uses the composite, so no cancellation between
+    factors can hide it. Returns ``kind`` ("translation" or "tilt"), the points ``x, y``, ``d_P``
+    before and after, and ``change``: relative for a tilt, ``after / D`` for a translation (before is 0).
+    """
+    D = number("D", D, low=0, open_low=True)
+    atol = number("atol", atol, low=0)
+    R, t = _check_rigid(*motion)
+    if preserves_projected_distances(R, t, atol):
+        return None
+    kind = "translation" if np.linalg.norm(t) > atol else "tilt"
+    x, y = _ray_witness(R, t) if kind == "translation" else _tilt_witness(R)
+    before = float(projected_distance(x, y, D))
+    after = float(projected_distance(apply((R, t), x), apply((R, t), y), D))
+    change = abs(after - before) / (before if kind == "tilt" else D)
+    return {"kind": kind, "x": x, "y": y, "before": before, "after": after, "change": float(change)}
+
+
+def proof_witness_change(motion) -> float:
+    """The largest change that the proof's own witnesses see on the whole motion: both gaps of the
+    Prop. 4.3 triplet (unit radius) of its factor ``c2`` (relative change), and ``d_P`` of the images
+    of two points on the optical axis, ``î`` and ``2î`` (0 before)."""
+    R, t = _check_rigid(*motion)
+    changes = [float(projected_distance(apply((R, t), I_HAT), apply((R, t), 2 * I_HAT)))]
+    n = rotation_vector(decompose(R, t)[2][0])
+    if 1e-9 < np.linalg.norm(n) < np.pi - 1e-9:
+        a, b, c = prop43_counterexample(n)
+        changes += [float(v) for v in relative_change((R, t), np.array([a, b]), np.array([b, c]))]
+    return max(changes)
+
+
+def _translate_then_tilt(theta, s):
+    """``x -> R(x + s î)`` with ``R`` the turn by ``theta`` about ``k̂``: the motion ``(R, s R î)``."""
+    R = rotation_matrix(theta * K_HAT)
+    return R, s * (R @ I_HAT)
+
+
+def proof_blind_spot(start=(2.0, 1.0)) -> dict:
+    """A combined motion on which every witness of the proof sees nothing.
+
+    ``(R, s R î)`` (translate along the axis, then turn about ``k̂``) keeps every pair of points of the
+    optical axis on one ray, so the axis witnesses see nothing for any ``θ, s``; ``θ`` and ``s`` are then
+    solved (from ``start``) so that both gaps of the unit Prop. 4.3 triplet of its ``c2`` keep their
+    ``d_P``. Returns the motion, ``θ``, ``s``, the sizes of its factors c4, c3, c2, what the proof's
+    witnesses see and what :func:`composite_witness` sees.
+    """
+    from scipy.optimize import least_squares
+
+    def gaps(p):
+        motion = _translate_then_tilt(*p)
+        a, b, c = prop43_counterexample(p[0] * K_HAT)
+        pts, images = np.array([a, b, c]), apply(motion, np.array([a, b, c]))
+        return projected_distance(images[:2], images[1:]) / projected_distance(pts[:2], pts[1:]) - 1.0
+
+    sol = least_squares(gaps, np.asarray(start, float), bounds=([1e-3, -10.0], [np.pi - 1e-3, 10.0]),
+                        xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    motion = _translate_then_tilt(*sol.x)
+    c4, c3, c2, _ = decompose(*motion)
+    return {"motion": motion, "rotation_angle": float(sol.x[0]), "translation": float(sol.x[1]),
+            "factor_sizes": {"c4": float(np.linalg.norm(c4[1])), "c3": float(np.linalg.norm(c3[1])),
+                             "c2": float(np.linalg.norm(rotation_vector(c2[0])))},
+            "proof_witness_change": proof_witness_change(motion),
+            "composite_witness_change": composite_witness(motion)["change"]}
+
+
+def _random_allowed(rng):
+    return random_motion(rng, str(rng.choice(INVARIANT_KINDS)))
+
+
+def _inverse(motion):
+    R, t = motion
+    return R.T, -R.T @ t
+
+
+def _small_forbidden(rng, size):
+    """A forbidden motion of size ``size``: a tilt, a translation along or across ``î``, or both."""
+    kind = rng.choice(["tilt", "along", "across", "both"])
+    R = rotation_matrix(size * _unit_orthogonal_to_i(rng)) if kind in ("tilt", "both") else np.eye(3)
+    if kind == "along":
+        return R, size * rng.choice([-1.0, 1.0]) * I_HAT
+    if kind in ("across", "both"):
+        return R, size * (_unit_orthogonal_to_i(rng) if kind == "across" else rng.normal(size=3) / np.sqrt(3))
+    return R, np.zeros(3)
+
+
+def combined_motion(rng, kind: str):
+    """A random combined motion of one kind of :data:`COMBINED_KINDS` (all outside the allowed set).
+
+    ``all_factors``: c4·c3·c2·c1, each factor non-trivial; ``general``: a random element of SE(3);
+    ``rotation``: a random rotation (c2·c1, any tilt, no translation);
+    ``pivot``: a turn about an axis orthogonal to ``î`` through a point ``h î`` of the optical axis
+    (the point stays put), then c1; ``translate_then_tilt``: ``(R, s R î)·c1``, which keeps points of
+    the optical axis on one ray; ``small_on_allowed``: an allowed motion with a small forbidden part
+    (size 10⁻⁴ to 10⁻²) on either side.
+    """
+    if kind == "all_factors":
+        return compose(*(random_motion(rng, k) for k in ("c4", "c3", "c2", "c1")))
+    if kind == "general":
+        return random_motion(rng, "general")
+    if kind == "rotation":
+        return random_motion(rng, "general")[0], np.zeros(3)
+    if kind == "pivot":
+        R = rotation_matrix(rng.uniform(1e-3, np.pi - 1e-3) * _unit_orthogonal_to_i(rng))
+        return compose((R, (np.eye(3) - R) @ (rng.uniform(0.5, 5.0) * I_HAT)), random_motion(rng, "c1"))
+    if kind == "translate_then_tilt":
+        R = rotation_matrix(rng.uniform(1e-3, np.pi - 1e-3) * _unit_orthogonal_to_i(rng))
+        s = rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 2.0)
+        return compose((R, s * (R @ I_HAT)), random_motion(rng, "c1"))
+    if kind == "small_on_allowed":
+        allowed, small = _random_allowed(rng), _small_forbidden(rng, 10 ** rng.uniform(-4, -2))
+        return compose(allowed, small) if rng.random() < 0.5 else compose(small, allowed)
+    raise ValueError(f"kind must be one of {', '.join(COMBINED_KINDS)}; got {kind!r}")
+
+
+COMBINED_KINDS = ("all_factors", "general", "rotation", "pivot", "translate_then_tilt", "small_on_allowed")
+
+
+def allowed_product(rng):
+    """Two forbidden factors whose product is allowed: ``(A·F⁻¹, F)`` with ``A`` allowed and ``F`` a
+    random combined motion; returns the two factors."""
+    allowed, forbidden = _random_allowed(rng), combined_motion(rng, str(rng.choice(COMBINED_KINDS)))
+    return compose(allowed, _inverse(forbidden)), forbidden
+
+
+def _search_motion(p, size, flip):
+    """The motion of search parameters ``p`` (6 numbers): its forbidden part ``(t, tilt vector)``
+    has length ``size`` along the direction ``p[:5]``; ``p[5]`` turns about ``î``; ``flip`` puts a
+    half-turn about ``ĵ`` in, near the other component of the allowed set."""
+    v = size * p[:5] / max(float(np.linalg.norm(p[:5])), 1e-300)
+    R = rotation_matrix([0.0, v[3], v[4]])
+    if flip:
+        R = R @ rotation_matrix([0.0, np.pi, 0.0])
+    return R @ rotation_matrix(p[5] * I_HAT), v[:3]
+
+
+def search_smallest_change(rng, x, y, size: float, flip: bool, n_starts: int) -> float:
+    """The smallest largest relative change of ``d_P`` over the pairs ``(x, y)`` that Nelder-Mead
+    finds among motions whose forbidden part has length ``size`` (translation in the points' units,
+    tilt in radians), from ``n_starts`` random starts."""
+    from scipy.optimize import minimize
+
+    size = number("size", size, low=0, open_low=True)
+    n_starts = integer("n_starts", n_starts, low=1)
+    worst = lambda p: float(np.max(relative_change(_search_motion(p, size, flip), x, y)))
+    best = np.inf
+    for _ in range(n_starts):
+        result = minimize(worst, rng.normal(size=6), method="Nelder-Mead",
+                          options={"maxiter": 1000, "xatol": 1e-10, "fatol": 1e-15})
+        best = min(best, float(result.fun))
+    return best
+
+
+SEARCH_SIZES = (1e-4, 1e-2, 0.3)
+
+
+def check_combined(rng, n_transforms: int = 1000, n_pairs: int = 200, n_starts: int | None = None,
+                   progress: bool = True) -> dict:
+    """Proposition 4.1 on combined motions, judged on the composite.
+
+    For every kind of :data:`COMBINED_KINDS` (``n_transforms`` motions each) and the proof's blind
+    spot: the classifier must call the motion forbidden, :func:`composite_witness` must find a pair
+    it changes, and the largest relative change over ``n_pairs`` random pairs must exceed round-off.
+    Products of two forbidden factors that are allowed (:func:`allowed_product`) must keep every
+    pair and be classified allowed, each factor forbidden. A Nelder-Mead search (``n_starts`` starts,
+    default ``n_transforms // 200`` within [2, 50]) minimises the largest relative change over a fixed
+    point set among motions with a forbidden part of each length of :data:`SEARCH_SIZES`, near both
+    components of the allowed set; every minimum must stay above round-off.
+    """
+    from tqdm import tqdm
+
+    n_transforms = integer("n_transforms", n_transforms, low=1)
+    n_pairs = integer("n_pairs", n_pairs, low=1)
+    n_starts = integer("n_starts", max(2, min(50, n_transforms // 200)) if n_starts is None else n_starts, low=1)
+    kinds, smallest, blind = {}, np.inf, proof_blind_spot()
+    for kind in tqdm(COMBINED_KINDS + ("proof_blind_spot",), desc="Proposition 4.1, combined motions",
+                     disable=None if progress else True):
+        count = 1 if kind == "proof_blind_spot" else n_transforms
+        flagged, witness_changes, changes = 0, {"translation": [], "tilt": []}, []
+        for _ in range(count):
+            motion = blind["motion"] if kind == "proof_blind_spot" else combined_motion(rng, kind)
+            found = composite_witness(motion)
+            x, y = random_points(rng, n_pairs), random_points(rng, n_pairs)
+            changes.append(float(np.max(relative_change(motion, x, y))))
+            if found is not None:
+                witness_changes[found["kind"]].append(found["change"])
+            flagged += (not preserves_projected_distances(*motion) and found is not None
+                        and found["change"] > RTOL and changes[-1] > RTOL)
+        smallest = min(smallest, min(changes))
+        kinds[kind] = {"cases": count, "flagged": flagged, "holds": flagged == count,
+                       "smallest_largest_change": min(changes),
+                       "smallest_witness_change": {k: min(v) if v else None for k, v in witness_changes.items()}}
+    allowed_changes, allowed_ok = [], 0
+    for _ in range(n_transforms):
+        first, second = allowed_product(rng)
+        product = compose(first, second)
+        x, y = random_points(rng, n_pairs), random_points(rng, n_pairs)
+        allowed_changes.append(float(np.max(relative_change(product, x, y))))
+        allowed_ok += (preserves_projected_distances(*product) and composite_witness(product) is None
+                       and composite_witness(first) is not None and composite_witness(second) is not None
+                       and allowed_changes[-1] <= RTOL)
+    x, y = random_points(rng, n_pairs), random_points(rng, n_pairs)
+    search = {f"{size:g}": min(search_smallest_change(rng, x, y, size, flip, n_starts) for flip in (False, True))
+              for size in SEARCH_SIZES}
+    smallest_ratio = min(v / float(k) for k, v in search.items())
+    holds = all(k["holds"] for k in kinds.values()) and allowed_ok == n_transforms and min(search.values()) > RTOL
+    return {"holds": bool(holds), "cases": sum(k["cases"] for k in kinds.values()) + n_transforms
+            + 2 * len(SEARCH_SIZES) * n_starts,
+            "largest_violation": max(allowed_changes), "pairs_per_transform": n_pairs,
+            "smallest_largest_change": min(smallest, min(search.values())), "kinds": kinds,
+            "allowed_products": {"cases": n_transforms, "classified_correctly": allowed_ok,
+                                 "largest_relative_change": max(allowed_changes), "holds": allowed_ok == n_transforms},
+            "search": {"starts": n_starts, "smallest_largest_change_by_size": search,
+                       "smallest_change_per_unit_size": smallest_ratio, "holds": bool(min(search.values()) > RTOL)},
+            "proof_blind_spot": {**{k: v for k, v in blind.items() if k != "motion"},
+                                 "proof_witnesses_blind": blind["proof_witness_change"] <= RTOL}}
