@@ -33,14 +33,15 @@ def test_measured_claims_read_the_metrics_and_prefer_the_full_run():
     full = {"01_graph_metrics": _record({"labelling_counts": {**lc, "enumeration_agrees": False},
                                          "sweep_miss": sweep([1.0, 1.0]), "sweep_hallucination": sweep([1.0, 1.0])})}
     rows = {r["where"]: r for r in comparison_rows(book, {})}
-    assert rows["§3.3"]["verdict"] == "agrees" and "10^6.00" in rows["§3.3"]["ours"]
+    assert rows["§3.3"]["verdict"].startswith("holds") and "10^6.00" in rows["§3.3"]["ours"]
     assert rows["§3.5, Figs 3.9–3.10"]["verdict"].startswith("holds")
     rows = {r["where"]: r for r in comparison_rows(book, full)}
-    assert rows["§3.3"]["verdict"] == "differs"  # the full run decides when there is one
+    assert rows["§3.3"]["verdict"].startswith("does not hold")  # the full run decides when there is one
     assert "DISAGREES" in rows["§3.3"]["ours_full"]
     assert rows["§3.5, Figs 3.9–3.10"]["verdict"] == "does not hold"
     kinds = {k: {r["where"] for r in comparison_rows(book, full, kind=k)} for k in ("reproduction", "design")}
-    assert "§3.5, Figs 3.9–3.10" in kinds["design"] and "§3.6, Figs 3.9–3.10" in kinds["reproduction"] and "§3.3" in kinds["reproduction"] and not kinds["design"] & kinds["reproduction"]
+    assert {"§3.5, Figs 3.9–3.10", "§3.3", "§3.6, Figs 3.9–3.10"} <= kinds["design"]  # hold by construction
+    assert "§3.6, Fig 3.9" in kinds["reproduction"] and not kinds["design"] & kinds["reproduction"]
 
 
 def test_distance_claims_follow_the_numbers():
@@ -54,11 +55,13 @@ def test_distance_claims_follow_the_numbers():
         pixels = control - gain + rng.normal(0, 0.02, (runs, 30))
         c = lambda a, b: compare(a, b, lower_is_better=True, weights=pairs).as_dict()
         by_level = {k: c(pixels - g, control) for k, g in zip(levels, (0.0, 0.1 * np.sign(gain), 0.0))}
+        over = c(pixels - 0.1 * np.sign(gain) / 3, control)
         return {"06_vehicle_distances": _record({
             "test_mae_m": {"pixels": pixels.mean(1).tolist(), "control": control.mean(1).tolist(),
                            "no_pixel": (control.mean(1) + 0.05).tolist()},
             "comparisons": {"pixels_vs_control": c(pixels, control), "pixels_vs_no_pixel": c(pixels, control + 0.05),
-                            "pixels_vs_control_by_noise": by_level},
+                            "control_vs_no_pixel": c(control, control + 0.05),
+                            "pixels_vs_control_over_noise": over, "pixels_vs_control_by_noise": by_level},
             "noise_sweep": {arm: dict(zip(levels, (1.0, 1.1, 1.5))) for arm in ("pixels", "control", "no_pixel")}})}
 
     def verdicts(rec):
@@ -68,13 +71,18 @@ def test_distance_claims_follow_the_numbers():
     table, sweep = verdicts(record(0.3))
     assert table["verdict"].startswith("against the control arm: agrees (effect +0.3") and "3 runs" in table["verdict"]
     assert "control arm" in table["ours"] and "3, 3 and 3 runs" in table["ours"]
-    assert sweep["verdict"] == "agrees (interval above 0 at all 3 levels)" and "k = 0.40: 1.50 vs 1.50 m" in sweep["ours"]
+    assert sweep["verdict"].startswith("averaged over the noise levels: agrees") and "k = 0.40: 1.50 vs 1.50 m" in sweep["ours"]
+    assert set(sweep["secondary"]) == {"k = 0.00", "k = 0.20", "k = 0.40"} and sweep["smallest_effect"] == 0.05
+    assert table["thesis_effect"] == 0.2435 and table["primary"].thesis_effect == 0.2435
+    assert table["verdict"].startswith("against the control arm: agrees") or "smaller" in table["verdict"]
     table, sweep = verdicts(record(-0.3))
-    assert table["verdict"].startswith("against the control arm: differs") and sweep["verdict"].startswith("differs")
+    assert table["verdict"].startswith("against the control arm: differs") and ": differs" in sweep["verdict"]
     table, sweep = verdicts(record(0.0))
-    assert "inconclusive" in table["verdict"] and sweep["verdict"].startswith("inconclusive at k = ")
+    assert "negligible" in table["verdict"] or "inconclusive" in table["verdict"]
+    table, _ = verdicts(record(0.1))  # a real gain, but below the thesis's 0.24 m: "smaller"
+    assert "smaller" in table["verdict"], table["verdict"]
     table, _ = verdicts(record(0.3, runs=1))
-    assert "inconclusive" in table["verdict"]  # one run carries no verdict
+    assert "exploratory" in table["verdict"]  # one run carries no verdict
 
 
 def test_spherical_claims_follow_the_numbers():
@@ -96,13 +104,19 @@ def test_spherical_claims_follow_the_numbers():
     def row(rec):
         return {r["where"]: r for r in comparison_rows(rec, {})}["§4.4, Fig 4.8"]
 
-    assert row(record(5.0))["verdict"].startswith("at 10 s: agrees (effect +")
-    assert row(record(-5.0))["verdict"].startswith("at 10 s: differs")
-    assert "inconclusive" in row(record(0.0))["verdict"] and "inconclusive" in row(record(5.0, runs=1))["verdict"]
+    assert row(record(5.0))["verdict"].startswith("best of each, at the budget: agrees (effect +")
+    assert row(record(-5.0))["verdict"].startswith("best of each, at the budget: differs")
+    assert "inconclusive" in row(record(0.0))["verdict"] or "negligible" in row(record(0.0))["verdict"]
+    assert "exploratory" in row(record(5.0, runs=1))["verdict"]
     ours = row(record(5.0))["ours"]
     assert "spherical 13, planar 3" in ours and "7.0 % vs —" in ours and "after 3 epochs: agrees" in ours
     rows = {r["where"]: r for r in comparison_rows(record(5.0), {})}
-    assert rows["§4.4, Table 4.1"]["verdict"].startswith("partly") and "8,000 spherical" in rows["§4.4, Table 4.1"]["ours"]
+    # a design check that can fail: our ratio (1.1 and 2.0) is not within 25 % of the thesis's (3.3 and 3.8)
+    table = rows["§4.4, Table 4.1"]
+    assert table["verdict"].startswith("does not hold") and "8,000 spherical" in table["ours"] and table["kind"] == "design"
+    from thesislib.spherical.chapters import TABLE_4_1, params_check
+    assert all(v["within"] for v in params_check({k: {c: n for c, n in zip(TABLE_4_1, col)} for k, col in
+                                                  zip(("spherical", "planar"), zip(*TABLE_4_1.values()))}).values())
 
 
 def _relationship_metrics(gain, runs=3, family="bin", seed=0):
@@ -118,8 +132,9 @@ def _relationship_metrics(gain, runs=3, family="bin", seed=0):
     comparison = compare_f1(gn, base).as_dict()
     return {"f1": {family: {k: {"test_pred_boxes": f1(c), "test_gt_boxes": f1(c), "test_ap_gt_boxes": f1(c)}
                             for k, c in models.items()}},
+            "trivial": {family: {"pred": {"oracle": {"f1": 0.9}}}},
             "comparisons": {family: {"f1_pred_boxes": comparison, "f1_gt_boxes": comparison,
-                                     "gn_gt_vs_pred_boxes": comparison}}}
+                                     "gn_gt_vs_pred_boxes": comparison, "ceiling_vs_gn_pred_boxes": comparison}}}
 
 
 def test_relationship_claims_follow_the_numbers():
@@ -132,7 +147,10 @@ def test_relationship_claims_follow_the_numbers():
     assert gap["verdict"].startswith("`bin`: agrees") and "with GT boxes vs" in gap["ours"]
     assert verdict(_relationship_metrics(-3))["verdict"].startswith("predicted boxes: differs")
     assert "inconclusive" in verdict(_relationship_metrics(0))["verdict"]
-    assert "inconclusive" in verdict(_relationship_metrics(3, runs=1))["verdict"]  # a single run is no verdict
+    assert "exploratory" in verdict(_relationship_metrics(3, runs=1))["verdict"]  # a single run is no verdict
+    ceiling = verdict(_relationship_metrics(3), "§3.6, the gap's causes")  # a test that can fail, unlike the gap
+    assert ceiling["verdict"].startswith("perfect module − GN, `bin`: agrees") and set(ceiling["secondary"]) == {"`table`"}
+    assert verdict(_relationship_metrics(3), "§3.6, Figs 3.9–3.10")["kind"] == "design"
     row = verdict(_relationship_metrics(3), "§3.6, Fig 3.10")
     assert "`table`" in row["ours"] and "AP (GT boxes)" in row["ours"] and "test F1 with predicted boxes" in row["ours"]
 
@@ -169,7 +187,7 @@ def test_a_full_result_made_by_older_code_is_provisional(tmp_path):
     lc = {"n": [5], "log10_c4": [6.0], "log10_c3": [4.8], "enumeration_agrees": True}
     full = {"01_graph_metrics": {"metrics": {"labelling_counts": lc}, "provenance": {}}}  # no hashes, no revision
     row = {r["where"]: r for r in comparison_rows({}, full)}["§3.3"]
-    assert row["ours_full"].endswith("(made by code of unknown revision)") and row["verdict"] == "provisional: agrees"
+    assert row["ours_full"].endswith("(made by code of unknown revision)") and row["verdict"].startswith("provisional: holds")
 
 
 def test_the_comparison_page_shows_both_tables():

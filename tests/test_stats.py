@@ -1,6 +1,8 @@
 """thesislib.stats: calibration on simulated data with run and item effects, orientation, pairing,
 and the F1 route against summed counts."""
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -87,14 +89,19 @@ def test_a_single_run_is_judged_on_its_items():
     from scipy import stats
 
     d = np.array([0.8, 0.6, 0.85, 0.7])
-    c = compare(d[None], np.zeros((1, 4)))
+    c = compare(d[None], np.zeros((1, 4)), single_run="judged")
     half = stats.t.ppf(0.975, 3) * d.std(ddof=1) / 2
     assert c.dof == 3 and c.low == pytest.approx(d.mean() - half) and c.verdict == "agrees"
+    # one trained model: the same interval, conditional on its seed, and no verdict
+    seeded = compare(d[None], np.zeros((1, 4)))
+    assert seeded.verdict == "exploratory" and seeded.low == c.low
+    with pytest.raises(ValueError, match="single_run must be one of exploratory, judged"):
+        compare(d[None], np.zeros((1, 4)), single_run="yes")
     # one item and one run: nothing to estimate a spread from
-    single = compare(np.array([0.9]), np.array([0.1]))
+    single = compare(np.array([0.9]), np.array([0.1]), single_run="judged")
     assert single.verdict == "inconclusive" and single.low == -np.inf and single.high == np.inf
     # unpaired, one run against several: that run's spread is unknown
-    assert compare(np.ones((1, 4)), np.zeros((3, 4)), paired=False).verdict == "inconclusive"
+    assert compare(np.ones((1, 4)), np.zeros((3, 4)), paired=False).low == -np.inf
 
 
 def test_no_spread_is_no_certainty():
@@ -282,13 +289,17 @@ def test_runs_to_decide_from_the_observed_spread():
     half = lambda runs: stats.t.ppf(0.975, runs - 1) * sd / np.sqrt(runs)
     assert half(n) < 0.5 <= half(n - 1)
     assert runs_to_decide(c, smallest_effect=10.0) == 2
-    assert runs_to_decide(compare(np.ones((1, 4)), np.zeros((1, 4)))) is None  # one run
+    assert runs_to_decide(compare(np.ones((1, 4)), np.zeros((1, 4)), single_run="judged")) is None  # one run
     assert runs_to_decide(c.judged(None, None)) is None  # no δ
 
 
 # --------------------------------------------------------------------------- 0/1 outcomes
 
+_compare_successes = compare_successes
+
+
 def test_successes_of_one_run_use_the_exact_sign_test():
+    compare_successes = functools.partial(_compare_successes, single_run="judged")  # policies without seeds
     twelve = np.zeros(24)
     twelve[:12] = 1
     assert compare_successes(twelve, np.zeros(24)).verdict == "agrees"
@@ -303,6 +314,7 @@ def test_successes_of_one_run_use_the_exact_sign_test():
     both = np.ones(24)
     both[12:] = 0
     assert compare_successes(both, both * 0 + (np.arange(24) < 6)).effect == pytest.approx(6 / 24)
+    assert _compare_successes(twelve, np.zeros(24)).verdict == "exploratory"  # one trained model: no verdict
 
 
 def test_successes_of_one_run_are_calibrated_and_cover():
@@ -312,7 +324,7 @@ def test_successes_of_one_run_are_calibrated_and_cover():
     for _ in range(trials):
         p = rng.uniform(0.1, 0.9, 40)  # items differ; both arms alike on each
         a, b = rng.random(40) < p, rng.random(40) < p
-        agrees += compare_successes(a.astype(float), b.astype(float)).verdict == "agrees"
+        agrees += compare_successes(a.astype(float), b.astype(float), single_run="judged").verdict == "agrees"
         u = rng.random(60)
         d = np.where(u < 0.25, 1, np.where(u < 0.35, -1, 0))
         c = compare_successes((d == 1).astype(float), (d == -1).astype(float))
@@ -326,8 +338,8 @@ def test_successes_with_clusters_count_clusters():
     a = np.zeros(24)
     a[:12] = 1
     clusters = np.repeat(np.arange(6), 4)
-    assert compare_successes(a, np.zeros(24)).verdict == "agrees"
-    assert compare_successes(a, np.zeros(24), clusters=clusters).verdict == "inconclusive"
+    assert compare_successes(a, np.zeros(24), single_run="judged").verdict == "agrees"
+    assert compare_successes(a, np.zeros(24), clusters=clusters, single_run="judged").verdict == "inconclusive"
     with pytest.raises(ValueError, match="clusters must have shape"):
         compare_successes(a, np.zeros(24), clusters=clusters[:5])
     with pytest.raises(ValueError, match="0/1 outcomes"):

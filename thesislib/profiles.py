@@ -144,6 +144,13 @@ class Chapter:
     device_help: str = "auto | cpu | cuda"
     cpu_only: bool = False  # computes on the CPU whatever device says (and records cpu)
 
+    def claim(self, key: str):
+        """The claim named ``key`` (its δ and Δ: ``chapter.claim(key).effects``)."""
+        for c in self.claims:
+            if c.key == key:
+                return c
+        raise ValueError(f"claim must be one of {', '.join(c.key for c in self.claims)}; got {key!r}")
+
     def defaults(self, profile: str) -> dict[str, Any]:
         """Every parameter's value at ``profile``."""
         check_profile(profile)

@@ -209,6 +209,14 @@ def _check_options(paired, confidence, n_boot, method, dof_rule):
         raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
 
 
+SINGLE_RUN = (EXPLORATORY, "judged")
+
+
+def _check_single_run(single_run):
+    if single_run not in SINGLE_RUN:
+        raise ValueError(f"single_run must be one of {', '.join(SINGLE_RUN)}; got {single_run!r}")
+
+
 def _degrees_of_freedom(parts, dofs, runs_dof: int | None, rule: str) -> float | None:
     """Degrees of freedom of the t quantile: those of the runs when there are two or more
     (``runs_dof``), else those of the items (``rule="runs"``); or Welch-Satterthwaite's over the
@@ -228,8 +236,9 @@ def _jackknife_var(estimates: np.ndarray) -> float:
 
 
 def _compare(better, worse, score, width, lower_is_better, paired, confidence, n_boot, seed, method,
-             dof_rule, smallest_effect, thesis_effect) -> Comparison:
+             dof_rule, smallest_effect, thesis_effect, single_run) -> Comparison:
     _check_options(paired, confidence, n_boot, method, dof_rule)
+    _check_single_run(single_run)
     delta = _effect_size("smallest_effect", smallest_effect)
     thesis = _effect_size("thesis_effect", thesis_effect)
     a = _as_runs_items(better, "expected_better", width)
@@ -290,14 +299,16 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
         low, high = (float(q) for q in np.quantile(draws, [0.5 - confidence / 2, 0.5 + confidence / 2]))
         if unknown_spread or (fewest < 2 and items == 1):
             low, high = -np.inf, np.inf
-    return Comparison(effect, float(low), float(high), runs, items, verdict(low, high, delta, thesis), method,
-                      float(confidence), delta, thesis, dof)
+    said = verdict(low, high, delta, thesis)
+    if max(a.shape[0], b.shape[0]) == 1 and single_run == EXPLORATORY:
+        said = EXPLORATORY
+    return Comparison(effect, float(low), float(high), runs, items, said, method, float(confidence), delta, thesis, dof)
 
 
 def compare(expected_better, expected_worse, *, lower_is_better: bool = False, paired: bool = True,
             confidence: float = 0.95, n_boot: int = 10_000, seed: int = 0, method: str = "jackknife",
             dof: str = "runs", weights=None, smallest_effect: float | None = None,
-            thesis_effect: float | None = None) -> Comparison:
+            thesis_effect: float | None = None, single_run: str = EXPLORATORY) -> Comparison:
     """How much ``expected_better`` beats ``expected_worse``, with an interval and a verdict.
 
     Parameters
@@ -327,6 +338,10 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
     smallest_effect, thesis_effect : float, optional
         δ and Δ of the verdict (module's doc), positive, in the metric's units; for
         ``lower_is_better``, Δ is the thesis's reduction.
+    single_run : {"exploratory", "judged"}
+        With one run per arm the interval is over the items, conditional on that run. For a trained
+        model (one seed) that is no verdict: ``"exploratory"`` (the default) labels it so; an arm
+        without seeds (a rule, an oracle, a closed-form estimator) is ``"judged"``.
 
     Returns
     -------
@@ -334,7 +349,7 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
         ``effect``, ``low``, ``high``, ``n`` (runs per arm), ``items`` and ``verdict``.
     """
     options = dict(confidence=confidence, n_boot=n_boot, seed=seed, method=method, dof_rule=dof,
-                   smallest_effect=smallest_effect, thesis_effect=thesis_effect)
+                   smallest_effect=smallest_effect, thesis_effect=thesis_effect, single_run=single_run)
     if weights is None:
         return _compare(expected_better, expected_worse, _mean_score, 1, lower_is_better, paired, **options)
     a = _as_runs_items(expected_better, "expected_better", 1)[..., 0]
@@ -350,12 +365,13 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
 
 def compare_f1(expected_better, expected_worse, *, paired: bool = True, confidence: float = 0.95,
                n_boot: int = 10_000, seed: int = 0, method: str = "jackknife", dof: str = "runs",
-               smallest_effect: float | None = None, thesis_effect: float | None = None) -> Comparison:
+               smallest_effect: float | None = None, thesis_effect: float | None = None,
+               single_run: str = EXPLORATORY) -> Comparison:
     """:func:`compare` for F1 from counts: each arm is ``(runs, items, 3)`` of ``tp, fp, fn`` per
     item (scene), and a run's F1 is that of its counts summed over items (the thesis's data-set F1;
     0/0 counts as 1, nothing to find and nothing claimed), never a mean of per-scene F1."""
     options = dict(confidence=confidence, n_boot=n_boot, seed=seed, method=method, dof_rule=dof,
-                   smallest_effect=smallest_effect, thesis_effect=thesis_effect)
+                   smallest_effect=smallest_effect, thesis_effect=thesis_effect, single_run=single_run)
     a, b = np.asarray(expected_better, dtype=float), np.asarray(expected_worse, dtype=float)
     if a.ndim == 4 or b.ndim == 4:  # several variants per run: the mean of their data-set F1s
         if a.ndim != 4 or b.ndim != 4 or a.shape[2:] != b.shape[2:] or a.shape[3] != 3:
@@ -394,7 +410,7 @@ def _cluster_sums(x: np.ndarray, clusters) -> tuple[np.ndarray, np.ndarray]:
 
 def compare_successes(expected_better, expected_worse, *, paired: bool = True, clusters=None,
                       smallest_effect: float | None = None, thesis_effect: float | None = None,
-                      confidence: float = 0.95) -> Comparison:
+                      confidence: float = 0.95, single_run: str = EXPLORATORY) -> Comparison:
     """The difference of two arms' success rates, from 0/1 outcomes of shape ``(runs, items)``
     (episodes, the same for both arms), with an interval and a verdict.
 
@@ -411,11 +427,13 @@ def compare_successes(expected_better, expected_worse, *, paired: bool = True, c
       pairs agree, 4 of 4 do not (one-sided p = 1/16), and false "agrees" on null data stays below
       1.25 %. With clusters the interval is the clusters' jackknife (approximate), widened to
       hold 0 on any side where the exact one-sided sign test on the clusters does not reject at
-      ``(1 - confidence) / 2``.
+      ``(1 - confidence) / 2``. As in :func:`compare`, ``single_run="judged"`` gives the verdict
+      for arms without seeds; a single trained model stays ``"exploratory"`` (the default).
     - **Several runs**: :func:`compare`'s jackknife on the rates at ``runs - 1`` degrees of freedom,
       each cluster an item weighted by its size (resampled whole).
     """
     number("confidence", confidence, low=0, high=1, open_low=True, open_high=True)
+    _check_single_run(single_run)
     delta = _effect_size("smallest_effect", smallest_effect)
     thesis = _effect_size("thesis_effect", thesis_effect)
     a, b = _outcomes(expected_better, "expected_better"), _outcomes(expected_worse, "expected_worse")
@@ -443,14 +461,15 @@ def compare_successes(expected_better, expected_worse, *, paired: bool = True, c
     else:  # the clusters' jackknife interval, which may hold 0 unless the exact sign test rejects
         sums_a, sizes = _cluster_sums(a, labels)
         sums_b, _ = _cluster_sums(b, labels)
-        rough = compare(sums_a / sizes, sums_b / sizes, confidence=confidence, weights=sizes)
+        rough = compare(sums_a / sizes, sums_b / sizes, confidence=confidence, weights=sizes, single_run="judged")
         low, high = rough.low, rough.high
         if sign_test_p(favour, against) > 2 * tail:  # the one-sided level (1 - confidence) / 2
             low = min(low, 0.0)
         if sign_test_p(against, favour) > 2 * tail:
             high = max(high, 0.0)
-    return Comparison(effect, float(low), float(high), 1, items, verdict(low, high, delta, thesis), "exact sign test",
-                      float(confidence), delta, thesis, None)
+    said = EXPLORATORY if single_run == EXPLORATORY else verdict(low, high, delta, thesis)
+    return Comparison(effect, float(low), float(high), 1, items, said, "exact sign test", float(confidence), delta,
+                      thesis, None)
 
 
 def _clopper_pearson(successes: int, trials: int, tail: float) -> tuple[float, float]:

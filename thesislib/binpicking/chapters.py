@@ -87,11 +87,34 @@ def _gn_ours(family: str) -> Callable:
     return ours
 
 
-def _gn_verdict(family: str) -> Callable:
-    def verdict(m) -> str:
-        # run k of both models shares seed k and the test scenes: paired by run and by scene
-        return "predicted boxes: " + stated(Comparison.from_dict(m.comparisons[family]["f1_pred_boxes"]), "F1")
-    return verdict
+def _gn_primary(family: str) -> Callable:
+    # run k of both models shares seed k and the test scenes: paired by run and by scene
+    return lambda m: Comparison.from_dict(m.comparisons[family]["f1_pred_boxes"])
+
+
+def _gn_secondary(family: str) -> Callable:
+    return lambda m: {"GN − baseline, ground-truth boxes": Comparison.from_dict(m.comparisons[family]["f1_gt_boxes"])}
+
+
+def _ceiling_ours(m) -> str:
+    f = m.f1
+    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn']['test_pred_boxes']):.3f} against a perfect module's "
+                     f"{m.trivial[family]['pred']['oracle']['f1']:.3f} on the same detector boxes" for family in f)
+
+
+def _ceiling(family: str) -> Callable:
+    return lambda m: Comparison.from_dict(m.comparisons[family]["ceiling_vs_gn_pred_boxes"])
+
+
+def _ceiling_secondary(m) -> dict:
+    return {f"`{family}`": Comparison.from_dict(c["ceiling_vs_gn_pred_boxes"]) for family, c in m.comparisons.items()
+            if family != "bin"}
+
+
+# δ of every F1 claim of notebook 03, declared before any run
+F1_DELTA = 0.03
+F1_DELTA_REASON = ("3 F1 points: about one edge decision in thirty, the smallest gain that would change the "
+                   "picking order of a typical cluttered scene of 10-20 edges")
 
 
 RELATIONSHIP_MODELS = Chapter(
@@ -187,17 +210,31 @@ RELATIONSHIP_MODELS = Chapter(
     },
     claims=(
         Claim("pred_boxes_lower_f1", "§3.6, Figs 3.9–3.10", "F1 with predicted boxes lies far below F1 with "
-              "ground-truth boxes (ours: the graph network on the test scenes, both kinds of boxes).",
-              "large gap between GT-box and predicted-box F1", "03_relationship_models", _box_gap_ours, _box_gap_verdict),
+              "ground-truth boxes (ours: the graph network on the test scenes, both kinds of boxes). The metric "
+              "counts the detector's misses as edge errors, so this holds by construction (notebook 01).",
+              "large gap between GT-box and predicted-box F1", "03_relationship_models", _box_gap_ours, _box_gap_verdict,
+              kind="design"),
+        Claim("gap_not_only_detector", "§3.6, the gap's causes", "The gap is not the detector's alone: on the same "
+              "detector boxes the graph network trained on ground-truth boxes stays below a perfect relationship "
+              "module (the thesis names this train/test mismatch as one cause of the gap; ours: `bin` primary, "
+              "`table` secondary).", "one cause among several", "03_relationship_models", _ceiling_ours,
+              short="perfect module − GN, detector's boxes", primary=_ceiling("bin"), primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
+              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
               "F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on validation).",
-              "GN above baseline over 10^5 iterations", "03_relationship_models", _gn_ours("bin"), _gn_verdict("bin")),
+              "GN above baseline over 10^5 iterations", "03_relationship_models", _gn_ours("bin"),
+              short="GN − baseline, F1 (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes", secondary=_gn_secondary("bin"), unit="F1",
+              smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
               "at least modestly better (our stand-in: the table family).", "modest improvement",
-              "03_relationship_models", _gn_ours("table"), _gn_verdict("table")),
+              "03_relationship_models", _gn_ours("table"), short="GN − baseline, F1 (table)", primary=_gn_primary("table"), primary_label="predicted boxes",
+              secondary=_gn_secondary("table"), unit="F1", smallest_effect=F1_DELTA,
+              smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_vmrd", "§3.6, Fig 3.10 (VMRD)", "On VMRD itself (a researcher's run of notebook 03 "
               "with data_source = vmrd) the graph network is at least modestly better.", "modest improvement",
-              "03_relationship_models-vmrd", _gn_ours("vmrd"), _gn_verdict("vmrd"), optional=True),
+              "03_relationship_models-vmrd", _gn_ours("vmrd"), short="GN − baseline, F1 (VMRD)", primary=_gn_primary("vmrd"),
+              primary_label="predicted boxes", secondary=_gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
+              smallest_effect_reason=F1_DELTA_REASON, optional=True),
     ),
     seed_help="base random seed; run k of a model uses seed + k, the held-out lift scenes data seed seed + 1",
     device_help="auto | cpu | cuda: where the detector and the relationship modules train and predict",
@@ -205,6 +242,20 @@ RELATIONSHIP_MODELS = Chapter(
 
 
 # --------------------------------------------------------------------------- 09: picking order
+
+def _picking_ours(m) -> str:
+    pol = m.policies
+    return ", ".join(f"{p.replace('_', ' ')} {v['success']:.0%}" for p, v in pol.items()) + " success"
+
+
+def _picking_primary(m) -> Comparison:
+    return Comparison.from_dict(m.comparisons["gn_vs_baseline_success"])
+
+
+def _picking_secondary(m) -> dict:
+    return {c.get("question", k): Comparison.from_dict(c) for k, c in m.comparisons.items()
+            if k != "gn_vs_baseline_success"}
+
 
 def _notebook_03(profile: str, name: str):
     return RELATIONSHIP_MODELS.params[name].default(profile)
@@ -247,6 +298,15 @@ PICKING_ORDER = Chapter(
         "seconds": Field(dict, "seconds spent on the models (reading or training) and on the episodes"),
         "summary": SUMMARY,
     },
+    claims=(
+        Claim("better_graph_picks_better", "§3.6, §5, beyond", "A relationship model with a better F1 should also "
+              "pick better: the graph network's predicted graph, cleared before lifting the target, succeeds more "
+              "often than the baseline's (ours: open-loop, the same simulated episodes and seeds).",
+              "not tested (the thesis scores graphs, not picks)", "09_picking_order", _picking_ours,
+              short="GN − baseline, picking success", primary=_picking_primary, primary_label="GN − baseline, open-loop success", secondary=_picking_secondary,
+              unit="success rate", smallest_effect=0.05, smallest_effect_reason="one episode in twenty picked or "
+              "failed: the smallest change in success a bin-picking cell would notice over a shift", kind="beyond"),
+    ),
     seed_help="notebook 03's base seed (its models' seeds, its data sets); the targets are drawn from it too",
     device_help="auto | cpu | cuda: where the detector and the relationship models predict (and train, if not cached)",
 )

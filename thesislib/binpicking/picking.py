@@ -396,14 +396,15 @@ def compare_policies(better, worse, lower_is_better: bool = False, learned: bool
     if len(a) != len(b):
         raise ValueError(f"runs of the two policies differ: {len(a)} and {len(b)}")
     binary = bool(np.all((a == 0) | (a == 1)) and np.all((b == 0) | (b == 1)))
+    single_run = EXPLORATORY if learned else "judged"
     if binary and not lower_is_better:
-        c = compare_successes(a, b, confidence=confidence, smallest_effect=smallest_effect)
+        c = compare_successes(a, b, confidence=confidence, smallest_effect=smallest_effect, single_run=single_run)
     else:
-        c = compare(a, b, lower_is_better=lower_is_better, confidence=confidence, smallest_effect=smallest_effect)
+        c = compare(a, b, lower_is_better=lower_is_better, confidence=confidence, smallest_effect=smallest_effect,
+                    single_run=single_run)
     if runs >= 2:
         return {**c.as_dict(), "interval_over": "model seeds and episodes"}
     if learned:
-        return {**c.as_dict(), "verdict": EXPLORATORY,
-                "interval_over": "episodes, one trained model (no verdict from a single run)"}
+        return {**c.as_dict(), "interval_over": "episodes, one trained model (no verdict from a single run)"}
     return {**c.as_dict(), "interval_over": "episodes (exact sign test)" if binary and not lower_is_better
             else "episodes"}

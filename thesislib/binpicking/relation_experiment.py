@@ -97,16 +97,17 @@ def fragment_free_scores(model, test: Sequence[SceneRecord], image_size: int, th
     return {"test_f1": float(f1_from_counts(counts[None])[0]), "counts": counts}
 
 
-def main_effects(counts: dict[str, np.ndarray]) -> dict[str, Comparison]:
+def main_effects(counts: dict[str, np.ndarray], confidence: float = 0.95) -> dict[str, Comparison]:
     """The three main effects of the 2^3 ablation from the per-scene counts of each variant,
     ``{ablation_key: (seeds, scenes, 3)}``: for each factor, the four variants with it on against
     the four with it off (the same other factors, the same seeds), each arm's score the mean of its
-    variants' data-set F1s, so the effect is the factor's effect averaged over the other two."""
+    variants' data-set F1s, so the effect is the factor's effect averaged over the other two.
+    ``confidence``: each interval's level (the three effects are one family: Bonferroni)."""
     effects = {}
     for f, name in enumerate(FACTORS):
         on = [v for v in ABLATION if v[f] == ("intersection" if f == 0 else True)]
         flip = lambda v: tuple((("union" if x == "intersection" else "intersection") if f == 0 else not x) if i == f else x
                                for i, x in enumerate(v))
         arm = lambda variants: np.stack([counts[ablation_key(*v)] for v in variants], axis=2)
-        effects[name] = compare_f1(arm(on), arm([flip(v) for v in on]))
+        effects[name] = compare_f1(arm(on), arm([flip(v) for v in on]), confidence=confidence)
     return effects

@@ -244,6 +244,12 @@ def oracle_edges(record: SceneRecord, iou_threshold: float = 0.5) -> np.ndarray:
     return edges[(edges >= 0).all(1)]
 
 
+def ceiling_counts(records: Sequence[SceneRecord]) -> np.ndarray:
+    """Per-scene ``(tp, fp, fn)`` of the perfect relationship module on the detector's boxes
+    (:func:`oracle_edges`), shape ``(scenes, 3)``: the items of :func:`thesislib.stats.compare_f1`."""
+    return scene_counts(records, [oracle_edges(r) for r in records], "pred")
+
+
 def trivial_scores(records: Sequence[SceneRecord], boxes: str = "gt") -> dict[str, dict]:
     """The thesis's scores of predicting no edge at all and of predicting every ordered pair, and
     with the detector's boxes (``boxes="pred"``) also of the perfect relationship module

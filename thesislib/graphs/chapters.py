@@ -15,8 +15,8 @@ def _counts_ours(m) -> str:
 
 def _counts_verdict(m) -> str:
     lc = m.labelling_counts
-    fewer = all(c3 < c4 for c3, c4 in zip(lc["log10_c3"], lc["log10_c4"]))
-    return "agrees" if lc["enumeration_agrees"] and fewer else "differs"
+    return ("holds (the encodings' counts match brute-force enumeration for n ≤ 4)" if lc["enumeration_agrees"]
+            else "does not hold (enumeration disagrees with the encodings' counts)")
 
 
 def _detector_gap_ours(m) -> str:
@@ -52,8 +52,10 @@ GRAPH_METRICS = Chapter(
     },
     claims=(
         Claim("c3_loses_information", "§3.3", "Ternary pair labels (VMRN's c3) cannot encode every scene; "
-              "four-class pair labels (c4) are equivalent to directed binary labels (c2).",
-              "|C3| = 3^(n(n-1)/2) < |C4| = 4^(n(n-1)/2)", "01_graph_metrics", _counts_ours, _counts_verdict),
+              "four-class pair labels (c4) are equivalent to directed binary labels (c2). The count 3^k < 4^k holds "
+              "for every k by arithmetic, so this row checks our encodings against brute-force enumeration.",
+              "|C3| = 3^(n(n-1)/2) < |C4| = 4^(n(n-1)/2)", "01_graph_metrics", _counts_ours, _counts_verdict,
+              kind="design"),
         Claim("detector_errors_lower_f1", "§3.5, Figs 3.9–3.10", "The thesis's F1 counts the detector's misses and "
               "inventions, so detector errors alone lower it (a perfect relationship classifier on a simulated "
               "detector).", "part of the gap is the detector's", "01_graph_metrics", _detector_gap_ours,

@@ -17,9 +17,12 @@ def _props_ours(m) -> str:
 def _props_verdict(m) -> str:
     ok = all(getattr(m, k)["holds"] for k in PROPOSITIONS)
     remark = m.prop_4_1.get("proof_remarks", {})
-    if ok and remark.get("half_turn_same_projections") is False:
-        return "agrees (two proof steps corrected)"
-    return "agrees" if ok else "differs"
+    combined = m.prop_4_1.get("combined")
+    notes = (["two proof steps corrected"] if remark.get("half_turn_same_projections") is False else []) + \
+        ([f"combined motions: the proof's factor-by-factor gap closed by a whole-motion witness "
+          f"({combined['cases']} cases)"] if combined and combined.get("holds") else [])
+    state = "holds" if ok else "does not hold"
+    return f"{state} ({'; '.join(notes)})" if notes else state
 
 
 _PROPOSITION = "{}: whether it holds on every random case, the cases, the largest violation and the symbolic checks"

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..claims import Claim, stated
-from ..profiles import Chapter, Field, Param
+from ..profiles import SUMMARY, Chapter, Field, Param
 from ..stats import Comparison
 
 # The thesis's Table 4.1: trainable parameters (spherical, planar) of the two RPNs for each channel
@@ -43,11 +43,29 @@ def _params_ours(m) -> str:
                      for c in (min(CHANNELS), max(CHANNELS)))
 
 
+# The design check of Table 4.1: our spherical/planar parameter ratio within this share of the thesis's, at each c
+RATIO_TOLERANCE = 0.25
+
+
+def params_check(counts: dict) -> dict:
+    """Per c of Table 4.1 that ``counts`` (``{kind: {c: n}}``) holds: the thesis's and our
+    spherical/planar ratios and whether ours lies within :data:`RATIO_TOLERANCE` of the thesis's."""
+    out = {}
+    for c, (spherical, planar) in TABLE_4_1.items():
+        if c in counts["spherical"] and c in counts["planar"]:
+            ours, thesis = counts["spherical"][c] / counts["planar"][c], spherical / planar
+            out[c] = {"ours": ours, "thesis": thesis, "within": abs(ours / thesis - 1) <= RATIO_TOLERANCE}
+    return out
+
+
 def _params_verdict(m) -> str:
-    pc = m.param_counts
-    larger = all(pc["spherical"][c] > pc["planar"][c] for c in pc["spherical"])
-    return ("partly (spherical larger at every c, as in the thesis; our networks are much smaller)" if larger
-            else "differs")
+    check = params_check(m.param_counts)
+    held = [c for c, v in check.items() if v["within"]]
+    ratios = lambda key: f"{min(v[key] for v in check.values()):.1f}–{max(v[key] for v in check.values()):.1f}"
+    state = "holds" if len(held) == len(check) else "does not hold" if not held else "holds in part"
+    return (f"{state}: the spherical/planar parameter ratio is {ratios('ours')} here against the thesis's "
+            f"{ratios('thesis')} (within ±{RATIO_TOLERANCE:.0%} at {len(held)} of {len(check)} values of c); our "
+            "networks are much smaller than the thesis's")
 
 
 def _spherical_ours(m) -> str:
@@ -61,9 +79,16 @@ def _spherical_ours(m) -> str:
             f"with an interval above 0 for {wins['wins']} of {wins['of']} values of c at the budget")
 
 
-def _spherical_verdict(m) -> str:
+def _spherical_primary(m) -> Comparison:
+    return Comparison.from_dict(m.comparisons["best_at_budget"])
+
+
+def _spherical_secondary(m) -> dict:
     cmp = m.comparisons
-    return f"at {cmp['budget_s']:g} s: " + stated(Comparison.from_dict(cmp["best_at_budget"]), "points")
+    out = {f"best of each, after {cmp['epochs']} epochs": Comparison.from_dict(cmp["best_at_epochs"])}
+    for point, label in (("at_budget", f"at {cmp['budget_s']:g} s"), ("at_epochs", f"after {cmp['epochs']} epochs")):
+        out.update({f"c = {c}, {label}": Comparison.from_dict(x) for c, x in cmp[f"by_c_{point}"].items()})
+    return out
 
 
 _BY_KIND_C = "per kind (planar, spherical) and c: "
@@ -109,13 +134,19 @@ SPHERICAL_DISKS = Chapter(
         "extras": Field(dict, "the experiments beyond the thesis at c = extra_c"),
         "spherical_lower_at_budget": Field(dict, "for how many values of c the spherical network is lower, or higher, "
                                                  "with an interval excluding 0"),
+        "summary": SUMMARY,
     },
     claims=(
         Claim("rpn_param_counts", "§4.4, Table 4.1", "Parameter counts of the planar and spherical RPNs for each "
-              "channel setting c.", "Table 4.1", "05_spherical_disks", _params_ours, _params_verdict),
+              "channel setting c (a design check: the spherical/planar ratio within ±25 % of Table 4.1's at each c).",
+              "Table 4.1", "05_spherical_disks", _params_ours, _params_verdict, kind="design"),
         Claim("spherical_beats_planar", "§4.4, Fig 4.8", "The spherical RPN reaches a lower error on the cap's curved "
               "diameter for the same training time (ours: the mean test error of the best c of each, chosen on "
-              "validation).", "≈ 7 % vs > 10 % after 10 s", "05_spherical_disks", _spherical_ours, _spherical_verdict),
+              "validation, at the time budget; after equal epochs and each c are secondary).",
+              "≈ 7 % vs > 10 % after 10 s", "05_spherical_disks", _spherical_ours, short="spherical vs planar RPN, error", primary=_spherical_primary,
+              primary_label="best of each, at the budget", secondary=_spherical_secondary, unit="points",
+              smallest_effect=1.0, smallest_effect_reason="one percentage point of size error: a tenth of the error "
+              "level (7-10 %) at which the thesis compares the two networks"),
     ),
     references={"table_4_1": TABLE_4_1},
     device_help="auto | cpu | cuda: where the networks train (the budget is seconds of that device's time)",

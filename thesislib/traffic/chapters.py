@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Field, Param
-from ..stats import VERDICTS, Comparison
+from ..stats import Comparison
 
 # The thesis's Table 4.2, quoted here once: per run, (validation distance error in metres, best epoch,
 # total epochs) of D_d^no-pixel and of D_d.
@@ -35,8 +35,23 @@ def _pixels_ours(m) -> str:
             f"comparison: {stated(Comparison.from_dict(m.comparisons['pixels_vs_no_pixel']), 'm')}")
 
 
-def _pixels_verdict(m) -> str:
-    return "against the control arm: " + stated(Comparison.from_dict(m.comparisons["pixels_vs_control"]), "m")
+# δ of every distance claim, declared before any run
+DISTANCE_DELTA = 0.05
+DISTANCE_DELTA_REASON = ("5 cm: a tenth of the 0.5 m steps in which gaps between vehicles are judged; a smaller gain "
+                         "would change no close-call decision")
+# Δ of Section 4.5: Table 4.2's mean error of the no-pixel runs minus that of the D_d runs (one error per run)
+THESIS_PIXEL_GAIN = (sum(e for e, _, _ in TABLE_4_2["no_pixel"]) / len(TABLE_4_2["no_pixel"])
+                     - sum(e for e, _, _ in TABLE_4_2["pixels"]) / len(TABLE_4_2["pixels"]))
+
+
+def _pixels_primary(m) -> Comparison:
+    return Comparison.from_dict(m.comparisons["pixels_vs_control"])
+
+
+def _pixels_secondary(m) -> dict:
+    c = m.comparisons
+    return {"D_d − no-pixel (the thesis's comparison)": Comparison.from_dict(c["pixels_vs_no_pixel"]),
+            "control − no-pixel (what more training adds)": Comparison.from_dict(c["control_vs_no_pixel"])}
 
 
 def _noise_ours(m) -> str:
@@ -46,16 +61,12 @@ def _noise_ours(m) -> str:
             f"k = {last:.2f}: {s['pixels'][last]:.2f} vs {s['control'][last]:.2f} m")
 
 
-def _noise_verdict(m) -> str:
-    by_level = {k: Comparison.from_dict(c) for k, c in m.comparisons["pixels_vs_control_by_noise"].items()}
-    counts = {v: [k for k, c in by_level.items() if c.verdict == v] for v in VERDICTS}
-    if len(counts["agrees"]) == len(by_level):
-        return f"agrees (interval above 0 at all {len(by_level)} levels)"
-    if counts["differs"]:
-        return (f"differs (higher with pixels at k = {', '.join(counts['differs'])}; lower at {len(counts['agrees'])} "
-                f"of {len(by_level)} levels)")
-    return (f"inconclusive at k = {', '.join(counts['inconclusive'])}; agrees at {len(counts['agrees'])} of "
-            f"{len(by_level)} levels")
+def _noise_primary(m) -> Comparison:
+    return Comparison.from_dict(m.comparisons["pixels_vs_control_over_noise"])
+
+
+def _noise_secondary(m) -> dict:
+    return {f"k = {k}": Comparison.from_dict(c) for k, c in m.comparisons["pixels_vs_control_by_noise"].items()}
 
 
 _ARMS = "per arm (no_pixel, pixels, control): "
@@ -106,20 +117,41 @@ VEHICLE_DISTANCES = Chapter(
         "noise_sweep": Field(dict, _ARMS + "the mean test error at each box-noise level", parse=_by_level),
         "noise_sweep_range": Field(dict, _ARMS + "the runs' lowest and highest test error at each level"),
         "extras": Field(dict, "beyond the thesis: the closest distance as target, mask boxes, error by off-axis angle"),
+        "summary": SUMMARY,
     },
     claims=(
         Claim("pixels_help_distance", "§4.5, Table 4.2", "Pixels lower the distance error: D_d against the boxes only "
               "(ours: on test frames, against a control arm given the same second stage without pixels).",
               f"{table_4_2_span('pixels')} m vs {table_4_2_span('no_pixel')} m", "06_vehicle_distances",
-              _pixels_ours, _pixels_verdict),
+              _pixels_ours, short="D_d vs control, distance error", primary=_pixels_primary, primary_label="against the control arm",
+              secondary=_pixels_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
+              smallest_effect_reason=DISTANCE_DELTA_REASON, thesis_effect=round(THESIS_PIXEL_GAIN, 4),
+              thesis_effect_reason="Table 4.2: the six no-pixel runs' mean error minus the three D_d runs' (validation "
+                                   "errors, one per run)"),
         Claim("pixels_help_under_noise", "§4.5, Fig 4.12", "With pixels the error stays lower across box-noise "
-              "levels k_noise in [0, 0.4] (ours: against the control arm, each level's interval).",
-              "lower at every k_noise", "06_vehicle_distances", _noise_ours, _noise_verdict),
+              "levels k_noise in [0, 0.4] (ours: against the control arm, the error averaged over the levels; each "
+              "level is secondary).", "lower at every k_noise", "06_vehicle_distances", _noise_ours,
+              short="D_d vs control, over box noise", primary=_noise_primary, primary_label="averaged over the noise levels", secondary=_noise_secondary,
+              unit="m", smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON),
     ),
     references={"table_4_2": TABLE_4_2},
     seed_help="base random seed; run k uses seed + k, the data sets seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the modules train",
 )
+
+
+def _events_ours(m) -> str:
+    e = m.events
+    return ", ".join(f"{name.replace('_', ' ')} F1 {e[name]['f1']:.2f}" for name in e)
+
+
+def _events_primary(m) -> Comparison:
+    return Comparison.from_dict(m.comparisons["module_vs_homography"])
+
+
+def _events_secondary(m) -> dict:
+    return {name.replace("_vs_", " − ").replace("_", " "): Comparison.from_dict(c)
+            for name, c in m.comparisons.items() if name != "module_vs_homography"}
 
 
 CLOSE_CALLS = Chapter(
@@ -159,7 +191,17 @@ CLOSE_CALLS = Chapter(
         "location": Field(dict, "per estimator: where the close calls are, against the simulator's"),
         "anticipation": Field(dict, "per estimator and lead time (s): the AUC of the warning"),
         "anticipation_detail": Field(dict, "the same with AUC and AP intervals"),
+        "summary": SUMMARY,
     },
+    claims=(
+        Claim("module_counts_close_calls", "§4.5, §5, beyond", "The distance module's estimates, with the boxes "
+              "and pixels of a wide-angle camera, count close calls between vehicles better than a ground-plane "
+              "homography of the same boxes (ours: event F1 on test sequences, thresholds chosen on validation).",
+              "not tested (the thesis stops at distances)", "08_close_calls", _events_ours, short="module − homography, close-call F1", primary=_events_primary,
+              primary_label="distance module − homography", secondary=_events_secondary, unit="F1",
+              smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, the "
+              "smallest change a traffic-safety count would report", kind="beyond"),
+    ),
     seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the distance modules train and predict",
 )
@@ -174,11 +216,13 @@ def _views_ours(m) -> str:
                                              ("planar", "normalised", "spherical")) for split in ("seen", "unseen"))
 
 
-def _views_verdict(m) -> str:
-    c = m.comparisons
-    return "; ".join(f"{name.replace('_vs_planar_', ' vs planar, ')} poses: "
-                     + stated(Comparison.from_dict(c[name]), "m") for name in
-                     ("spherical_vs_planar_unseen", "normalised_vs_planar_unseen"))
+def _views_primary(m) -> Comparison:
+    return Comparison.from_dict(m.comparisons["spherical_vs_planar_unseen"])
+
+
+def _views_secondary(m) -> dict:
+    return {name.replace("_vs_", " − ").replace("_", " "): Comparison.from_dict(c)
+            for name, c in m.comparisons.items() if name != "spherical_vs_planar_unseen"}
 
 
 SPHERICAL_DISTANCES = Chapter(
@@ -224,7 +268,9 @@ SPHERICAL_DISTANCES = Chapter(
               "pinhole view, should estimate distances better than planar crops under camera poses never seen in "
               "training (ours: the same D_d and box inputs, only the pixel branch's view differs).",
               "not tested (the thesis trains D_d on one camera)", "07_spherical_distances", _views_ours,
-              _views_verdict, kind="beyond"),
+              short="spherical vs planar view, unseen", primary=_views_primary, primary_label="spherical against planar crops, unseen poses",
+              secondary=_views_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
+              smallest_effect_reason=DISTANCE_DELTA_REASON, kind="beyond"),
     ),
     seed_help="base random seed; run k uses seed + k, the data sets seeds 4 * seed ... 4 * seed + 3",
     device_help="auto | cpu | cuda: where the modules train and predict",

@@ -1,0 +1,112 @@
+"""The notebooks' closing summaries name a winner only where a verdict names one: each summary
+function is fed metrics whose means favour one arm strongly while every comparison is
+inconclusive, and must then name no winner; fed the same metrics with verdicts that agree, it must."""
+
+import pytest
+
+from thesislib.binpicking.summaries import LEARNED, POLICY_NAMES, picking_order
+from thesislib.claims import in_words
+from thesislib.spherical.summaries import lower_at_budget, spherical_disks
+from thesislib.stats import VERDICTS, Comparison
+from thesislib.traffic.summaries import close_calls, spherical_distances, vehicle_distances
+
+WINNER_WORDS = ("does better", "ranks", "the best", "wins", "beats", "outperform")
+
+
+def _comparison(verdict: str) -> dict:
+    low, high = {"inconclusive": (-0.1, 0.3), "agrees": (0.05, 0.3)}[verdict]
+    return Comparison(0.1, low, high, 5, 40, verdict, "jackknife", 0.95, 0.05, None, 4.0).as_dict()
+
+
+def _vehicle_distances(v):
+    levels = {f"{k:.2f}": _comparison(v) for k in (0.0, 0.2, 0.4)}
+    metrics = {"test_mae_m": {"pixels": [0.5] * 5, "control": [1.5] * 5, "no_pixel": [1.6] * 5},
+               "comparisons": {k: _comparison(v) for k in ("pixels_vs_control", "pixels_vs_no_pixel",
+                                                           "control_vs_no_pixel", "pixels_vs_control_over_noise")}
+               | {"pixels_vs_control_by_noise": levels},
+               "extras": {"closest_target": {"closest_target": [1.0, 1.2], "closest_target_close_pairs": [None, 0.8]},
+                          "mask_boxes": {"mask_vs_corners": _comparison(v)}}}
+    return vehicle_distances(metrics, {"runs_pixels": 5, "runs_no_pixel": 5, "k_noise": 0.2})
+
+
+def _spherical_distances(v):
+    arms = ("planar", "normalised", "spherical", "planar_pixel_coords")
+    metrics = {"mae_m": {a: {"seen": [1.0 + i] * 5, "unseen": [2.0 - 0.5 * i] * 5} for i, a in enumerate(arms)},
+               "comparisons": {f"{a}_vs_planar_{s}": _comparison(v) for a in ("spherical", "normalised")
+                               for s in ("seen", "unseen")},
+               "cost": {a: {"seconds_per_epoch": 1.0 + i} for i, a in enumerate(arms)}}
+    return spherical_distances(metrics, {"runs": 5})
+
+
+def _close_calls(v):
+    estimators = ("distance_module", "homography", "pixel_gap", "oracle")
+    metrics = {"events": {e: {"precision": {"value": 0.9 - 0.2 * i}, "recall": {"value": 0.8 - 0.2 * i},
+                              "f1": 0.85 - 0.2 * i} for i, e in enumerate(estimators)},
+               "comparisons": {k: _comparison(v) for k in ("module_vs_homography", "module_vs_pixel_gap",
+                                                           "oracle_vs_module")},
+               "data": {"test": {"true_events": 120, "hours": 0.7}},
+               "location": {e: {"agreement": {"value": 0.5}} for e in estimators},
+               "anticipation": {e: {"1": 0.9 - 0.1 * i} for i, e in enumerate(estimators)}}
+    return close_calls(metrics, {"ttc_s": 1.5})
+
+
+def _spherical_disks(v):
+    cs = ("1", "3", "13")
+    metrics = {"comparisons": {"best_c": {"spherical": "13", "planar": "3"}, "budget_s": 10.0, "epochs": 3,
+                               "best_at_budget": _comparison(v), "best_at_epochs": _comparison(v),
+                               "by_c_at_budget": {c: _comparison(v) for c in cs},
+                               "by_c_at_epochs": {c: _comparison(v) for c in cs}},
+               "p20_error_at_budget": {"spherical": {c: 5.0 for c in cs}, "planar": {c: 15.0 for c in cs}}}
+    return spherical_disks(metrics, {"budget_s": 10.0, "epochs": 3})
+
+
+def _picking_order(v):
+    policies = ("oracle", "gn", "baseline", "gn_closed", "baseline_closed", "depth", "random", "direct")
+    metrics = {"policies": {p: {"success": 0.9 if p.startswith("gn") else 0.2, "removed": 2.0, "unnecessary": 0.5,
+                                "target_missed": 0.3} for p in policies},
+               "comparisons": {k: _comparison(v) for k in ("oracle_vs_direct_success", "oracle_vs_random_success",
+                                                           "gn_vs_baseline_success",
+                                                           "gn_closed_vs_baseline_closed_success",
+                                                           "gn_vs_depth_success")},
+               "episodes": [{"family": "bin"}, {"family": "table"}],
+               "models": {"bin": {k: [{"test_f1_pred_boxes": 0.6 if k == "gn" else 0.2}] for k in LEARNED}}}
+    return picking_order(metrics, {"n_scenes": 12, "model_runs": 5}, skipped=1)
+
+
+SUMMARIES = [_vehicle_distances, _spherical_distances, _close_calls, _spherical_disks, _picking_order]
+
+
+@pytest.mark.parametrize("summary", SUMMARIES, ids=lambda f: f.__name__.strip("_"))
+def test_inconclusive_comparisons_name_no_winner(summary):
+    text = "\n".join(summary("inconclusive")).lower()
+    for word in WINNER_WORDS:
+        assert word not in text, f"{word!r} in a summary whose comparisons are all inconclusive:\n{text}"
+    assert "indistinguishable at this scale" in text or "inconclusive" in text
+
+
+@pytest.mark.parametrize("summary", SUMMARIES, ids=lambda f: f.__name__.strip("_"))
+def test_agreeing_comparisons_are_said(summary):
+    text = "\n".join(summary("agrees"))
+    assert "agrees" in text and "inconclusive" not in text
+
+
+def test_in_words_follows_the_verdict_alone():
+    for verdict in VERDICTS:
+        c = Comparison(0.4, -0.2, 1.0, 3, 10, verdict, "jackknife", 0.95)
+        said = in_words(c, "A", "B")
+        assert verdict in said
+        assert ("does better" in said) == (verdict in ("agrees", "smaller", "differs"))
+        assert said.startswith("B does better") == (verdict == "differs")
+    assert "no verdict" in in_words(Comparison(0.4, 0.1, 1.0, 1, 10, "exploratory", "jackknife", 0.95), "A", "B")
+
+
+def test_lower_at_budget_counts_intervals_not_means():
+    by_c = {"1": _comparison("agrees"), "3": _comparison("inconclusive"),
+            "13": Comparison(-0.3, -0.5, -0.1, 5, 40, "differs", "jackknife", 0.95).as_dict()}
+    assert lower_at_budget(by_c) == {"wins": 1, "losses": 1, "of": 3}
+
+
+def test_the_summary_module_names_every_policy():
+    from thesislib.binpicking.picking import LEARNED as PICKING_LEARNED, POLICIES
+
+    assert LEARNED == PICKING_LEARNED and set(POLICY_NAMES) == set(POLICIES)

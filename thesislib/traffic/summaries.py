@@ -1,0 +1,99 @@
+"""The closing summaries of notebooks 06, 07 and 08, computed from their metrics alone.
+
+Each function takes a notebook's ``metrics`` (as it writes them) and its resolved ``params`` and
+returns the summary's lines. Comparisons are worded from their verdicts only
+(:func:`thesislib.claims.in_words`), so no line names a winner that no verdict supports;
+``tests/test_summaries.py`` feeds each one inconclusive comparisons to check it.
+"""
+
+from __future__ import annotations
+
+from statistics import mean
+
+from ..claims import in_words
+from ..stats import VERDICTS, Comparison
+from .chapters import THESIS_PIXEL_GAIN, table_4_2_span
+
+
+def _by_verdict(comparisons: dict[str, Comparison], label: str = "") -> str:
+    """``"inconclusive at k = 0.00, 0.10; agrees at k = 0.40"``: which members of a family got which verdict."""
+    return "; ".join(f"{v} at {label}{', '.join(k for k, c in comparisons.items() if c.verdict == v)}"
+                     for v in VERDICTS if any(c.verdict == v for c in comparisons.values()))
+
+
+def vehicle_distances(metrics: dict, params: dict) -> list[str]:
+    """Notebook 06: D_d against its control arm and the no-pixel runs, the noise sweep, the extras."""
+    test = {arm: mean(v) for arm, v in metrics["test_mae_m"].items()}
+    cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items() if k != "pixels_vs_control_by_noise"}
+    levels = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"]["pixels_vs_control_by_noise"].items()}
+    extras = metrics["extras"]
+    closest = extras["closest_target"]
+    close_pairs = [v for v in closest["closest_target_close_pairs"] if v is not None]
+    n = params["runs_pixels"]
+    return [
+        f"- Test distance error (best validation epoch of each run): {test['pixels']:.3f} m with pixels, "
+        f"{test['control']:.3f} m for the control arm and {test['no_pixel']:.3f} m for the no-pixel runs "
+        f"({n}, {n} and {params['runs_no_pixel']} runs); the thesis (validation): "
+        f"{table_4_2_span('pixels')} m against {table_4_2_span('no_pixel')} m.",
+        f"- What the pixels add: {in_words(cmp['pixels_vs_control'], 'D_d', 'its control arm', 'm')}. Against the "
+        f"no-pixel runs, as the thesis compared: {in_words(cmp['pixels_vs_no_pixel'], 'D_d', 'D_d^no-pixel', 'm')}; "
+        f"the thesis's gain was {THESIS_PIXEL_GAIN:.3f} m.",
+        f"- What the second stage alone adds: {in_words(cmp['control_vs_no_pixel'], 'the control', 'its no-pixel run', 'm')}.",
+        f"- Under box noise from 0 to 0.4, averaged over the levels: "
+        f"{in_words(cmp['pixels_vs_control_over_noise'], 'D_d', 'the control', 'm')}; level by level (Bonferroni over "
+        f"{len(levels)}): {_by_verdict(levels, 'k = ')}; the pixel branch was trained at k = {params['k_noise']:g} only.",
+        f"- Trained on the closest distance between the boxes, the no-pixel module's test error is "
+        f"{mean(closest['closest_target']):.3f} m on all pairs"
+        + (f" and {mean(close_pairs):.3f} m on pairs closer than 2 m." if close_pairs else "."),
+        "- Tight boxes of the visible pixels against the thesis's corner boxes (no-pixel module, same seeds): "
+        + in_words(Comparison.from_dict(extras["mask_boxes"]["mask_vs_corners"]), "tight boxes", "corner boxes", "m") + ".",
+    ]
+
+
+def spherical_distances(metrics: dict, params: dict, primary: str = "spherical_vs_planar_unseen") -> list[str]:
+    """Notebook 07: the views' errors on seen and unseen poses, the primary comparison and its family."""
+    mae = {arm: {split: mean(v) for split, v in by.items()} for arm, by in metrics["mae_m"].items()}
+    cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items()}
+    views = [a for a in ("planar", "normalised", "spherical") if a in mae]
+    cost = metrics["cost"]
+    secondary = {k: c for k, c in cmp.items() if k != primary}
+    lines = [
+        "- Test distance error, " + "; ".join(f"{split} poses: " + ", ".join(f"{arm} {mae[arm][split]:.2f} m" for arm in views)
+                                              for split in mae["planar"]) + f" ({params['runs']} runs each).",
+        f"- The claim's primary comparison, unseen poses: {in_words(cmp[primary], 'spherical caps', 'planar crops', 'm')}. "
+        "This tests our architecture under our camera poses, not the thesis's argument in general.",
+        f"- The {len(secondary)} secondary comparisons (Bonferroni): "
+        + "; ".join(f"{k.replace('_vs_', ' − ').replace('_', ' ')}: {c.verdict}" for k, c in secondary.items()) + ".",
+        f"- Cost: {cost['spherical']['seconds_per_epoch'] / cost['planar']['seconds_per_epoch']:.1f} times the planar "
+        f"arm's training time per epoch for the spherical arm, "
+        f"{cost['normalised']['seconds_per_epoch'] / cost['planar']['seconds_per_epoch']:.1f} for the normalised arm.",
+    ]
+    return lines
+
+
+ESTIMATOR_NAMES = {"distance_module": "the distance module", "homography": "the homography", "pixel_gap": "the pixel gap",
+                   "oracle": "the oracle"}
+
+
+def close_calls(metrics: dict, params: dict) -> list[str]:
+    """Notebook 08: counting close calls per estimator, the primary comparison and its family, anticipation."""
+    ev = metrics["events"]
+    cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items()}
+    data = metrics["data"]["test"]
+    name = lambda key: ESTIMATOR_NAMES.get(key, key.replace("_", " "))
+    return [
+        f"- {data['true_events']} true close calls (TTC below {params['ttc_s']:g} s) in "
+        f"{60 * data['hours']:.1f} minutes of simulated test traffic.",
+        "- Counting, precision / recall / F1: " + "; ".join(
+            f"{name(e)} {v['precision']['value']:.0%} / {v['recall']['value']:.0%} / {v['f1']:.2f}" for e, v in ev.items()) + ".",
+        f"- The claim's primary comparison, event F1: "
+        f"{in_words(cmp['module_vs_homography'], 'the distance module', 'the homography', 'F1')}.",
+        f"- Secondary (Bonferroni over {len(cmp) - 1}): "
+        + "; ".join(in_words(c, *(name(x) for x in k.split('_vs_')), 'F1') for k, c in cmp.items()
+                    if k != "module_vs_homography") + ".",
+        "- Where the close calls are, the maps' correlation with the simulator's: " + ", ".join(
+            f"{v['agreement']['value']:.2f} ({name(e)})" for e, v in metrics["location"].items()) + " (descriptive).",
+        "- Anticipating one second ahead, ROC AUC " + ", ".join(
+            f"{metrics['anticipation'][e]['1']:.2f} ({name(e)})" for e in metrics["anticipation"]) + " (no interval "
+        "compared: descriptive).",
+    ]
