@@ -45,8 +45,10 @@ def _close_calls(v):
                "comparisons": {k: _comparison(v) for k in ("module_vs_homography", "module_vs_pixel_gap",
                                                            "oracle_vs_module")},
                "data": {"test": {"true_events": 120, "hours": 0.7}},
-               "location": {e: {"agreement": {"value": 0.5}} for e in estimators},
-               "anticipation": {e: {"1": 0.9 - 0.1 * i} for i, e in enumerate(estimators)}}
+               "location": {e: {"excess": {"value": 0.1}} for e in estimators},
+               "anticipation": {e: {"1": {"ap": 0.9 - 0.1 * i}} for i, e in enumerate(("learned", *estimators))},
+               "anticipation_base_rate": {"1": 0.01},
+               "anticipation_comparisons": {"learned_vs_distance_module_1": _comparison(v)}}
     return close_calls(metrics, {"ttc_s": 1.5})
 
 

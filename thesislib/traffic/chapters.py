@@ -154,19 +154,34 @@ def _events_secondary(m) -> dict:
             for name, c in m.comparisons.items() if name != "module_vs_homography"}
 
 
+def _ahead_ours(m) -> str:
+    a = m.anticipation
+    return (", ".join(f"{p.replace('_', ' ')} AP {v['1']['ap']:.3f}" for p, v in a.items())
+            + f" at 1 s; base rate {m.anticipation_base_rate['1']:.4f}")
+
+
+def _ahead_primary(m) -> Comparison:
+    return Comparison.from_dict(m.anticipation_comparisons["learned_vs_distance_module_1"])
+
+
+def _ahead_secondary(m) -> dict:
+    return {k.replace("_", " "): Comparison.from_dict(c) for k, c in m.anticipation_comparisons.items()
+            if k != "learned_vs_distance_module_1"}
+
+
 CLOSE_CALLS = Chapter(
     notebook="08_close_calls",
     title="Beyond the thesis: close calls from the distance module",
     params={
-        "n_train_sequences": Param("int", 2, 4, 20, "simulated sequences whose frames train the distance module",
-                                   low=1, high=999),
-        "n_val_sequences": Param("int", 1, 3, 10, "sequences from another seed: the module's best epoch and each "
+        "n_train_sequences": Param("int", 2, 10, 40, "simulated sequences whose frames train the distance module "
+                                   "(and whose onsets train the learned predictor)", low=1, high=999),
+        "n_val_sequences": Param("int", 1, 3, 20, "sequences from another seed: the module's best epoch and each "
                                  "estimator's TTC threshold", low=1, high=999),
-        "n_test_sequences": Param("int", 2, 16, 40, "sequences from a third seed: every reported count, map and AUC",
-                                  low=1, high=999),
+        "n_test_sequences": Param("int", 2, 44, 100, "sequences from a third seed: every reported count, map and AP "
+                                  "(44 of 60 s hold about 100 true close calls)", low=1, high=999),
         "seconds": Param("float", 15.0, 60.0, 120.0, "simulated seconds per sequence (10 frames a second, after 30 s of "
                          "warm-up)", low=5.0, high=3600.0),
-        "runs": Param("int", 2, 3, 5, "runs: distance-module seeds, each with its own box-noise draws, shared by every "
+        "runs": Param("int", 2, 5, 10, "runs: distance-module seeds, each with its own box-noise draws, shared by every "
                       "estimator", low=1, high=50),
         "epochs": Param("int", 2, 40, 150, "epochs of each distance module (the no-pixel schedule of notebook 06)",
                         low=1, high=10_000),
@@ -186,11 +201,15 @@ CLOSE_CALLS = Chapter(
         "data": Field(dict, "per split: sequences, true close calls and simulated hours"),
         "module": Field(dict, "the distance modules: training pairs, validation errors, best epochs, seconds"),
         "thresholds_s": Field(dict, "per estimator: the TTC threshold chosen on the validation sequences"),
+        "thresholds_at_grid_end": Field(list, "the estimators whose threshold lies at an end of the grid"),
         "events": Field(dict, "per estimator: precision and recall of the close calls on test, with intervals"),
         "comparisons": Field(dict, "the estimators' comparisons (thesislib.stats)"),
         "location": Field(dict, "per estimator: where the close calls are, against the simulator's"),
-        "anticipation": Field(dict, "per estimator and lead time (s): the AUC of the warning"),
-        "anticipation_detail": Field(dict, "the same with AUC and AP intervals"),
+        "anticipation": Field(dict, "per predictor (the estimators' TTC rules and the learned one) and lead (s): AP and "
+                                    "AUC of the onsets within the lead, with intervals"),
+        "anticipation_base_rate": Field(dict, "per lead: the share of onsets among the candidates (AP's floor)"),
+        "anticipation_no_ttc": Field(dict, "per estimator and lead: the share of candidates without a finite TTC"),
+        "anticipation_comparisons": Field(dict, "the learned predictor against each TTC rule in AP (thesislib.stats)"),
         "summary": SUMMARY,
     },
     claims=(
@@ -201,6 +220,14 @@ CLOSE_CALLS = Chapter(
               primary_label="distance module − homography", secondary=_events_secondary, unit="F1",
               smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, the "
               "smallest change a traffic-safety count would report", kind="beyond"),
+        Claim("learned_anticipates_onsets", "§5, beyond", "Learned from the recent history of the distance module's "
+              "estimates, a predictor warns of a close call's onset a second ahead better than the module's own TTC "
+              "rule (ours: average precision over the onset candidates of the test sequences).",
+              "not tested (the thesis names anticipation as future work)", "08_close_calls", _ahead_ours,
+              short="learned − TTC rule, onset AP at 1 s", primary=_ahead_primary,
+              primary_label="learned − the module's TTC rule, AP at 1 s", secondary=_ahead_secondary, unit="AP",
+              smallest_effect=0.05, smallest_effect_reason="5 AP points: one warning in twenty right or wrong at "
+              "the same recall, the smallest change an operator of a warning system would notice", kind="beyond"),
     ),
     seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the distance modules train and predict",

@@ -28,8 +28,8 @@ from scipy.stats import rankdata
 
 from ..checks import integer
 from .boxes import noisy_boxes
-from .safety import (box_gap_px, causal_line, extract_events, ground_gaps, pixels_to_ground, time_to_collision,
-                     ttc_from_distance)
+from .safety import (EVENT_RULE, EventRule, box_gap_px, causal_line, ground_gaps, pixels_to_ground,
+                     time_to_collision, ttc_from_distance)
 from .tracking import track_boxes
 
 ESTIMATORS = ("distance_module", "homography", "pixel_gap", "oracle")
@@ -139,17 +139,17 @@ def pair_series(det: dict, seen: dict, distance: np.ndarray, xy, times: np.ndarr
     return out
 
 
-def series_events(series: list[dict], times: np.ndarray, ttc_s: float, hysteresis: float = 1.2,
-                  min_duration_s: float = 0.2, max_gap_s: float = 0.5) -> list[dict]:
-    """Close calls of the estimated series: TTC below ``ttc_s`` (ending above ``hysteresis * ttc_s``)
-    for ``min_duration_s``; each with ``tracks``, ``start``, ``end``, ``t_min`` and ``xy``."""
+def series_events(series: list[dict], times: np.ndarray, ttc_s: float, rule: EventRule = EVENT_RULE) -> list[dict]:
+    """Close calls of the estimated series at threshold ``ttc_s``, cut by the same ``rule`` as the
+    truth's (:data:`thesislib.traffic.safety.EVENT_RULE`); each with ``tracks``, ``start``, ``end``,
+    ``t_min`` and ``xy``."""
     events = []
     for s in series:
         ttc = np.where(np.isnan(s["ttc"]), np.inf, s["ttc"])
         if not ttc.min() < ttc_s:
             continue
         t = times[s["frames"]]
-        for start, end, t_min in extract_events(s["ttc"], t, ttc_s, hysteresis * ttc_s, min_duration_s, max_gap_s):
+        for start, end, t_min in rule.events(s["ttc"], t, ttc_s):
             k = int(np.argmin(np.abs(t - t_min)))
             events.append({"tracks": s["tracks"], "start": start, "end": end, "t_min": t_min,
                            "xy": None if s["xy"] is None else s["xy"][k].tolist()})

@@ -19,6 +19,8 @@ close cover of the rectangles that keeps the computation closed-form.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..checks import integer
@@ -203,6 +205,35 @@ def extract_events(values, times, on: float, off: float | None = None, min_durat
                 low_t, low_v = t, v
     close()
     return events
+
+
+@dataclass(frozen=True)
+class EventRule:
+    """The one rule that cuts a TTC series into close calls, for the truth and every estimator
+    alike: an event starts when TTC falls below the threshold, ends when it rises above
+    ``hysteresis`` times the threshold, bridges missing samples shorter than ``max_gap_s`` and
+    lasts at least ``min_duration_s``. Cut differently, one estimated event over two true fragments
+    of one close call would score a hit and a miss, so that even the oracle would pay."""
+
+    hysteresis: float = 1.2
+    min_duration_s: float = 0.2
+    max_gap_s: float = 0.5
+
+    def __post_init__(self):
+        if not (np.isfinite(self.hysteresis) and self.hysteresis >= 1):
+            raise ValueError(f"hysteresis must be a number >= 1, got {self.hysteresis!r}")
+        for name in ("min_duration_s", "max_gap_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+
+    def events(self, ttc, times, threshold_s: float) -> list[tuple[float, float, float]]:
+        """``[(start_s, end_s, time_of_smallest_ttc_s), ...]`` of a TTC series at ``threshold_s``."""
+        return extract_events(ttc, times, threshold_s, self.hysteresis * threshold_s, self.min_duration_s,
+                              self.max_gap_s)
+
+
+EVENT_RULE = EventRule()
 
 
 def causal_line(values, times, window_s: float) -> tuple[np.ndarray, np.ndarray]:

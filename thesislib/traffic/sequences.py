@@ -35,7 +35,8 @@ from ..codehash import source_digest
 from ..results import atomic_write_npz, atomic_write_text, repo_root
 from .boxes import corner_box
 from .movements import Traffic, conflict_matrix, crossing_points, simulate_traffic
-from .safety import SSAM_TTC_S, extract_events, ground_gaps, point_in_rectangle, post_encroachment_time, vehicle_ttc
+from .safety import (EVENT_RULE, SSAM_TTC_S, EventRule, ground_gaps, point_in_rectangle, post_encroachment_time,
+                     vehicle_ttc)
 from .scene import _build_world, intersection_camera
 
 _SHRINK = 0.8  # sample points on the corners of the box shrunk by this factor (rays to the very corner graze)
@@ -137,10 +138,11 @@ def in_zone(traffic: Traffic, camera: WideAngleCamera, max_distance_m: float) ->
 
 
 def true_events(traffic: Traffic, truth: dict, camera: WideAngleCamera | None = None, max_distance_m: float = 30.0,
-                ttc_s: float = SSAM_TTC_S, min_duration_s: float = 0.2) -> list[dict]:
-    """Ground-truth close calls: intervals where a pair's TTC stays below ``ttc_s`` for at least
-    ``min_duration_s``, kept when both vehicles are in the monitored zone at the event's smallest
-    TTC. Each event: ``a``, ``b`` (vehicles), ``start``, ``end``, ``t_min`` (seconds), ``frame``
+                ttc_s: float = SSAM_TTC_S, rule: EventRule = EVENT_RULE) -> list[dict]:
+    """Ground-truth close calls: intervals where a pair's true TTC is below ``ttc_s``, cut by the same
+    ``rule`` as the estimators' events (hysteresis, smallest duration, bridged gaps:
+    :data:`thesislib.traffic.safety.EVENT_RULE`), kept when both vehicles are in the monitored zone
+    at the event's smallest TTC. Each event: ``a``, ``b`` (vehicles), ``start``, ``end``, ``t_min`` (seconds), ``frame``
     (of ``t_min``), ``ttc_min``, ``gap_min`` (metres), ``xy`` (the midpoint of the two centres at
     ``t_min``), ``pet`` (seconds, at the point where their paths cross; ``nan`` for rear-end and
     merging conflicts), ``kind`` (``crossing``, ``same approach`` or ``merging``)."""
@@ -152,7 +154,7 @@ def true_events(traffic: Traffic, truth: dict, camera: WideAngleCamera | None = 
         series = truth["ttc"][:, q]
         if not np.nanmin(np.where(np.isnan(series), np.inf, series)) < ttc_s:
             continue
-        for start, end, t_min in extract_events(series, times, ttc_s, ttc_s, min_duration_s):
+        for start, end, t_min in rule.events(series, times, ttc_s):
             f = int(np.argmin(np.abs(times - t_min)))
             if not (zone[f, a] and zone[f, b]):
                 continue

@@ -71,13 +71,16 @@ def spherical_distances(metrics: dict, params: dict, primary: str = "spherical_v
     return lines
 
 
-ESTIMATOR_NAMES = {"distance_module": "the distance module", "homography": "the homography", "pixel_gap": "the pixel gap",
+ESTIMATOR_NAMES = {"distance_module": "the distance module", "module": "the distance module", "homography": "the homography",
+                   "pixel_gap": "the pixel gap",
                    "oracle": "the oracle"}
 
 
 def close_calls(metrics: dict, params: dict) -> list[str]:
     """Notebook 08: counting close calls per estimator, the primary comparison and its family, anticipation."""
     ev = metrics["events"]
+    precision = lambda v: "undefined" if v["precision"]["value"] is None or v["precision"]["value"] != v["precision"][
+        "value"] else f"{v['precision']['value']:.0%}"
     cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items()}
     data = metrics["data"]["test"]
     name = lambda key: ESTIMATOR_NAMES.get(key, key.replace("_", " "))
@@ -85,15 +88,19 @@ def close_calls(metrics: dict, params: dict) -> list[str]:
         f"- {data['true_events']} true close calls (TTC below {params['ttc_s']:g} s) in "
         f"{60 * data['hours']:.1f} minutes of simulated test traffic.",
         "- Counting, precision / recall / F1: " + "; ".join(
-            f"{name(e)} {v['precision']['value']:.0%} / {v['recall']['value']:.0%} / {v['f1']:.2f}" for e, v in ev.items()) + ".",
+            f"{name(e)} {precision(v)} / {v['recall']['value']:.0%} / {v['f1']:.2f}" for e, v in ev.items()) + ".",
         f"- The claim's primary comparison, event F1: "
         f"{in_words(cmp['module_vs_homography'], 'the distance module', 'the homography', 'F1')}.",
         f"- Secondary (Bonferroni over {len(cmp) - 1}): "
         + "; ".join(in_words(c, *(name(x) for x in k.split('_vs_')), 'F1') for k, c in cmp.items()
                     if k != "module_vs_homography") + ".",
-        "- Where the close calls are, the maps' correlation with the simulator's: " + ", ".join(
-            f"{v['agreement']['value']:.2f} ({name(e)})" for e, v in metrics["location"].items()) + " (descriptive).",
-        "- Anticipating one second ahead, ROC AUC " + ", ".join(
-            f"{metrics['anticipation'][e]['1']:.2f} ({name(e)})" for e in metrics["anticipation"]) + " (no interval "
-        "compared: descriptive).",
+        "- Where the close calls are, the maps' correlation with the simulator's beyond the exposure map's "
+        "(every detected pair's midpoint): " + ", ".join(
+            f"{v['excess']['value']:+.2f} ({name(e)})" for e, v in metrics["location"].items()) + " (descriptive).",
+        "- Warning of an onset one second ahead, average precision " + ", ".join(
+            f"{v['1']['ap']:.3f} ({'the learned predictor' if p == 'learned' else name(p)})"
+            for p, v in metrics["anticipation"].items()) + f" against a base rate of "
+        f"{metrics['anticipation_base_rate']['1']:.4f}; the claim's comparison: "
+        + in_words(Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_distance_module_1"]),
+                   "the learned predictor", "the module's TTC rule", "AP") + ".",
     ]

@@ -1,0 +1,111 @@
+"""Notebook 08's one event rule, onset anticipation, the learned predictor and the location
+measures (thesislib.traffic.safety, .anticipation, .location), against hand-made cases."""
+
+import numpy as np
+import pytest
+
+from thesislib.stats import Comparison
+from thesislib.traffic.anticipation import (FEATURES, compare_pooled, fit_logistic, logistic_scores, onset_candidates,
+                                            pooled)
+from thesislib.traffic.close_calls import average_precision, match_events, series_events
+from thesislib.traffic.location import agreement_over_exposure, error_at_closest_approach
+from thesislib.traffic.safety import EVENT_RULE, EventRule, extract_events
+
+T = np.round(np.arange(0, 10.0, 0.1), 10)  # 10 frames a second
+
+
+def _dip_and_return():
+    """A TTC series with one close call that dips below 1.5 s, rises to 1.6 s for 0.3 s and dips again."""
+    ttc = np.full(len(T), 5.0)
+    ttc[30:45] = 1.0
+    ttc[45:48] = 1.6
+    ttc[48:60] = 1.0
+    return ttc
+
+
+def test_one_close_call_that_dips_and_returns_is_one_event_on_both_sides():
+    ttc = _dip_and_return()
+    truth_cut = EVENT_RULE.events(ttc, T, 1.5)
+    assert len(truth_cut) == 1 and truth_cut[0][:2] == pytest.approx((3.0, 5.9))
+    # the old truth's cut (no hysteresis) made two fragments, one of which an estimate spanning both missed
+    assert len(extract_events(ttc, T, 1.5, 1.5, 0.2)) == 2
+    # the estimate, cut by the same rule, matches it one to one: even an oracle no longer pays
+    estimated = series_events([{"tracks": (0, 1), "frames": np.arange(len(T)), "ttc": ttc, "xy": None}], T, 1.5)
+    truth = [{"a": 4, "b": 9, "start": s, "end": e, "t_min": m} for s, e, m in truth_cut]
+    assert match_events(estimated, truth, np.array([4, 9]))[:3] == (1, 0, 0)
+    # a short gap in the samples is bridged alike
+    gappy = ttc.copy()
+    gappy[40:43] = np.nan
+    assert len(EVENT_RULE.events(gappy, T, 1.5)) == 1
+    with pytest.raises(ValueError, match="hysteresis must be a number >= 1"):
+        EventRule(hysteresis=0.5)
+
+
+def _series(ttc, tracks=(0, 1), d=None):
+    frames = np.arange(len(T))
+    return {"tracks": tracks, "frames": frames, "ttc": ttc, "d": np.linspace(20, 2, len(T)) if d is None else d,
+            "xy": np.column_stack([T, np.zeros(len(T))])}
+
+
+def test_onset_candidates_leave_out_events_under_way():
+    truth = [{"a": 4, "b": 9, "start": 5.0, "end": 6.0}]
+    ttc = np.full(len(T), 8.0)
+    ttc[:10] = np.nan  # no TTC yet: the lowest score
+    c = onset_candidates([_series(ttc)], truth, np.array([4, 9]), T, 1.0, features=True)
+    t0 = T[c["key"][:, 2]]
+    # no candidate inside the event, none whose t0 + 1 s leaves the sequence
+    assert not np.any((t0 >= 5.0 - 1e-9) & (t0 <= 6.0 + 1e-9)) and t0.max() == pytest.approx(8.9)
+    # positives: t0 in [4.0, 5.0), an onset within the lead
+    assert np.allclose(np.sort(t0[c["labels"]]), np.round(np.arange(4.0, 5.0, 0.1), 10))
+    assert (~c["defined"]).sum() == 10 and np.all(c["scores"][~c["defined"]] < c["scores"][c["defined"]].min())
+    assert c["features"].shape == (len(t0), len(FEATURES)) and np.all(np.isfinite(c["features"]))
+    # another estimator of the same tracks has the same candidates
+    other = onset_candidates([_series(np.full(len(T), 3.0))], truth, np.array([4, 9]), T, 1.0)
+    assert np.array_equal(other["key"], c["key"]) and np.array_equal(other["labels"], c["labels"])
+    with pytest.raises(ValueError, match="lead_s must be a positive number"):
+        onset_candidates([], truth, np.array([4, 9]), T, 0.0)
+
+
+def test_logistic_regression_recovers_a_known_direction():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(4000, 3))
+    y = rng.random(4000) < 1 / (1 + np.exp(-(2.0 * x[:, 0] - 1.0 * x[:, 2] - 1.0)))
+    model = fit_logistic(x, y, l2=0.0)
+    w = model["weights"] / model["scale"]
+    assert w[0] == pytest.approx(2.0, abs=0.25) and w[2] == pytest.approx(-1.0, abs=0.2) and abs(w[1]) < 0.2
+    assert np.array_equal(fit_logistic(x, y)["weights"], fit_logistic(x, y)["weights"])  # deterministic
+    flat = fit_logistic(x, np.zeros(4000))
+    assert np.all(flat["weights"] == 0) and np.all(logistic_scores(flat, x) < -5)
+
+
+def test_pooled_average_precision_and_its_paired_comparison():
+    perfect = {"scores": np.array([3.0, 2.0, 1.0, 0.0]), "labels": np.array([True, False, False, False])}
+    blind = {"scores": np.array([0.0, 2.0, 1.0, 3.0]), "labels": np.array([True, False, False, False])}
+    arm = lambda c: [[c, c], [c, c], [c, c]]  # 3 runs of 2 sequences
+    assert pooled(arm(perfect), average_precision)([0, 1, 2], [0, 1]) == pytest.approx(1.0)
+    c = compare_pooled(arm(perfect), arm(blind), average_precision, smallest_effect=0.05)
+    assert isinstance(c, Comparison) and c.effect == pytest.approx(1.0 - 0.25) and c.n == 3
+    assert compare_pooled(arm(perfect)[:1], arm(blind)[:1], average_precision).verdict == "exploratory"
+    with pytest.raises(ValueError, match="same runs and sequences"):
+        compare_pooled(arm(perfect), arm(blind)[:2], average_precision)
+
+
+def test_agreement_over_exposure_credits_only_what_exposure_does_not_explain():
+    extent = (0.0, 50.0, 0.0, 50.0)
+    rng = np.random.default_rng(1)
+    exposure = np.concatenate([rng.normal([10, 10], 3, (400, 2)), rng.normal([40, 40], 3, (400, 2))])
+    truth = rng.normal([40, 40], 2, (30, 2))  # close calls at one of the two busy places only
+    good = agreement_over_exposure(truth + 0.5, truth, exposure, extent)
+    busy = agreement_over_exposure(exposure[::20], truth, exposure, extent)  # events wherever traffic is
+    assert good["agreement"] > 0.9 and good["excess"] > 0.3
+    assert busy["excess"] == pytest.approx(busy["agreement"] - busy["exposure_agreement"]) and busy["excess"] < 0.2
+    assert np.isnan(agreement_over_exposure([], truth, [], extent)["agreement"])
+
+
+def test_location_error_is_taken_at_the_true_closest_approach():
+    s = _series(np.full(len(T), 1.0))  # the pair's estimated midpoint moves along x at 1 m/s
+    events = [{"tracks": (0, 1), "t_min": 2.0}]  # the estimate's own minimum, a second early
+    truth = [{"t_min": 3.0, "xy": [3.5, 0.0]}]
+    assert error_at_closest_approach([s], events, [(0, 0)], truth, T) == pytest.approx([0.5])
+    no_place = {**s, "xy": None}
+    assert error_at_closest_approach([no_place], events, [(0, 0)], truth, T) == []

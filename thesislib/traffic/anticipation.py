@@ -1,0 +1,194 @@
+"""Anticipating close calls on their onsets, and a learned predictor (notebook 08, beyond the thesis).
+
+The question a warning system answers: from the frames up to ``t0`` only, will this pair of
+vehicles *enter* a close call within the next ``lead_s`` seconds? Scoring the TTC at ``t0`` against
+"in a close call at ``t0 + lead_s``" mostly rewards detecting close calls that are already under
+way (for an event of 1.5 s, two thirds of its samples at a lead of 0.5 s are already below the
+threshold at ``t0``), and the pairs that are never near each other pad the ROC curve with easy
+negatives. So:
+
+- **candidates** (:func:`onset_candidates`) at lead ``lead_s`` are the samples of every tracked pair
+  at ``t0`` that is *not* in a true close call at ``t0``, with ``t0 + lead_s`` inside the sequence;
+  they are the same for every estimator, since every estimator scores the same tracks;
+- a candidate is **positive** when its pair is in a true close call at ``t0 + lead_s``: an onset
+  within the lead;
+- an estimator's **TTC rule** scores a candidate by its estimated TTC at ``t0`` (lower is riskier);
+  a candidate without a finite TTC (no collision course, or too few samples) gets the lowest score,
+  and their share is reported;
+- the **learned predictor** (:func:`fit_logistic`) is a logistic regression on the recent history of
+  the distance module's estimates of the pair (:data:`FEATURES`), trained on the training
+  sequences, one per module seed and lead;
+- **average precision** is the primary score (the positives are rare, and AP, unlike AUC, is not
+  inflated by easy negatives), with ROC AUC beside it and the base rate of onsets as AP's floor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from ..checks import number
+from .safety import causal_line
+
+LEADS_S = (0.5, 1.0, 2.0)
+FEATURES = ("distance_m", "closing_speed_0.5s", "closing_speed_1.5s", "smallest_distance_2s", "log_ttc", "has_ttc",
+            "tracked_s")
+_TTC_CAP_S = 30.0
+
+
+def _in_events(t: np.ndarray, spans) -> np.ndarray:
+    inside = np.zeros(len(t), bool)
+    for start, end in spans:
+        inside |= (t >= start - 1e-9) & (t <= end + 1e-9)
+    return inside
+
+
+def _history_features(s: dict, t: np.ndarray) -> np.ndarray:
+    """:data:`FEATURES` of every sample of one series ``s`` (times ``t``), from frames up to it only."""
+    d = np.asarray(s["d"], float)
+    near, slope_near = causal_line(d, t, 0.5)
+    _, slope_far = causal_line(d, t, 1.5)
+    smallest = d.copy()  # the smallest distance over the last 2 s, by lags while they stay within 2 s
+    for k in range(1, len(d)):
+        within = t[k:] - t[:-k] <= 2.0 + 1e-9
+        if not within.any():
+            break
+        smallest[k:] = np.fmin(smallest[k:], np.where(within, d[:-k], np.nan))
+    ttc = np.asarray(s["ttc"], float)
+    finite = np.isfinite(ttc)
+    log_ttc = np.log1p(np.where(finite, np.clip(ttc, 0.0, _TTC_CAP_S), _TTC_CAP_S))
+    tracked = np.minimum(t - t[0], 3.0)
+    x = np.column_stack([near, -slope_near, -slope_far, smallest, log_ttc, finite.astype(float), tracked])
+    return np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)
+
+
+def onset_candidates(series: list[dict], truth: list[dict], vehicle_of_track: np.ndarray, times: np.ndarray,
+                     lead_s: float, features: bool = False) -> dict:
+    """The onset candidates of one sequence at lead ``lead_s`` through one estimator's ``series``
+    (the module's doc): ``scores`` (``-TTC`` at ``t0``, the lowest value without a finite TTC),
+    ``labels`` (an onset within the lead), ``defined`` (a finite TTC), ``key`` (track pair and
+    frame, the same for every estimator) and, with ``features``, the :data:`FEATURES` at ``t0``."""
+    lead_s = number("lead_s", lead_s, low=0, open_low=True)
+    step = float(np.median(np.diff(times))) if len(times) > 1 else 1.0
+    shift = int(round(lead_s / step))
+    spans = {}
+    for g in truth:
+        spans.setdefault(frozenset((g["a"], g["b"])), []).append((g["start"], g["end"]))
+    parts = {"scores": [], "labels": [], "defined": [], "key": [], "features": []}
+    for s in series:
+        frames = np.asarray(s["frames"])
+        t = times[frames]
+        pair = frozenset((int(vehicle_of_track[s["tracks"][0]]), int(vehicle_of_track[s["tracks"][1]])))
+        keep = (frames + shift < len(times)) & ~_in_events(t, spans.get(pair, ()))
+        if not keep.any():
+            continue
+        ttc = np.asarray(s["ttc"], float)[keep]
+        defined = np.isfinite(ttc)
+        parts["scores"].append(np.where(defined, -np.clip(ttc, 0.0, None), -np.inf))
+        parts["labels"].append(_in_events(times[frames[keep] + shift], spans.get(pair, ())))
+        parts["defined"].append(defined)
+        parts["key"].append(np.column_stack([np.full((keep.sum(), 2), s["tracks"]), frames[keep]]))
+        if features:
+            parts["features"].append(_history_features(s, t)[keep])
+    empty = {"scores": np.zeros(0), "labels": np.zeros(0, bool), "defined": np.zeros(0, bool),
+             "key": np.zeros((0, 3), np.int64), "features": np.zeros((0, len(FEATURES)))}
+    out = {k: np.concatenate(v) if v else empty[k] for k, v in parts.items()}
+    if not features:
+        out.pop("features")
+    # the lowest score for "no finite TTC": below every finite one, and tied among themselves
+    floor = out["scores"][out["defined"]].min() - 1.0 if out["defined"].any() else 0.0
+    out["scores"] = np.where(out["defined"], out["scores"], floor)
+    return out
+
+
+def fit_logistic(x: np.ndarray, y: np.ndarray, l2: float = 1e-3, iterations: int = 200) -> dict:
+    """A logistic regression of ``y`` (0/1) on standardised ``x`` ``(n, k)`` with an L2 penalty
+    ``l2`` on the weights, fitted by L-BFGS in float64 on the CPU (deterministic): ``mean``,
+    ``scale``, ``weights``, ``bias`` (numpy). Without both classes the weights are 0 and the bias is
+    the log-odds of the base rate (clipped)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if x.ndim != 2 or len(x) != len(y):
+        raise ValueError(f"x must have shape (n, k) and y shape (n,), got {x.shape} and {y.shape}")
+    number("l2", l2, low=0)
+    mean, scale = x.mean(0) if len(x) else np.zeros(x.shape[1]), x.std(0) if len(x) else np.ones(x.shape[1])
+    scale = np.where(scale > 0, scale, 1.0)
+    rate = float(np.clip(y.mean() if len(y) else 0.5, 1e-4, 1 - 1e-4))
+    if len(y) == 0 or y.min() == y.max():
+        return {"mean": mean, "scale": scale, "weights": np.zeros(x.shape[1]), "bias": float(np.log(rate / (1 - rate)))}
+    xs = torch.as_tensor((x - mean) / scale, dtype=torch.float64)
+    ys = torch.as_tensor(y, dtype=torch.float64)
+    w = torch.zeros(x.shape[1], dtype=torch.float64, requires_grad=True)
+    b = torch.tensor(float(np.log(rate / (1 - rate))), dtype=torch.float64, requires_grad=True)
+    optimiser = torch.optim.LBFGS([w, b], max_iter=iterations, line_search_fn="strong_wolfe")
+
+    def closure():
+        optimiser.zero_grad()
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(xs @ w + b, ys) + l2 * (w @ w)
+        loss.backward()
+        return loss
+
+    optimiser.step(closure)
+    return {"mean": mean, "scale": scale, "weights": w.detach().numpy().copy(), "bias": float(b.detach())}
+
+
+def logistic_scores(model: dict, x: np.ndarray) -> np.ndarray:
+    """The fitted regression's log-odds of ``x`` ``(n, k)``: higher is riskier."""
+    x = np.asarray(x, float).reshape(-1, len(model["weights"]))
+    return (x - model["mean"]) / model["scale"] @ model["weights"] + model["bias"]
+
+
+def learned(candidates: dict, model: dict) -> dict:
+    """The same candidates scored by a fitted regression (:func:`fit_logistic`) of their features."""
+    return {**candidates, "scores": logistic_scores(model, candidates["features"]),
+            "defined": np.ones(len(candidates["labels"]), bool)}
+
+
+def training_set(candidates: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """The features and labels of several sequences' candidates, stacked."""
+    return (np.concatenate([c["features"] for c in candidates]) if candidates else np.zeros((0, len(FEATURES))),
+            np.concatenate([c["labels"] for c in candidates]) if candidates else np.zeros(0, bool))
+
+
+def pooled(candidates, measure):
+    """``statistic(runs, items)`` for :func:`thesislib.stats.estimate`: the mean over ``runs`` of
+    ``measure(scores, labels)`` of the candidates of ``items`` (sequences) pooled, where
+    ``candidates[r][i]`` is run ``r``'s candidates of sequence ``i``; ``nan`` where it is undefined
+    (no positive, say), which makes the interval unbounded."""
+    def statistic(runs, items):
+        values = [measure(np.concatenate([candidates[r][i]["scores"] for i in items]),
+                          np.concatenate([candidates[r][i]["labels"] for i in items])) for r in runs]
+        return float(np.mean(values))
+    return statistic
+
+
+def base_rate(candidates) -> float:
+    """The share of positives among all candidates (the floor of average precision)."""
+    labels = np.concatenate([c["labels"] for run in candidates for c in run])
+    return float(labels.mean()) if len(labels) else float("nan")
+
+
+def no_ttc_share(candidates) -> float:
+    """The share of candidates without a finite TTC (scored lowest)."""
+    defined = np.concatenate([c["defined"] for run in candidates for c in run])
+    return float(1 - defined.mean()) if len(defined) else float("nan")
+
+
+def compare_pooled(better, worse, measure, *, smallest_effect: float | None = None, thesis_effect: float | None = None,
+                   confidence: float = 0.95):
+    """:class:`thesislib.stats.Comparison` of ``measure`` (AP, AUC) of two estimators on the same
+    candidates, ``better[r][i]`` and ``worse[r][i]``: the effect is the mean over runs of the
+    difference of their pooled scores, its interval the two-way jackknife of
+    :func:`thesislib.stats.estimate` over runs (module seeds, shared by both) and sequences, so the
+    arms are paired by run and by sequence. A single run is exploratory."""
+    from ..stats import EXPLORATORY, Comparison, estimate, verdict
+
+    runs, items = len(better), len(better[0])
+    if len(worse) != runs or len(worse[0]) != items:
+        raise ValueError(f"both arms need the same runs and sequences: {runs} x {items} and {len(worse)} x "
+                         f"{len(worse[0])}")
+    a, b = pooled(better, measure), pooled(worse, measure)
+    e = estimate(lambda r, i: a(r, i) - b(r, i), runs, items, confidence)
+    said = verdict(e.low, e.high, smallest_effect, thesis_effect) if runs > 1 else EXPLORATORY
+    dof = float(runs - 1) if runs > 1 and np.isfinite(e.low) else None
+    return Comparison(e.value, e.low, e.high, runs, items, said, "jackknife", float(confidence), smallest_effect,
+                      thesis_effect, dof)
