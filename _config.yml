@@ -4,7 +4,9 @@ author: the thesislib contributors
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, data, results, "**.ipynb_checkpoints", README.md, CONTRIBUTING.md]
+# Hidden files and folders (".*", "**/.*") are never sources: make test leaves executed copies of the
+# notebooks under .executed/, which Sphinx's own file search would read as extra documents.
+exclude_patterns: [_build, .venv, data, results, "**.ipynb_checkpoints", README.md, CONTRIBUTING.md, ".*", "**/.*"]
 
 execute:
   # Notebooks run at build time; the cache is keyed by thesislib's code and the profile

@@ -6,7 +6,7 @@ import pytest
 
 from thesislib.stats import Comparison
 from thesislib.traffic.anticipation import (FEATURES, compare_pooled, fit_logistic, logistic_scores, onset_candidates,
-                                            pooled)
+                                            pooled, ttc_then_distance)
 from thesislib.traffic.close_calls import average_precision, match_events, series_events
 from thesislib.traffic.location import agreement_over_exposure, error_at_closest_approach
 from thesislib.traffic.safety import EVENT_RULE, EventRule, extract_events
@@ -58,6 +58,18 @@ def test_onset_candidates_leave_out_events_under_way():
     # positives: t0 in [4.0, 5.0), an onset within the lead
     assert np.allclose(np.sort(t0[c["labels"]]), np.round(np.arange(4.0, 5.0, 0.1), 10))
     assert (~c["defined"]).sum() == 10 and np.all(c["scores"][~c["defined"]] < c["scores"][c["defined"]].min())
+    # the lowest score is one constant, below every finite TTC of every sequence (pooled across them)
+    far = onset_candidates([_series(np.full(len(T), 1e4))], truth, np.array([4, 9]), T, 1.0)
+    assert c["scores"][~c["defined"]].max() < far["scores"].min()
+    # a short close call that starts and ends within the lead is an onset too
+    short = [{"a": 4, "b": 9, "start": 5.0, "end": 5.2}]
+    s2 = onset_candidates([_series(np.full(len(T), 8.0))], short, np.array([4, 9]), T, 1.0)
+    t2 = T[s2["key"][:, 2]]
+    assert np.allclose(np.sort(t2[s2["labels"]]), np.round(np.arange(4.0, 5.0, 0.1), 10))
+    # the TTC-then-distance rule orders the no-TTC candidates by distance, still below every finite TTC
+    ranked = ttc_then_distance(c)
+    low = ranked["scores"][~c["defined"]]
+    assert np.all(np.diff(low) > 0) and low.max() < ranked["scores"][c["defined"]].min()
     assert c["features"].shape == (len(t0), len(FEATURES)) and np.all(np.isfinite(c["features"]))
     # another estimator of the same tracks has the same candidates
     other = onset_candidates([_series(np.full(len(T), 3.0))], truth, np.array([4, 9]), T, 1.0)

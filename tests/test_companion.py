@@ -106,7 +106,7 @@ def test_table_renders_backticks_as_code_and_lists_delta_and_secondaries():
     text = table.astext()
     assert "δ = 0.02 F1: a tenth of the thesis's gap" in text and "Δ = 0.07 F1: Fig 3.9: 0.62 − 0.55" in text
     assert "Δ: not stated: the thesis gives no number" in text
-    assert "secondary (Bonferroni, m = 2):" in text and "cycles: +0.02 [−0.05, +0.09] F1 inconclusive" in text
+    assert "secondary (one family, Bonferroni: m = 2" in text and "cycles: +0.02 [−0.05, +0.09] F1 at 95 %, inconclusive" in text
 
 
 def test_table_drops_the_full_column_when_no_row_has_full_results():
@@ -138,9 +138,9 @@ def test_inline_markdown():
 
 
 def test_scale_to_decide_reads_the_full_run_where_there_is_one():
-    full = comparison(0.1, 0.09, 0.11, "agrees", n=10)  # half-width 0.01 < δ: ten runs already suffice
-    r = row("full_row", "Chapter 4", comparison(0.1, 0.0, 0.2, "inconclusive"), full=full, delta=0.02)
-    r["runs_to_decide"] = runs_to_decide(full, 0.02)
+    full = comparison(0.1, 0.09, 0.11, "agrees", n=10)  # half-width 0.01 < δ / 2: ten runs already suffice
+    r = row("full_row", "Chapter 4", comparison(0.1, 0.0, 0.2, "inconclusive"), full=full, delta=0.03)
+    r["runs_to_decide"] = runs_to_decide(full, 0.03)
     (line,) = companion.scale_rows([r])
     assert line[1] == "10 (full)" and line[2] == "0.01 F1"
     assert line[4] == f"{r['runs_to_decide']} (this scale suffices)"
@@ -159,3 +159,32 @@ def test_the_pages_use_the_directives():
     assert registered["forest-plot"] is companion.ForestPlot
     assert registered["scale-to-decide"] is companion.ScaleToDecide
     assert set(companion.CHAPTER_DOCS) <= set(companion.RESULTS_DOCS)  # re-read after the notebooks ran
+
+
+def test_the_book_reads_exactly_the_documents_of_its_toc(tmp_path):
+    """Sphinx's own file search, with the exclude patterns of _config.yml, over a tree holding what
+    make test, an editor or a user leave behind, finds the toc's documents and nothing else (the
+    executed copies under .executed/ were once read and executed a second time)."""
+    import shutil
+
+    import yaml
+    from sphinx.project import Project
+
+    config = yaml.safe_load((ROOT / "_config.yml").read_text())
+    for path in [*ROOT.glob("book/*.md"), *ROOT.glob("book/*.rst"), *ROOT.glob("notebooks/*.ipynb"),
+                 ROOT / "README.md", ROOT / "CONTRIBUTING.md"]:
+        target = tmp_path / path.relative_to(ROOT)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(path, target)
+    for left in (".executed/notebooks/01_graph_metrics.ipynb", "notebooks/.ipynb_checkpoints/x-checkpoint.ipynb",
+                 "_build/smoke-src/book/intro.md", ".venv/lib/page.md", "data/binpicking/notes.md",
+                 "results/README.md", ".hidden.md"):
+        (tmp_path / left).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / left).write_text("{}" if left.endswith(".ipynb") else "# left behind\n")
+    found = Project(str(tmp_path), {".md": "md", ".rst": "rst", ".ipynb": "ipynb"}).discover(config["exclude_patterns"])
+    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
+    listed = {toc["root"]} | {entry["file"] for part in toc["parts"] for chapter in part["chapters"]
+                              for entry in [chapter, *chapter.get("sections", [])]}
+    assert companion.extra_documents(found, listed) == []
+    assert set(found) == listed
+    assert companion.extra_documents({"a", "b"}, {"a"}) == ["b"]

@@ -287,8 +287,8 @@ def test_runs_to_decide_from_the_observed_spread():
     n = runs_to_decide(c)
     sd = 1.0  # the differences 1, 2, 3 have standard deviation 1
     half = lambda runs: stats.t.ppf(0.975, runs - 1) * sd / np.sqrt(runs)
-    assert half(n) < 0.5 <= half(n - 1)
-    assert runs_to_decide(c, smallest_effect=10.0) == 2
+    assert half(n) < 0.25 <= half(n - 1)  # half of δ: every outcome is then decided
+    assert runs_to_decide(c, smallest_effect=20.0) == 2
     assert runs_to_decide(compare(np.ones((1, 4)), np.zeros((1, 4)), single_run="judged")) is None  # one run
     assert runs_to_decide(c.judged(None, None)) is None  # no δ
 
@@ -340,6 +340,15 @@ def test_successes_with_clusters_count_clusters():
     clusters = np.repeat(np.arange(6), 4)
     assert compare_successes(a, np.zeros(24), single_run="judged").verdict == "agrees"
     assert compare_successes(a, np.zeros(24), clusters=clusters, single_run="judged").verdict == "inconclusive"
+    # clusters of one item test at the same level as no clusters: 6 of 6 decide nothing either way
+    six = (np.arange(24) < 6).astype(float)
+    alone = compare_successes(six, np.zeros(24), single_run="judged")
+    singletons = compare_successes(six, np.zeros(24), clusters=np.arange(24), single_run="judged")
+    assert alone.verdict == singletons.verdict == "inconclusive"
+    # every cluster alike (no spread for the jackknife): the exact interval of the clusters' signs decides
+    many = np.repeat(np.arange(12), 2)
+    decided = compare_successes(np.ones(24), np.zeros(24), clusters=many, single_run="judged")
+    assert decided.verdict == "agrees" and decided.low > 0 and decided.method.startswith("exact sign test on clusters")
     with pytest.raises(ValueError, match="clusters must have shape"):
         compare_successes(a, np.zeros(24), clusters=clusters[:5])
     with pytest.raises(ValueError, match="0/1 outcomes"):

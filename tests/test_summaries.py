@@ -97,7 +97,7 @@ def test_in_words_follows_the_verdict_alone():
         c = Comparison(0.4, -0.2, 1.0, 3, 10, verdict, "jackknife", 0.95)
         said = in_words(c, "A", "B")
         assert verdict in said
-        assert ("does better" in said) == (verdict in ("agrees", "smaller", "differs"))
+        assert ("does better" in said) == (verdict in ("agrees", "differs"))
         assert said.startswith("B does better") == (verdict == "differs")
     assert "no verdict" in in_words(Comparison(0.4, 0.1, 1.0, 1, 10, "exploratory", "jackknife", 0.95), "A", "B")
 

@@ -87,7 +87,8 @@ def in_words(c: Comparison, first: str, second: str, unit: str = "") -> str:
     shown = f"{c.effect:+.3g}{' ' + unit if unit else ''} [{c.low:+.3g}, {c.high:+.3g}]"
     return {
         "agrees": f"{first} does better than {second} ({shown}: agrees)",
-        "smaller": f"{first} does better than {second}, by less than the thesis's effect ({shown}: smaller)",
+        "smaller": (f"the thesis's effect of {first} over {second} is excluded from above: any advantage is below it "
+                    f"({shown}: smaller)"),
         "negligible": f"{first} and {second} differ by less than the smallest effect that matters ({shown}: negligible)",
         "differs": f"{second} does better than {first}, against the expected direction ({shown}: differs)",
         "inconclusive": f"{first} and {second} are indistinguishable at this scale ({shown}: inconclusive)",

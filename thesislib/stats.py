@@ -147,10 +147,12 @@ class Comparison:
 
 
 def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None) -> int | None:
-    """Runs per arm at which the interval's half-width would fall below δ (``smallest_effect``, else
-    the comparison's own), if the spread seen here held and the variance shrank as 1 / runs (the
-    item part does not shrink with runs, so this is a lower bound when items dominate). ``None``
-    when it cannot be said (one run, an unbounded interval, no δ); at most 10 000."""
+    """Runs per arm at which the interval's half-width would fall below δ / 2 (δ: ``smallest_effect``,
+    else the comparison's own), the width at which every outcome gets a verdict other than
+    inconclusive (an effect within δ / 2 of 0 is then negligible, one beyond it excludes 0), if the
+    spread seen here held and the variance shrank as 1 / runs (the item part does not shrink with
+    runs, so this is a lower bound when items dominate). ``None`` when it cannot be said (one run,
+    an unbounded interval, no δ); at most 10 000."""
     delta = _effect_size("smallest_effect", smallest_effect if smallest_effect is not None
                          else comparison.smallest_effect)
     n = comparison.n if isinstance(comparison.n, int) else min(comparison.n)
@@ -160,7 +162,7 @@ def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None)
     quantile = lambda runs: _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, runs - 1)
     sd = half / quantile(n) * np.sqrt(n)  # the spread of one run's difference
     for runs in range(2, 10_001):
-        if quantile(runs) * sd / np.sqrt(runs) < delta:
+        if quantile(runs) * sd / np.sqrt(runs) < delta / 2:
             return runs
     return 10_000
 
@@ -425,9 +427,11 @@ def compare_successes(expected_better, expected_worse, *, paired: bool = True, c
       error (Bonferroni), combined into the rate difference ``m · (2q - 1)``; it excludes 0 exactly
       when the one-sided sign test rejects at ``(1 - confidence) / 4``. So 12 of 12 discordant
       pairs agree, 4 of 4 do not (one-sided p = 1/16), and false "agrees" on null data stays below
-      1.25 %. With clusters the interval is the clusters' jackknife (approximate), widened to
-      hold 0 on any side where the exact one-sided sign test on the clusters does not reject at
-      ``(1 - confidence) / 2``. As in :func:`compare`, ``single_run="judged"`` gives the verdict
+      1.25 %. With clusters the interval is the clusters' jackknife (approximate; where every
+      cluster is alike, the conditional Clopper-Pearson interval of the clusters' signs), widened
+      to hold 0 on any side where the exact one-sided sign test on the clusters does not reject at
+      the same level ``(1 - confidence) / 4``, so that clusters of one item give the same verdict
+      as no clusters. As in :func:`compare`, ``single_run="judged"`` gives the verdict
       for arms without seeds; a single trained model stays ``"exploratory"`` (the default).
     - **Several runs**: :func:`compare`'s jackknife on the rates at ``runs - 1`` degrees of freedom,
       each cluster an item weighted by its size (resampled whole).
@@ -458,18 +462,22 @@ def compare_successes(expected_better, expected_worse, *, paired: bool = True, c
         m_low, m_high = _clopper_pearson(discordant, items, tail)
         low = (2 * q_low - 1) * (m_high if q_low < 0.5 else m_low)
         high = (2 * q_high - 1) * (m_high if q_high > 0.5 else m_low)
-    else:  # the clusters' jackknife interval, which may hold 0 unless the exact sign test rejects
+    else:  # the clusters' jackknife interval, which holds 0 on a side where the exact sign test does not reject
         sums_a, sizes = _cluster_sums(a, labels)
         sums_b, _ = _cluster_sums(b, labels)
         rough = compare(sums_a / sizes, sums_b / sizes, confidence=confidence, weights=sizes, single_run="judged")
         low, high = rough.low, rough.high
-        if sign_test_p(favour, against) > 2 * tail:  # the one-sided level (1 - confidence) / 2
+        if not (np.isfinite(low) and np.isfinite(high)):  # every cluster alike: no spread for the jackknife
+            q_low, q_high = _clopper_pearson(favour, discordant, 2 * tail)
+            share = float(np.abs(diff).sum() / items)  # conditional on the discordant clusters and their sizes
+            low, high = share * (2 * q_low - 1), share * (2 * q_high - 1)
+        if sign_test_p(favour, against) > tail:  # the same one-sided level as without clusters
             low = min(low, 0.0)
-        if sign_test_p(against, favour) > 2 * tail:
+        if sign_test_p(against, favour) > tail:
             high = max(high, 0.0)
     said = EXPLORATORY if single_run == EXPLORATORY else verdict(low, high, delta, thesis)
-    return Comparison(effect, float(low), float(high), 1, items, said, "exact sign test", float(confidence), delta,
-                      thesis, None)
+    method = "exact sign test" if clusters is None else "exact sign test on clusters, jackknife interval"
+    return Comparison(effect, float(low), float(high), 1, items, said, method, float(confidence), delta, thesis, None)
 
 
 def _clopper_pearson(successes: int, trials: int, tail: float) -> tuple[float, float]:

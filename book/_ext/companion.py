@@ -31,6 +31,7 @@ from pathlib import Path
 
 from docutils import nodes
 from docutils.parsers.rst import Directive
+from sphinx.errors import ExtensionError
 
 COMPARISON_DOC = "book/thesis_vs_reproduction"
 REPRODUCE_DOC = "book/reproduce"  # its run-time table reads the results files too
@@ -70,7 +71,20 @@ def on_env_get_outdated(app, env, added, changed, removed):
     return [doc for doc in RESULTS_DOCS if doc in env.found_docs]
 
 
+def extra_documents(found, toc) -> list[str]:
+    """The documents Sphinx found that the table of contents does not list (each would be read,
+    and a notebook among them executed, a second time)."""
+    return sorted(set(found) - set(toc))
+
+
 def on_env_before_read_docs(app, env, docnames):
+    # The book reads exactly the documents of _toc.yml, whatever folders a test run, an editor or a
+    # user left in the tree.
+    site_map = getattr(app.config, "external_site_map", None)
+    extra = extra_documents(env.found_docs, site_map) if site_map is not None else []
+    if extra:
+        raise ExtensionError(f"documents outside _toc.yml would be read: {', '.join(extra)}; add their folder "
+                             "to exclude_patterns in _config.yml")
     # Read those pages last, once every notebook of this build has written its results.
     for doc in RESULTS_DOCS:
         if doc in docnames:
@@ -226,8 +240,9 @@ def _secondary_list(secondary: dict, unit: str | None) -> list[nodes.Node]:
         return []
     items = nodes.bullet_list(classes=["companion-secondary"])
     for name, c in secondary.items():
-        items += nodes.list_item("", _para(f"{name}: {_interval(c, unit)} {c.verdict}"))
-    return [_para(f"secondary (Bonferroni, m = {len(secondary)}):", ["companion-secondary"]), items]
+        items += nodes.list_item("", _para(f"{name}: {_interval(c, unit)} at {100 * c.confidence:.3g} %, {c.verdict}"))
+    return [_para(f"secondary (one family, Bonferroni: m = {len(secondary)}, each at 1 − 0.05/m):",
+                  ["companion-secondary"]), items]
 
 
 def _verdict_cell(row) -> list[nodes.Node]:
@@ -308,11 +323,17 @@ def _plot_scale(row) -> tuple[float, str]:
     return 1.0, "unscaled"
 
 
+def _plotted(row):
+    """The comparison a claim's line shows: the one its verdict comes from (the full run's where one
+    was committed, as in the table), else this build's."""
+    return row.get("primary_full") or row.get("primary")
+
+
 def _forest_layout(rows):
     """The plotted rows grouped by chapter in first-seen order, as (y, chapter header or row)."""
     groups: dict[str, list] = {}
     for row in rows:
-        if row.get("primary") is not None:
+        if _plotted(row) is not None:
             groups.setdefault(row.get("chapter") or "", []).append(row)
     layout, y = [], 0
     for chapter, members in groups.items():
@@ -331,7 +352,7 @@ def _axis_span(layout) -> float:
     for _, row in layout:
         if isinstance(row, str):
             continue
-        c, (scale, _) = row["primary"], _plot_scale(row)
+        c, (scale, _) = _plotted(row), _plot_scale(row)
         thesis = _thesis_delta(row)
         values += [abs(v) / scale for v in (c.effect, c.low, c.high, thesis) if v is not None and math.isfinite(v)]
     return min(max(values) * 1.1, AXIS_CAP)
@@ -339,7 +360,7 @@ def _axis_span(layout) -> float:
 
 def _plot_claim(ax, text_ax, y, row, span):
     """One claim's line: the interval (an arrow where it leaves the axis), the effect, Δ, the text."""
-    c = row["primary"]
+    c = _plotted(row)
     scale, scale_name = _plot_scale(row)
     colour = VERDICT_COLOURS.get(c.verdict, "#000000")
     key = row.get("key", "")
@@ -429,7 +450,7 @@ def forest_alt_text(rows) -> str:
         if isinstance(row, str):
             parts.append(f"{row}:")
         else:
-            c = row["primary"]
+            c = _plotted(row)
             parts.append(f"{row.get('key', '')} {c.verdict} ({_interval(c, row.get('unit'))});")
     return "Forest plot of the comparative claims, effects in units of each claim's δ. " + " ".join(parts)
 

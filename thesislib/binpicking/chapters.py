@@ -217,7 +217,8 @@ RELATIONSHIP_MODELS = Chapter(
         Claim("gap_not_only_detector", "§3.6, the gap's causes", "The gap is not the detector's alone: on the same "
               "detector boxes the graph network trained on ground-truth boxes stays below a perfect relationship "
               "module (the thesis names this train/test mismatch as one cause of the gap; ours: `bin` primary, "
-              "`table` secondary).", "one cause among several", "03_relationship_models", _ceiling_ours,
+              "`table` secondary). No module beats a perfect one, so the direction holds by construction; what "
+              "can fail is the size: negligible would mean the GN reaches the ceiling within δ.", "one cause among several", "03_relationship_models", _ceiling_ours,
               short="perfect module − GN, detector's boxes", primary=_ceiling("bin"), primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
               unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "

@@ -30,8 +30,9 @@ def spherical_disks(metrics: dict, params: dict) -> list[str]:
     for c in cmp["by_c_at_budget"]:
         b, e = (Comparison.from_dict(cmp[f"by_c_{p}"][c]) for p in ("at_budget", "at_epochs"))
         lines.append(f"- c = {c}: 20th percentile {fmt(p20['spherical'][c])} spherical vs {fmt(p20['planar'][c])} planar "
-                     f"at {budget}; on the mean error, spherical lower by {b.effect:+.2f} points at the budget "
-                     f"({b.verdict}) and by {e.effect:+.2f} after {epochs} ({e.verdict}); Bonferroni over the values of c.")
+                     f"at {budget}; planar minus spherical mean error {b.effect:+.2f} points at the budget "
+                     f"({b.verdict}) and {e.effect:+.2f} after {epochs} ({e.verdict}); Bonferroni over the claim's "
+                     "secondary comparisons.")
     verdicts = [Comparison.from_dict(x).verdict for x in cmp["by_c_at_budget"].values()]
     lines.append(f"- At the budget, over the {len(verdicts)} values of c: "
                  + ", ".join(f"{verdicts.count(v)} {v}" for v in VERDICTS if v in verdicts) + ".")

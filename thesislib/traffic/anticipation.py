@@ -10,11 +10,16 @@ negatives. So:
 - **candidates** (:func:`onset_candidates`) at lead ``lead_s`` are the samples of every tracked pair
   at ``t0`` that is *not* in a true close call at ``t0``, with ``t0 + lead_s`` inside the sequence;
   they are the same for every estimator, since every estimator scores the same tracks;
-- a candidate is **positive** when its pair is in a true close call at ``t0 + lead_s``: an onset
-  within the lead;
-- an estimator's **TTC rule** scores a candidate by its estimated TTC at ``t0`` (lower is riskier);
-  a candidate without a finite TTC (no collision course, or too few samples) gets the lowest score,
-  and their share is reported;
+- a candidate is **positive** when its pair is in a true close call at ``t0 + lead_s``, or one of
+  its true close calls starts within ``(t0, t0 + lead_s]`` (a short one may end before
+  ``t0 + lead_s``): an onset within the lead;
+- an estimator's **TTC rule** scores a candidate by its estimated TTC at ``t0`` (lower is riskier,
+  capped at 30 s); a candidate without a finite TTC (no collision course, or too few samples) gets
+  the lowest score, one constant below every finite one in every sequence, and their share is
+  reported;
+- the **TTC-then-distance rule** (:func:`ttc_then_distance`), not learned, breaks the TTC rule's ties
+  among the candidates without a finite TTC by the module's smoothed distance: the control for a
+  learned predictor that might win by breaking those ties alone;
 - the **learned predictor** (:func:`fit_logistic`) is a logistic regression on the recent history of
   the distance module's estimates of the pair (:data:`FEATURES`), trained on the training
   sequences, one per module seed and lead;
@@ -34,6 +39,7 @@ LEADS_S = (0.5, 1.0, 2.0)
 FEATURES = ("distance_m", "closing_speed_0.5s", "closing_speed_1.5s", "smallest_distance_2s", "log_ttc", "has_ttc",
             "tracked_s")
 _TTC_CAP_S = 30.0
+NO_TTC_SCORE = -_TTC_CAP_S - 1.0  # the score of a candidate without a finite TTC, below every finite one
 
 
 def _in_events(t: np.ndarray, spans) -> np.ndarray:
@@ -47,6 +53,7 @@ def _history_features(s: dict, t: np.ndarray) -> np.ndarray:
     """:data:`FEATURES` of every sample of one series ``s`` (times ``t``), from frames up to it only."""
     d = np.asarray(s["d"], float)
     near, slope_near = causal_line(d, t, 0.5)
+    near = np.where(np.isnan(near), d, near)  # a pair's first sample: its raw distance
     _, slope_far = causal_line(d, t, 1.5)
     smallest = d.copy()  # the smallest distance over the last 2 s, by lags while they stay within 2 s
     for k in range(1, len(d)):
@@ -84,8 +91,12 @@ def onset_candidates(series: list[dict], truth: list[dict], vehicle_of_track: np
             continue
         ttc = np.asarray(s["ttc"], float)[keep]
         defined = np.isfinite(ttc)
-        parts["scores"].append(np.where(defined, -np.clip(ttc, 0.0, None), -np.inf))
-        parts["labels"].append(_in_events(times[frames[keep] + shift], spans.get(pair, ())))
+        parts["scores"].append(np.where(defined, -np.clip(ttc, 0.0, _TTC_CAP_S), NO_TTC_SCORE))
+        t0, t1 = t[keep], times[frames[keep] + shift]
+        starts = np.array([start for start, _ in spans.get(pair, ())])
+        begins = ((starts[None] > t0[:, None] + 1e-9) & (starts[None] <= t1[:, None] + 1e-9)).any(1) if len(starts) \
+            else np.zeros(len(t0), bool)
+        parts["labels"].append(_in_events(t1, spans.get(pair, ())) | begins)
         parts["defined"].append(defined)
         parts["key"].append(np.column_stack([np.full((keep.sum(), 2), s["tracks"]), frames[keep]]))
         if features:
@@ -95,10 +106,16 @@ def onset_candidates(series: list[dict], truth: list[dict], vehicle_of_track: np
     out = {k: np.concatenate(v) if v else empty[k] for k, v in parts.items()}
     if not features:
         out.pop("features")
-    # the lowest score for "no finite TTC": below every finite one, and tied among themselves
-    floor = out["scores"][out["defined"]].min() - 1.0 if out["defined"].any() else 0.0
-    out["scores"] = np.where(out["defined"], out["scores"], floor)
     return out
+
+
+def ttc_then_distance(candidates: dict) -> dict:
+    """The distance module's candidates scored by its TTC, ties among those without a finite TTC
+    broken by its smoothed distance (nearer is riskier), all still below every finite TTC: a rule,
+    not learned."""
+    distance = np.clip(candidates["features"][:, FEATURES.index("distance_m")], 0.0, 999.0)
+    scores = np.where(candidates["defined"], candidates["scores"], NO_TTC_SCORE - distance / 1000.0)
+    return {**candidates, "scores": scores}
 
 
 def fit_logistic(x: np.ndarray, y: np.ndarray, l2: float = 1e-3, iterations: int = 200) -> dict:

@@ -127,7 +127,10 @@ VEHICLE_DISTANCES = Chapter(
               secondary=_pixels_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
               smallest_effect_reason=DISTANCE_DELTA_REASON, thesis_effect=round(THESIS_PIXEL_GAIN, 4),
               thesis_effect_reason="Table 4.2: the six no-pixel runs' mean error minus the three D_d runs' (validation "
-                                   "errors, one per run)"),
+                                   "errors, one per run), the gain the thesis gives the pixels; it includes the "
+                                   "further training that our control arm holds equal, so the control contrast "
+                                   "measures the pixels' own share of it, and D_d − no-pixel (secondary) the same "
+                                   "contrast as the thesis's"),
         Claim("pixels_help_under_noise", "§4.5, Fig 4.12", "With pixels the error stays lower across box-noise "
               "levels k_noise in [0, 0.4] (ours: against the control arm, the error averaged over the levels; each "
               "level is secondary).", "lower at every k_noise", "06_vehicle_distances", _noise_ours,
