@@ -224,16 +224,16 @@ RELATIONSHIP_MODELS = Chapter(
         Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
               "F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on validation).",
               "GN above baseline over 10^5 iterations", "03_relationship_models", _gn_ours("bin"),
-              short="GN − baseline, F1 (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes", secondary=_gn_secondary("bin"), unit="F1",
+              short="GN − baseline (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes", secondary=_gn_secondary("bin"), unit="F1",
               smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
               "at least modestly better (our stand-in: the table family).", "modest improvement",
-              "03_relationship_models", _gn_ours("table"), short="GN − baseline, F1 (table)", primary=_gn_primary("table"), primary_label="predicted boxes",
+              "03_relationship_models", _gn_ours("table"), short="GN − baseline (table)", primary=_gn_primary("table"), primary_label="predicted boxes",
               secondary=_gn_secondary("table"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_vmrd", "§3.6, Fig 3.10 (VMRD)", "On VMRD itself (a researcher's run of notebook 03 "
               "with data_source = vmrd) the graph network is at least modestly better.", "modest improvement",
-              "03_relationship_models-vmrd", _gn_ours("vmrd"), short="GN − baseline, F1 (VMRD)", primary=_gn_primary("vmrd"),
+              "03_relationship_models-vmrd", _gn_ours("vmrd"), short="GN − baseline (VMRD)", primary=_gn_primary("vmrd"),
               primary_label="predicted boxes", secondary=_gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON, optional=True),
     ),

@@ -219,7 +219,7 @@ CLOSE_CALLS = Chapter(
         Claim("module_counts_close_calls", "§4.5, §5, beyond", "The distance module's estimates, with the boxes "
               "and pixels of a wide-angle camera, count close calls between vehicles better than a ground-plane "
               "homography of the same boxes (ours: event F1 on test sequences, thresholds chosen on validation).",
-              "not tested (the thesis stops at distances)", "08_close_calls", _events_ours, short="module − homography, close-call F1", primary=_events_primary,
+              "not tested (the thesis stops at distances)", "08_close_calls", _events_ours, short="module − homography, close calls", primary=_events_primary,
               primary_label="distance module − homography", secondary=_events_secondary, unit="F1",
               smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, the "
               "smallest change a traffic-safety count would report", kind="beyond"),
@@ -227,7 +227,7 @@ CLOSE_CALLS = Chapter(
               "estimates, a predictor warns of a close call's onset a second ahead better than the module's own TTC "
               "rule (ours: average precision over the onset candidates of the test sequences).",
               "not tested (the thesis names anticipation as future work)", "08_close_calls", _ahead_ours,
-              short="learned − TTC rule, onset AP at 1 s", primary=_ahead_primary,
+              short="learned − TTC rule, onsets at 1 s", primary=_ahead_primary,
               primary_label="learned − the module's TTC rule, AP at 1 s", secondary=_ahead_secondary, unit="AP",
               smallest_effect=0.05, smallest_effect_reason="5 AP points: one warning in twenty right or wrong at "
               "the same recall, the smallest change an operator of a warning system would notice", kind="beyond"),
