@@ -22,6 +22,7 @@ parts:
     chapters:
       - file: book/reproduce
       - file: book/thesis_vs_reproduction
+      - file: book/notation
       - file: book/contributing
       - file: book/api
       - file: book/bibliography

@@ -218,17 +218,21 @@ RELATIONSHIP_MODELS = Chapter(
               "detector boxes the graph network trained on ground-truth boxes stays below a perfect relationship "
               "module (the thesis names this train/test mismatch as one cause of the gap; ours: `bin` primary, "
               "`table` secondary). No module beats a perfect one, so the direction holds by construction; what "
-              "can fail is the size: negligible would mean the GN reaches the ceiling within δ.", "one cause among several", "03_relationship_models", _ceiling_ours,
-              short="perfect module − GN, detector's boxes", primary=_ceiling("bin"), primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
+              "can fail is the size: negligible would mean the GN reaches the ceiling within δ.",
+              "one cause among several", "03_relationship_models", _ceiling_ours,
+              short="perfect module − GN, detector's boxes", primary=_ceiling("bin"),
+              primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
               unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
               "F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on validation).",
               "GN above baseline over 10^5 iterations", "03_relationship_models", _gn_ours("bin"),
-              short="GN − baseline (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes", secondary=_gn_secondary("bin"), unit="F1",
+              short="GN − baseline (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes",
+              secondary=_gn_secondary("bin"), unit="F1",
               smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
               "at least modestly better (our stand-in: the table family).", "modest improvement",
-              "03_relationship_models", _gn_ours("table"), short="GN − baseline (table)", primary=_gn_primary("table"), primary_label="predicted boxes",
+              "03_relationship_models", _gn_ours("table"), short="GN − baseline (table)", primary=_gn_primary("table"),
+              primary_label="predicted boxes",
               secondary=_gn_secondary("table"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_vmrd", "§3.6, Fig 3.10 (VMRD)", "On VMRD itself (a researcher's run of notebook 03 "
@@ -304,7 +308,8 @@ PICKING_ORDER = Chapter(
               "pick better: the graph network's predicted graph, cleared before lifting the target, succeeds more "
               "often than the baseline's (ours: open-loop, the same simulated episodes and seeds).",
               "not tested (the thesis scores graphs, not picks)", "09_picking_order", _picking_ours,
-              short="GN − baseline, picking success", primary=_picking_primary, primary_label="GN − baseline, open-loop success", secondary=_picking_secondary,
+              short="GN − baseline, picking success", primary=_picking_primary,
+              primary_label="GN − baseline, open-loop success", secondary=_picking_secondary,
               unit="success rate", smallest_effect=0.05, smallest_effect_reason="one episode in twenty picked or "
               "failed: the smallest change in success a bin-picking cell would notice over a shift", kind="beyond"),
     ),

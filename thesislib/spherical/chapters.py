@@ -143,7 +143,8 @@ SPHERICAL_DISKS = Chapter(
         Claim("spherical_beats_planar", "§4.4, Fig 4.8", "The spherical RPN reaches a lower error on the cap's curved "
               "diameter for the same training time (ours: the mean test error of the best c of each, chosen on "
               "validation, at the time budget; after equal epochs and each c are secondary).",
-              "≈ 7 % vs > 10 % after 10 s", "05_spherical_disks", _spherical_ours, short="spherical vs planar RPN, error", primary=_spherical_primary,
+              "≈ 7 % vs > 10 % after 10 s", "05_spherical_disks", _spherical_ours,
+              short="spherical vs planar RPN, error", primary=_spherical_primary,
               primary_label="best of each, at the budget", secondary=_spherical_secondary, unit="points",
               smallest_effect=1.0, smallest_effect_reason="one percentage point of size error: a tenth of the error "
               "level (7-10 %) at which the thesis compares the two networks"),

@@ -123,7 +123,8 @@ VEHICLE_DISTANCES = Chapter(
         Claim("pixels_help_distance", "§4.5, Table 4.2", "Pixels lower the distance error: D_d against the boxes only "
               "(ours: on test frames, against a control arm given the same second stage without pixels).",
               f"{table_4_2_span('pixels')} m vs {table_4_2_span('no_pixel')} m", "06_vehicle_distances",
-              _pixels_ours, short="D_d vs control, distance error", primary=_pixels_primary, primary_label="against the control arm",
+              _pixels_ours, short="D_d vs control, distance error", primary=_pixels_primary,
+              primary_label="against the control arm",
               secondary=_pixels_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
               smallest_effect_reason=DISTANCE_DELTA_REASON, thesis_effect=round(THESIS_PIXEL_GAIN, 4),
               thesis_effect_reason="Table 4.2: the six no-pixel runs' mean error minus the three D_d runs' (validation "
@@ -134,7 +135,8 @@ VEHICLE_DISTANCES = Chapter(
         Claim("pixels_help_under_noise", "§4.5, Fig 4.12", "With pixels the error stays lower across box-noise "
               "levels k_noise in [0, 0.4] (ours: against the control arm, the error averaged over the levels; each "
               "level is secondary).", "lower at every k_noise", "06_vehicle_distances", _noise_ours,
-              short="D_d vs control, over box noise", primary=_noise_primary, primary_label="averaged over the noise levels", secondary=_noise_secondary,
+              short="D_d vs control, over box noise", primary=_noise_primary,
+              primary_label="averaged over the noise levels", secondary=_noise_secondary,
               unit="m", smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON),
     ),
     references={"table_4_2": TABLE_4_2},
@@ -219,7 +221,8 @@ CLOSE_CALLS = Chapter(
         Claim("module_counts_close_calls", "§4.5, §5, beyond", "The distance module's estimates, with the boxes "
               "and pixels of a wide-angle camera, count close calls between vehicles better than a ground-plane "
               "homography of the same boxes (ours: event F1 on test sequences, thresholds chosen on validation).",
-              "not tested (the thesis stops at distances)", "08_close_calls", _events_ours, short="module − homography, close calls", primary=_events_primary,
+              "not tested (the thesis stops at distances)", "08_close_calls", _events_ours,
+              short="module − homography, close calls", primary=_events_primary,
               primary_label="distance module − homography", secondary=_events_secondary, unit="F1",
               smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, the "
               "smallest change a traffic-safety count would report", kind="beyond"),
@@ -298,7 +301,8 @@ SPHERICAL_DISTANCES = Chapter(
               "pinhole view, should estimate distances better than planar crops under camera poses never seen in "
               "training (ours: the same D_d and box inputs, only the pixel branch's view differs).",
               "not tested (the thesis trains D_d on one camera)", "07_spherical_distances", _views_ours,
-              short="spherical vs planar view, unseen", primary=_views_primary, primary_label="spherical against planar crops, unseen poses",
+              short="spherical vs planar view, unseen", primary=_views_primary,
+              primary_label="spherical against planar crops, unseen poses",
               secondary=_views_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
               smallest_effect_reason=DISTANCE_DELTA_REASON, kind="beyond"),
     ),
