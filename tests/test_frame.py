@@ -298,3 +298,64 @@ def test_a_cpu_only_notebook_records_cpu_whatever_device_it_was_given(tmp_path):
         params = resolve_notebook(notebook, "smoke", results_dir=str(tmp_path))
         record = json.loads(Run(notebook, params).write({}, device="cuda").read_text())
         assert chapters()[notebook].cpu_only == (expected == "cpu") and record["provenance"]["device"] == expected
+
+
+def _scope(notebook, **values):
+    """A notebook's globals after its parameters cell (and papermill's injected values)."""
+    import os
+    from typing import Optional
+
+    from thesislib.profiles import chapter
+
+    ch = chapter(notebook)
+    scope = {"os": os, "Optional": Optional, "In": [""], "Out": {}, "_": None, "_i1": "", "__builtins__": {},
+             "profile": "smoke", "seed": 0, "results_dir": "results", "device": "auto",
+             **{name: o.default for name, o in ch.options.items()}, **{name: None for name in ch.params}}
+    scope.update(values)
+    return scope
+
+
+def test_an_unknown_parameter_is_refused_naming_the_closest():
+    from thesislib.profiles import resolve_scope
+
+    with pytest.raises(ValueError, match="seeed is not a parameter of 06_vehicle_distances; did you mean seed?"):
+        resolve_scope("06_vehicle_distances", _scope("06_vehicle_distances", seeed=3))
+    with pytest.raises(ValueError, match="run_pixels is not a parameter .*did you mean runs_pixels"):
+        resolve_scope("06_vehicle_distances", _scope("06_vehicle_distances", run_pixels=2))
+    params = resolve_scope("06_vehicle_distances", _scope("06_vehicle_distances", seed=4, runs_pixels=1))
+    assert params["seed"] == 4 and params["runs_pixels"] == 1 and params["epochs_pixels"] == 2
+    with pytest.raises(ValueError, match="the scope lacks"):
+        resolve_scope("01_graph_metrics", {"profile": "smoke"})
+
+
+def test_options_are_checked_with_the_parameters():
+    from thesislib.profiles import resolve_scope
+
+    params = resolve_scope("03_relationship_models", _scope("03_relationship_models"))
+    assert params["data_dir"] == "data/binpicking" and params["data_source"] == "simulated" and params["data_root"] is None
+    with pytest.raises(ValueError, match="data_dir must be a non-empty path, got ''"):
+        resolve_scope("09_picking_order", _scope("09_picking_order", data_dir=""))
+    with pytest.raises(ValueError, match="data_source must be one of simulated, vmrd, coco; got 'kitti'"):
+        resolve_scope("03_relationship_models", _scope("03_relationship_models", data_source="kitti"))
+
+
+def test_constraints_name_their_parameters():
+    from thesislib.profiles import Chapter, Constraint, Param
+
+    with pytest.raises(ValueError) as error:
+        resolve_notebook("03_relationship_models", "smoke", rgbd_runs=3, runs=2)
+    message = str(error.value)
+    assert message.endswith("got rgbd_runs=3, runs=2")  # not every name that contains "runs"
+    with pytest.raises(ValueError, match="a constraint names parameters it has not"):
+        Chapter("x", "x", {"a": Param("int", 1, 1, 1, "a")}, {},
+                constraints=(Constraint(lambda p: True, "b must be small", ("b",)),))
+
+
+def test_listing_the_chapters_imports_no_torch_and_no_pybullet():
+    import subprocess
+    import sys
+
+    code = ("import sys; from thesislib.profiles import chapters; chapters(); "
+            "print(sorted(m for m in ('torch', 'pybullet', 'torchvision') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]" and "pybullet build time" not in out.stdout + out.stderr

@@ -16,11 +16,14 @@ allowed *before* any work starts.
 
 from __future__ import annotations
 
+import difflib
 import functools
 import importlib
+import inspect
 import json
 import os
 import pkgutil
+import types
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
@@ -74,14 +77,36 @@ class Param:
         return value
 
 
+def non_empty_path(name: str, value: Any) -> str:
+    """``value`` when it is a non-empty path string, else a ``ValueError`` naming ``name``."""
+    if not isinstance(value, (str, os.PathLike)) or not str(value):
+        raise ValueError(f"{name} must be a non-empty path, got {value!r}")
+    return str(value)
+
+
 @dataclass(frozen=True)
 class Option:
     """A notebook-level parameter whose default is the same at every profile (a data folder, a data
-    source); the notebook validates it where it is used."""
+    source), checked when the parameters are resolved: ``choices`` (strings), else ``check``
+    (``check(name, value)`` returns the value or raises ``ValueError`` naming ``name``); ``None``
+    passes when the annotation is ``Optional[...]``."""
 
     default: Any
     help: str
     annotation: str = "str"  # as the parameters cell writes it: "str", "Optional[str]"
+    choices: tuple[str, ...] | None = None
+    check: Callable[[str, Any], Any] | None = None
+
+    def validate(self, name: str, value: Any) -> Any:
+        if value is None and self.annotation.startswith("Optional"):
+            return None
+        if self.choices is not None and value not in self.choices:
+            raise ValueError(f"{name} must be one of {', '.join(self.choices)}; got {value!r}")
+        if self.check is not None:
+            return self.check(name, value)
+        if self.annotation == "str" and not isinstance(value, str):
+            raise ValueError(f"{name} must be a string, got {value!r}")
+        return value
 
 
 @dataclass(frozen=True)
@@ -125,7 +150,14 @@ class MetricsView:
             return default
 
 
-Constraint = tuple[Callable[[dict], bool], str]
+@dataclass(frozen=True)
+class Constraint:
+    """A rule between parameters: ``test(resolved)`` must hold; ``message`` says what is allowed and
+    ``names`` are the parameters it involves, whose values the error shows."""
+
+    test: Callable[[dict], bool]
+    message: str
+    names: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -156,13 +188,47 @@ class Chapter:
         check_profile(profile)
         return {name: p.default(profile) for name, p in self.params.items()}
 
+    def __post_init__(self):
+        for c in self.constraints:
+            unknown = [n for n in c.names if n not in self.params and n not in STANDARD_NAMES]
+            if not c.names or unknown:
+                raise ValueError(f"{self.notebook}: a constraint names parameters it has not: {unknown or 'none'}")
+
     def resolve(self, profile: str, **params: Any) -> dict[str, Any]:
         """:func:`resolve` against this chapter's parameters, then its constraints."""
         resolved = resolve(profile, self.params, **params)
-        for test, message in self.constraints:
-            if not test(resolved):
-                raise ValueError(f"{message}; got " + ", ".join(f"{k}={resolved[k]}" for k in self.params if k in message))
+        for c in self.constraints:
+            if not c.test(resolved):
+                raise ValueError(f"{c.message}; got " + ", ".join(f"{k}={resolved[k]}" for k in c.names))
         return resolved
+
+    def resolve_scope(self, scope: Mapping[str, Any]) -> dict[str, Any]:
+        """The parameters of a notebook's parameters cell, read from its ``scope`` (``globals()``
+        after papermill injected its values), resolved and checked, with the options; a name there
+        that is no parameter of this notebook (``-p seeed 3``) is refused naming the closest one,
+        before any work, where papermill would only warn and run with the defaults."""
+        known = [*STANDARD_NAMES, *self.options, *self.params]
+        unknown = sorted(n for n, v in scope.items() if _user_name(n, v) and n not in known)
+        if unknown:
+            close = difflib.get_close_matches(unknown[0], known, n=1)
+            hint = f"; did you mean {close[0]}?" if close else ""
+            raise ValueError(f"{unknown[0]} is not a parameter of {self.notebook}{hint} Its parameters: "
+                             f"{', '.join(known)}")
+        missing = [n for n in STANDARD_NAMES if n not in scope]
+        if missing:
+            raise ValueError(f"the scope lacks {', '.join(missing)}: pass the notebook's globals() after its "
+                             "parameters cell")
+        resolved = self.resolve(scope["profile"], seed=scope["seed"], device=scope["device"],
+                                results_dir=scope["results_dir"], **{n: scope.get(n) for n in self.params})
+        for name, option in self.options.items():
+            resolved[name] = option.validate(name, scope.get(name, option.default))
+        return resolved
+
+    def resolve_lines(self) -> str:
+        """The opening lines of the notebook's second code cell, as :mod:`tools.parameters_cell`
+        writes them: the parameters resolved from the cell above."""
+        return (f"from thesislib.profiles import resolve_scope\n\n"
+                f'params = resolve_scope("{self.notebook}", globals())  # checked against its chapter, before any work\n')
 
     def view(self, metrics: Mapping[str, Any]) -> MetricsView:
         return MetricsView(self, metrics)
@@ -198,6 +264,25 @@ class Chapter:
             suffix = "" if p.optional else "; None: the profile's default"
             lines.append(f"{name}: Optional[{p.kind}] = None  # {p.help}{suffix}")
         return "\n".join(lines)
+
+
+STANDARD_NAMES = ("profile", "seed", "results_dir", "device")
+_NOTEBOOK_NAMES = frozenset({"In", "Out", "get_ipython", "exit", "quit", "open"})  # IPython's own
+
+
+def _user_name(name: str, value: Any) -> bool:
+    """Whether ``name`` in a notebook's scope is a value a user (or papermill) set, not an import,
+    IPython's own name or a private one."""
+    if name.startswith("_") or name in _NOTEBOOK_NAMES:
+        return False
+    if isinstance(value, types.ModuleType) or inspect.isclass(value) or inspect.isroutine(value):
+        return False
+    return getattr(value, "__module__", None) != "typing"
+
+
+def resolve_scope(notebook: str, scope: Mapping[str, Any]) -> dict[str, Any]:
+    """:meth:`Chapter.resolve_scope` of the chapter of ``notebook``."""
+    return chapter(notebook).resolve_scope(scope)
 
 
 def _literal(value: Any) -> str:

@@ -4,7 +4,9 @@
     python tools/parameters_cell.py --check    # exit 1 when a cell differs (the tests do the same)
 
 The chapter object is the one source of a notebook's parameters: their names, that ``None`` means
-the profile's value, and the comment that ``papermill --help-notebook`` shows as their meaning.
+the profile's value, and the comment that ``papermill --help-notebook`` shows as their meaning. The
+next cell opens with the generated call that resolves them (``resolve_scope(notebook, globals())``),
+which refuses a name that is no parameter, naming the closest one.
 The setup cells collapse in the book but stay in the notebook for a re-runner: the parameters cell
 is tagged ``hide-cell`` and the next code cell (resolution, imports) ``hide-input``.
 """
@@ -47,12 +49,20 @@ def main(argv=None) -> int:
         notebook = json.loads(path.read_text())
         cell = parameters_cell(notebook)
         wanted = chapter.parameters_cell()
+        resolving = setup_cells(notebook)[1]
+        opening = chapter.resolve_lines()
+        resolved = "".join(resolving["source"]).startswith(opening + "\n")
         tagged = all(set(tags) <= set(c.get("metadata", {}).get("tags", [])) for c, tags in zip(setup_cells(notebook), SETUP_TAGS))
-        if "".join(cell["source"]) == wanted and tagged:
+        if "".join(cell["source"]) == wanted and tagged and resolved:
             continue
         differ.append(path.relative_to(ROOT).as_posix())
         if not args.check:
             cell["source"] = wanted.splitlines(keepends=True) if isinstance(cell["source"], list) else wanted
+            if not resolved:  # the resolving cell opens with the generated lines, then the notebook's own code
+                source = "".join(resolving["source"])
+                source = source[len(opening):] if source.startswith(opening) else source
+                source = opening + "\n" + source.lstrip("\n")
+                resolving["source"] = source.splitlines(keepends=True) if isinstance(resolving["source"], list) else source
             for c, tags in zip(setup_cells(notebook), SETUP_TAGS):
                 have = c.setdefault("metadata", {}).setdefault("tags", [])
                 have += [t for t in tags if t not in have]

@@ -11,7 +11,23 @@ relationship models.
 - :mod:`thesislib.binpicking.relation_experiment` -- notebook 03's models, ablation and curves.
 """
 
-from .dataset import BinSceneDataset, generate_dataset
-from .scenes import FAMILIES, Scene, SceneConfig, simulate_scene
+import importlib
 
+_LAZY = {  # each public name and the module that defines it
+    "BinSceneDataset": ".dataset", "generate_dataset": ".dataset", "FAMILIES": ".scenes", "Scene": ".scenes",
+    "SceneConfig": ".scenes", "simulate_scene": ".scenes"
+}
 __all__ = ["BinSceneDataset", "generate_dataset", "FAMILIES", "Scene", "SceneConfig", "simulate_scene"]
+
+
+def __getattr__(name: str):
+    # imported on first use, so that the chapter objects (thesislib.binpicking.chapters) load without pybullet or torch
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *_LAZY])

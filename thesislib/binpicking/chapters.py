@@ -6,12 +6,13 @@ from __future__ import annotations
 from typing import Callable
 
 from ..claims import Claim, stated
-from ..profiles import SUMMARY, Chapter, Field, Option, Param, counts_ok, names_ok
+from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
 from ..stats import Comparison
-from .picking import POLICIES
+from .policies import POLICIES
 
 FAMILY_NAMES = ("bin", "table")
-DATA_DIR = Option("data/binpicking", "where data sets and trained models are cached (relative: from the repository root)")
+DATA_DIR = Option("data/binpicking", "where data sets and trained models are cached (relative: from the repository root)",
+                  check=non_empty_path)
 
 
 # --------------------------------------------------------------------------- 02: simulated bins
@@ -172,20 +173,21 @@ RELATIONSHIP_MODELS = Chapter(
                          "relationship runs side by side (one thread each)", low=1, high=64),
     },
     constraints=(
-        (lambda p: p["n_val"] + p["n_test"] + p["detector_holdout"] <= p["n_scenes"] - 4,
+        Constraint(lambda p: p["n_val"] + p["n_test"] + p["detector_holdout"] <= p["n_scenes"] - 4,
          "n_val, n_test and detector_holdout must leave the detector at least 4 training scenes "
-         "(n_val + n_test + detector_holdout <= n_scenes - 4)"),
-        (lambda p: names_ok(p["families"], FAMILY_NAMES), "families must be distinct values of bin, table separated by commas"),
-        (lambda p: p["ablation_family"] in p["families"].split(","), "ablation_family must be one of families"),
-        (lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations"),
-        (lambda p: counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas"),
-        (lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)"),
+         "(n_val + n_test + detector_holdout <= n_scenes - 4)", ('n_val', 'n_test', 'detector_holdout', 'n_scenes')),
+        Constraint(lambda p: names_ok(p["families"], FAMILY_NAMES), "families must be distinct values of bin, table separated by commas", ('families',)),
+        Constraint(lambda p: p["ablation_family"] in p["families"].split(","), "ablation_family must be one of families", ('ablation_family', 'families')),
+        Constraint(lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations", ('checkpoints', 'iterations')),
+        Constraint(lambda p: counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas", ('timing_objects',)),
+        Constraint(lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)", ('rgbd_runs', 'runs')),
     ),
     options={
         "data_dir": DATA_DIR,
         "data_source": Option("simulated", "simulated | vmrd | coco: our simulated bins, a VMRD folder, or a COCO-style "
-                              "file (Reproduce page)"),
-        "data_root": Option(None, "the VMRD folder or the COCO-style JSON file; unused for simulated", "Optional[str]"),
+                              "file (Reproduce page)", choices=("simulated", "vmrd", "coco")),
+        "data_root": Option(None, "the VMRD folder or the COCO-style JSON file; unused for simulated", "Optional[str]",
+                            check=non_empty_path),
     },
     metrics={
         "data": Field(dict, "per family: scenes in each split, objects and edges per scene, skipped images"),
@@ -281,14 +283,15 @@ PICKING_ORDER = Chapter(
         "max_picks": Param("int", 30, 30, 30, "removals before the target is lifted, at most", low=0, high=1000),
     },
     constraints=(
-        (lambda p: p["n_scenes"] <= _notebook_03(p["profile"], "n_test"),
-         "n_scenes must be at most notebook 03's n_test at this profile (the picking scenes are its test scenes)"),
-        (lambda p: p["model_runs"] <= _notebook_03(p["profile"], "runs"),
-         "model_runs must be at most notebook 03's runs at this profile (the learned policies use its trained models)"),
-        (lambda p: names_ok(p["policies"], POLICIES),
-         "policies must be distinct values of " + ", ".join(POLICIES) + " separated by commas"),
+        Constraint(lambda p: p["n_scenes"] <= _notebook_03(p["profile"], "n_test"),
+         "n_scenes must be at most notebook 03's n_test at this profile (the picking scenes are its test scenes)", ('n_scenes', 'profile')),
+        Constraint(lambda p: p["model_runs"] <= _notebook_03(p["profile"], "runs"),
+         "model_runs must be at most notebook 03's runs at this profile (the learned policies use its trained models)", ('model_runs', 'profile')),
+        Constraint(lambda p: names_ok(p["policies"], POLICIES),
+         "policies must be distinct values of " + ", ".join(POLICIES) + " separated by commas", ('policies',)),
     ),
-    options={"data_dir": Option("data/binpicking", "notebook 03's cache of data sets, detectors and relationship models")},
+    options={"data_dir": Option("data/binpicking", "notebook 03's cache of data sets, detectors and relationship models",
+                                check=non_empty_path)},
     metrics={
         "device": Field(str, "where the models predicted"),
         "upstream": Field(dict, "notebook 03's parameters at this profile that the picking scenes and models come from"),

@@ -66,10 +66,9 @@ from ..graphs import ObstructionGraph
 from ..graphs.metrics import assign_vertices
 from ..stats import EXPLORATORY, compare, compare_successes, estimate
 from .detector import detect, feature_maps
+from .policies import LEARNED, POLICIES
 from .scenes import Scene, SceneConfig, _boxes, _render, build_scene, positions, raise_body, render_and_label
 
-LEARNED = ("gn", "baseline")
-POLICIES = ("oracle", *LEARNED, *(f"{k}_closed" for k in LEARNED), "depth", "random", "direct", "everything")
 
 
 @dataclass(frozen=True)

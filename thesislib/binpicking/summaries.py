@@ -8,11 +8,8 @@ from statistics import mean
 
 from ..claims import in_words
 from ..stats import Comparison
+from .policies import LEARNED, POLICY_NAMES
 
-LEARNED = ("gn", "baseline")  # the same as thesislib.binpicking.picking.LEARNED, without importing pybullet
-POLICY_NAMES = {"oracle": "oracle (ground-truth graph)", "gn": "GN, open-loop", "baseline": "baseline, open-loop",
-                "gn_closed": "GN, closed-loop", "baseline_closed": "baseline, closed-loop", "depth": "depth rule",
-                "random": "random, as many as the oracle", "direct": "lift at once", "everything": "remove everything"}
 PRIMARY = "gn_vs_baseline_success"  # the claim's primary comparison; the others are one family
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..claims import Claim, stated
-from ..profiles import SUMMARY, Chapter, Field, Param
+from ..profiles import SUMMARY, Chapter, Constraint, Field, Param
 from ..stats import Comparison
 
 # The thesis's Table 4.1: trainable parameters (spherical, planar) of the two RPNs for each channel
@@ -114,9 +114,9 @@ SPHERICAL_DISKS = Chapter(
                          "or its angular radius (the thesis's formula)", choices=("diameter", "radius")),
     },
     constraints=(
-        (lambda p: _channels_ok(p["channels"]),
-         f"channels must be distinct values of {', '.join(map(str, CHANNELS))} separated by commas"),
-        (lambda p: p["extra_c"] in CHANNELS, f"extra_c must be one of {', '.join(map(str, CHANNELS))}"),
+        Constraint(lambda p: _channels_ok(p["channels"]),
+         f"channels must be distinct values of {', '.join(map(str, CHANNELS))} separated by commas", ('channels',)),
+        Constraint(lambda p: p["extra_c"] in CHANNELS, f"extra_c must be one of {', '.join(map(str, CHANNELS))}", ('extra_c',)),
     ),
     metrics={
         "device": Field(str, "where the networks trained (the budget's seconds are that device's)"),

@@ -4,7 +4,7 @@ calls)."""
 from __future__ import annotations
 
 from ..claims import Claim, stated
-from ..profiles import SUMMARY, Chapter, Field, Param
+from ..profiles import SUMMARY, Chapter, Constraint, Field, Param
 from ..stats import Comparison
 
 # The thesis's Table 4.2, quoted here once: per run, (validation distance error in metres, best epoch,
@@ -97,12 +97,12 @@ VEHICLE_DISTANCES = Chapter(
         "workers": Param("int", 2, 2, 2, "processes simulating frames in parallel", low=1, high=64),
     },
     constraints=(
-        (lambda p: p["runs_pixels"] <= p["runs_no_pixel"],
-         "runs_pixels must be at most runs_no_pixel (each D_d run starts from a no-pixel run's box layers)"),
-        (lambda p: p["extra_runs"] <= p["runs_no_pixel"],
-         "extra_runs must be at most runs_no_pixel (each extra run is paired with the no-pixel run of its seed)"),
-        (lambda p: p["cosine_periods"] <= min(p["epochs_no_pixel"], p["epochs_pixels"]),
-         "cosine_periods must be at most epochs_no_pixel and epochs_pixels (a period lasts at least one epoch)"),
+        Constraint(lambda p: p["runs_pixels"] <= p["runs_no_pixel"],
+         "runs_pixels must be at most runs_no_pixel (each D_d run starts from a no-pixel run's box layers)", ('runs_pixels', 'runs_no_pixel')),
+        Constraint(lambda p: p["extra_runs"] <= p["runs_no_pixel"],
+         "extra_runs must be at most runs_no_pixel (each extra run is paired with the no-pixel run of its seed)", ('extra_runs', 'runs_no_pixel')),
+        Constraint(lambda p: p["cosine_periods"] <= min(p["epochs_no_pixel"], p["epochs_pixels"]),
+         "cosine_periods must be at most epochs_no_pixel and epochs_pixels (a period lasts at least one epoch)", ('cosine_periods', 'epochs_no_pixel', 'epochs_pixels')),
     ),
     metrics={
         "data": Field(dict, "per split: frames, vehicles, pairs and pairs closer than 2 m"),
@@ -280,8 +280,8 @@ SPHERICAL_DISTANCES = Chapter(
         "workers": Param("int", 2, 2, 2, "processes simulating frames in parallel", low=1, high=64),
     },
     constraints=(
-        (lambda p: p["crop_size"] % 8 == 0, "crop_size must be a multiple of 8 (the spherical grid's bandwidth, halved "
-                                            "twice, stays an integer)"),
+        Constraint(lambda p: p["crop_size"] % 8 == 0, "crop_size must be a multiple of 8 (the spherical grid's bandwidth, halved "
+                                            "twice, stays an integer)", ('crop_size',)),
     ),
     metrics={
         "device": Field(str, "where the modules trained and predicted"),
