@@ -162,3 +162,32 @@ def test_a_module_trains_on_frames_with_poses(tmp_path):
         assert history["total_epochs"] == 2 and np.isfinite(history["best_val_mae_m"])
         again = evaluate(model, data, 0.2, seed=3)
         assert np.array_equal(again["err_d"], evaluate(model, data, 0.2, seed=3)["err_d"])
+
+
+def test_the_view_modules_are_distance_modules_built_by_their_parent():
+    """ViewDistanceModule runs DistanceModule's constructor (it once skipped it and rebuilt the
+    layers by hand): the parent's attributes are there, and a seed gives the same weights, in the
+    same order, as building the box branch, then the view's pixel branch, then the head by hand."""
+    import torch
+    from torch import nn
+
+    from thesislib.traffic.distance import DistanceModule
+    from thesislib.traffic.view_distance import SphericalBranch, ViewDistanceModule
+
+    torch.manual_seed(0)
+    model = ViewDistanceModule("spherical", "rays", crop_size=16, width=8)
+    assert isinstance(model, DistanceModule) and model.use_pixels and model.crop_size == 16 and model.width == 8
+    torch.manual_seed(0)
+    d_bbox = nn.Sequential(nn.Linear(18, 8), nn.ReLU(), nn.Linear(8, 8), nn.ReLU(), nn.Linear(8, 8), nn.ReLU())
+    d_pixels = SphericalBranch(8, 8)
+    hand = DistanceModule(True, crop_size=16, width=8)  # its own branches are replaced below; only the head counts
+    torch.manual_seed(0)
+    nn.Sequential(nn.Linear(18, 8), nn.ReLU(), nn.Linear(8, 8), nn.ReLU(), nn.Linear(8, 8), nn.ReLU())
+    SphericalBranch(8, 8)
+    hand._add_head(8, (640, 360))
+    for name, value in model.d_bbox.state_dict().items():
+        assert torch.equal(value, d_bbox.state_dict()[name])
+    for name, value in model.d_pixels.state_dict().items():
+        assert torch.equal(value, d_pixels.state_dict()[name])
+    for name, value in model.d_head.state_dict().items():
+        assert torch.equal(value, hand.d_head.state_dict()[name])

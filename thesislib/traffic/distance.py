@@ -19,6 +19,7 @@ import copy
 import math
 import time
 from dataclasses import asdict, dataclass
+from typing import Callable
 
 import numpy as np
 import torch
@@ -56,18 +57,24 @@ class DistanceModule(nn.Module):
     other.
     """
 
-    def __init__(self, use_pixels: bool = True, image_size=(640, 360), crop_size: int = 32, width: int = 64):
+    def __init__(self, use_pixels: bool = True, image_size=(640, 360), crop_size: int = 32, width: int = 64, *,
+                 box_inputs: int = 4, pixel_branch: Callable[[], nn.Module] | None = None):
+        """``box_inputs``: the box branch's input features per vehicle (4: the box's pixel
+        coordinates); ``pixel_branch``: a function that makes the pixel branch (the thesis's small
+        CNN by default), called after the box branch is made, so that a seed gives every variant
+        its weights in the same order. A subclass (notebook 07's views) passes its own."""
         super().__init__()
         if not isinstance(crop_size, int) or not 8 <= crop_size <= 128:
             raise ValueError(f"crop_size must be an integer in [8, 128], got {crop_size!r}")
         if not isinstance(width, int) or not 4 <= width <= 1024:
             raise ValueError(f"width must be an integer in [4, 1024], got {width!r}")
+        integer("box_inputs", box_inputs, low=1)
         self.use_pixels = bool(use_pixels)
         self.crop_size = crop_size
         self.width = width
-        self.d_bbox = nn.Sequential(nn.Linear(4, width), nn.ReLU(), nn.Linear(width, width), nn.ReLU(),
+        self.d_bbox = nn.Sequential(nn.Linear(box_inputs, width), nn.ReLU(), nn.Linear(width, width), nn.ReLU(),
                                     nn.Linear(width, width), nn.ReLU())
-        self.d_pixels = _pixel_branch(width)
+        self.d_pixels = _pixel_branch(width) if pixel_branch is None else pixel_branch()
         self._add_head(width, image_size)
 
     def _add_head(self, width: int, image_size) -> None:

@@ -67,7 +67,6 @@ class ViewDistanceModule(DistanceModule):
 
     def __init__(self, view: str, box_input: str = "rays", image_size=(640, 360), crop_size: int = 16,
                  width: int = 32, margin: float = 1.25):
-        nn.Module.__init__(self)
         if view not in VIEWS:
             raise ValueError(f"view must be one of {', '.join(VIEWS)}; got {view!r}")
         if box_input not in BOX_INPUTS:
@@ -76,13 +75,11 @@ class ViewDistanceModule(DistanceModule):
         integer("width", width, low=4, high=1024)
         if view == "spherical" and crop_size % 8:
             raise ValueError(f"crop_size must be a multiple of 8 for the spherical view, got {crop_size}")
-        self.view, self.box_input, self.crop_size, self.width, self.margin = view, box_input, crop_size, width, margin
-        self.use_pixels = True
-        n_in = 4 if box_input == "pixels" else 18
-        self.d_bbox = nn.Sequential(nn.Linear(n_in, width), nn.ReLU(), nn.Linear(width, width), nn.ReLU(),
-                                    nn.Linear(width, width), nn.ReLU())
-        self.d_pixels = SphericalBranch(width, crop_size // 2) if view == "spherical" else planar_branch(width)
-        self._add_head(width, image_size)
+        make_branch = (lambda: SphericalBranch(width, crop_size // 2)) if view == "spherical" else \
+            (lambda: planar_branch(width))
+        super().__init__(True, image_size, crop_size, width, box_inputs=4 if box_input == "pixels" else 18,
+                         pixel_branch=make_branch)  # the parent's layers and head, this view's pixel branch
+        self.view, self.box_input, self.margin = view, box_input, margin
 
     def frame_inputs(self, data, frames) -> dict:
         if getattr(data, "cameras", None) is None:
