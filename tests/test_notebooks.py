@@ -91,7 +91,10 @@ def test_notebook_opens_with_the_thesis_and_its_computed_run_time(path):
 def test_setup_cells_collapse_in_the_book(path):
     code = [c for c in cells(path) if c["cell_type"] == "code"]
     assert "hide-cell" in code[0]["metadata"]["tags"] and "hide-input" in code[1]["metadata"]["tags"]
-    assert "resolve_notebook(" in "".join(code[1]["source"])
+    from thesislib.profiles import chapter
+
+    # the resolving cell opens with the generated call, which refuses unknown names before any work
+    assert "".join(code[1]["source"]).startswith(chapter(path.stem).resolve_lines() + "\n")
 
 
 def test_readme_shows_the_ci_command():

@@ -135,3 +135,14 @@ def notebook_code_hash(notebook) -> str:
     text = "\0".join((c["source"] if isinstance(c["source"], str) else "".join(c["source"])) for c in cells
                      if c.get("cell_type") == "code" and "parameters" not in c.get("metadata", {}).get("tags", []))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def tree_hash(root: str | Path, salt: str = "") -> str:
+    """sha256 (16 hex digits) of every file under ``root/thesislib`` (paths and contents) and
+    ``salt``: the book's execution cache key, which any change of the package must change."""
+    root = Path(root)
+    digest = hashlib.sha256(salt.encode() + b"\n")
+    for path in sorted((root / PACKAGE).rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts:
+            digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]

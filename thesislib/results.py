@@ -17,6 +17,7 @@ result. The git revision and the code hashes are taken when the run starts.
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
 import os
@@ -76,38 +77,36 @@ def jsonable(value: Any) -> Any:
     raise TypeError(f"cannot write {type(value).__name__} to a results file")
 
 
-def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to a temporary file beside ``path``, then rename it into place."""
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to a temporary file beside ``path``, flush it to disk, make it readable by all
+    (``mkstemp`` makes 0600 files) and rename it into place: a reader sees the old file or the
+    whole new one, never a part. The one atomic write of the package."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600 files; results are meant to be read by all
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def atomic_write_npz(path: str | os.PathLike, arrays: dict) -> Path:
-    """``np.savez_compressed`` to a temporary file beside ``path``, then rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp.npz")
-    os.close(fd)
-    try:
-        np.savez_compressed(tmp, **arrays)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """:func:`atomic_write_bytes` of ``text`` in UTF-8."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_npz(path: str | os.PathLike, arrays: dict) -> Path:
+    """``np.savez_compressed`` of ``arrays``, written by :func:`atomic_write_bytes`."""
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    return atomic_write_bytes(path, buffer.getvalue())
 
 
 def _git(*args: str) -> str | None:
@@ -325,6 +324,15 @@ class Run:
             "provenance": prov,
         }
         return atomic_write_text(self.path, json.dumps(record, indent=2, allow_nan=False) + "\n")
+
+
+def build_results(results_root: str | os.PathLike, profile: str) -> tuple[Path, dict[str, dict[str, Any]]]:
+    """The folder and the results files that a build at ``profile`` wrote: ``results/<profile>/``,
+    except at ``full``, whose runs stay under ``results/unpublished/full/`` until ``make
+    publish-full`` (the committed ``results/full/`` is shown beside them). The one rule of every
+    page that reads "this build"."""
+    base = Path(results_root) / "unpublished" if profile == "full" else Path(results_root)
+    return base / profile, load_results(base, profile)
 
 
 def load_results(results_root: str | os.PathLike, profile: str) -> dict[str, dict[str, Any]]:

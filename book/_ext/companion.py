@@ -22,9 +22,7 @@
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
 import re
 import shutil
 from pathlib import Path
@@ -41,15 +39,16 @@ GENERATED = "_build/generated"  # under the source folder (git-ignored): figures
 
 
 def code_hash(root: Path, profile: str) -> str:
-    digest = hashlib.sha256(f"profile={profile}\n".encode())
-    for path in sorted((root / "thesislib").rglob("*")):
-        if path.is_file() and "__pycache__" not in path.parts:
-            digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()[:16]
+    """The execution cache's key: every file of ``thesislib`` and the profile."""
+    from thesislib.codehash import tree_hash
+
+    return tree_hash(root, f"profile={profile}")
 
 
 def _profile() -> str:
-    return os.environ.get("THESISLIB_PROFILE", "book")
+    from thesislib.profiles import default_profile
+
+    return default_profile()
 
 
 def on_config_inited(app, config):
@@ -129,14 +128,12 @@ def _load_rows(env, kind: str | None = None):
     """This build's rows of :func:`thesislib.claims.comparison_rows` (of ``kind``, or all), with the
     profile and the two sets of results files they came from."""
     from thesislib.claims import comparison_rows
-    from thesislib.results import load_results
+    from thesislib.results import build_results, load_results
 
     root = Path(env.srcdir)
     profile = _profile()
     full = load_results(root / "results", "full")
-    # a book built at full shows its own runs (unpublished until make publish-full) beside the committed ones
-    current = load_results(root / "results" / "unpublished", "full") if profile == "full" else \
-        load_results(root / "results", profile)
+    _, current = build_results(root / "results", profile)  # at full: its own, unpublished runs
     return comparison_rows(current, full, kind), profile, current, full
 
 
@@ -287,12 +284,13 @@ class ThesisComparison(Directive):
 
     def run(self):
         from thesislib.claims import KINDS
+        from thesislib.results import build_results
 
         kind = self.options.get("kind")
         if kind is not None and kind not in KINDS:
             raise self.error(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
         rows, profile, current, full = _load_rows(self.state.document.settings.env, kind)
-        where = "results/unpublished/full" if profile == "full" else f"results/{profile}"
+        where = build_results(Path("results"), profile)[0].as_posix()
         note = nodes.paragraph(text=(f"Built at the {profile} profile from {len(current)} results file(s) under "
                                      f"{where}/ and {len(full)} under results/full/."))
         if not rows:
@@ -456,11 +454,14 @@ def forest_alt_text(rows) -> str:
 
 
 def _write_png(fig, path: Path) -> None:
-    """Save ``fig`` to ``path`` atomically (a temporary name renamed into place)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, format="png", dpi=150, facecolor="white", bbox_inches="tight", pad_inches=0.1)
-    os.replace(tmp, path)
+    """Save ``fig`` to ``path`` atomically (:func:`thesislib.results.atomic_write_bytes`)."""
+    import io
+
+    from thesislib.results import atomic_write_bytes
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=150, facecolor="white", bbox_inches="tight", pad_inches=0.1)
+    atomic_write_bytes(path, buffer.getvalue())
 
 
 class ForestPlot(Directive):
@@ -606,18 +607,19 @@ class RunTimes(Directive):
 
     def run(self):
         from thesislib.profiles import chapters
-        from thesislib.results import load_results
+        from thesislib.results import build_results, load_results
 
         root = Path(self.state.document.settings.env.srcdir)
         profile = _profile()
-        current = load_results(root / "results", profile)
+        folder, current = build_results(root / "results", profile)
         full = load_results(root / "results", "full")
         rows = [[name, _run_cell(current.get(name)),
                  _run_cell(full[name]) if name in full else "not committed"] for name in chapters()]
         total = sum(r["provenance"]["elapsed_s"] for n, r in current.items() if n in chapters())
         note = nodes.paragraph(text=(f"Wall-clock time of each notebook (kernel start excluded) in the build of this page, "
                                      f"at the {profile} profile: {_duration(total)} in all, from the results files under "
-                                     f"results/{profile}/; and in the committed full-profile runs under results/full/."))
+                                     f"{folder.relative_to(root).as_posix()}/; and in the committed full-profile runs under "
+                                     "results/full/."))
         return [note, _table(["notebook", f"this build ({profile})", "committed full run"], rows, [20, 20, 20])]
 
 
@@ -629,14 +631,14 @@ class RunTime(Directive):
 
     def run(self):
         from thesislib.profiles import chapters
-        from thesislib.results import load_results
+        from thesislib.results import build_results, load_results
 
         name = self.arguments[0]
         if name not in chapters():
             raise self.error(f"unknown notebook {name!r}; known: {', '.join(chapters())}")
         root = Path(self.state.document.settings.env.srcdir)
         profile = _profile()
-        current = load_results(root / "results", profile).get(name)
+        current = build_results(root / "results", profile)[1].get(name)
         full = load_results(root / "results", "full").get(name) if profile != "full" else None
         parts = [f"{_run_cell(current) if current else 'not run yet'} at the {profile} profile in this build"]
         if profile != "full":
