@@ -11,7 +11,7 @@ relationship models.
 - :mod:`thesislib.binpicking.relation_experiment` -- notebook 03's models, ablation and curves.
 """
 
-import importlib
+from ..lazy import exports
 
 _LAZY = {  # each public name and the module that defines it
     "BinSceneDataset": ".dataset", "generate_dataset": ".dataset", "FAMILIES": ".scenes", "Scene": ".scenes",
@@ -20,14 +20,5 @@ _LAZY = {  # each public name and the module that defines it
 __all__ = ["BinSceneDataset", "generate_dataset", "FAMILIES", "Scene", "SceneConfig", "simulate_scene"]
 
 
-def __getattr__(name: str):
-    # imported on first use, so that the chapter objects (thesislib.binpicking.chapters) load without pybullet or torch
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted([*globals(), *_LAZY])
+# read on first use: the chapter object (chapters.py) loads without pybullet or torch
+__getattr__, __dir__ = exports(__name__, _LAZY)

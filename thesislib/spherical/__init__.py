@@ -1,7 +1,7 @@
 """Spherical CNNs on the CPU (thesis Sections 2.4 and 4.4): grids of S² and SO(3), Fourier
 transforms, S² and SO(3) convolutions, and the spherical-cap experiment of notebook 05."""
 
-import importlib
+from ..lazy import exports
 
 _LAZY = {  # each public name and the module that defines it
     "quadrature_weights": ".grid", "rotation_zyz": ".grid", "s2_grid": ".grid", "so3_grid": ".grid",
@@ -12,14 +12,5 @@ __all__ = ["quadrature_weights", "rotation_zyz", "s2_grid", "so3_grid", "S2Conv"
            "s2_synthesis", "so3_analysis", "so3_integrate", "so3_synthesis"]
 
 
-def __getattr__(name: str):
-    # imported on first use, so that the chapter objects (thesislib.spherical.chapters) load without torch
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted([*globals(), *_LAZY])
+# read on first use: the chapter object (chapters.py) loads without torch
+__getattr__, __dir__ = exports(__name__, _LAZY)
