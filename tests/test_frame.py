@@ -359,3 +359,13 @@ def test_listing_the_chapters_imports_no_torch_and_no_pybullet():
             "print(sorted(m for m in ('torch', 'pybullet', 'torchvision') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]" and "pybullet build time" not in out.stdout + out.stderr
+
+
+def test_simulating_modules_print_no_banner():
+    """PyBullet's build-time banner (on standard error) opened every page that simulates."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", "import thesislib.binpicking.scenes, thesislib.traffic.scene"],
+                         capture_output=True, text=True, check=True)
+    assert "pybullet build time" not in out.stdout + out.stderr

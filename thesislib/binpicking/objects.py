@@ -14,7 +14,7 @@ Two sources, mixed at random:
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
+from ..simulator import pybullet as pb
 import pybullet_data
 
 KINDS = ("mesh", "stick", "vee", "ell", "tee")

@@ -58,7 +58,7 @@ from typing import Callable
 
 import networkx as nx
 import numpy as np
-import pybullet as pb
+from ..simulator import pybullet as pb
 import torch
 
 from ..checks import integer, number

@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-import pybullet as pb
+from ..simulator import pybullet as pb
 import pybullet_data
 
 from ..checks import integer, number

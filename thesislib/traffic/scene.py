@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pybullet as pb
+from ..simulator import pybullet as pb
 import pybullet_data
 
 from ..checks import integer

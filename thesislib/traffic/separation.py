@@ -9,7 +9,7 @@ bumper are metres apart centre to centre. We compute it with Bullet's own closes
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
+from ..simulator import pybullet as pb
 
 
 def closest_distances(centres, sizes, yaws, pairs) -> np.ndarray:

@@ -26,7 +26,7 @@ from importlib import metadata
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
+from ..simulator import pybullet as pb
 
 from ..checks import integer
 from .. import shards
