@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import matplotlib as mpl
-
 PALETTE = {
     "gt": "#1b7837",       # ground truth
     "pred": "#2166ac",     # prediction
@@ -17,6 +15,8 @@ CYCLE = ["#2166ac", "#e08214", "#1b7837", "#b2182b", "#762a83", "#35978f", "#878
 
 def use() -> None:
     """Apply the book's style to matplotlib (call once at the top of a notebook)."""
+    import matplotlib as mpl  # here, so that the tables' helpers load without matplotlib
+
     mpl.rcParams.update(
         {
             "figure.figsize": (6.4, 4.0),
@@ -43,3 +43,13 @@ def markdown_table(header, rows) -> str:
     lines = ["| " + " | ".join(map(str, header)) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(map(str, row)) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def span(values, digits: int = 3) -> str:
+    """The range of per-run values for a table: ``"0.412–0.455"``, one value alone, ``"—"`` when a
+    run's value is undefined (``None``)."""
+    values = list(values)
+    if not values or any(v is None for v in values):
+        return "—"
+    low, high = min(values), max(values)
+    return f"{low:.{digits}f}" if len(values) == 1 else f"{low:.{digits}f}–{high:.{digits}f}"

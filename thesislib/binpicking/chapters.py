@@ -8,6 +8,7 @@ from typing import Callable
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
 from ..stats import Comparison
+from ..style import span
 from .policies import POLICIES
 
 FAMILY_NAMES = ("bin", "table")
@@ -80,7 +81,6 @@ def _box_gap_verdict(m) -> str:
 def _gn_ours(family: str) -> Callable:
     def ours(m) -> str:
         f, c = m.f1[family], m.comparisons[family]
-        span = lambda v: "—" if None in v else f"{min(v):.3f}" if len(v) == 1 else f"{min(v):.3f}–{max(v):.3f}"
         return (f"`{family}`, test F1 with predicted boxes: GN {span(f['gn']['test_pred_boxes'])} vs baseline "
                 f"{span(f['baseline']['test_pred_boxes'])}; with GT boxes {span(f['gn']['test_gt_boxes'])} vs "
                 f"{span(f['baseline']['test_gt_boxes'])}, {stated(Comparison.from_dict(c['f1_gt_boxes']), 'F1')}; "

@@ -6,6 +6,7 @@ from __future__ import annotations
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Param
 from ..stats import Comparison
+from ..style import span
 
 # The thesis's Table 4.2, quoted here once: per run, (validation distance error in metres, best epoch,
 # total epochs) of D_d^no-pixel and of D_d.
@@ -29,7 +30,6 @@ def _by_level(table: dict) -> dict:
 
 def _pixels_ours(m) -> str:
     t = m.test_mae_m
-    span = lambda v: f"{min(v):.3f}–{max(v):.3f}" if len(v) > 1 else f"{v[0]:.3f}"
     return (f"test: D_d {span(t['pixels'])} m, control arm {span(t['control'])} m, no-pixel {span(t['no_pixel'])} m "
             f"({len(t['pixels'])}, {len(t['control'])} and {len(t['no_pixel'])} runs); D_d vs no-pixel, the thesis's "
             f"comparison: {stated(Comparison.from_dict(m.comparisons['pixels_vs_no_pixel']), 'm')}")
