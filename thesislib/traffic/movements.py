@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import integer, number
 from .scene import HALF_ROAD_M, INTERSECTION, LANE_WIDTH_M, VEHICLE_KINDS
 
 MOVEMENTS = ("through", "left", "right")
@@ -187,14 +188,6 @@ class Traffic:
         return self.speed[..., None] * np.stack([np.cos(self.yaw), np.sin(self.yaw)], axis=-1)
 
 
-def _check(name, value, low, high, integer=False):
-    ok = not isinstance(value, bool) and isinstance(value, (int, np.integer) if integer else (int, float, np.floating,
-                                                                                          np.integer))
-    if not ok or not np.isfinite(value) or not low <= value <= high:
-        kind = "an integer" if integer else "a number"
-        raise ValueError(f"{name} must be {kind} in [{low:g}, {high:g}], got {value!r}")
-
-
 def simulate_traffic(seed: int, seconds: float = 60.0, rate_hz: float = 10.0, flow_per_lane_h: float = 300.0,
                      minor_flow_share: float = 0.6, risky_rate: float = 0.3, turn_share: float = 0.3,
                      warm_up_s: float = 30.0) -> Traffic:
@@ -206,14 +199,14 @@ def simulate_traffic(seed: int, seconds: float = 60.0, rate_hz: float = 10.0, fl
     ``risky_rate`` of drivers accept short gaps and headways. The same arguments give the same
     trajectories, bit for bit.
     """
-    _check("seed", seed, 0, 2 ** 63 - 1, integer=True)
-    _check("seconds", seconds, 0.1, 36_000)
-    _check("rate_hz", rate_hz, 1, 100)
-    _check("flow_per_lane_h", flow_per_lane_h, 0, 1500)
-    _check("minor_flow_share", minor_flow_share, 0, 1)
-    _check("risky_rate", risky_rate, 0, 1)
-    _check("turn_share", turn_share, 0, 1)
-    _check("warm_up_s", warm_up_s, 0, 3600)
+    integer("seed", seed, 0, 2 ** 63 - 1)
+    number("seconds", seconds, 0.1, 36_000)
+    number("rate_hz", rate_hz, 1, 100)
+    number("flow_per_lane_h", flow_per_lane_h, 0, 1500)
+    number("minor_flow_share", minor_flow_share, 0, 1)
+    number("risky_rate", risky_rate, 0, 1)
+    number("turn_share", turn_share, 0, 1)
+    number("warm_up_s", warm_up_s, 0, 3600)
     rng = np.random.default_rng([int(seed), 80])
     paths = make_paths()
     conflicts, meet = conflict_matrix(paths), conflict_arcs(paths)
