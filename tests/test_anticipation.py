@@ -121,3 +121,20 @@ def test_location_error_is_taken_at_the_true_closest_approach():
     assert error_at_closest_approach([s], events, [(0, 0)], truth, T) == pytest.approx([0.5])
     no_place = {**s, "xy": None}
     assert error_at_closest_approach([no_place], events, [(0, 0)], truth, T) == []
+
+
+def test_pooled_scores_from_one_sort_equal_those_of_each_subset():
+    """The jackknife's subsets are masks of one sorted order: the same AP and AUC, ties included,
+    as sorting each subset (close_calls.average_precision and roc_auc)."""
+    from thesislib.traffic.close_calls import roc_auc
+
+    rng = np.random.default_rng(3)
+    runs = [[{"scores": rng.integers(0, 6, 40).astype(float), "labels": rng.random(40) < 0.2} for _ in range(7)]
+            for _ in range(3)]
+    for measure in (average_precision, roc_auc):
+        fast = pooled(runs, measure)
+        for items in ([0, 1, 2, 3, 4, 5, 6], [1, 3, 6], [2]):
+            for r in range(3):
+                scores = np.concatenate([runs[r][i]["scores"] for i in items])
+                labels = np.concatenate([runs[r][i]["labels"] for i in items])
+                assert fast([r], items) == pytest.approx(measure(scores, labels), nan_ok=True)

@@ -166,14 +166,64 @@ def training_set(candidates: list[dict]) -> tuple[np.ndarray, np.ndarray]:
             np.concatenate([c["labels"] for c in candidates]) if candidates else np.zeros(0, bool))
 
 
+def _ranked_average_precision(y: np.ndarray, group: np.ndarray) -> float:
+    """:func:`~thesislib.traffic.close_calls.average_precision` of labels ``y`` already in order of
+    decreasing score, ``group`` numbering the runs of tied scores."""
+    if not y.any():
+        return float("nan")
+    last = np.flatnonzero(np.concatenate([np.diff(group) != 0, [True]]))  # end of each group of ties
+    tp = np.cumsum(y)[last]
+    precision = tp / (last + 1)
+    return float(np.sum(precision * np.diff(np.concatenate([[0], tp])) / y.sum()))
+
+
+def _ranked_auc(y: np.ndarray, group: np.ndarray) -> float:
+    """:func:`~thesislib.traffic.close_calls.roc_auc` (ties counted half) of labels ``y`` in order of
+    decreasing score, ``group`` numbering the runs of tied scores."""
+    positives, negatives = int(y.sum()), int((~y).sum())
+    if not positives or not negatives:
+        return float("nan")
+    start = np.concatenate([[0], np.flatnonzero(np.diff(group) != 0) + 1])  # group is non-decreasing
+    p = np.add.reduceat(y.astype(np.int64), start)
+    n = np.add.reduceat((~y).astype(np.int64), start)
+    below = negatives - np.cumsum(n)  # negatives with a lower score than each group
+    return float(np.sum(p * (below + 0.5 * n)) / (positives * negatives))
+
+
+_RANKED = {"average_precision": _ranked_average_precision, "roc_auc": _ranked_auc}
+
+
 def pooled(candidates, measure):
     """``statistic(runs, items)`` for :func:`thesislib.stats.estimate`: the mean over ``runs`` of
     ``measure(scores, labels)`` of the candidates of ``items`` (sequences) pooled, where
     ``candidates[r][i]`` is run ``r``'s candidates of sequence ``i``; ``nan`` where it is undefined
-    (no positive, say), which makes the interval unbounded."""
+    (no positive, say), which makes the interval unbounded. For AP and ROC AUC each run's candidates
+    are sorted once, and a subset of sequences is a mask of that order (the same numbers as
+    sorting each subset, ties included, without the hundred sorts of a jackknife)."""
+    ranked = _RANKED.get(getattr(measure, "__name__", ""))
+    if ranked is None:
+        def statistic(runs, items):
+            values = [measure(np.concatenate([candidates[r][i]["scores"] for i in items]),
+                              np.concatenate([candidates[r][i]["labels"] for i in items])) for r in runs]
+            return float(np.mean(values))
+        return statistic
+    orders = []
+    for run in candidates:
+        scores = np.concatenate([c["scores"] for c in run])
+        order = np.argsort(-scores, kind="stable")
+        item = np.concatenate([np.full(len(c["scores"]), i) for i, c in enumerate(run)])[order]
+        s = scores[order]
+        group = np.concatenate([[0], np.cumsum(np.diff(s) != 0)]) if len(s) else np.zeros(0, np.int64)
+        orders.append((np.concatenate([c["labels"] for c in run])[order], group, item, len(run)))
+
     def statistic(runs, items):
-        values = [measure(np.concatenate([candidates[r][i]["scores"] for i in items]),
-                          np.concatenate([candidates[r][i]["labels"] for i in items])) for r in runs]
+        values = []
+        for r in runs:
+            labels, group, item, n_items = orders[r]
+            keep = np.zeros(n_items, bool)
+            keep[np.asarray(items, dtype=np.int64)] = True
+            mask = keep[item]
+            values.append(ranked(labels[mask], group[mask]))
         return float(np.mean(values))
     return statistic
 

@@ -14,18 +14,31 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import number
-from .close_calls import heatmap, map_agreement
+from .close_calls import map_agreement
 
 
-def agreement_over_exposure(event_xy, truth_xy, exposure_xy, extent, cell_m: float = 2.5,
-                            floor: float = 0.05) -> dict:
-    """The correlation of the estimated events' map with the truth's (``agreement``) and of the
-    exposure map with the truth's (``exposure_agreement``), over the cells whose exposure is at
-    least ``floor`` of its largest, and ``excess`` = their difference (``nan`` when a map is flat
-    there); ``cells``: how many cells took part."""
+def cell_counts(points, extent, cell_m: float = 2.5) -> np.ndarray:
+    """Counts of ``points`` ``(n, 2)`` on the grid of :func:`~thesislib.traffic.close_calls.heatmap`,
+    before smoothing: counts add up over sequences, so a jackknife sums them instead of binning
+    every subset again."""
+    x0, x1, y0, y1 = extent
+    bins = (np.arange(x0, x1 + cell_m / 2, cell_m), np.arange(y0, y1 + cell_m / 2, cell_m))
+    points = np.asarray(points, float).reshape(-1, 2)
+    return np.histogram2d(points[:, 0], points[:, 1], bins=bins)[0]
+
+
+def smooth(counts: np.ndarray, sigma_cells: float = 1.0) -> np.ndarray:
+    """A map of :func:`cell_counts` smoothed as :func:`~thesislib.traffic.close_calls.heatmap` smooths."""
+    from scipy.ndimage import gaussian_filter
+
+    return gaussian_filter(np.asarray(counts, float), sigma_cells)
+
+
+def agreement_from_counts(events: np.ndarray, truth: np.ndarray, exposure: np.ndarray, floor: float = 0.05,
+                          sigma_cells: float = 1.0) -> dict:
+    """:func:`agreement_over_exposure` from the three maps' :func:`cell_counts` (smoothed here)."""
     number("floor", floor, low=0, high=1)
-    maps = [heatmap(points, extent, cell_m) for points in (event_xy, truth_xy, exposure_xy)]
-    estimated, truth, exposure = maps
+    estimated, truth, exposure = (smooth(c, sigma_cells) for c in (events, truth, exposure))
     exposed = exposure >= floor * exposure.max() if exposure.max() > 0 else np.zeros(exposure.shape, bool)
     if exposed.sum() < 3:
         return {"agreement": float("nan"), "exposure_agreement": float("nan"), "excess": float("nan"),
@@ -34,6 +47,16 @@ def agreement_over_exposure(event_xy, truth_xy, exposure_xy, extent, cell_m: flo
     reference = map_agreement(exposure[exposed], truth[exposed])
     return {"agreement": agreement, "exposure_agreement": reference, "excess": agreement - reference,
             "cells": int(exposed.sum())}
+
+
+def agreement_over_exposure(event_xy, truth_xy, exposure_xy, extent, cell_m: float = 2.5,
+                            floor: float = 0.05) -> dict:
+    """The correlation of the estimated events' map with the truth's (``agreement``) and of the
+    exposure map with the truth's (``exposure_agreement``), over the cells whose exposure is at
+    least ``floor`` of its largest, and ``excess`` = their difference (``nan`` when a map is flat
+    there); ``cells``: how many cells took part. The maps are :func:`~thesislib.traffic.close_calls.heatmap`'s."""
+    return agreement_from_counts(*(cell_counts(p, extent, cell_m) for p in (event_xy, truth_xy, exposure_xy)),
+                                 floor=floor)
 
 
 def error_at_closest_approach(series: list[dict], events: list[dict], matches, truth: list[dict], times: np.ndarray,
