@@ -117,7 +117,7 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
     """One row per claim (of ``kind``, or all): where, statement, thesis, ours (this build's
     profile), ours (full), verdict; for a comparative claim also its primary comparison (judged
     with the claim's δ and Δ) of this build and of the full run, its secondary ones, δ, Δ and their
-    reasons, the unit, and the runs per arm that would bring the interval's half-width below δ. An
+    reasons, the unit, and the runs per arm that would bring the interval's half-width below δ/2. An
     optional claim has a row only when one of the two holds its notebook's results file."""
     if kind is not None and kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
