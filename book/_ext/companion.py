@@ -13,7 +13,7 @@
   function of the rows).
 - **What scale would decide** (directive ``scale-to-decide``, option ``:chapter:`` or
   ``:notebooks:``): each comparative claim's runs per arm, half-width, δ and the runs per arm that
-  would bring the half-width below δ.
+  would bring the half-width below δ/2.
 - **The profile tables** of the notebooks (directive ``profile-table``), from ``thesislib.profiles``.
 - **The API reference** (directive ``thesislib-api``): every module of ``thesislib``, by autodoc.
 - **The run times** (directive ``run-times``): each notebook's ``elapsed_s`` in this build and in
@@ -497,7 +497,7 @@ class ForestPlot(Directive):
 # --------------------------------------------------------------------------- what scale would decide
 
 def _decide_cell(row, c) -> str:
-    """Runs per arm at which the half-width would fall below δ, or why that cannot be said."""
+    """Runs per arm at which the half-width would fall below δ/2, or why that cannot be said."""
     from thesislib.stats import runs_to_decide
 
     if _fewest_runs(c) < 2:
@@ -520,7 +520,7 @@ def _decide_cell(row, c) -> str:
 def scale_rows(rows) -> list[list[str]]:
     """One line per row with a primary comparison, the one that gives its verdict (the committed
     full run's where there is one, marked "full"; else this build's): the claim, its runs per arm,
-    the half-width of its interval, δ, and the runs per arm that would bring the half-width below δ
+    the half-width of its interval, δ, and the runs per arm that would bring the half-width below δ/2
     (the row's ``runs_to_decide``, which is computed from that same comparison)."""
     out = []
     for row in rows:
@@ -564,10 +564,10 @@ class ScaleToDecide(Directive):
             f"Each comparative claim of {scope}, from the comparison that gives its verdict (the committed "
             f"full run's, marked, where there is one; else this build's at the {profile} profile): the runs "
             "per arm, the half-width of its primary interval, δ, and the runs per arm at which the half-width would "
-            "fall below δ if the spread seen here held and the interval narrowed as t/√n "
+            "fall below δ/2 (where every outcome gets a verdict) if the spread seen here held and the interval narrowed as t/√n "
             "(thesislib.stats.runs_to_decide; a lower bound when the test items dominate the spread, "
             "which more runs do not shrink)."))
-        header = ["claim", "runs per arm", "half-width", "δ", "runs per arm to bring it below δ"]
+        header = ["claim", "runs per arm", "half-width", "δ", "runs per arm to bring it below δ/2"]
         return [note, _table(header, lines, [34, 12, 16, 14, 24], given=True)]
 
 
