@@ -33,6 +33,7 @@ import numpy as np
 import torch
 
 from ..checks import number
+from ..stats import EXPLORATORY, Comparison, estimate, verdict
 from .safety import causal_line
 
 LEADS_S = (0.5, 1.0, 2.0)
@@ -247,8 +248,6 @@ def compare_pooled(better, worse, measure, *, smallest_effect: float | None = No
     difference of their pooled scores, its interval the two-way jackknife of
     :func:`thesislib.stats.estimate` over runs (module seeds, shared by both) and sequences, so the
     arms are paired by run and by sequence. A single run is exploratory."""
-    from ..stats import EXPLORATORY, Comparison, estimate, verdict
-
     runs, items = len(better), len(better[0])
     if len(worse) != runs or len(worse[0]) != items:
         raise ValueError(f"both arms need the same runs and sequences: {runs} x {items} and {len(worse)} x "

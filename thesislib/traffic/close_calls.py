@@ -239,15 +239,26 @@ def roc_curve(scores, labels, points: int = 200) -> tuple[np.ndarray, np.ndarray
     return np.concatenate([[0], fpr, [1]]), np.concatenate([[0], tpr, [1]])
 
 
-def heatmap(points, extent, cell_m: float = 2.5, sigma_cells: float = 1.0) -> np.ndarray:
-    """Smoothed counts of event locations ``(n, 2)`` on a grid over ``extent`` = (x0, x1, y0, y1)."""
-    from scipy.ndimage import gaussian_filter
-
+def cell_counts(points, extent, cell_m: float = 2.5) -> np.ndarray:
+    """Counts of ``points`` ``(n, 2)`` on a grid of ``cell_m`` cells over ``extent`` = (x0, x1, y0,
+    y1), before smoothing: counts add up over sequences, so a jackknife sums them instead of
+    binning every subset again."""
     x0, x1, y0, y1 = extent
     bins = (np.arange(x0, x1 + cell_m / 2, cell_m), np.arange(y0, y1 + cell_m / 2, cell_m))
     points = np.asarray(points, float).reshape(-1, 2)
-    counts, _, _ = np.histogram2d(points[:, 0], points[:, 1], bins=bins)
-    return gaussian_filter(counts, sigma_cells)
+    return np.histogram2d(points[:, 0], points[:, 1], bins=bins)[0]
+
+
+def smooth(counts: np.ndarray, sigma_cells: float = 1.0) -> np.ndarray:
+    """A map of :func:`cell_counts`, smoothed by a Gaussian of ``sigma_cells`` cells."""
+    from scipy.ndimage import gaussian_filter
+
+    return gaussian_filter(np.asarray(counts, float), sigma_cells)
+
+
+def heatmap(points, extent, cell_m: float = 2.5, sigma_cells: float = 1.0) -> np.ndarray:
+    """Smoothed counts of event locations ``(n, 2)`` on a grid over ``extent`` = (x0, x1, y0, y1)."""
+    return smooth(cell_counts(points, extent, cell_m), sigma_cells)
 
 
 def map_agreement(a: np.ndarray, b: np.ndarray) -> float:

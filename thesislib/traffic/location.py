@@ -14,24 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import number
-from .close_calls import map_agreement
-
-
-def cell_counts(points, extent, cell_m: float = 2.5) -> np.ndarray:
-    """Counts of ``points`` ``(n, 2)`` on the grid of :func:`~thesislib.traffic.close_calls.heatmap`,
-    before smoothing: counts add up over sequences, so a jackknife sums them instead of binning
-    every subset again."""
-    x0, x1, y0, y1 = extent
-    bins = (np.arange(x0, x1 + cell_m / 2, cell_m), np.arange(y0, y1 + cell_m / 2, cell_m))
-    points = np.asarray(points, float).reshape(-1, 2)
-    return np.histogram2d(points[:, 0], points[:, 1], bins=bins)[0]
-
-
-def smooth(counts: np.ndarray, sigma_cells: float = 1.0) -> np.ndarray:
-    """A map of :func:`cell_counts` smoothed as :func:`~thesislib.traffic.close_calls.heatmap` smooths."""
-    from scipy.ndimage import gaussian_filter
-
-    return gaussian_filter(np.asarray(counts, float), sigma_cells)
+from .close_calls import cell_counts, map_agreement, smooth
 
 
 def agreement_from_counts(events: np.ndarray, truth: np.ndarray, exposure: np.ndarray, floor: float = 0.05,
