@@ -100,6 +100,10 @@ def test_pooled_average_precision_and_its_paired_comparison():
     assert compare_pooled(arm(perfect)[:1], arm(blind)[:1], average_precision).verdict == "exploratory"
     with pytest.raises(ValueError, match="same runs and sequences"):
         compare_pooled(arm(perfect), arm(blind)[:2], average_precision)
+    ratio = compare_pooled(arm(perfect), arm(blind), average_precision, scale="log_ratio", smallest_effect=np.log(1.25))
+    assert ratio.effect == pytest.approx(np.log(1.0 / 0.25))  # four times the AP: ln 4, whatever the base rate
+    with pytest.raises(ValueError, match="scale must be one of"):
+        compare_pooled(arm(perfect), arm(blind), average_precision, scale="ratio")
 
 
 def test_agreement_over_exposure_credits_only_what_exposure_does_not_explain():
@@ -129,11 +133,12 @@ def test_pooled_scores_from_one_sort_equal_those_of_each_subset():
     from thesislib.traffic.close_calls import roc_auc
 
     rng = np.random.default_rng(3)
-    runs = [[{"scores": rng.integers(0, 6, 40).astype(float), "labels": rng.random(40) < 0.2} for _ in range(7)]
+    runs = [[{"scores": rng.integers(0, 6, n).astype(float), "labels": rng.random(n) < 0.2} for n in (40,) * 6 + (0,)]
             for _ in range(3)]
+    runs[1][2] = {"scores": rng.normal(size=30), "labels": np.zeros(30, bool)}  # a sequence without positives
     for measure in (average_precision, roc_auc):
         fast = pooled(runs, measure)
-        for items in ([0, 1, 2, 3, 4, 5, 6], [1, 3, 6], [2]):
+        for items in ([0, 1, 2, 3, 4, 5, 6], [1, 3, 6], [2], [6], [2, 6]):
             for r in range(3):
                 scores = np.concatenate([runs[r][i]["scores"] for i in items])
                 labels = np.concatenate([runs[r][i]["labels"] for i in items])

@@ -2,12 +2,14 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import stats as scipy_stats
 
 from thesislib.stats import estimate
-from thesislib.traffic.close_calls import average_precision, match_events, roc_auc
-from thesislib.traffic.movements import conflict_matrix, make_paths, simulate_traffic
-from thesislib.traffic.safety import (extract_events, ground_gaps, ground_homography, pixels_to_ground,
+from thesislib.traffic.close_calls import average_precision, frame_pairs, match_events, roc_auc
+from thesislib.traffic.movements import PathTable, conflict_matrix, make_paths, simulate_traffic
+from thesislib.traffic.safety import (causal_line, extract_events, ground_gaps, grouped_events, ground_homography, pixels_to_ground,
                                       post_encroachment_time, time_to_collision, ttc_from_distance, vehicle_ttc)
 from thesislib.traffic.scene import intersection_camera
 from thesislib.traffic.separation import closest_distances
@@ -82,6 +84,82 @@ def test_events_hysteresis_duration_and_gaps():
         extract_events(v, t, 2.0, 1.0)
 
 
+def _events_by_state_machine(values, times, on, off, min_duration_s, max_gap_s):
+    """The event rule read literally, one sample at a time: the reference for the vectorised one."""
+    events, start, last, low_t, low_v = [], None, None, None, np.inf
+    for t, v in zip(times, values):
+        if np.isnan(v):
+            if start is not None and t - last > max_gap_s + 1e-9:
+                if last - start >= min_duration_s - 1e-9:
+                    events.append((start, last, low_t))
+                start = None
+        elif start is None:
+            if v < on:
+                start, last, low_t, low_v = t, t, t, v
+        elif v > off:
+            if last - start >= min_duration_s - 1e-9:
+                events.append((start, last, low_t))
+            start = None
+        else:
+            last = t
+            if v < low_v:
+                low_t, low_v = t, v
+    if start is not None and last - start >= min_duration_s - 1e-9:
+        events.append((start, last, low_t))
+    return events
+
+
+_SERIES = st.lists(st.one_of(st.sampled_from([0.5, 1.0, 1.3, 1.6, 3.0]), st.just(float("nan"))), max_size=40)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_SERIES, min_size=1, max_size=4), st.sampled_from([1.0, 1.4]), st.sampled_from([0.0, 0.15, 0.35]),
+       st.sampled_from([0.0, 0.2]), st.booleans())
+def test_grouped_events_follow_the_rule_sample_by_sample(series, on, max_gap_s, min_duration_s, uneven):
+    off = 1.5 * on
+    values, times, groups, want = [], [], [], []
+    for g, v in enumerate(series):
+        t = np.cumsum(np.where(np.arange(len(v)) % 3 == 2, 0.25, 0.1)) if uneven else np.arange(len(v)) * 0.1
+        want += [(g, *e) for e in _events_by_state_machine(np.array(v), t, on, off, min_duration_s, max_gap_s)]
+        values.append(v), times.append(t), groups.append(np.full(len(v), g))
+    got = grouped_events(np.concatenate(values), np.concatenate(times), np.concatenate(groups), on, off,
+                         min_duration_s, max_gap_s)
+    rows = list(zip(got["group"].tolist(), got["start"], got["end"], got["t_min"]))
+    assert len(rows) == len(want) and all(r[0] == w[0] and np.allclose(r[1:], w[1:]) for r, w in zip(rows, want))
+    v_all = np.concatenate(values)
+    assert all(v_all[i] == min(v_all[(np.concatenate(groups) == g) & (np.concatenate(times) >= s - 1e-9)
+                                     & (np.concatenate(times) <= e + 1e-9)]) for i, g, s, e in
+               zip(got["index_min"], got["group"], got["start"], got["end"]))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.lists(st.one_of(st.floats(-50, 50), st.just(float("nan"))), max_size=25), min_size=1, max_size=4),
+       st.sampled_from([0.25, 0.5, 1.5]))
+def test_causal_line_of_grouped_series_is_each_windows_least_squares_line(series, window_s):
+    values, times, groups = [], [], []
+    for g, v in enumerate(series):
+        values.append(np.array(v, float)), groups.append(np.full(len(v), g))
+        times.append(30.0 * g + np.cumsum(0.05 + 0.1 * (np.arange(len(v)) % 4)))
+    d, t, g = np.concatenate(values), np.concatenate(times), np.concatenate(groups)
+    level, slope = causal_line(d, t, window_s, g)
+    for i in range(len(d)):
+        window = (g == g[i]) & ~np.isnan(d) & (t <= t[i]) & (t >= t[i] - window_s - 1e-9)
+        if np.isnan(d[i]) or window.sum() < 2:
+            assert np.isnan(level[i]) and np.isnan(slope[i])
+        else:
+            b, a = np.polyfit(t[window] - t[i], d[window], 1)
+            assert np.isclose(slope[i], b, atol=1e-6) and np.isclose(level[i], a, atol=1e-6)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.integers(0, 6), max_size=30))
+def test_frame_pairs_are_every_two_detections_of_a_frame_once(frames):
+    frames = np.array(frames, dtype=np.int64)
+    want = [(i, j) for i in range(len(frames)) for j in range(i + 1, len(frames)) if frames[i] == frames[j]]
+    got = frame_pairs(frames)
+    assert got.shape == (len(want), 2) and sorted(map(tuple, got.tolist())) == want
+
+
 def test_ttc_from_a_linear_distance_is_exact():
     t = np.arange(0, 3, 0.1)
     d = 20 - 5 * t
@@ -131,6 +209,16 @@ def test_traffic_is_deterministic_and_checked():
         simulate_traffic(0, risky_rate=1.5)
     with pytest.raises(ValueError, match="seed"):
         simulate_traffic(-1)
+
+
+def test_path_table_places_every_vehicle_as_its_own_path_does():
+    paths = make_paths()
+    rng = np.random.default_rng(4)
+    which, s = rng.integers(0, len(paths), 400), rng.uniform(-5.0, 130.0, 400)  # past both ends too
+    pos, heading = PathTable(paths).at(which, s)
+    for k in range(len(s)):
+        p, h = paths[which[k]].at(s[k])
+        assert np.allclose(pos[k], p, atol=1e-9) and abs(np.angle(np.exp(1j * (heading[k] - h)))) < 1e-9
 
 
 def test_paths_conflict_as_they_should():

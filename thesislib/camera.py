@@ -111,18 +111,22 @@ class WideAngleCamera:
         return self.position + t[..., None] * d
 
 
-def box_corners(centre, size, yaw: float = 0.0) -> np.ndarray:
-    """The eight corners ``(8, 3)`` of an oriented 3D box resting on its centre's height.
+_CORNER_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 
-    ``centre`` is the box's centroid, ``size`` its (length, width, height) in metres and
-    ``yaw`` its heading about the vertical axis (radians, 0 along +x).
+
+def box_corners(centre, size, yaw=0.0) -> np.ndarray:
+    """The eight corners ``(..., 8, 3)`` of oriented 3D boxes resting on their centres' height.
+
+    ``centre`` ``(..., 3)`` is a box's centroid, ``size`` ``(..., 3)`` its (length, width, height)
+    in metres and ``yaw`` ``(...)`` its heading about the vertical axis (radians, 0 along +x);
+    one box gives ``(8, 3)``, several broadcast together.
     """
-    length, width, height = np.asarray(size, float)
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-    local = signs * np.array([length, width, height]) / 2
-    c, s = np.cos(yaw), np.sin(yaw)
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return local @ rot.T + np.asarray(centre, float)
+    centre, size, yaw = np.asarray(centre, float), np.asarray(size, float), np.asarray(yaw, float)
+    local = _CORNER_SIGNS * size[..., None, :] / 2
+    c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+    x, y = local[..., 0], local[..., 1]
+    turned = np.stack([c * x - s * y, s * x + c * y, local[..., 2]], axis=-1)
+    return turned + centre[..., None, :]
 
 
 BOX_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]

@@ -50,22 +50,24 @@ def _in_events(t: np.ndarray, spans) -> np.ndarray:
     return inside
 
 
-def _history_features(s: dict, t: np.ndarray) -> np.ndarray:
-    """:data:`FEATURES` of every sample of one series ``s`` (times ``t``), from frames up to it only."""
-    d = np.asarray(s["d"], float)
-    near, slope_near = causal_line(d, t, 0.5)
+def _history_features(d: np.ndarray, ttc: np.ndarray, t: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """:data:`FEATURES` of every sample of the series of one sequence, concatenated (distances ``d``,
+    TTC ``ttc``, times ``t``, ``group`` labelling each sample's series), from frames up to it only."""
+    d = np.asarray(d, float)
+    near, slope_near = causal_line(d, t, 0.5, group)
     near = np.where(np.isnan(near), d, near)  # a pair's first sample: its raw distance
-    _, slope_far = causal_line(d, t, 1.5)
+    _, slope_far = causal_line(d, t, 1.5, group)
     smallest = d.copy()  # the smallest distance over the last 2 s, by lags while they stay within 2 s
     for k in range(1, len(d)):
-        within = t[k:] - t[:-k] <= 2.0 + 1e-9
+        within = (group[k:] == group[:-k]) & (t[k:] - t[:-k] <= 2.0 + 1e-9)
         if not within.any():
             break
         smallest[k:] = np.fmin(smallest[k:], np.where(within, d[:-k], np.nan))
-    ttc = np.asarray(s["ttc"], float)
+    ttc = np.asarray(ttc, float)
     finite = np.isfinite(ttc)
     log_ttc = np.log1p(np.where(finite, np.clip(ttc, 0.0, _TTC_CAP_S), _TTC_CAP_S))
-    tracked = np.minimum(t - t[0], 3.0)
+    first = np.concatenate([[True], group[1:] != group[:-1]]) if len(group) else np.zeros(0, bool)
+    tracked = np.minimum(t - t[np.maximum.accumulate(np.where(first, np.arange(len(t)), 0))], 3.0)
     x = np.column_stack([near, -slope_near, -slope_far, smallest, log_ttc, finite.astype(float), tracked])
     return np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)
 
@@ -82,31 +84,32 @@ def onset_candidates(series: list[dict], truth: list[dict], vehicle_of_track: np
     spans = {}
     for g in truth:
         spans.setdefault(frozenset((g["a"], g["b"])), []).append((g["start"], g["end"]))
-    parts = {"scores": [], "labels": [], "defined": [], "key": [], "features": []}
-    for s in series:
-        frames = np.asarray(s["frames"])
-        t = times[frames]
+    lengths = np.array([len(s["frames"]) for s in series], np.int64)
+    frames = np.concatenate([np.asarray(s["frames"], np.int64) for s in series]) if series else np.zeros(0, np.int64)
+    group = np.repeat(np.arange(len(series)), lengths)
+    t = times[frames]
+    ahead = frames + shift < len(times)
+    under_way, labels = np.zeros(len(frames), bool), np.zeros(len(frames), bool)
+    t1 = times[np.minimum(frames + shift, len(times) - 1)]
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    for g, s in enumerate(series):  # only the pairs with a true close call have labels to set
         pair = frozenset((int(vehicle_of_track[s["tracks"][0]]), int(vehicle_of_track[s["tracks"][1]])))
-        keep = (frames + shift < len(times)) & ~_in_events(t, spans.get(pair, ()))
-        if not keep.any():
+        if pair not in spans:
             continue
-        ttc = np.asarray(s["ttc"], float)[keep]
-        defined = np.isfinite(ttc)
-        parts["scores"].append(np.where(defined, -np.clip(ttc, 0.0, _TTC_CAP_S), NO_TTC_SCORE))
-        t0, t1 = t[keep], times[frames[keep] + shift]
-        starts = np.array([start for start, _ in spans.get(pair, ())])
-        begins = ((starts[None] > t0[:, None] + 1e-9) & (starts[None] <= t1[:, None] + 1e-9)).any(1) if len(starts) \
-            else np.zeros(len(t0), bool)
-        parts["labels"].append(_in_events(t1, spans.get(pair, ())) | begins)
-        parts["defined"].append(defined)
-        parts["key"].append(np.column_stack([np.full((keep.sum(), 2), s["tracks"]), frames[keep]]))
-        if features:
-            parts["features"].append(_history_features(s, t)[keep])
-    empty = {"scores": np.zeros(0), "labels": np.zeros(0, bool), "defined": np.zeros(0, bool),
-             "key": np.zeros((0, 3), np.int64), "features": np.zeros((0, len(FEATURES)))}
-    out = {k: np.concatenate(v) if v else empty[k] for k, v in parts.items()}
-    if not features:
-        out.pop("features")
+        rows = slice(offsets[g], offsets[g + 1])
+        starts = np.array([start for start, _ in spans[pair]])
+        under_way[rows] = _in_events(t[rows], spans[pair])
+        begins = ((starts[None] > t[rows, None] + 1e-9) & (starts[None] <= t1[rows, None] + 1e-9)).any(1)
+        labels[rows] = _in_events(t1[rows], spans[pair]) | begins
+    keep = ahead & ~under_way
+    ttc = np.concatenate([np.asarray(s["ttc"], float) for s in series]) if series else np.zeros(0)
+    defined = np.isfinite(ttc[keep])
+    tracks = np.array([s["tracks"] for s in series], np.int64).reshape(-1, 2)
+    out = {"scores": np.where(defined, -np.clip(ttc[keep], 0.0, _TTC_CAP_S), NO_TTC_SCORE), "labels": labels[keep],
+           "defined": defined, "key": np.column_stack([tracks[group[keep]], frames[keep]]).astype(np.int64)}
+    if features:
+        d = np.concatenate([np.asarray(s["d"], float) for s in series]) if series else np.zeros(0)
+        out["features"] = _history_features(d, ttc, t, group)[keep]
     return out
 
 
@@ -161,37 +164,65 @@ def learned(candidates: dict, model: dict) -> dict:
             "defined": np.ones(len(candidates["labels"]), bool)}
 
 
+def merge(parts: list[dict]) -> dict:
+    """Several candidate sets of one sequence (a run's noise draws) as one: every field stacked."""
+    if not parts:
+        raise ValueError("parts must hold at least one candidate set")
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
 def training_set(candidates: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     """The features and labels of several sequences' candidates, stacked."""
     return (np.concatenate([c["features"] for c in candidates]) if candidates else np.zeros((0, len(FEATURES))),
             np.concatenate([c["labels"] for c in candidates]) if candidates else np.zeros(0, bool))
 
 
-def _ranked_average_precision(y: np.ndarray, group: np.ndarray) -> float:
-    """:func:`~thesislib.traffic.close_calls.average_precision` of labels ``y`` already in order of
-    decreasing score, ``group`` numbering the runs of tied scores."""
-    if not y.any():
-        return float("nan")
-    last = np.flatnonzero(np.concatenate([np.diff(group) != 0, [True]]))  # end of each group of ties
-    tp = np.cumsum(y)[last]
-    precision = tp / (last + 1)
-    return float(np.sum(precision * np.diff(np.concatenate([[0], tp])) / y.sum()))
+class _RankedCounts:
+    """One run's candidates sorted once, reduced to what AP and ROC AUC need: for each group of tied
+    scores that holds a positive, and each sequence, its candidates, positives and negatives in the
+    group and up to its end. A subset of sequences is then a sum of rows, so a jackknife's hundreds
+    of subsets cost no sort and no pass over the candidates (the same numbers as sorting each
+    subset, ties included: the test compares them)."""
+
+    def __init__(self, run: list[dict]):
+        scores = np.concatenate([c["scores"] for c in run]) if run else np.zeros(0)
+        labels = np.concatenate([c["labels"] for c in run]).astype(bool) if run else np.zeros(0, bool)
+        item = np.repeat(np.arange(len(run)), [len(c["scores"]) for c in run])
+        order = np.argsort(-scores, kind="stable")
+        s, y, item = scores[order], labels[order], item[order]
+        group = np.concatenate([[0], np.cumsum(np.diff(s) != 0)]) if len(s) else np.zeros(0, np.int64)
+        scored = np.unique(group[y])  # the groups that hold a positive: the only ones AP and AUC sum over
+        shape = (len(run), len(scored))
+        self.seen, self.tp = np.zeros(shape), np.zeros(shape)  # up to each scored group's end
+        self.positives, self.negatives, self.negatives_before = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+        for i in range(len(run)):  # each sequence's groups, in order: counts by binary search
+            mine = item == i
+            pos, neg = group[mine & y], group[mine & ~y]
+            self.seen[i] = np.searchsorted(group[mine], scored, side="right")
+            self.tp[i] = np.searchsorted(pos, scored, side="right")
+            self.positives[i] = self.tp[i] - np.searchsorted(pos, scored, side="left")
+            self.negatives_before[i] = np.searchsorted(neg, scored, side="left")
+            self.negatives[i] = np.searchsorted(neg, scored, side="right") - self.negatives_before[i]
+        self.total_positives = np.bincount(item[y], minlength=len(run))
+        self.total_negatives = np.bincount(item[~y], minlength=len(run))
+
+    def average_precision(self, items) -> float:
+        p = self.positives[items].sum(0)
+        total = self.total_positives[items].sum()
+        if not total:
+            return float("nan")
+        precision = self.tp[items].sum(0) / np.maximum(self.seen[items].sum(0), 1)
+        return float(np.sum(precision * p) / total)
+
+    def roc_auc(self, items) -> float:
+        pos, neg = self.total_positives[items].sum(), self.total_negatives[items].sum()
+        if not pos or not neg:
+            return float("nan")
+        below = neg - self.negatives_before[items].sum(0) - self.negatives[items].sum(0)
+        return float(np.sum(self.positives[items].sum(0) * (below + 0.5 * self.negatives[items].sum(0))) / (pos * neg))
 
 
-def _ranked_auc(y: np.ndarray, group: np.ndarray) -> float:
-    """:func:`~thesislib.traffic.close_calls.roc_auc` (ties counted half) of labels ``y`` in order of
-    decreasing score, ``group`` numbering the runs of tied scores."""
-    positives, negatives = int(y.sum()), int((~y).sum())
-    if not positives or not negatives:
-        return float("nan")
-    start = np.concatenate([[0], np.flatnonzero(np.diff(group) != 0) + 1])  # group is non-decreasing
-    p = np.add.reduceat(y.astype(np.int64), start)
-    n = np.add.reduceat((~y).astype(np.int64), start)
-    below = negatives - np.cumsum(n)  # negatives with a lower score than each group
-    return float(np.sum(p * (below + 0.5 * n)) / (positives * negatives))
-
-
-_RANKED = {"average_precision": _ranked_average_precision, "roc_auc": _ranked_auc}
+_RANKED = ("average_precision", "roc_auc")
 
 
 def pooled(candidates, measure):
@@ -199,33 +230,19 @@ def pooled(candidates, measure):
     ``measure(scores, labels)`` of the candidates of ``items`` (sequences) pooled, where
     ``candidates[r][i]`` is run ``r``'s candidates of sequence ``i``; ``nan`` where it is undefined
     (no positive, say), which makes the interval unbounded. For AP and ROC AUC each run's candidates
-    are sorted once, and a subset of sequences is a mask of that order (the same numbers as
-    sorting each subset, ties included, without the hundred sorts of a jackknife)."""
-    ranked = _RANKED.get(getattr(measure, "__name__", ""))
-    if ranked is None:
+    are sorted once and kept as sums per sequence (:class:`_RankedCounts`)."""
+    name = getattr(measure, "__name__", "")
+    if name not in _RANKED:
         def statistic(runs, items):
             values = [measure(np.concatenate([candidates[r][i]["scores"] for i in items]),
                               np.concatenate([candidates[r][i]["labels"] for i in items])) for r in runs]
             return float(np.mean(values))
         return statistic
-    orders = []
-    for run in candidates:
-        scores = np.concatenate([c["scores"] for c in run])
-        order = np.argsort(-scores, kind="stable")
-        item = np.concatenate([np.full(len(c["scores"]), i) for i, c in enumerate(run)])[order]
-        s = scores[order]
-        group = np.concatenate([[0], np.cumsum(np.diff(s) != 0)]) if len(s) else np.zeros(0, np.int64)
-        orders.append((np.concatenate([c["labels"] for c in run])[order], group, item, len(run)))
+    counts = [_RankedCounts(run) for run in candidates]
 
     def statistic(runs, items):
-        values = []
-        for r in runs:
-            labels, group, item, n_items = orders[r]
-            keep = np.zeros(n_items, bool)
-            keep[np.asarray(items, dtype=np.int64)] = True
-            mask = keep[item]
-            values.append(ranked(labels[mask], group[mask]))
-        return float(np.mean(values))
+        items = np.asarray(items, dtype=np.int64)
+        return float(np.mean([getattr(counts[r], name)(items) for r in runs]))
     return statistic
 
 
@@ -241,19 +258,31 @@ def no_ttc_share(candidates) -> float:
     return float(1 - defined.mean()) if len(defined) else float("nan")
 
 
+SCALES = ("difference", "log_ratio")
+
+
 def compare_pooled(better, worse, measure, *, smallest_effect: float | None = None, thesis_effect: float | None = None,
-                   confidence: float = 0.95):
+                   confidence: float = 0.95, scale: str = "difference"):
     """:class:`thesislib.stats.Comparison` of ``measure`` (AP, AUC) of two estimators on the same
     candidates, ``better[r][i]`` and ``worse[r][i]``: the effect is the mean over runs of the
-    difference of their pooled scores, its interval the two-way jackknife of
-    :func:`thesislib.stats.estimate` over runs (module seeds, shared by both) and sequences, so the
-    arms are paired by run and by sequence. A single run is exploratory."""
+    difference of their pooled scores (``scale="difference"``) or of the difference of their
+    logarithms (``"log_ratio"``: ln of the ratio, the scale of a score whose floor is a small base
+    rate, where 0.003 against 0.001 is three times better, not a negligible 0.002), its interval
+    the two-way jackknife of :func:`thesislib.stats.estimate` over runs (module seeds, shared by
+    both) and sequences, so the arms are paired by run and by sequence. A single run is
+    exploratory."""
+    if scale not in SCALES:
+        raise ValueError(f"scale must be one of {', '.join(SCALES)}; got {scale!r}")
     runs, items = len(better), len(better[0])
     if len(worse) != runs or len(worse[0]) != items:
         raise ValueError(f"both arms need the same runs and sequences: {runs} x {items} and {len(worse)} x "
                          f"{len(worse[0])}")
     a, b = pooled(better, measure), pooled(worse, measure)
-    e = estimate(lambda r, i: a(r, i) - b(r, i), runs, items, confidence)
+    if scale == "difference":
+        effect = lambda r, i: a(r, i) - b(r, i)
+    else:  # the mean over runs of each run's log ratio (nan without positives: an unbounded interval)
+        effect = lambda r, i: float(np.mean([np.log(a([k], i)) - np.log(b([k], i)) for k in r]))
+    e = estimate(effect, runs, items, confidence)
     said = verdict(e.low, e.high, smallest_effect, thesis_effect) if runs > 1 else EXPLORATORY
     dof = float(runs - 1) if runs > 1 and np.isfinite(e.low) else None
     return Comparison(e.value, e.low, e.high, runs, items, said, "jackknife", float(confidence), smallest_effect,

@@ -3,6 +3,8 @@ calls)."""
 
 from __future__ import annotations
 
+import math
+
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Param
 from ..stats import Comparison
@@ -188,6 +190,8 @@ CLOSE_CALLS = Chapter(
                          "warm-up)", low=5.0, high=3600.0),
         "runs": Param("int", 2, 5, 10, "runs: distance-module seeds, each with its own box-noise draws, shared by every "
                       "estimator", low=1, high=50),
+        "noise_draws": Param("int", 1, 2, 4, "box-noise draws per run and sequence, each tracked on its own; a run's "
+                             "counts and onset candidates pool its draws", low=1, high=20),
         "epochs": Param("int", 2, 40, 150, "epochs of each distance module (the no-pixel schedule of notebook 06)",
                         low=1, high=10_000),
         "train_stride": Param("int", 5, 5, 3, "every train_stride-th frame of the training sequences trains the module",
@@ -199,7 +203,8 @@ CLOSE_CALLS = Chapter(
                                  "road: 0.6 of it)", low=10.0, high=1500.0),
         "risky_rate": Param("float", 0.3, 0.3, 0.3, "share of drivers who accept short gaps and headways",
                             low=0.0, high=1.0),
-        "workers": Param("int", 2, 2, 2, "processes simulating sequences in parallel", low=1, high=64),
+        "workers": Param("int", 2, 2, 2, "processes simulating sequences and training the distance modules in parallel",
+                         low=1, high=64),
     },
     metrics={
         "device": Field(str, "where the distance modules trained and predicted"),
@@ -230,10 +235,13 @@ CLOSE_CALLS = Chapter(
               "estimates, a predictor warns of a close call's onset a second ahead better than the module's own TTC "
               "rule (ours: average precision over the onset candidates of the test sequences).",
               "not tested (the thesis names anticipation as future work)", "08_close_calls", _ahead_ours,
-              short="learned − TTC rule, onsets at 1 s", primary=_ahead_primary,
-              primary_label="learned − the module's TTC rule, AP at 1 s", secondary=_ahead_secondary, unit="AP",
-              smallest_effect=0.05, smallest_effect_reason="5 AP points: one warning in twenty right or wrong at "
-              "the same recall, the smallest change an operator of a warning system would notice", kind="beyond"),
+              short="learned / TTC rule, onsets at 1 s", primary=_ahead_primary,
+              primary_label="learned / the module's TTC rule, ln AP ratio at 1 s", secondary=_ahead_secondary,
+              unit="ln AP ratio", smallest_effect=round(math.log(1.25), 4),
+              smallest_effect_reason="ln 1.25: a quarter more average precision. Onsets are rare (about one "
+              "candidate in a thousand), so every AP is a few times its floor, the base rate, and a fixed "
+              "difference in AP points would call a threefold gain negligible; a ratio is what an operator of a "
+              "warning system sees (a quarter fewer false warnings at the same recall)", kind="beyond"),
     ),
     seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the distance modules train and predict",

@@ -38,12 +38,12 @@ ESTIMATORS = ("distance_module", "homography", "pixel_gap", "oracle")
 def frame_pairs(frames) -> np.ndarray:
     """Rows ``(i, j)``, ``i < j``, of every two detections of one frame (``frames`` ``(K,)``)."""
     frames = np.asarray(frames, dtype=np.int64)
-    out = []
-    for f in np.unique(frames):
-        idx = np.flatnonzero(frames == f)
-        a, b = np.triu_indices(len(idx), 1)
-        out.append(np.column_stack([idx[a], idx[b]]))
-    return np.concatenate(out).astype(np.int64) if out else np.zeros((0, 2), np.int64)
+    order = np.argsort(frames, kind="stable")  # by frame, each frame's detections in their order
+    f = frames[order]
+    after = np.searchsorted(f, f, side="right") - np.arange(len(f)) - 1  # the frame's detections after each one
+    first = np.repeat(np.arange(len(f)), after)
+    second = first + 1 + np.arange(len(first)) - np.repeat(np.cumsum(after) - after, after)
+    return np.column_stack([order[first], order[second]]).astype(np.int64).reshape(-1, 2)
 
 
 def observed(det: dict, k_noise: float, rng: np.random.Generator) -> dict:
@@ -106,53 +106,55 @@ def pair_series(det: dict, seen: dict, distance: np.ndarray, xy, times: np.ndarr
     """
     a, b = seen["pairs"].T
     ta, tb = seen["track"][a], seen["track"][b]
-    key = np.minimum(ta, tb) * (seen["track"].max() + 1) + np.maximum(ta, tb)
+    key = np.minimum(ta, tb) * (seen["track"].max() + 1) + np.maximum(ta, tb) if len(a) else np.zeros(0, np.int64)
     frames = det["frame"][a]
     order = np.lexsort((frames, key))
-    out = []
-    for group in np.split(order, np.flatnonzero(np.diff(key[order])) + 1) if len(order) else []:
-        f = frames[group]
-        if len(f) > 1 and np.any(np.diff(f) == 0):  # two boxes of a frame on one track: keep the first
-            keep = np.concatenate([[True], np.diff(f) > 0])
-            group, f = group[keep], f[keep]
-        t = times[f]
-        first = ta[group[0]] <= tb[group[0]]
-        if xy is None:
-            _, _, ttc = ttc_from_distance(distance[group], t, window_s)
-            mid = None
-        else:
-            p = xy[group] if first else xy[group][:, ::-1]
-            lines = [causal_line(p[:, v, c], t, window_s) for v in (0, 1) for c in (0, 1)]
-            pos = np.stack([np.stack([lines[0][0], lines[1][0]], -1), np.stack([lines[2][0], lines[3][0]], -1)], 1)
-            vel = np.stack([np.stack([lines[0][1], lines[1][1]], -1), np.stack([lines[2][1], lines[3][1]], -1)], 1)
-            gap, _ = causal_line(distance[group], t, window_s)
-            dp, dv = pos[:, 1] - pos[:, 0], vel[:, 1] - vel[:, 0]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                closing = -np.sum(dp * dv, -1) / np.linalg.norm(dp, axis=-1)
-                t_close = -np.sum(dp * dv, -1) / np.sum(dv * dv, -1)
-                miss = np.linalg.norm(dp + np.clip(t_close, 0, None)[:, None] * dv, axis=-1)
-                ttc = np.where((closing > 0) & (miss < lateral_m), np.maximum(gap, 0) / closing, np.inf)
-            ttc = np.where(np.isnan(gap) | np.isnan(closing), np.nan, ttc)
-            mid = p.mean(axis=1)
-        out.append({"tracks": (int(min(ta[group[0]], tb[group[0]])), int(max(ta[group[0]], tb[group[0]]))),
-                    "frames": f, "d": distance[group], "ttc": ttc, "xy": mid})
-    return out
+    k, f = key[order], frames[order]
+    keep = np.concatenate([[True], (np.diff(k) != 0) | (np.diff(f) > 0)]) if len(k) else np.zeros(0, bool)
+    order, k, f = order[keep], k[keep], f[keep]  # two boxes of a frame on one track: the first is kept
+    new = np.concatenate([[True], np.diff(k) != 0]) if len(k) else np.zeros(0, bool)
+    starts, group = np.flatnonzero(new), np.cumsum(new) - 1  # every track pair is a series of its own
+    t = times[f]
+    d = distance[order]
+    if xy is None:
+        _, _, ttc = ttc_from_distance(d, t, window_s, group)
+        mid = None
+    else:
+        first = (ta[order] <= tb[order])[starts][group]  # the series' order of its two vehicles: its first sample's
+        p = np.where(first[:, None, None], xy[order], xy[order][:, ::-1])
+        lines = [causal_line(p[:, v, c], t, window_s, group) for v in (0, 1) for c in (0, 1)]
+        pos = np.stack([np.stack([lines[0][0], lines[1][0]], -1), np.stack([lines[2][0], lines[3][0]], -1)], 1)
+        vel = np.stack([np.stack([lines[0][1], lines[1][1]], -1), np.stack([lines[2][1], lines[3][1]], -1)], 1)
+        gap, _ = causal_line(d, t, window_s, group)
+        dp, dv = pos[:, 1] - pos[:, 0], vel[:, 1] - vel[:, 0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            closing = -np.sum(dp * dv, -1) / np.linalg.norm(dp, axis=-1)
+            t_close = -np.sum(dp * dv, -1) / np.sum(dv * dv, -1)
+            miss = np.linalg.norm(dp + np.clip(t_close, 0, None)[:, None] * dv, axis=-1)
+            ttc = np.where((closing > 0) & (miss < lateral_m), np.maximum(gap, 0) / closing, np.inf)
+        ttc = np.where(np.isnan(gap) | np.isnan(closing), np.nan, ttc)
+        mid = p.mean(axis=1)
+    low, high = np.minimum(ta[order], tb[order]), np.maximum(ta[order], tb[order])
+    bounds = list(zip(starts, [*starts[1:], len(k)]))
+    return [{"tracks": (int(low[i]), int(high[i])), "frames": f[i:j], "d": d[i:j], "ttc": ttc[i:j],
+             "xy": None if mid is None else mid[i:j]} for i, j in bounds]
 
 
 def series_events(series: list[dict], times: np.ndarray, ttc_s: float, rule: EventRule = EVENT_RULE) -> list[dict]:
     """Close calls of the estimated series at threshold ``ttc_s``, cut by the same ``rule`` as the
     truth's (:data:`thesislib.traffic.safety.EVENT_RULE`); each with ``tracks``, ``start``, ``end``,
-    ``t_min`` and ``xy``."""
+    ``t_min`` and ``xy`` (the pair's midpoint at the sample of the smallest TTC)."""
+    if not series:
+        return []
+    lengths = np.array([len(s["frames"]) for s in series])
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    found = rule.grouped(np.concatenate([s["ttc"] for s in series]), times[np.concatenate([s["frames"] for s in series])],
+                         np.repeat(np.arange(len(series)), lengths), ttc_s)
     events = []
-    for s in series:
-        ttc = np.where(np.isnan(s["ttc"]), np.inf, s["ttc"])
-        if not ttc.min() < ttc_s:
-            continue
-        t = times[s["frames"]]
-        for start, end, t_min in rule.events(s["ttc"], t, ttc_s):
-            k = int(np.argmin(np.abs(t - t_min)))
-            events.append({"tracks": s["tracks"], "start": start, "end": end, "t_min": t_min,
-                           "xy": None if s["xy"] is None else s["xy"][k].tolist()})
+    for g, start, end, t_min, k in zip(found["group"], found["start"], found["end"], found["t_min"], found["index_min"]):
+        s = series[g]
+        events.append({"tracks": s["tracks"], "start": float(start), "end": float(end), "t_min": float(t_min),
+                       "xy": None if s["xy"] is None else s["xy"][k - offsets[g]].tolist()})
     return events
 
 

@@ -65,6 +65,33 @@ class Path:
         return np.stack([x, y], axis=-1), np.arctan2(dy, dx)
 
 
+class PathTable:
+    """Many vehicles' positions on their paths in one call: the paths' samples laid end to end on
+    one axis of arc length, each path at an offset (a power of two) past the others' ends, so one
+    ``np.interp`` serves every vehicle; arc lengths are clipped to their own path, as in
+    :meth:`Path.at`, whose numbers it gives up to rounding (the test compares them)."""
+
+    def __init__(self, paths: list[Path]):
+        span = 2.0 ** np.ceil(np.log2(max(p.arc[-1] for p in paths) + 2.0))
+        self.offset = np.arange(len(paths)) * span
+        self.length = np.array([p.arc[-1] for p in paths])
+        self.arc = np.concatenate([p.arc + o for p, o in zip(paths, self.offset)])
+        self.x = np.concatenate([p.points[:, 0] for p in paths])
+        self.y = np.concatenate([p.points[:, 1] for p in paths])
+
+    def at(self, path, s) -> tuple[np.ndarray, np.ndarray]:
+        """Positions ``(n, 2)`` and headings ``(n,)`` at arc lengths ``s`` ``(n,)`` along paths ``path`` ``(n,)``."""
+        path, s = np.asarray(path, np.int64), np.asarray(s, float)
+        end, base = self.length[path], self.offset[path]
+        s = np.clip(s, 0.0, end)
+        along = lambda a: base + np.clip(a, 0.0, end)
+        here, ahead, behind = base + s, along(s + 0.5), along(s - 0.5)
+        x, y = np.interp(here, self.arc, self.x), np.interp(here, self.arc, self.y)
+        dx = np.interp(ahead, self.arc, self.x) - np.interp(behind, self.arc, self.x)
+        dy = np.interp(ahead, self.arc, self.y) - np.interp(behind, self.arc, self.y)
+        return np.stack([x, y], axis=-1), np.arctan2(dy, dx)
+
+
 def _right_of(d):
     return np.array([d[1], -d[0]])
 
@@ -160,6 +187,18 @@ def crossing_points(paths: list[Path], conflicts: np.ndarray, min_angle_deg: flo
     return out
 
 
+_CROSSINGS: dict[bytes, dict] = {}
+
+
+def path_crossings(paths: list[Path]) -> dict:
+    """:func:`crossing_points` of the paths' :func:`conflict_matrix`, computed once for each set of
+    paths (every sequence loads the same sixteen; keyed by their points, so it is never stale)."""
+    key = b"".join(np.ascontiguousarray(p.points).tobytes() for p in paths)
+    if key not in _CROSSINGS:
+        _CROSSINGS[key] = crossing_points(paths, conflict_matrix(paths))
+    return _CROSSINGS[key]
+
+
 @dataclass
 class Traffic:
     """Ground-plane trajectories of every vehicle of one simulated stretch of time.
@@ -210,6 +249,7 @@ def simulate_traffic(seed: int, seconds: float = 60.0, rate_hz: float = 10.0, fl
     rng = np.random.default_rng([int(seed), 80])
     paths = make_paths()
     conflicts, meet = conflict_matrix(paths), conflict_arcs(paths)
+    table = PathTable(paths)
     dt = 1.0 / rate_hz
     n_warm, n_rec = int(round(warm_up_s * rate_hz)), int(round(seconds * rate_hz))
     steps = n_warm + n_rec
@@ -272,10 +312,7 @@ def simulate_traffic(seed: int, seconds: float = 60.0, rate_hz: float = 10.0, fl
                 state[i], s[i], v[i] = 1, 0.0, v0[i] * 0.8
         on = np.flatnonzero(state == 1)
         if len(on):
-            pos = np.zeros((len(on), 2))
-            head = np.zeros(len(on))
-            for k, i in enumerate(on):
-                pos[k], head[k] = paths[path_of[i]].at(s[i])
+            pos, head = table.at(path_of[on], s[on])
             h = np.stack([np.cos(head), np.sin(head)], axis=1)
             rel = pos[None, :, :] - pos[:, None, :]  # [i, j]: j relative to i
             along = np.einsum("ijc,ic->ij", rel, h)
@@ -333,9 +370,9 @@ def simulate_traffic(seed: int, seconds: float = 60.0, rate_hz: float = 10.0, fl
             state[on[s[on] >= length[on] - 0.5]] = 2
         if step >= n_warm:
             r = step - n_warm
-            for i in np.flatnonzero(state == 1):
-                xy_all[r, i], yaw_all[r, i] = paths[path_of[i]].at(s[i])
-                speed_all[r, i] = v[i]
+            road = np.flatnonzero(state == 1)
+            xy_all[r, road], yaw_all[r, road] = table.at(path_of[road], s[road])
+            speed_all[r, road] = v[road]
     seen = np.flatnonzero(~np.all(np.isnan(yaw_all), axis=0))  # the vehicles on the road while recording
     return Traffic(seed=int(seed), times=np.arange(n_rec) * dt, present=~np.isnan(yaw_all[:, seen]), xy=xy_all[:, seen],
                    yaw=yaw_all[:, seen], speed=speed_all[:, seen], size=size[seen], kind=kind[seen], path=path_of[seen],

@@ -173,38 +173,70 @@ def extract_events(values, times, on: float, off: float | None = None, min_durat
     the event; events shorter than ``min_duration_s`` (end minus start) are dropped.
     """
     values, times = np.asarray(values, float), np.asarray(times, float)
-    off = on if off is None else off
     if values.shape != times.shape or values.ndim != 1:
         raise ValueError(f"values and times must have one shape (T,), got {values.shape} and {times.shape}")
+    found = grouped_events(values, times, np.zeros(len(values), np.int64), on, off, min_duration_s, max_gap_s)
+    return [(float(a), float(b), float(c)) for a, b, c in zip(found["start"], found["end"], found["t_min"])]
+
+
+def grouped_events(values, times, groups, on: float, off: float | None = None, min_duration_s: float = 0.0,
+                   max_gap_s: float = 0.0) -> dict[str, np.ndarray]:
+    """:func:`extract_events` of many series at once: ``groups`` ``(T,)`` labels each sample's
+    series (each series contiguous, its ``times`` increasing). Returns arrays, one row per event
+    in order of its first sample: ``group``, ``start``, ``end``, ``t_min`` (seconds) and
+    ``index_min`` (the sample of the minimum, the first one where it is reached).
+
+    The rule read as segments: an event can only continue through samples at or below ``off``, so
+    the samples above ``off``, the missing samples more than ``max_gap_s`` after the last sample
+    seen, and the starts of series cut a series into segments; a segment holds an event when one
+    of its samples is below ``on``, from the first such sample to the segment's last sample seen.
+    """
+    v, t, g = np.asarray(values, float), np.asarray(times, float), np.asarray(groups)
+    off = on if off is None else off
+    if not (v.shape == t.shape == g.shape and v.ndim == 1):
+        raise ValueError(f"values, times and groups must have one shape (T,), got {v.shape}, {t.shape}, {g.shape}")
     if not off >= on:
         raise ValueError(f"off must be at least on, got on={on!r}, off={off!r}")
     for name, value in (("min_duration_s", min_duration_s), ("max_gap_s", max_gap_s)):
         if not (np.isfinite(value) and value >= 0):
             raise ValueError(f"{name} must be a non-negative number, got {value!r}")
-    events, start, last, low_t, low_v = [], None, None, None, np.inf
-
-    def close():
-        if start is not None and last - start >= min_duration_s - 1e-9:
-            events.append((float(start), float(last), float(low_t)))
-
-    for t, v in zip(times, values):
-        if np.isnan(v):
-            if start is not None and t - last > max_gap_s + 1e-9:
-                close()
-                start = None
-            continue
-        if start is None:
-            if v < on:
-                start, last, low_t, low_v = t, t, t, v
-        elif v > off:
-            close()
-            start = None
-        else:
-            last = t
-            if v < low_v:
-                low_t, low_v = t, v
-    close()
-    return events
+    empty = {"group": g[:0], "start": np.zeros(0), "end": np.zeros(0), "t_min": np.zeros(0),
+             "index_min": np.zeros(0, np.int64)}
+    if not len(v):
+        return empty
+    seen = ~np.isnan(v)
+    index = np.arange(len(v))
+    first = np.concatenate([[True], g[1:] != g[:-1]])
+    last_seen = np.maximum.accumulate(np.where(seen | first, index, 0))  # the sample seen last, or the series' start
+    prior = np.concatenate([[0], last_seen[:-1]])
+    gap = ~seen & ~first & seen[prior] & (g[prior] == g) & (t - t[prior] > max_gap_s + 1e-9)
+    cut = first | (seen & (v > off)) | gap
+    segment = np.cumsum(cut) - 1
+    inside = seen & (v <= off)
+    trigger = np.flatnonzero(seen & (v < on))
+    if not len(trigger):
+        return empty
+    seg_of = segment[trigger]
+    starts = trigger[np.concatenate([[True], seg_of[1:] != seg_of[:-1]])]  # the first trigger of each segment
+    segs = segment[starts]
+    ends = np.zeros(segment[-1] + 1, np.int64)
+    np.maximum.at(ends, segment[inside], index[inside])
+    ends = ends[segs]
+    keep = t[ends] - t[starts] >= min_duration_s - 1e-9
+    starts, ends = starts[keep], ends[keep]
+    if not len(starts):
+        return empty
+    owner = np.full(len(v), -1)  # each sample's event, between its start and end
+    marks = np.zeros(len(v) + 1, np.int64)
+    np.add.at(marks, starts, 1)
+    np.add.at(marks, ends + 1, -1)
+    covered = np.cumsum(marks[:-1]) > 0
+    owner[covered] = np.searchsorted(starts, index[covered], side="right") - 1
+    candidates = np.flatnonzero(covered & inside)
+    order = np.lexsort((candidates, v[candidates], owner[candidates]))
+    ranked = candidates[order]
+    lowest = ranked[np.concatenate([[True], owner[ranked][1:] != owner[ranked][:-1]])]
+    return {"group": g[starts], "start": t[starts], "end": t[ends], "t_min": t[lowest], "index_min": lowest}
 
 
 @dataclass(frozen=True)
@@ -232,50 +264,68 @@ class EventRule:
         return extract_events(ttc, times, threshold_s, self.hysteresis * threshold_s, self.min_duration_s,
                               self.max_gap_s)
 
+    def grouped(self, ttc, times, groups, threshold_s: float) -> dict[str, np.ndarray]:
+        """The events of many TTC series at once (:func:`grouped_events`)."""
+        return grouped_events(ttc, times, groups, threshold_s, self.hysteresis * threshold_s, self.min_duration_s,
+                              self.max_gap_s)
+
 
 EVENT_RULE = EventRule()
 
 
-def causal_line(values, times, window_s: float) -> tuple[np.ndarray, np.ndarray]:
+def causal_line(values, times, window_s: float, groups=None) -> tuple[np.ndarray, np.ndarray]:
     """Level and slope ``(T,)`` at each sample of the least-squares line through the samples of the
     last ``window_s`` seconds (nothing after the sample is used; ``nan`` samples are skipped, and
-    give ``nan``, as do samples with fewer than two in their window)."""
+    give ``nan``, as do samples with fewer than two in their window).
+
+    With ``groups`` ``(T,)`` (labels, each group's samples contiguous) every group is a series of
+    its own, so that one call smooths the series of every track pair of a sequence; ``times``
+    must increase within each group. The sums of a window are taken lag by lag in times relative
+    to the sample (no running sums over the whole array, whose rounding would grow with it).
+    """
     d, t = np.asarray(values, float), np.asarray(times, float)
+    g = np.zeros(len(d), np.int64) if groups is None else np.asarray(groups)
+    if not (d.shape == t.shape == g.shape and d.ndim == 1):
+        raise ValueError(f"values, times and groups must have one shape (T,), got {d.shape}, {t.shape}, {g.shape}")
     ok = ~np.isnan(d)
-    ti, di = t[ok], d[ok]
+    ti, di, gi = t[ok], d[ok], g[ok]
+    n, sd = np.ones(len(ti)), di.copy()
+    su, suu, sud = np.zeros(len(ti)), np.zeros(len(ti)), np.zeros(len(ti))
+    for k in range(1, len(ti)):  # lag k: the sample k places back, while one of them is in its window
+        u = ti[:-k] - ti[k:]
+        within = (gi[:-k] == gi[k:]) & (u >= -window_s - 1e-9)
+        if not within.any():
+            break
+        u, v = np.where(within, u, 0.0), np.where(within, di[:-k], 0.0)
+        n[k:] += within
+        su[k:] += u
+        sd[k:] += v
+        suu[k:] += u * u
+        sud[k:] += u * v
+    mt, md = su / n, sd / n
+    var, cov = suu / n - mt ** 2, sud / n - mt * md
+    with np.errstate(invalid="ignore", divide="ignore"):
+        slope = np.where((n >= 2) & (var > 1e-12), cov / var, np.nan)
     smoothed, rate = np.full(len(d), np.nan), np.full(len(d), np.nan)
-    if len(ti) >= 2:
-        # prefix sums give every window's least-squares line at once
-        c = lambda x: np.concatenate([[0.0], np.cumsum(x)])
-        s1, st, sd, stt, std = c(np.ones_like(ti)), c(ti), c(di), c(ti * ti), c(ti * di)
-        end = np.arange(1, len(ti) + 1)
-        begin = np.searchsorted(ti, ti - window_s - 1e-9, side="left")
-        n = s1[end] - s1[begin]
-        mt, md = (st[end] - st[begin]) / n, (sd[end] - sd[begin]) / n
-        var = (stt[end] - stt[begin]) / n - mt ** 2
-        cov = (std[end] - std[begin]) / n - mt * md
-        with np.errstate(invalid="ignore", divide="ignore"):
-            slope = np.where((n >= 2) & (var > 1e-12), cov / var, np.nan)
-        level = md + slope * (ti - mt)
-        smoothed[ok], rate[ok] = np.where(np.isnan(slope), np.nan, level), slope
+    smoothed[ok], rate[ok] = np.where(np.isnan(slope), np.nan, md - slope * mt), slope
     return smoothed, rate
 
 
-def ttc_from_distance(distance, times, window_s: float = 0.5) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def ttc_from_distance(distance, times, window_s: float = 0.5, groups=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The smoothed distance, its rate and the TTC ``distance / closing speed`` of a distance series.
 
     Each sample's distance and rate come from a least-squares line through the samples of the last
     ``window_s`` seconds (causal: nothing after the sample is used; ``nan`` samples are skipped).
     TTC is ``inf`` where the pair is not closing. Works in any unit of distance (metres, pixels).
     Returns ``(smoothed, rate, ttc)``, each ``(T,)``, ``nan`` where fewer than two samples lie in
-    the window.
+    the window. ``groups`` makes each group its own series (:func:`causal_line`).
     """
     d, t = np.asarray(distance, float), np.asarray(times, float)
     if d.shape != t.shape or d.ndim != 1:
         raise ValueError(f"distance and times must have one shape (T,), got {d.shape} and {t.shape}")
     if not (np.isfinite(window_s) and window_s > 0):
         raise ValueError(f"window_s must be a positive number of seconds, got {window_s!r}")
-    smoothed, rate = causal_line(d, t, window_s)
+    smoothed, rate = causal_line(d, t, window_s, groups)
     with np.errstate(invalid="ignore", divide="ignore"):
         ttc = np.where(rate < 0, np.maximum(smoothed, 0.0) / -rate, np.inf)
     ttc = np.where(np.isnan(smoothed), np.nan, ttc)

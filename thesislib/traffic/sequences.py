@@ -34,7 +34,7 @@ from ..camera import WideAngleCamera, box_corners
 from ..codehash import source_digest
 from ..results import atomic_write_npz, atomic_write_text, repo_root
 from .boxes import corner_box
-from .movements import Traffic, conflict_matrix, crossing_points, simulate_traffic
+from .movements import Traffic, path_crossings, simulate_traffic
 from .safety import (EVENT_RULE, SSAM_TTC_S, EventRule, ground_gaps, point_in_rectangle, post_encroachment_time,
                      vehicle_ttc)
 from .scene import _build_world, intersection_camera
@@ -43,11 +43,12 @@ _SHRINK = 0.8  # sample points on the corners of the box shrunk by this factor (
 
 
 def _sample_points(centre, size, yaw) -> np.ndarray:
+    """The 14 points ``(n, 14, 3)`` of each of ``n`` vehicles that rays test (the module's doc)."""
     corners = box_corners(centre, size * _SHRINK, yaw)
-    faces = box_corners(centre, size * np.array([_SHRINK, 0, 0]), yaw)[[0, 4]]  # rear and front faces' centres
-    sides = box_corners(centre, size * np.array([0, _SHRINK, 0]), yaw)[[0, 2]]
-    top = np.asarray(centre) + [0, 0, size[2] * _SHRINK / 2]
-    return np.vstack([corners, faces, sides, top, centre])
+    faces = box_corners(centre, size * np.array([_SHRINK, 0, 0]), yaw)[:, [0, 4]]  # rear and front faces' centres
+    sides = box_corners(centre, size * np.array([0, _SHRINK, 0]), yaw)[:, [0, 2]]
+    top = centre + size[:, 2:] * np.array([0, 0, _SHRINK / 2])
+    return np.concatenate([corners, faces, sides, top[:, None], centre[:, None]], axis=1)
 
 
 def observe(traffic: Traffic, camera: WideAngleCamera | None = None, max_distance_m: float = 30.0,
@@ -88,7 +89,7 @@ def observe(traffic: Traffic, camera: WideAngleCamera | None = None, max_distanc
             here, centres = here[near], centres[near]
             if not len(here):
                 continue
-            points = np.stack([_sample_points(c, traffic.size[i], traffic.yaw[f, i]) for c, i in zip(centres, here)])
+            points = _sample_points(centres, traffic.size[here], traffic.yaw[f, here])
             pixels = camera.project(points)
             in_image = (np.isfinite(pixels).all(-1) & (pixels[..., 0] >= 0) & (pixels[..., 0] < camera.width)
                         & (pixels[..., 1] >= 0) & (pixels[..., 1] < camera.height))
@@ -96,8 +97,9 @@ def observe(traffic: Traffic, camera: WideAngleCamera | None = None, max_distanc
             first = np.array([h[0] for h in hits]).reshape(points.shape[:2])
             seen = in_image & (first == np.array([bodies[i] for i in here])[:, None])
             visible = seen.mean(axis=1)
+            all_corners = camera.project(box_corners(centres, traffic.size[here], traffic.yaw[f, here]))
             for k, i in enumerate(here):
-                corners = camera.project(box_corners(centres[k], traffic.size[i], traffic.yaw[f, i]))
+                corners = all_corners[k]
                 if visible[k] < min_visible or not np.all(np.isfinite(corners)):
                     continue
                 box = corner_box(corners)
@@ -148,7 +150,7 @@ def true_events(traffic: Traffic, truth: dict, camera: WideAngleCamera | None = 
     merging conflicts), ``kind`` (``crossing``, ``same approach`` or ``merging``)."""
     camera = camera or intersection_camera()
     zone = in_zone(traffic, camera, max_distance_m)
-    crossing = crossing_points(traffic.paths, conflict_matrix(traffic.paths))
+    crossing = path_crossings(traffic.paths)
     times, events = traffic.times, []
     for q, (a, b) in enumerate(truth["pairs"]):
         series = truth["ttc"][:, q]

@@ -8,6 +8,7 @@ returns the summary's lines. Comparisons are worded from their verdicts only
 
 from __future__ import annotations
 
+import math
 from statistics import mean
 
 from ..claims import in_words
@@ -84,6 +85,7 @@ def close_calls(metrics: dict, params: dict) -> list[str]:
     cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items()}
     data = metrics["data"]["test"]
     name = lambda key: ESTIMATOR_NAMES.get(key, key.replace("_", " "))
+    ahead = Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_distance_module_1"])
     return [
         f"- {data['true_events']} true close calls (TTC below {params['ttc_s']:g} s) in "
         f"{60 * data['hours']:.1f} minutes of simulated test traffic.",
@@ -101,6 +103,6 @@ def close_calls(metrics: dict, params: dict) -> list[str]:
             f"{v['1']['ap']:.3f} ({'the learned predictor' if p == 'learned' else name(p)})"
             for p, v in metrics["anticipation"].items()) + f" against a base rate of "
         f"{metrics['anticipation_base_rate']['1']:.4f}; the claim's comparison: "
-        + in_words(Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_distance_module_1"]),
-                   "the learned predictor", "the module's TTC rule", "AP") + ".",
+        + in_words(ahead, "the learned predictor", "the module's TTC rule", "ln AP ratio")
+        + f", an AP ratio of ×{math.exp(ahead.effect):.2f} [×{math.exp(ahead.low):.2f}, ×{math.exp(ahead.high):.2f}].",
     ]
