@@ -16,6 +16,8 @@ One module per idea; the topics are subpackages:
   measured;
 - :mod:`thesislib.codehash` -- Which thesislib source files a module depends on, and one hash of
   them;
+- :mod:`thesislib.jobs` -- Independent runs as jobs whose outputs are folders: on this machine, or on
+  a SLURM cluster (submitit);
 - :mod:`thesislib.lazy` -- Public names of a package that load on first use (PEP 562), so that
   importing a light part of the package (its chapter object) does not import the heavy ones (torch,
   pybullet);

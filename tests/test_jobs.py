@@ -1,0 +1,66 @@
+"""The job interface (thesislib.jobs): keys, whole-or-nothing folders, executors, reruns after a kill."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from thesislib import jobs
+from thesislib.jobs import Executor, Job, complete, probe, read_output, run, write_output
+
+
+def test_a_job_is_a_module_level_function_of_json_values():
+    assert Job(probe, {"x": 2}).key() == Job(probe, {"x": 2}).key() != Job(probe, {"x": 3}).key()
+    with pytest.raises(ValueError, match="top level of its module"):
+        Job(lambda spec: {}, {})
+    with pytest.raises(ValueError, match="JSON values only"):
+        Job(probe, {"x": object()})
+    folder = Job(probe, {"x": 2}).folder("/r")
+    assert folder.parent.as_posix() == "/r" and folder.name.startswith("probe-")
+
+
+def test_outputs_come_back_as_written_and_a_half_written_folder_is_not_complete(tmp_path):
+    state = torch.nn.Linear(3, 2).state_dict()
+    folder = write_output(tmp_path / "one", {"weights": state, "curve": np.arange(4.0), "best": 3, "name": "gn"},
+                          {"key": "k"})
+    back = read_output(folder)
+    assert back["best"] == 3 and back["name"] == "gn" and np.array_equal(back["curve"], np.arange(4.0))
+    assert all(torch.equal(back["weights"][k], state[k]) for k in state)
+    assert not list(tmp_path.glob(".one.*"))  # no temporary folder left
+    (tmp_path / "half").mkdir()
+    (tmp_path / "half" / "values.json").write_text(json.dumps({"best": 1}))
+    assert not complete(tmp_path / "half")
+    with pytest.raises(FileNotFoundError, match="no complete job output"):
+        read_output(tmp_path / "half")
+
+
+def test_executors_are_checked_before_any_work(monkeypatch):
+    with pytest.raises(ValueError, match="executor must be one of"):
+        Executor("cluster")
+    monkeypatch.setattr(jobs.shutil, "which", lambda name: None)
+    with pytest.raises(ValueError, match="executor 'slurm' needs SLURM's sbatch"):
+        Executor("slurm")
+    with pytest.raises(ValueError, match="workers"):
+        Executor("local", workers=0)
+
+
+@pytest.mark.parametrize("executor", ["local", "submitit-debug"])  # submitit-local: make test-cluster
+def test_every_executor_gives_the_same_results_read_from_the_folders(tmp_path, executor):
+    todo = [Job(probe, {"x": x}) for x in (1, 2, 3)]
+    out = run(todo, tmp_path / "jobs", Executor(executor, workers=2, executor_folder=str(tmp_path / "logs")))
+    assert [o["square"] for o in out] == [1.0, 4.0, 9.0] and np.array_equal(out[2]["values"], [0.0, 3.0, 6.0])
+    assert all(o["threads"] == 1 for o in out)  # one thread each, off a cluster
+    assert all(complete(job.folder(tmp_path / "jobs")) for job in todo)
+
+
+def test_a_rerun_after_a_killed_job_redoes_that_job_only(tmp_path):
+    root = tmp_path / "jobs"
+    todo = [Job(probe, {"x": 1}), Job(probe, {"x": 2, "die_once": str(tmp_path / "died")}), Job(probe, {"x": 3})]
+    first = run(todo[:1], root)[0]
+    with pytest.raises(Exception):  # the second job's own (forked) process dies midway
+        run(todo, root, Executor("local", workers=2))
+    assert not complete(todo[1].folder(root)) and not list(root.glob(".probe-*"))  # nothing half-written
+    again = run(todo, root, Executor("local", workers=2))
+    assert again[0]["pid"] == first["pid"]  # read back, not run again
+    assert [o["square"] for o in again] == [1.0, 4.0, 9.0]

@@ -1,0 +1,252 @@
+"""Independent runs as jobs whose outputs are folders: on this machine, or on a SLURM cluster.
+
+A **job** is a module-level function of a small spec (:class:`Job`): ``function(spec) -> dict``.
+Its content key (:meth:`Job.key`) hashes the function's name, the spec and the source of every
+thesislib module the function's module imports (:func:`thesislib.codehash.source_digest`, the
+rule of the data caches), and names the job's output folder under a root. :func:`run` drops the
+jobs whose folder is complete, runs the rest on an executor, and reads every result back from the
+folders, never from the processes' returns, so that a rerun after a killed, preempted or timed-out
+job runs only the jobs that are missing. A folder is written whole or not at all: the outputs go to
+a temporary folder beside it, which is renamed into place last.
+
+What a job returns is a flat ``dict``: numpy arrays (written to ``arrays.npz``), ``state_dict``\\ s
+of torch modules (``<name>.pt``, read back with ``weights_only=True``) and JSON values
+(``values.json``). A job must rebuild its inputs from its spec (a data set from its cache folder,
+say): under ``submitit-local`` and ``slurm`` it runs in another process, on another machine.
+
+The executors (:data:`EXECUTORS`, the notebooks' option ``executor``):
+
+- ``local``: forked processes on this machine, ``workers`` at a time, one thread each
+  (:func:`thesislib.parallel.run_jobs`);
+- ``submitit-debug``: submitit's in-process executor, for tests and a debugger;
+- ``submitit-local``: submitit's local executor, one subprocess per job, ``workers`` at a time;
+- ``slurm``: submitit's SLURM executor, one job array, with ``slurm_partition``,
+  ``slurm_gpus_per_job``, ``slurm_cpus_per_job`` and ``slurm_minutes``; logs under
+  ``executor_folder`` (on the shared filesystem). It is refused before any work where ``sbatch``
+  is not on the path. On the compute node a job's torch threads are its allocation's CPUs, and
+  its device is chosen there, not on the login node that submits.
+
+submitit writes the submitted call and its return as pickles in ``executor_folder``, which our own
+process writes and reads in a folder the user owns: the one exception to the conventions' rule that
+no pickles other than ``state_dict``\\ s are read. Our outputs are never pickles.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .checks import integer
+from .codehash import source_digest
+from .results import jsonable
+
+EXECUTORS = ("local", "submitit-debug", "submitit-local", "slurm")
+DONE = "done.json"
+
+
+def _qualified(function: Callable) -> str:
+    name = f"{function.__module__}:{function.__qualname__}"
+    module = importlib.import_module(function.__module__)
+    if "<" in function.__qualname__ or getattr(module, function.__qualname__, None) is not function:
+        raise ValueError(f"a job's function must be defined at the top level of its module (importable as "
+                         f"module:name), got {name}")
+    return name
+
+
+@dataclass(frozen=True)
+class Job:
+    """One independent run: ``function(spec) -> dict`` (module-level), ``spec`` JSON values."""
+
+    function: Callable[[dict], dict]
+    spec: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        _qualified(self.function)
+        try:
+            json.dumps(jsonable(dict(self.spec)), allow_nan=False)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"a job's spec must hold JSON values only: {error}") from None
+
+    @property
+    def name(self) -> str:
+        return _qualified(self.function)
+
+    def key(self) -> str:
+        """16 hex digits of the function, the spec and the code the function's module imports."""
+        digest = hashlib.sha256(json.dumps({"function": self.name, "spec": jsonable(dict(self.spec))},
+                                           sort_keys=True).encode())
+        digest.update(source_digest(self.function.__module__).encode())
+        return digest.hexdigest()[:16]
+
+    def folder(self, root) -> Path:
+        return Path(root) / f"{self.function.__name__}-{self.key()}"
+
+
+def complete(folder) -> bool:
+    """Whether a job's output folder is whole (its ``done.json`` is the last file written)."""
+    return (Path(folder) / DONE).is_file()
+
+
+def _is_state_dict(value) -> bool:
+    import torch
+
+    return isinstance(value, Mapping) and bool(value) and all(torch.is_tensor(v) for v in value.values())
+
+
+def write_output(folder, result: Mapping[str, Any], about: Mapping[str, Any]) -> Path:
+    """Write a job's ``result`` (the module's doc) into ``folder``, whole or not at all."""
+    import torch
+
+    folder = Path(folder)
+    if not isinstance(result, Mapping):
+        raise ValueError(f"a job must return a dict, got {type(result).__name__}")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    temporary = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+    try:
+        arrays = {k: v for k, v in result.items() if isinstance(v, np.ndarray)}
+        states = {k: v for k, v in result.items() if k not in arrays and _is_state_dict(v)}
+        values = {k: v for k, v in result.items() if k not in arrays and k not in states}
+        if arrays:
+            np.savez(temporary / "arrays.npz", **arrays)
+        for k, state in states.items():
+            torch.save({name: t.detach().cpu() for name, t in state.items()}, temporary / f"{k}.pt")
+        (temporary / "values.json").write_text(json.dumps(jsonable(values), indent=1) + "\n")
+        (temporary / DONE).write_text(json.dumps(jsonable(dict(about)), indent=1) + "\n")
+        if folder.exists():  # an incomplete folder of a killed job: replaced
+            shutil.rmtree(folder)
+        os.replace(temporary, folder)
+    except BaseException:
+        shutil.rmtree(temporary, ignore_errors=True)
+        raise
+    return folder
+
+
+def read_output(folder) -> dict[str, Any]:
+    """A complete job folder's result, as its function returned it (arrays, state dicts, values)."""
+    import torch
+
+    folder = Path(folder)
+    if not complete(folder):
+        raise FileNotFoundError(f"{folder} holds no complete job output (no {DONE}); run the notebook again to "
+                                "redo the job")
+    out = json.loads((folder / "values.json").read_text())
+    if (folder / "arrays.npz").is_file():
+        with np.load(folder / "arrays.npz", allow_pickle=False) as data:
+            out.update({k: data[k] for k in data.files})
+    for path in sorted(folder.glob("*.pt")):
+        out[path.stem] = torch.load(path, weights_only=True)
+    return out
+
+
+def _threads_of_allocation() -> None:
+    """On a SLURM node, torch uses the job's CPUs; elsewhere one thread (as ``thesislib.parallel``)."""
+    import torch
+
+    torch.set_num_threads(int(os.environ.get("SLURM_CPUS_PER_TASK", "1")))
+
+
+def execute(job: Job, root: str) -> str:
+    """Run one job and write its folder under ``root`` (what every executor calls)."""
+    folder = job.folder(root)
+    if complete(folder):
+        return str(folder)
+    _threads_of_allocation()
+    start = time.perf_counter()
+    result = job.function(dict(job.spec))
+    write_output(folder, result, {"function": job.name, "spec": dict(job.spec), "key": job.key(),
+                                  "seconds": time.perf_counter() - start})
+    return str(folder)
+
+
+@dataclass(frozen=True)
+class Executor:
+    """Where :func:`run` sends the jobs (the notebooks' options of the same names)."""
+
+    executor: str = "local"
+    workers: int = 1
+    executor_folder: str | None = None  # submitit's logs and pickles; default: <root>/.submitit
+    slurm_partition: str | None = None
+    slurm_gpus_per_job: int = 1
+    slurm_cpus_per_job: int = 4
+    slurm_minutes: int = 120
+
+    def __post_init__(self):
+        if self.executor not in EXECUTORS:
+            raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}; got {self.executor!r}")
+        integer("workers", self.workers, low=1)
+        integer("slurm_gpus_per_job", self.slurm_gpus_per_job, low=0)
+        integer("slurm_cpus_per_job", self.slurm_cpus_per_job, low=1)
+        integer("slurm_minutes", self.slurm_minutes, low=1)
+        if self.executor == "slurm" and shutil.which("sbatch") is None:
+            raise ValueError("executor 'slurm' needs SLURM's sbatch on the path, and it is not here; use executor "
+                             "'local' (this machine) or run the notebook on the cluster's login node")
+
+
+def run(jobs: Sequence[Job], root, executor: Executor | None = None, device=None) -> list[dict[str, Any]]:
+    """Run the ``jobs`` whose folders under ``root`` are not complete, on ``executor``, and return
+    every job's result read back from its folder, in order. ``device`` (a CUDA one) makes the
+    ``local`` executor run the jobs here in turn, as :func:`thesislib.parallel.run_jobs` does."""
+    executor = executor or Executor()
+    root = Path(root)
+    jobs = list(jobs)
+    todo = [job for job in jobs if not complete(job.folder(root))]
+    if todo:
+        _submit(todo, str(root), executor, device)
+    return [read_output(job.folder(root)) for job in jobs]
+
+
+def _submit(todo: list[Job], root: str, ex: Executor, device) -> None:
+    if ex.executor == "local":
+        from .parallel import run_jobs
+
+        run_jobs([lambda job=job: execute(job, root) for job in todo], ex.workers, device)
+        return
+    import submitit
+
+    logs = Path(ex.executor_folder or Path(root) / ".submitit")
+    if ex.executor == "submitit-debug":
+        pool = submitit.DebugExecutor(folder=logs)
+        for job in todo:
+            pool.submit(execute, job, root).result()
+        return
+    if ex.executor == "submitit-local":
+        pool = submitit.LocalExecutor(folder=logs)
+        pool.update_parameters(timeout_min=ex.slurm_minutes)
+        for start in range(0, len(todo), ex.workers):  # at most `workers` subprocesses at a time
+            for handle in [pool.submit(execute, job, root) for job in todo[start:start + ex.workers]]:
+                handle.result()
+        return
+    pool = submitit.AutoExecutor(folder=logs, cluster="slurm")
+    pool.update_parameters(timeout_min=ex.slurm_minutes, gpus_per_node=ex.slurm_gpus_per_job,
+                           cpus_per_task=ex.slurm_cpus_per_job, tasks_per_node=1, nodes=1,
+                           slurm_partition=ex.slurm_partition, slurm_array_parallelism=max(ex.workers, 1))
+    with pool.batch():  # one job array
+        handles = [pool.submit(execute, job, root) for job in todo]
+    for handle in handles:
+        handle.result()
+
+
+def probe(spec: dict) -> dict:
+    """A job that checks an executor: ``x`` squared, the process, its host and its torch threads.
+    With ``die_once`` (a file path) the first call creates the file and kills its own process
+    midway, as a preempted or timed-out job would die, so that a rerun must redo it."""
+    import socket
+
+    import torch
+
+    marker = spec.get("die_once")
+    if marker and not Path(marker).exists():
+        Path(marker).write_text("died once\n")
+        os._exit(1)
+    return {"square": float(spec.get("x", 0)) ** 2, "pid": os.getpid(), "host": socket.gethostname(),
+            "threads": torch.get_num_threads(), "values": np.arange(3.0) * float(spec.get("x", 0))}
