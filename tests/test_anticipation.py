@@ -143,3 +143,60 @@ def test_pooled_scores_from_one_sort_equal_those_of_each_subset():
                 scores = np.concatenate([runs[r][i]["scores"] for i in items])
                 labels = np.concatenate([runs[r][i]["labels"] for i in items])
                 assert fast([r], items) == pytest.approx(measure(scores, labels), nan_ok=True)
+
+
+def test_candidates_of_several_series_are_those_of_each_series_stacked():
+    """One call over a sequence's series gives each series' candidates and features in turn."""
+    rng = np.random.default_rng(5)
+    series = []
+    for k in range(6):
+        frames = np.sort(rng.choice(len(T), size=rng.integers(2, 60), replace=False))
+        ttc = np.where(rng.random(len(frames)) < 0.3, np.inf, rng.uniform(0.2, 6.0, len(frames)))
+        ttc[rng.random(len(frames)) < 0.1] = np.nan
+        series.append({"tracks": (k, k + 1), "frames": frames, "ttc": ttc, "d": rng.uniform(1, 30, len(frames)),
+                       "xy": None})
+    vehicles = np.arange(8)
+    truth = [{"a": 1, "b": 2, "start": 2.0, "end": 3.5}, {"a": 4, "b": 5, "start": 6.0, "end": 6.4}]
+    for lead in (0.5, 1.0, 2.0):
+        whole = onset_candidates(series, truth, vehicles, T, lead, features=True)
+        parts = [onset_candidates([s], truth, vehicles, T, lead, features=True) for s in series]
+        for key in whole:
+            assert np.allclose(whole[key], np.concatenate([p[key] for p in parts]))
+        assert whole["labels"].any()
+
+
+def test_pair_series_of_a_sequence_are_those_of_each_track_pair_alone():
+    from thesislib.traffic.close_calls import frame_pairs, pair_series
+
+    rng = np.random.default_rng(6)
+    times = T[:40]
+    # four vehicles: 0 and 1 drive at each other along x, 2 and 3 stand far away
+    where = lambda v: np.stack([np.array([5.0 * times, 30.0 - 5.0 * times, 0 * times + 80, 0 * times - 80])[v],
+                                np.zeros_like(times) + 0.5 * v], -1)
+
+    def sequence(swapped):
+        order = np.tile([0, 1, 2, 3], (40, 1))
+        order[swapped] = [1, 0, 3, 2]  # the boxes of a frame listed in another order
+        frames, track = np.repeat(np.arange(40), 4), order.ravel()
+        pairs = frame_pairs(frames)
+        xy = np.stack([np.array([where(v)[f] for v, f in zip(track[pairs[:, k]], frames[pairs[:, k]])])
+                       for k in (0, 1)], 1)
+        d = np.linalg.norm(xy[:, 0] - xy[:, 1], axis=1)
+        return {"frame": frames}, {"pairs": pairs, "track": track}, d, xy
+
+    det, seen, d, xy = sequence(rng.random(40) < 0.4)
+    whole = pair_series(det, seen, d, xy, times)
+    low, high = np.minimum(*seen["track"][seen["pairs"]].T), np.maximum(*seen["track"][seen["pairs"]].T)
+    for s in whole:
+        rows = np.flatnonzero((low == s["tracks"][0]) & (high == s["tracks"][1]))
+        alone = pair_series(det, {**seen, "pairs": seen["pairs"][rows]}, d[rows], xy[rows], times)
+        assert len(alone) == 1 and np.array_equal(alone[0]["frames"], s["frames"])
+        assert np.allclose(alone[0]["ttc"], s["ttc"], equal_nan=True) and np.allclose(alone[0]["xy"], s["xy"])
+    # each vehicle's line follows its track, whichever order its box had in the frame: swapped boxes
+    # give the TTC of boxes never swapped (0 and 1 close at 10 m/s from 30 m apart, 0.5 m to the side)
+    steady = {tuple(s["tracks"]): s for s in pair_series(*sequence(np.zeros(40, bool)), times)}
+    for s in whole:
+        assert np.allclose(s["ttc"], steady[tuple(s["tracks"])]["ttc"], equal_nan=True)
+    head_on = next(s for s in whole if s["tracks"] == (0, 1))
+    dx = 30.0 - 10.0 * times[5:25]  # until they are 5 m apart
+    assert np.allclose(head_on["ttc"][5:25], (dx ** 2 + 0.25) / (10.0 * dx), rtol=1e-3)

@@ -132,6 +132,20 @@ def test_grouped_events_follow_the_rule_sample_by_sample(series, on, max_gap_s, 
                zip(got["index_min"], got["group"], got["start"], got["end"]))
 
 
+@settings(max_examples=200, deadline=None)
+@given(_SERIES, st.sampled_from([0.0, 0.15, 0.35]))
+def test_frames_left_out_cut_events_as_missing_samples_do(values, max_gap_s):
+    """A track pair's series leaves out the frames where it is not seen; the truth holds nan there.
+    With the frame step, both give the same events."""
+    v = np.array(values, float)
+    t = np.arange(len(v)) * 0.1
+    kept = ~np.isnan(v)
+    with_nan = grouped_events(v, t, np.zeros(len(v)), 1.0, 1.5, 0.0, max_gap_s)
+    left_out = grouped_events(v[kept], t[kept], np.zeros(kept.sum()), 1.0, 1.5, 0.0, max_gap_s, step_s=0.1)
+    for key in ("start", "end", "t_min"):
+        assert np.allclose(with_nan[key], left_out[key])
+
+
 @settings(max_examples=100, deadline=None)
 @given(st.lists(st.lists(st.one_of(st.floats(-50, 50), st.just(float("nan"))), max_size=25), min_size=1, max_size=4),
        st.sampled_from([0.25, 0.5, 1.5]))

@@ -45,10 +45,11 @@ def _close_calls(v):
                "comparisons": {k: _comparison(v) for k in ("module_vs_homography", "module_vs_pixel_gap",
                                                            "oracle_vs_module")},
                "data": {"test": {"true_events": 120, "hours": 0.7}},
-               "location": {e: {"excess": {"value": 0.1}} for e in estimators},
+               "location": {e: {"excess": {"value": 0.1, "low": -0.1, "high": 0.3}} for e in estimators},
                "anticipation": {e: {"1": {"ap": 0.9 - 0.1 * i}} for i, e in enumerate(("learned", *estimators))},
                "anticipation_base_rate": {"1": 0.01},
-               "anticipation_comparisons": {"learned_vs_distance_module_1": _comparison(v)}}
+               "anticipation_comparisons": {k: _comparison(v) for k in ("learned_vs_distance_module_1",
+                                                                        "learned_vs_ttc_then_distance_1")}}
     return close_calls(metrics, {"ttc_s": 1.5})
 
 
@@ -112,3 +113,15 @@ def test_the_summary_module_names_every_policy():
     from thesislib.binpicking.picking import LEARNED as PICKING_LEARNED, POLICIES
 
     assert LEARNED == PICKING_LEARNED and set(POLICY_NAMES) == set(POLICIES)
+
+
+def test_the_maps_sentence_says_when_no_map_beats_exposure():
+    from thesislib.traffic.summaries import _map_excess
+
+    below = {"oracle": {"excess": {"value": -0.1, "low": -0.3, "high": 0.1}},
+             "homography": {"excess": {"value": -0.5, "low": -0.7, "high": -0.3}}}
+    said = _map_excess(below, lambda e: e)
+    assert "below the exposure map's for homography" in said and "no map, the oracle's included" in said
+    mixed = {"oracle": {"excess": {"value": 0.2, "low": 0.1, "high": 0.3}}, **{"homography": below["homography"]}}
+    said = _map_excess(mixed, lambda e: e)
+    assert "above it for oracle" in said and "no map" not in said

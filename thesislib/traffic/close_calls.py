@@ -120,7 +120,7 @@ def pair_series(det: dict, seen: dict, distance: np.ndarray, xy, times: np.ndarr
         _, _, ttc = ttc_from_distance(d, t, window_s, group)
         mid = None
     else:
-        first = (ta[order] <= tb[order])[starts][group]  # the series' order of its two vehicles: its first sample's
+        first = ta[order] <= tb[order]  # each sample's vehicles in the order of their tracks (their boxes' may swap)
         p = np.where(first[:, None, None], xy[order], xy[order][:, ::-1])
         lines = [causal_line(p[:, v, c], t, window_s, group) for v in (0, 1) for c in (0, 1)]
         pos = np.stack([np.stack([lines[0][0], lines[1][0]], -1), np.stack([lines[2][0], lines[3][0]], -1)], 1)
@@ -143,13 +143,16 @@ def pair_series(det: dict, seen: dict, distance: np.ndarray, xy, times: np.ndarr
 def series_events(series: list[dict], times: np.ndarray, ttc_s: float, rule: EventRule = EVENT_RULE) -> list[dict]:
     """Close calls of the estimated series at threshold ``ttc_s``, cut by the same ``rule`` as the
     truth's (:data:`thesislib.traffic.safety.EVENT_RULE`); each with ``tracks``, ``start``, ``end``,
-    ``t_min`` and ``xy`` (the pair's midpoint at the sample of the smallest TTC)."""
+    ``t_min`` and ``xy`` (the pair's midpoint at the sample of the smallest TTC). The frames where a
+    pair is not tracked are left out of its series; they count as missing samples, as the truth's
+    ``nan`` do, so a hole longer than the rule's gap ends an event on both sides alike."""
     if not series:
         return []
     lengths = np.array([len(s["frames"]) for s in series])
     offsets = np.concatenate([[0], np.cumsum(lengths)])
+    step = float(np.median(np.diff(times))) if len(times) > 1 else None  # a track pair's frames not seen: left out
     found = rule.grouped(np.concatenate([s["ttc"] for s in series]), times[np.concatenate([s["frames"] for s in series])],
-                         np.repeat(np.arange(len(series)), lengths), ttc_s)
+                         np.repeat(np.arange(len(series)), lengths), ttc_s, step)
     events = []
     for g, start, end, t_min, k in zip(found["group"], found["start"], found["end"], found["t_min"], found["index_min"]):
         s = series[g]

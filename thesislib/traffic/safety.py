@@ -180,7 +180,7 @@ def extract_events(values, times, on: float, off: float | None = None, min_durat
 
 
 def grouped_events(values, times, groups, on: float, off: float | None = None, min_duration_s: float = 0.0,
-                   max_gap_s: float = 0.0) -> dict[str, np.ndarray]:
+                   max_gap_s: float = 0.0, step_s: float | None = None) -> dict[str, np.ndarray]:
     """:func:`extract_events` of many series at once: ``groups`` ``(T,)`` labels each sample's
     series (each series contiguous, its ``times`` increasing). Returns arrays, one row per event
     in order of its first sample: ``group``, ``start``, ``end``, ``t_min`` (seconds) and
@@ -190,6 +190,10 @@ def grouped_events(values, times, groups, on: float, off: float | None = None, m
     the samples above ``off``, the missing samples more than ``max_gap_s`` after the last sample
     seen, and the starts of series cut a series into segments; a segment holds an event when one
     of its samples is below ``on``, from the first such sample to the segment's last sample seen.
+
+    ``step_s``, the time between frames, is for series that leave missing frames out instead of
+    holding ``nan`` there (the estimators' track pairs): two samples further apart than
+    ``max_gap_s + step_s`` then cut as the missing samples between them would.
     """
     v, t, g = np.asarray(values, float), np.asarray(times, float), np.asarray(groups)
     off = on if off is None else off
@@ -210,6 +214,8 @@ def grouped_events(values, times, groups, on: float, off: float | None = None, m
     last_seen = np.maximum.accumulate(np.where(seen | first, index, 0))  # the sample seen last, or the series' start
     prior = np.concatenate([[0], last_seen[:-1]])
     gap = ~seen & ~first & seen[prior] & (g[prior] == g) & (t - t[prior] > max_gap_s + 1e-9)
+    if step_s is not None:  # frames left out: a jump between two samples seen is a gap too
+        gap |= seen & ~first & seen[prior] & (g[prior] == g) & (t - t[prior] > max_gap_s + step_s + 1e-9)
     cut = first | (seen & (v > off)) | gap
     segment = np.cumsum(cut) - 1
     inside = seen & (v <= off)
@@ -264,10 +270,11 @@ class EventRule:
         return extract_events(ttc, times, threshold_s, self.hysteresis * threshold_s, self.min_duration_s,
                               self.max_gap_s)
 
-    def grouped(self, ttc, times, groups, threshold_s: float) -> dict[str, np.ndarray]:
-        """The events of many TTC series at once (:func:`grouped_events`)."""
+    def grouped(self, ttc, times, groups, threshold_s: float, step_s: float | None = None) -> dict[str, np.ndarray]:
+        """The events of many TTC series at once (:func:`grouped_events`; ``step_s`` for series
+        that leave missing frames out)."""
         return grouped_events(ttc, times, groups, threshold_s, self.hysteresis * threshold_s, self.min_duration_s,
-                              self.max_gap_s)
+                              self.max_gap_s, step_s)
 
 
 EVENT_RULE = EventRule()

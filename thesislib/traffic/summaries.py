@@ -77,8 +77,22 @@ ESTIMATOR_NAMES = {"distance_module": "the distance module", "module": "the dist
                    "oracle": "the oracle"}
 
 
+def _map_excess(location: dict, name) -> str:
+    """Each map's agreement beyond the exposure map's, with its interval, and what the intervals say."""
+    shown = ", ".join(f"{v['excess']['value']:+.2f} [{v['excess']['low']:+.2f}, {v['excess']['high']:+.2f}] "
+                      f"({name(e)})" for e, v in location.items())
+    below = [name(e) for e, v in location.items() if v["excess"]["high"] is not None and v["excess"]["high"] < 0]
+    above = [name(e) for e, v in location.items() if v["excess"]["low"] is not None and v["excess"]["low"] > 0]
+    said = (f"; below the exposure map's for {', '.join(below)}" if below else "") + (
+        f"; above it for {', '.join(above)}" if above else "")
+    if all(v["excess"]["value"] is not None and v["excess"]["value"] < 0 for v in location.values()):
+        said += "; no map, the oracle's included, agrees with the truth's better than the exposure map does"
+    return shown + said
+
+
 def close_calls(metrics: dict, params: dict) -> list[str]:
-    """Notebook 08: counting close calls per estimator, the primary comparison and its family, anticipation."""
+    """Notebook 08: counting close calls per estimator, the primary comparison and its family, the
+    maps against exposure, anticipation with its tie-breaking control."""
     ev = metrics["events"]
     precision = lambda v: "undefined" if v["precision"]["value"] is None or v["precision"]["value"] != v["precision"][
         "value"] else f"{v['precision']['value']:.0%}"
@@ -86,23 +100,32 @@ def close_calls(metrics: dict, params: dict) -> list[str]:
     data = metrics["data"]["test"]
     name = lambda key: ESTIMATOR_NAMES.get(key, key.replace("_", " "))
     ahead = Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_distance_module_1"])
+    control = Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_ttc_then_distance_1"])
+    ratio = lambda c: f"×{math.exp(c.effect):.2f} [×{math.exp(c.low):.2f}, ×{math.exp(c.high):.2f}]"
+    ends = metrics.get("thresholds_at_grid_end", [])
+    first = metrics.get("anticipation_first_declared")
     return [
         f"- {data['true_events']} true close calls (TTC below {params['ttc_s']:g} s) in "
         f"{60 * data['hours']:.1f} minutes of simulated test traffic.",
         "- Counting, precision / recall / F1: " + "; ".join(
-            f"{name(e)} {precision(v)} / {v['recall']['value']:.0%} / {v['f1']:.2f}" for e, v in ev.items()) + ".",
+            f"{name(e)} {precision(v)} / {v['recall']['value']:.0%} / {v['f1']:.2f}" for e, v in ev.items()) + "."
+        + (f" The TTC threshold of {', '.join(name(e) for e in ends)} lies at an end of the grid, so a wider grid "
+           "might do better for it." if ends else ""),
         f"- The claim's primary comparison, event F1: "
         f"{in_words(cmp['module_vs_homography'], 'the distance module', 'the homography', 'F1')}.",
         f"- Secondary (Bonferroni over {len(cmp) - 1}): "
         + "; ".join(in_words(c, *(name(x) for x in k.split('_vs_')), 'F1') for k, c in cmp.items()
                     if k != "module_vs_homography") + ".",
-        "- Where the close calls are, the maps' correlation with the simulator's beyond the exposure map's "
-        "(every detected pair's midpoint): " + ", ".join(
-            f"{v['excess']['value']:+.2f} ({name(e)})" for e, v in metrics["location"].items()) + " (descriptive).",
+        "- Where the close calls are, each map's correlation with the simulator's beyond the exposure map's "
+        "(every detected pair's midpoint): " + _map_excess(metrics["location"], name) + ".",
         "- Warning of an onset one second ahead, average precision " + ", ".join(
             f"{v['1']['ap']:.3f} ({'the learned predictor' if p == 'learned' else name(p)})"
             for p, v in metrics["anticipation"].items()) + f" against a base rate of "
         f"{metrics['anticipation_base_rate']['1']:.4f}; the claim's comparison: "
         + in_words(ahead, "the learned predictor", "the module's TTC rule", "ln AP ratio")
-        + f", an AP ratio of ×{math.exp(ahead.effect):.2f} [×{math.exp(ahead.low):.2f}, ×{math.exp(ahead.high):.2f}].",
+        + f", an AP ratio of {ratio(ahead)}; against the control that breaks the rule's ties by distance "
+        "without learning: " + in_words(control, "the learned predictor", "TTC-then-distance", "ln AP ratio")
+        + f", {ratio(control)}."
+        + (f" On the scale first declared (AP points, δ = 0.05) the claim's comparison reads "
+           f"{Comparison.from_dict(first).verdict}." if first else ""),
     ]
