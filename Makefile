@@ -21,7 +21,7 @@ NB ?= 01_graph_metrics
 PROFILE ?= smoke
 ARGS ?=
 
-.PHONY: help setup book test unit notebooks book-smoke lab rerun publish-full bench strip clean
+.PHONY: help setup book test test-cluster unit notebooks book-smoke lab rerun publish-full bench strip clean
 
 help:
 	@echo "make book    set up, execute every notebook at the book profile, build _build/html"
@@ -30,6 +30,7 @@ help:
 	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill re-run of one notebook"
 	@echo "             (other parameters than the profile's go to results/custom/<hash>/, full runs to results/unpublished/)"
 	@echo "make publish-full NB=01_graph_metrics   run one notebook at full and write results/full/ (clean tree only)"
+	@echo "make test-cluster  the notebooks' results on the local and the submitit-local executors, compared (slow)"
 	@echo "make bench   install the benchmark extras and run the benchmarks/bench_*.py scripts"
 	@echo "make strip   remove outputs from the notebooks before committing (nbstripout)"
 	@echo "make clean   remove the build and generated data (keeps results/full, results/custom, results/unpublished)"
@@ -57,7 +58,11 @@ test: setup
 ONE_THREAD := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 
 unit: setup
-	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --durations=12 tests
+	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --durations=12 -m "not cluster" tests
+
+# The executors of thesislib.jobs on whole notebooks (slow: each notebook runs once per executor)
+test-cluster: setup
+	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -v -m cluster tests
 
 # Every notebook executes once: nbmake runs copies under .executed/ (git-ignored; nbmake skips any
 # path through a _build folder) and keeps their outputs there, never in the committed notebooks,

@@ -38,7 +38,7 @@ def test_outputs_come_back_as_written_and_a_half_written_folder_is_not_complete(
 def test_executors_are_checked_before_any_work(monkeypatch):
     with pytest.raises(ValueError, match="executor must be one of"):
         Executor("cluster")
-    monkeypatch.setattr(jobs.shutil, "which", lambda name: None)
+    monkeypatch.setattr("shutil.which", lambda name: None)
     with pytest.raises(ValueError, match="executor 'slurm' needs SLURM's sbatch"):
         Executor("slurm")
     with pytest.raises(ValueError, match="workers"):
@@ -64,3 +64,20 @@ def test_a_rerun_after_a_killed_job_redoes_that_job_only(tmp_path):
     again = run(todo, root, Executor("local", workers=2))
     assert again[0]["pid"] == first["pid"]  # read back, not run again
     assert [o["square"] for o in again] == [1.0, 4.0, 9.0]
+
+
+def test_every_notebook_takes_the_executor_options_and_refuses_what_it_cannot_run(monkeypatch):
+    from thesislib.profiles import chapter
+
+    scope = {"profile": "smoke", "seed": 0, "results_dir": "results", "device": "auto", "executor": "submitit-local"}
+    assert chapter("08_close_calls").resolve_scope(scope)["executor"] == "submitit-local"
+    with pytest.raises(ValueError, match="do not go through thesislib.jobs yet"):
+        chapter("06_vehicle_distances").resolve_scope(scope)
+    assert chapter("06_vehicle_distances").resolve_scope({**scope, "executor": "local"})["slurm_minutes"] == 120
+    monkeypatch.setattr("shutil.which", lambda name: None)
+    with pytest.raises(ValueError, match="executor 'slurm' needs SLURM's sbatch"):
+        chapter("08_close_calls").resolve_scope({**scope, "executor": "slurm"})
+    with pytest.raises(ValueError, match="slurm_minutes"):
+        chapter("08_close_calls").resolve_scope({**scope, "slurm_minutes": 0})
+    params = chapter("08_close_calls").resolve_scope(scope)
+    assert Executor.of(params).executor == "submitit-local" and Executor.of(params).workers == params["workers"]

@@ -70,11 +70,11 @@ def test_parameters_cell_is_the_chapters(path):
     first = [c for c in cells(path) if c["cell_type"] == "code"][0]
     assert "".join(first["source"]) == chapter.parameters_cell(), "run: python tools/parameters_cell.py"
     shown = papermill.inspect_notebook(str(path))
-    assert list(shown) == [*CONVENTIONAL_ORDER, *chapter.options, *chapter.params]
+    assert list(shown) == [*CONVENTIONAL_ORDER, *chapter.all_options, *chapter.params]
     for name, param in chapter.params.items():
         assert shown[name]["default"] == "None" and shown[name]["help"].startswith(param.help)
         assert shown[name]["inferred_type_name"] == f"Optional[{param.kind}]"
-    for name, option in chapter.options.items():
+    for name, option in chapter.all_options.items():
         assert shown[name]["help"] == option.help and ast.literal_eval(shown[name]["default"]) == option.default
     assert shown["seed"]["inferred_type_name"] == "int" and shown["seed"]["help"] == chapter.seed_help
 

@@ -48,9 +48,11 @@ import numpy as np
 
 from .checks import integer
 from .codehash import source_digest
+from .profiles import EXECUTORS, check_executor
 from .results import jsonable
 
-EXECUTORS = ("local", "submitit-debug", "submitit-local", "slurm")
+__all__ = ["EXECUTORS", "Executor", "Job", "complete", "default_root", "execute", "probe", "read_output", "relative", "run",
+           "write_output"]
 DONE = "done.json"
 
 
@@ -90,6 +92,22 @@ class Job:
 
     def folder(self, root) -> Path:
         return Path(root) / f"{self.function.__name__}-{self.key()}"
+
+
+def default_root() -> Path:
+    """Where job folders go unless a notebook says otherwise: ``data/jobs`` of the repository."""
+    from .results import repo_root
+
+    return repo_root() / "data" / "jobs"
+
+
+def relative(path) -> str:
+    """``path`` relative to the repository root when it lies inside it (so that a spec, and the key
+    of its job, do not depend on where the repository was cloned), else absolute."""
+    from .results import repo_root
+
+    path, root = Path(path).resolve(), repo_root().resolve()
+    return path.relative_to(root).as_posix() if path.is_relative_to(root) else path.as_posix()
 
 
 def complete(folder) -> bool:
@@ -181,15 +199,17 @@ class Executor:
     slurm_minutes: int = 120
 
     def __post_init__(self):
-        if self.executor not in EXECUTORS:
-            raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}; got {self.executor!r}")
+        check_executor("executor", self.executor)
         integer("workers", self.workers, low=1)
         integer("slurm_gpus_per_job", self.slurm_gpus_per_job, low=0)
         integer("slurm_cpus_per_job", self.slurm_cpus_per_job, low=1)
         integer("slurm_minutes", self.slurm_minutes, low=1)
-        if self.executor == "slurm" and shutil.which("sbatch") is None:
-            raise ValueError("executor 'slurm' needs SLURM's sbatch on the path, and it is not here; use executor "
-                             "'local' (this machine) or run the notebook on the cluster's login node")
+
+    @classmethod
+    def of(cls, params: Mapping[str, Any]) -> "Executor":
+        """The executor a notebook's resolved parameters name (its executor options and workers)."""
+        return cls(**{k: params[k] for k in ("executor", "executor_folder", "slurm_partition", "slurm_gpus_per_job",
+                                             "slurm_cpus_per_job", "slurm_minutes")}, workers=params.get("workers", 1))
 
 
 def run(jobs: Sequence[Job], root, executor: Executor | None = None, device=None) -> list[dict[str, Any]]:

@@ -122,6 +122,46 @@ class Field:
 
 SUMMARY = Field(list, "the lines of the notebook's closing summary, computed from its run")
 
+EXECUTORS = ("local", "submitit-debug", "submitit-local", "slurm")  # thesislib.jobs runs them
+
+
+def check_executor(name: str, value: Any) -> str:
+    """``value`` when it is one of :data:`EXECUTORS` that can run here (``slurm`` needs ``sbatch``)."""
+    if value not in EXECUTORS:
+        raise ValueError(f"{name} must be one of {', '.join(EXECUTORS)}; got {value!r}")
+    import shutil
+
+    if value == "slurm" and shutil.which("sbatch") is None:
+        raise ValueError(f"{name} 'slurm' needs SLURM's sbatch on the path, and it is not here; use 'local' (this "
+                         "machine) or run the notebook on the cluster's login node")
+    return value
+
+
+def _positive(name: str, value: Any) -> int:
+    return integer(name, value, low=1)
+
+
+def _optional_path(name: str, value: Any) -> str | None:
+    return None if value is None else non_empty_path(name, value)
+
+
+# Where a notebook's independent runs go (thesislib.jobs): every notebook accepts these, and like
+# workers they do not make a run custom. A notebook whose runs do not go through the job interface
+# yet (Chapter.jobs False) refuses any executor but local.
+EXECUTOR_OPTIONS = {
+    "executor": Option("local", "where independent runs go: local (processes here) | submitit-debug | submitit-local "
+                       "| slurm (thesislib.jobs)", check=check_executor),
+    "executor_folder": Option(None, "submitit's logs and job files, on a filesystem the compute nodes share; None: "
+                              "data/jobs/.submitit", annotation="Optional[str]", check=_optional_path),
+    "slurm_partition": Option(None, "the SLURM partition of the jobs (None: the cluster's default)",
+                              annotation="Optional[str]", check=_optional_path),
+    "slurm_gpus_per_job": Option(1, "GPUs per SLURM job", annotation="int",
+                                 check=lambda name, v: integer(name, v, low=0)),
+    "slurm_cpus_per_job": Option(4, "CPUs per SLURM job (its torch threads)", annotation="int", check=_positive),
+    "slurm_minutes": Option(120, "wall-clock limit of each SLURM or submitit-local job, in minutes", annotation="int",
+                            check=_positive),
+}
+
 
 class MetricsView:
     """A results file's metrics as fields of its chapter's schema: ``view.param_counts``.
@@ -175,6 +215,12 @@ class Chapter:
     seed_help: str = "base random seed; run k uses seed + k"
     device_help: str = "auto | cpu | cuda"
     cpu_only: bool = False  # computes on the CPU whatever device says (and records cpu)
+    jobs: bool = False  # its independent runs go through thesislib.jobs (any executor); else local only
+
+    @property
+    def all_options(self) -> dict[str, Option]:
+        """The chapter's own options, then the executor options every notebook accepts."""
+        return {**self.options, **EXECUTOR_OPTIONS}
 
     def claim(self, key: str):
         """The claim named ``key`` (its δ and Δ: ``chapter.claim(key).effects``)."""
@@ -207,7 +253,7 @@ class Chapter:
         after papermill injected its values), resolved and checked, with the options; a name there
         that is no parameter of this notebook (``-p seeed 3``) is refused naming the closest one,
         before any work, where papermill would only warn and run with the defaults."""
-        known = [*STANDARD_NAMES, *self.options, *self.params]
+        known = [*STANDARD_NAMES, *self.all_options, *self.params]
         unknown = sorted(n for n, v in scope.items() if _user_name(n, v) and n not in known)
         if unknown:
             close = difflib.get_close_matches(unknown[0], known, n=1)
@@ -220,8 +266,11 @@ class Chapter:
                              "parameters cell")
         resolved = self.resolve(scope["profile"], seed=scope["seed"], device=scope["device"],
                                 results_dir=scope["results_dir"], **{n: scope.get(n) for n in self.params})
-        for name, option in self.options.items():
+        for name, option in self.all_options.items():
             resolved[name] = option.validate(name, scope.get(name, option.default))
+        if not self.jobs and resolved["executor"] != "local":
+            raise ValueError(f"executor: the runs of {self.notebook} do not go through thesislib.jobs yet, so only "
+                             f"'local' runs them; got {resolved['executor']!r}")
         return resolved
 
     def resolve_lines(self) -> str:
@@ -259,7 +308,8 @@ class Chapter:
                  f"seed: int = 0  # {self.seed_help}",
                  'results_dir: str = "results"  # where the results file is written (relative: from the repository root)',
                  f'device: str = "auto"  # {self.device_help}']
-        lines += [f"{name}: {o.annotation} = {_literal(o.default)}  # {o.help}" for name, o in self.options.items()]
+        lines += [f"{name}: {o.annotation} = {_literal(o.default)}  # {o.help}"
+                  for name, o in self.all_options.items()]
         for name, p in self.params.items():
             suffix = "" if p.optional else "; None: the profile's default"
             lines.append(f"{name}: Optional[{p.kind}] = None  # {p.help}{suffix}")

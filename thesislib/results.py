@@ -122,7 +122,8 @@ def _git(*args: str) -> str | None:
 PUBLISH_ENV = "THESISLIB_PUBLISH"
 # parameters that say where or on what a run happens, not what it computes (a run on other data is
 # named by its variant instead)
-_NOT_CUSTOM = ("profile", "results_dir", "device", "data_dir", "data_source", "data_root", "workers")
+_NOT_CUSTOM = ("profile", "results_dir", "device", "data_dir", "data_source", "data_root", "workers", "executor",
+               "executor_folder", "slurm_partition", "slurm_gpus_per_job", "slurm_cpus_per_job", "slurm_minutes")
 
 
 def _file_hash(path: Path) -> str:

@@ -223,6 +223,19 @@ class _RankedCounts:
 
 
 _RANKED = ("average_precision", "roc_auc")
+_SORTED: list[tuple[list, list[_RankedCounts]]] = []  # the last few candidate sets sorted, by identity
+
+
+def _counts_of(candidates) -> list[_RankedCounts]:
+    """Each run's :class:`_RankedCounts`, made once for a candidate set that AP, AUC and several
+    comparisons all score (the same list object: candidates are never changed in place)."""
+    for seen, counts in _SORTED:
+        if seen is candidates:
+            return counts
+    counts = [_RankedCounts(run) for run in candidates]
+    _SORTED.append((candidates, counts))
+    del _SORTED[:-16]
+    return counts
 
 
 def pooled(candidates, measure):
@@ -238,7 +251,7 @@ def pooled(candidates, measure):
                               np.concatenate([candidates[r][i]["labels"] for i in items])) for r in runs]
             return float(np.mean(values))
         return statistic
-    counts = [_RankedCounts(run) for run in candidates]
+    counts = _counts_of(candidates)
 
     def statistic(runs, items):
         items = np.asarray(items, dtype=np.int64)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from ..claims import Claim, stated
-from ..profiles import SUMMARY, Chapter, Constraint, Field, Param
+from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
 from ..stats import Comparison
 from ..style import span
 
@@ -250,6 +250,10 @@ CLOSE_CALLS = Chapter(
     ),
     seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the distance modules train and predict",
+    options={"data_dir": Option("data", "where the sequences (<data_dir>/traffic) and the module runs' job folders "
+                                "(<data_dir>/jobs) are cached (relative: from the repository root)",
+                                check=non_empty_path)},
+    jobs=True,  # the module seeds are jobs of thesislib.jobs
 )
 
 

@@ -275,9 +275,11 @@ def map_agreement(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def estimated_series(det: dict, seen: dict, times: np.ndarray, estimator: str, model=None, homography=None,
-                     window_s: float = 0.5) -> tuple[list[dict], np.ndarray]:
-    """One sequence through one estimator: its track-pair series and each track's vehicle."""
-    d, xy = distances(estimator, det, seen, model, homography)
+                     window_s: float = 0.5, known=None) -> tuple[list[dict], np.ndarray]:
+    """One sequence through one estimator: its track-pair series and each track's vehicle.
+    ``known``: the estimator's ``(distance, positions)`` of these pairs, already computed (the
+    oracle's, which no box noise changes, once per sequence for every run and draw)."""
+    d, xy = known if known is not None else distances(estimator, det, seen, model, homography)
     return pair_series(det, seen, d, xy, times, window_s), track_vehicles(det, seen["track"])
 
 
@@ -312,3 +314,35 @@ def training_pairs(sequences, stride: int, image_size):
     gap = lambda veh, p: ground_gaps(veh["centroid"][p[:, 0], :2], veh["size"][p[:, 0]], veh["yaw"][p[:, 0]],
                                      veh["centroid"][p[:, 1], :2], veh["size"][p[:, 1]], veh["yaw"][p[:, 1]])
     return VehiclePairs.from_arrays(v, n_frames, image_size, gap)
+
+
+def module_run(spec: dict) -> dict:
+    """One seed of notebook 08's distance module, as a job of :mod:`thesislib.jobs`: D_d^no-pixel
+    trained on the closest distance from every ``stride``-th frame of the sequences
+    ``spec["train"]`` = ``[folder, n]`` (a :func:`~thesislib.traffic.sequences.generate_sequences`
+    folder, relative to the repository root or absolute), its best epoch chosen on
+    ``spec["validation"]``; ``spec["config"]`` holds the :class:`~thesislib.traffic.distance.TrainConfig`
+    fields, ``spec["seed"]`` and ``spec["device"]`` (chosen where the job runs). Returns the
+    module's ``state`` and its training ``history``; :func:`module_of` makes the module again."""
+    from ..reproducibility import choose_device
+    from ..results import repo_root
+    from .distance import TrainConfig, train_no_pixel
+    from .sequences import load_sequence
+
+    def pairs(folder, n):
+        folder = repo_root() / folder
+        return training_pairs([load_sequence(folder, i) for i in range(n)], spec["stride"], tuple(spec["image_size"]))
+
+    model, history = train_no_pixel(pairs(*spec["train"]), pairs(*spec["validation"]), TrainConfig(**spec["config"]),
+                                    seed=spec["seed"], device=choose_device(spec["device"]))
+    return {"state": model.state_dict(), "history": history}
+
+
+def module_of(result: dict, image_size, device: str = "cpu"):
+    """The distance module of a :func:`module_run` result, on ``device``, ready to predict."""
+    from .distance import DistanceModule
+
+    model = DistanceModule(use_pixels=False, image_size=tuple(image_size))
+    model.load_state_dict(result["state"])
+    return model.to(device).eval()
+

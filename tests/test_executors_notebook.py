@@ -1,0 +1,45 @@
+"""A notebook's results do not depend on the executor of its jobs (make test-cluster).
+
+Notebook 08 at ``smoke`` runs twice, its module seeds once on ``local`` (forked processes) and once
+on ``submitit-local`` (one subprocess per job), each with its own fresh ``data_dir`` so that neither
+reads the other's sequences or job folders; their metrics must agree, timings aside. Slow (two
+notebook runs): marked ``cluster`` and left out of ``make test``.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from thesislib.results import repo_root
+
+TIMINGS = ("seconds", "elapsed_s", "started", "finished")
+
+
+def _without_timings(value):
+    if isinstance(value, dict):
+        return {k: _without_timings(v) for k, v in value.items() if k not in TIMINGS}
+    if isinstance(value, list):
+        return [_without_timings(v) for v in value]
+    return value
+
+
+def _run(tmp_path, executor):
+    out = tmp_path / executor
+    out.mkdir(parents=True)
+    command = [sys.executable, "-m", "papermill", "notebooks/08_close_calls.ipynb", str(out / "run.ipynb"),
+               "-p", "profile", "smoke", "-p", "executor", executor, "-p", "data_dir", str(out / "data"),
+               "-p", "results_dir", str(out / "results"), "-p", "executor_folder", str(out / "logs")]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    done = subprocess.run(command, cwd=repo_root(), env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    record = json.loads((out / "results" / "smoke" / "08_close_calls.json").read_text())
+    assert list((out / "data" / "jobs").glob("module_run-*/done.json"))  # the seeds ran as jobs
+    return _without_timings(record["metrics"])
+
+
+@pytest.mark.cluster
+def test_notebook_08_gives_the_same_metrics_on_local_and_submitit_local(tmp_path):
+    assert _run(tmp_path, "local") == _run(tmp_path, "submitit-local")
