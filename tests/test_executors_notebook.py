@@ -1,9 +1,9 @@
-"""A notebook's results do not depend on the executor of its jobs (make test-cluster).
+"""A notebook's results do not depend on the executor of its jobs.
 
-Notebook 08 at ``smoke`` runs twice, its module seeds once on ``local`` (forked processes) and once
-on ``submitit-local`` (one subprocess per job), each with its own fresh ``data_dir`` so that neither
-reads the other's sequences or job folders; their metrics must agree, timings aside. Slow (two
-notebook runs): marked ``cluster`` and left out of ``make test``.
+A notebook at ``smoke`` runs twice, its jobs once on ``local`` (forked processes) and once on
+``submitit-local`` (one subprocess per job), each with its own fresh ``data_dir`` so that neither
+reads the other's data or job folders; their metrics must agree, timings aside. Notebook 06 runs in
+``make test``; the others are marked ``cluster`` and run in ``make test-cluster``.
 """
 
 import json
@@ -26,20 +26,26 @@ def _without_timings(value):
     return value
 
 
-def _run(tmp_path, executor):
+def _run(tmp_path, notebook, executor):
     out = tmp_path / executor
     out.mkdir(parents=True)
-    command = [sys.executable, "-m", "papermill", "notebooks/08_close_calls.ipynb", str(out / "run.ipynb"),
+    command = [sys.executable, "-m", "papermill", f"notebooks/{notebook}.ipynb", str(out / "run.ipynb"),
                "-p", "profile", "smoke", "-p", "executor", executor, "-p", "data_dir", str(out / "data"),
                "-p", "results_dir", str(out / "results"), "-p", "executor_folder", str(out / "logs")]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     done = subprocess.run(command, cwd=repo_root(), env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-3000:]
-    record = json.loads((out / "results" / "smoke" / "08_close_calls.json").read_text())
-    assert list((out / "data" / "jobs").glob("module_run-*/done.json"))  # the seeds ran as jobs
+    record = json.loads((out / "results" / "smoke" / f"{notebook}.json").read_text())
+    assert list((out / "data" / "jobs").glob("*/done.json"))  # the runs went through thesislib.jobs
     return _without_timings(record["metrics"])
+
+
+def test_notebook_06_gives_the_same_metrics_on_local_and_submitit_local(tmp_path):
+    notebook = "06_vehicle_distances"
+    assert _run(tmp_path, notebook, "local") == _run(tmp_path, notebook, "submitit-local")
 
 
 @pytest.mark.cluster
 def test_notebook_08_gives_the_same_metrics_on_local_and_submitit_local(tmp_path):
-    assert _run(tmp_path, "local") == _run(tmp_path, "submitit-local")
+    notebook = "08_close_calls"
+    assert _run(tmp_path, notebook, "local") == _run(tmp_path, notebook, "submitit-local")

@@ -173,9 +173,9 @@ def _threads_of_allocation() -> None:
     torch.set_num_threads(int(os.environ.get("SLURM_CPUS_PER_TASK", "1")))
 
 
-def execute(job: Job, root: str) -> str:
-    """Run one job and write its folder under ``root`` (what every executor calls)."""
-    folder = job.folder(root)
+def execute(job: Job, folder: str) -> str:
+    """Run one job and write its output ``folder`` (what every executor calls). The folder is named
+    once, by the caller, so that a module edited while jobs run cannot send the output elsewhere."""
     if complete(folder):
         return str(folder)
     _threads_of_allocation()
@@ -218,32 +218,32 @@ def run(jobs: Sequence[Job], root, executor: Executor | None = None, device=None
     ``local`` executor run the jobs here in turn, as :func:`thesislib.parallel.run_jobs` does."""
     executor = executor or Executor()
     root = Path(root)
-    jobs = list(jobs)
-    todo = [job for job in jobs if not complete(job.folder(root))]
+    folders = [str(job.folder(root)) for job in jobs]  # named once: the same folders are written and read
+    todo = [(job, folder) for job, folder in zip(jobs, folders) if not complete(folder)]
     if todo:
-        _submit(todo, str(root), executor, device)
-    return [read_output(job.folder(root)) for job in jobs]
+        _submit(todo, root, executor, device)
+    return [read_output(folder) for folder in folders]
 
 
-def _submit(todo: list[Job], root: str, ex: Executor, device) -> None:
+def _submit(todo: list[tuple[Job, str]], root: Path, ex: Executor, device) -> None:
     if ex.executor == "local":
         from .parallel import run_jobs
 
-        run_jobs([lambda job=job: execute(job, root) for job in todo], ex.workers, device)
+        run_jobs([lambda job=job, folder=folder: execute(job, folder) for job, folder in todo], ex.workers, device)
         return
     import submitit
 
-    logs = Path(ex.executor_folder or Path(root) / ".submitit")
+    logs = Path(ex.executor_folder or root / ".submitit")
     if ex.executor == "submitit-debug":
         pool = submitit.DebugExecutor(folder=logs)
-        for job in todo:
-            pool.submit(execute, job, root).result()
+        for job, folder in todo:
+            pool.submit(execute, job, folder).result()
         return
     if ex.executor == "submitit-local":
         pool = submitit.LocalExecutor(folder=logs)
         pool.update_parameters(timeout_min=ex.slurm_minutes)
         for start in range(0, len(todo), ex.workers):  # at most `workers` subprocesses at a time
-            for handle in [pool.submit(execute, job, root) for job in todo[start:start + ex.workers]]:
+            for handle in [pool.submit(execute, job, folder) for job, folder in todo[start:start + ex.workers]]:
                 handle.result()
         return
     pool = submitit.AutoExecutor(folder=logs, cluster="slurm")
@@ -251,7 +251,7 @@ def _submit(todo: list[Job], root: str, ex: Executor, device) -> None:
                            cpus_per_task=ex.slurm_cpus_per_job, tasks_per_node=1, nodes=1,
                            slurm_partition=ex.slurm_partition, slurm_array_parallelism=max(ex.workers, 1))
     with pool.batch():  # one job array
-        handles = [pool.submit(execute, job, root) for job in todo]
+        handles = [pool.submit(execute, job, folder) for job, folder in todo]
     for handle in handles:
         handle.result()
 

@@ -83,8 +83,8 @@ VEHICLE_DISTANCES = Chapter(
                               low=1, high=99_999),
         "n_test_frames": Param("int", 8, 64, 300, "simulated frames for the reported errors, from a third seed; "
                                "nothing selects on them", low=1, high=99_999),
-        "runs_no_pixel": Param("int", 2, 3, 6, "training runs of D_d^no-pixel (the thesis: 6)", low=1, high=50),
-        "runs_pixels": Param("int", 2, 3, 5, "training runs of D_d, each started from a no-pixel run (the thesis: 3), "
+        "runs_no_pixel": Param("int", 2, 5, 6, "training runs of D_d^no-pixel (the thesis: 6)", low=1, high=50),
+        "runs_pixels": Param("int", 2, 5, 5, "training runs of D_d, each started from a no-pixel run (the thesis: 3), "
                              "and as many of its control arm", low=1, high=50),
         "epochs_no_pixel": Param("int", 3, 120, 150, "epochs of each no-pixel run (the thesis: 150-212)", low=1),
         "epochs_pixels": Param("int", 2, 20, 135, "epochs of each D_d run (the thesis: 131-140)", low=1),
@@ -96,7 +96,8 @@ VEHICLE_DISTANCES = Chapter(
         "noise_draws": Param("str", "independent", "independent", "independent", "noise per box corner, or one draw "
                              "for both corners (a translation)", choices=("independent", "shared")),
         "crop_size": Param("int", 32, 32, 32, "side of the roi_align crop fed to D_pixels", low=8, high=128),
-        "workers": Param("int", 2, 2, 2, "processes simulating frames in parallel", low=1, high=64),
+        "workers": Param("int", 2, 2, 2, "processes simulating frames and training the runs in parallel", low=1,
+                         high=64),
     },
     constraints=(
         Constraint(lambda p: p["runs_pixels"] <= p["runs_no_pixel"],
@@ -144,6 +145,10 @@ VEHICLE_DISTANCES = Chapter(
     references={"table_4_2": TABLE_4_2},
     seed_help="base random seed; run k uses seed + k, the data sets seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the modules train",
+    options={"data_dir": Option("data", "where the frames (<data_dir>/traffic) and the runs' job folders "
+                                "(<data_dir>/jobs) are cached (relative: from the repository root)",
+                                check=non_empty_path)},
+    jobs=True,  # every training run is a job of thesislib.jobs
 )
 
 

@@ -338,11 +338,33 @@ def module_run(spec: dict) -> dict:
     return {"state": model.state_dict(), "history": history}
 
 
+def planned_seeds(params: dict, train: tuple, validation: tuple, image_size) -> list:
+    """Notebook 08's module seeds as jobs of :mod:`thesislib.jobs`, from its resolved ``params`` and
+    its training and validation sequences ``(folder, n)``: run r trains seed ``seed + r`` on the
+    no-pixel schedule of notebook 06, on the closest distance. The notebook submits them; ``make
+    plan-full`` lists them."""
+    from dataclasses import asdict, replace
+
+    from ..jobs import Job, relative
+    from .distance import thesis_schedule
+
+    config, _ = thesis_schedule(params["epochs"], 1, min(3, params["epochs"]), params["k_noise"], False,
+                                eval_seed=params["seed"])
+    spec = lambda r: {"train": [relative(train[0]), int(train[1])], "validation": [relative(validation[0]),
+                      int(validation[1])], "stride": params["train_stride"], "image_size": list(image_size),
+                      "config": asdict(replace(config, target="closest")), "seed": params["seed"] + r,
+                      "device": params["device"]}
+    return [Job(module_run, spec(r)) for r in range(params["runs"])]
+
+
+def seed_work(spec: dict) -> float:
+    """A :func:`module_run`'s work in sequence-epochs, for ``make plan-full``'s estimates."""
+    return float(spec["config"]["epochs"] * spec["train"][1])
+
+
 def module_of(result: dict, image_size, device: str = "cpu"):
     """The distance module of a :func:`module_run` result, on ``device``, ready to predict."""
-    from .distance import DistanceModule
+    from .distance import module_from_state
 
-    model = DistanceModule(use_pixels=False, image_size=tuple(image_size))
-    model.load_state_dict(result["state"])
-    return model.to(device).eval()
+    return module_from_state(result["state"], False, image_size, device=device).eval()
 

@@ -188,6 +188,18 @@ def default_root() -> Path:
     return repo_root() / "data" / "traffic"
 
 
+def sequence_settings(seconds: float, camera: WideAngleCamera, max_distance_m: float = 30.0, min_visible: float = 0.25,
+                      **traffic_settings) -> dict:
+    """What makes a set of sequences, as :func:`sequences_folder` keys it (checked)."""
+    if not (isinstance(max_distance_m, (int, float)) and max_distance_m > 0):
+        raise ValueError(f"max_distance_m must be a positive number, got {max_distance_m!r}")
+    if not (isinstance(min_visible, (int, float)) and 0 < min_visible <= 1):
+        raise ValueError(f"min_visible must be in (0, 1], got {min_visible!r}")
+    cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
+    return {"camera": cam, "max_distance_m": float(max_distance_m), "min_visible": float(min_visible),
+            "traffic": {"seconds": float(seconds), **traffic_settings}}
+
+
 def sequences_folder(root, seed: int, settings: dict) -> Path:
     digest = hashlib.sha256(json.dumps({"seed": seed, **settings, "pybullet": metadata.version("pybullet")},
                                        sort_keys=True).encode())
@@ -218,13 +230,7 @@ def generate_sequences(n_sequences: int, seed: int = 0, seconds: float = 60.0, r
                                    ("workers", workers, 1, 64)):
         integer(name, value, low=low, high=high)
     simulate_traffic(0, seconds=0.1, warm_up_s=0.0, **traffic_settings)  # validates the settings before any work
-    cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
-    settings = {"camera": cam, "max_distance_m": float(max_distance_m), "min_visible": float(min_visible),
-                "traffic": {"seconds": float(seconds), **traffic_settings}}
-    if not (isinstance(max_distance_m, (int, float)) and max_distance_m > 0):
-        raise ValueError(f"max_distance_m must be a positive number, got {max_distance_m!r}")
-    if not (isinstance(min_visible, (int, float)) and 0 < min_visible <= 1):
-        raise ValueError(f"min_visible must be in (0, 1], got {min_visible!r}")
+    settings = sequence_settings(seconds, camera, max_distance_m, min_visible, **traffic_settings)
     folder = sequences_folder(root or default_root(), int(seed), settings)
     with shards.locked(folder):
         todo = shards.prepare(folder, n_sequences, 1)

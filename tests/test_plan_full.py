@@ -1,0 +1,33 @@
+"""tools/plan_full.py: the full profile's jobs, built by the functions the notebooks call."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from thesislib.profiles import chapter
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location("plan_full", ROOT / "tools" / "plan_full.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("notebook", ["06_vehicle_distances", "08_close_calls"])
+def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
+    full = chapter(notebook).defaults("full")
+    expected = (full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"]
+                if notebook.startswith("06") else full["runs"])
+    planned = _tool().plan(notebook)
+    shown = capsys.readouterr().out
+    assert planned["jobs"] == expected and planned["todo"] <= expected
+    assert shown.count("  to run") + shown.count("  done") == expected
+
+
+def test_the_plan_refuses_a_notebook_without_jobs():
+    with pytest.raises(SystemExit, match="NB must be one of"):
+        _tool().plan("05_spherical_disks")

@@ -1,0 +1,91 @@
+"""What a notebook's ``full`` run would submit, what is done, and what the rest would cost.
+
+    python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances
+
+Lists the notebook's jobs at the ``full`` profile (:mod:`thesislib.jobs`; the same functions the
+notebook calls build them), marks those whose folder under ``<data_dir>/jobs`` is complete, and
+estimates the hours of the rest from the jobs of the same kind already done on this machine (their
+seconds per unit of work: frame-epochs, sequence-epochs), one thread per job. It is an estimate for
+this kind of machine; a GPU job's time is not measured here. The data sets the jobs read are named
+by their content keys, so they need not exist yet.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def _jobs_06(params, data):
+    from thesislib.traffic import intersection_camera
+    from thesislib.traffic.dataset import dataset_folder
+    from thesislib.traffic.distance import planned_runs, run_work
+
+    folder = lambda k: dataset_folder(data / "traffic", 3 * params["seed"] + k, intersection_camera(), 30.0)
+    one, two = planned_runs(params, (folder(0), params["n_train_frames"]), (folder(1), params["n_val_frames"]),
+                            data / "jobs")
+    return one + two, run_work
+
+
+def _jobs_08(params, data):
+    from thesislib.traffic import intersection_camera
+    from thesislib.traffic.close_calls import planned_seeds, seed_work
+    from thesislib.traffic.sequences import sequence_settings, sequences_folder
+
+    camera = intersection_camera()
+    traffic = {"flow_per_lane_h": params["flow_per_lane_h"], "risky_rate": params["risky_rate"]}
+    settings = sequence_settings(params["seconds"], camera, **traffic)
+    folder = lambda k: sequences_folder(data / "traffic", 3 * params["seed"] + k, settings)
+    seeds = planned_seeds(params, (folder(0), params["n_train_sequences"]), (folder(1), params["n_val_sequences"]),
+                          (camera.width, camera.height))
+    return seeds, seed_work
+
+
+PLANNERS = {"06_vehicle_distances": _jobs_06, "08_close_calls": _jobs_08}
+
+
+def plan(notebook: str) -> dict:
+    from thesislib.jobs import DONE, complete
+    from thesislib.profiles import chapter
+    from thesislib.results import resolve_results_dir
+
+    if notebook not in PLANNERS:
+        raise SystemExit(f"NB must be one of {', '.join(PLANNERS)} (the notebooks whose runs are jobs); got {notebook!r}")
+    params = chapter(notebook).resolve_scope({"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"})
+    data = resolve_results_dir(params["data_dir"])
+    jobs, work = PLANNERS[notebook](params, data)
+    kind = lambda spec: spec.get("arm", "seed")  # jobs of one kind cost alike per unit of work
+    rate = defaultdict(lambda: [0.0, 0.0])  # per kind: seconds and work of the jobs done on this machine
+    for done in (data / "jobs").glob(f"*/{DONE}"):
+        record = json.loads(done.read_text())
+        if record["function"] == jobs[0].name and work(record["spec"]) > 0:
+            rate[kind(record["spec"])][0] += record["seconds"]
+            rate[kind(record["spec"])][1] += work(record["spec"])
+    todo = [job for job in jobs if not complete(job.folder(data / "jobs"))]
+    unmeasured = sorted({kind(job.spec) for job in todo if not rate[kind(job.spec)][1]})
+    left = None if unmeasured else sum(work(job.spec) * rate[kind(job.spec)][0] / rate[kind(job.spec)][1]
+                                       for job in todo)
+    print(f"{notebook} at full: {len(jobs)} jobs of {jobs[0].name}, {len(jobs) - len(todo)} done under {data / 'jobs'}")
+    for job in jobs:
+        state = "done" if complete(job.folder(data / "jobs")) else "to run"
+        arm = job.spec.get("arm", "seed")
+        print(f"  {job.folder(data / 'jobs').name}  {arm:<9} seed {job.spec['seed']:<4} {work(job.spec):>9.0f} units  "
+              f"{state}")
+    if left is None:
+        print(f"no job of the kind {', '.join(unmeasured)} is done here yet, so no rate to estimate from: run the "
+              "notebook at book first")
+    else:
+        measured = "; ".join(f"{k} {s / u * 1e3:.2f} ms per unit over {u:.0f}" for k, (s, u) in sorted(rate.items())
+                             if u)
+        print(f"the {len(todo)} to run: about {left / 3600:.1f} CPU-hours on this machine's kind, one thread per job "
+              f"(measured: {measured}); on a cluster, divide by the jobs that run at once")
+    return {"jobs": len(jobs), "todo": len(todo), "hours": None if left is None else left / 3600}
+
+
+if __name__ == "__main__":
+    plan(sys.argv[1] if len(sys.argv) > 1 else "")
