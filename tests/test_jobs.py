@@ -81,3 +81,25 @@ def test_every_notebook_takes_the_executor_options_and_refuses_what_it_cannot_ru
         chapter("08_close_calls").resolve_scope({**scope, "slurm_minutes": 0})
     params = chapter("08_close_calls").resolve_scope(scope)
     assert Executor.of(params).executor == "submitit-local" and Executor.of(params).workers == params["workers"]
+
+
+def test_slurm_jobs_go_out_as_one_array_with_their_allocation(tmp_path, monkeypatch):
+    """Up to submission, with a stand-in sbatch that keeps the script it is given (no cluster here)."""
+    from thesislib.jobs import slurm_submit
+
+    bin_dir, kept = tmp_path / "bin", tmp_path / "submitted"
+    bin_dir.mkdir(), kept.mkdir()
+    (bin_dir / "sbatch").write_text(f'#!/bin/sh\ncp "$1" {kept}/\necho "Submitted batch job 4242"\n')
+    (bin_dir / "srun").write_text("#!/bin/sh\nexit 0\n")
+    for tool in ("sbatch", "srun"):
+        (bin_dir / tool).chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bin_dir}:{__import__('os').environ['PATH']}")
+    ex = Executor("slurm", workers=2, slurm_partition="gpu", slurm_gpus_per_job=1, slurm_cpus_per_job=6,
+                  slurm_minutes=90)
+    todo = [(Job(probe, {"x": x}), str(tmp_path / "jobs" / f"probe-{x}")) for x in (1, 2, 3)]
+    handles = slurm_submit(todo, tmp_path / "logs", ex)
+    assert len(handles) == 3 and all(str(h.job_id).startswith("4242") for h in handles)
+    script = next(kept.iterdir()).read_text()
+    for line in ("#SBATCH --array=0-2%2", "#SBATCH --partition=gpu", "#SBATCH --cpus-per-task=6",
+                 "#SBATCH --gpus-per-node=1", "#SBATCH --time=90"):
+        assert line in script, line

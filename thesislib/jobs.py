@@ -52,7 +52,7 @@ from .profiles import EXECUTORS, check_executor
 from .results import jsonable
 
 __all__ = ["EXECUTORS", "Executor", "Job", "complete", "default_root", "execute", "probe", "read_output", "relative", "run",
-           "write_output"]
+           "slurm_submit", "write_output"]
 DONE = "done.json"
 
 
@@ -246,14 +246,21 @@ def _submit(todo: list[tuple[Job, str]], root: Path, ex: Executor, device) -> No
             for handle in [pool.submit(execute, job, folder) for job, folder in todo[start:start + ex.workers]]:
                 handle.result()
         return
+    for handle in slurm_submit(todo, logs, ex):
+        handle.result()
+
+
+def slurm_submit(todo: list[tuple[Job, str]], logs, ex: Executor) -> list:
+    """Submit ``(job, folder)`` pairs as one SLURM job array (submitit), without waiting: the handles."""
+    import submitit
+
     pool = submitit.AutoExecutor(folder=logs, cluster="slurm")
+    partition = {"slurm_partition": ex.slurm_partition} if ex.slurm_partition else {}
     pool.update_parameters(timeout_min=ex.slurm_minutes, gpus_per_node=ex.slurm_gpus_per_job,
                            cpus_per_task=ex.slurm_cpus_per_job, tasks_per_node=1, nodes=1,
-                           slurm_partition=ex.slurm_partition, slurm_array_parallelism=max(ex.workers, 1))
+                           slurm_array_parallelism=max(ex.workers, 1), **partition)
     with pool.batch():  # one job array
-        handles = [pool.submit(execute, job, folder) for job, folder in todo]
-    for handle in handles:
-        handle.result()
+        return [pool.submit(execute, job, folder) for job, folder in todo]
 
 
 def probe(spec: dict) -> dict:
