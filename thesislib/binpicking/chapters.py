@@ -141,9 +141,10 @@ RELATIONSHIP_MODELS = Chapter(
         "detector_lr": Param("float", 0.04, 0.04, 0.04, "the detector's peak learning rate at batch 4 (SGD, warm-up, "
                              "cosine; from the sweep of benchmarks/detector_schedule.py on the validation scenes)",
                              low=1e-5, high=1.0),
-        "detector_precision": Param("str", "auto", "auto", "auto", "arithmetic of the detector's training: bf16 "
-                                    "(mixed precision), fp32, or auto (bf16 where the device computes it natively)",
-                                    choices=("auto", "bf16", "fp32")),
+        "detector_precision": Param("str", "fp32", "fp32", "fp32", "arithmetic of the detector's training: fp32 (the "
+                                    "same numbers on every CPU of a kind), bf16 (mixed precision: faster where the CPU "
+                                    "has AVX-512 BF16 or AMX, different numbers), or auto (bf16 where the device "
+                                    "computes it natively)", choices=("auto", "bf16", "fp32")),
         "detector_holdout": Param("int", 2, 16, 200, "training scenes per family held out from the detector: its "
                                   "learning curve and its score threshold", low=1, high=999_999),
         "fragment_pixels": Param("int", 100, 100, 100, "objects with fewer visible pixels (at 256 x 256) are ignored "
