@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..claims import Claim, stated
-from ..profiles import SUMMARY, Chapter, Constraint, Field, Param
+from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
 from ..stats import Comparison
 
 # The thesis's Table 4.1: trainable parameters (spherical, planar) of the two RPNs for each channel
@@ -73,7 +73,7 @@ def _spherical_ours(m) -> str:
     fmt = lambda v: "—" if v is None else f"{v:.1f} %"
     wins = m.spherical_lower_at_budget
     return (f"test, c chosen on validation (spherical {cmp['best_c']['spherical']}, planar {cmp['best_c']['planar']}): "
-            f"p20 after 10 s ({'2 CPU cores' if m.get('device', 'cpu') == 'cpu' else m.device}) "
+            f"p20 after 10 s ({'one CPU core' if m.get('device', 'cpu') == 'cpu' else m.device}) "
             f"{fmt(best['spherical'])} vs {fmt(best['planar'])}; mean error after "
             f"{cmp['epochs']} epochs: {stated(Comparison.from_dict(cmp['best_at_epochs']), 'points')}; spherical lower "
             f"with an interval above 0 for {wins['wins']} of {wins['of']} values of c at the budget")
@@ -99,7 +99,7 @@ SPHERICAL_DISKS = Chapter(
     params={
         "channels": Param("str", "1,3", "1,3,13", ",".join(map(str, CHANNELS)), "channel hyperparameters c trained, "
                           f"from {', '.join(map(str, CHANNELS))} (the thesis: all)"),
-        "runs": Param("int", 2, 3, 10, "runs per model and c, with their own seeds and training caps", low=1, high=100),
+        "runs": Param("int", 2, 5, 10, "runs per model and c, with their own seeds and training caps", low=1, high=100),
         "budget_s": Param("float", 1.5, 10.0, 60.0, "seconds of training per run (evaluation not counted); errors read "
                           "at exactly this time", low=0.1, high=3600.0),
         "epochs": Param("int", 1, 3, 4, "epochs every run trains at least: the equal-epochs comparison, which does not "
@@ -110,6 +110,8 @@ SPHERICAL_DISKS = Chapter(
         "n_test": Param("int", 128, 500, 2000, "test caps, the same for every run: every reported error",
                         low=8, high=1_000_000),
         "extra_c": Param("int", 3, 3, 3, "c of both models in the experiments beyond the thesis", low=1, high=13),
+        "workers": Param("int", 2, 2, 2, "runs trained side by side, one thread each (the budget is one core's "
+                         "seconds)", low=1, high=64),
         "reading": Param("str", "diameter", "diameter", "diameter", "what the cap's size d is: its arc length across, "
                          "or its angular radius (the thesis's formula)", choices=("diameter", "radius")),
     },
@@ -151,4 +153,7 @@ SPHERICAL_DISKS = Chapter(
     ),
     references={"table_4_1": TABLE_4_1},
     device_help="auto | cpu | cuda: where the networks train (the budget is seconds of that device's time)",
+    options={"data_dir": Option("data", "where the runs' job folders (<data_dir>/jobs) are cached (relative: from "
+                                "the repository root)", check=non_empty_path)},
+    jobs=True,  # every run is a job of thesislib.jobs
 )

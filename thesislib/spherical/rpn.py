@@ -250,3 +250,43 @@ def interleaved_jobs(kinds, channels, runs: int) -> list[tuple[str, int, int]]:
             order = list(kinds)[::-1] if (r + i) % 2 else list(kinds)
             jobs += [(kind, c, r) for kind in order]
     return jobs
+
+
+def rpn_run(spec: dict) -> dict:
+    """One run of notebook 05, as a job of :mod:`thesislib.jobs`: a fresh :class:`CircleRPN` of
+    ``spec["kind"]`` and ``spec["c"]`` trained by :func:`train_for` for ``spec["budget_s"]``
+    seconds and at least ``spec["epochs"]`` epochs on ``spec["n_train"]`` caps drawn from
+    ``spec["seed"]``, evaluated on the validation and test caps of ``spec["val_seed"]`` and
+    ``spec["test_seed"]`` (:func:`thesislib.spherical.caps.random_caps` with ``spec["reading"]``
+    and the settings ``spec["caps"]``), on ``spec["device"]``, chosen where the job runs. Returns
+    the history with its per-cap errors stacked (:func:`history_of` restores its shape)."""
+    from ..reproducibility import choose_device
+    from .caps import random_caps
+
+    caps = lambda n, seed: random_caps(n, np.random.default_rng(seed), reading=spec["reading"], **spec["caps"])
+    train, val, test = caps(spec["n_train"], spec["seed"]), caps(spec["n_val"], spec["val_seed"]), caps(
+        spec["n_test"], spec["test_seed"])
+    torch.manual_seed(spec["seed"])
+    model = CircleRPN(spec["kind"], spec["c"]).to(choose_device(spec["device"]))
+    history = train_for(model, train, val, spec["budget_s"], seed=spec["seed"], min_epochs=spec["epochs"], test=test)
+    return {**{k: history[k] for k in ("time_s", "epoch", "val_ape", "epochs")},
+            "val_errors": np.stack(history["val_errors"]), "test_errors": np.stack(history["test_errors"])}
+
+
+def history_of(result: dict) -> dict:
+    """The :func:`train_for` history of an :func:`rpn_run` result (per-cap errors as lists again)."""
+    return {**result, "val_errors": list(result["val_errors"]), "test_errors": list(result["test_errors"])}
+
+
+def planned_runs(params: dict, channels, **cap_settings) -> list:
+    """Notebook 05's runs of one setting as jobs, in :func:`interleaved_jobs` order: every model
+    and c of ``channels``, ``params["runs"]`` runs each; run r of every model and c has the seed
+    ``seed + 1000 r`` and its training caps; ``cap_settings`` (``anywhere``, ``antialias``) change
+    the caps of every split."""
+    from ..jobs import Job
+
+    spec = lambda kind, c, r: {"kind": kind, "c": int(c), "seed": params["seed"] + 1000 * r,
+                               "val_seed": 10_000 + params["seed"], "test_seed": 20_000 + params["seed"],
+                               "reading": params["reading"], "caps": dict(cap_settings),
+                               **{k: params[k] for k in ("n_train", "n_val", "n_test", "budget_s", "epochs", "device")}}
+    return [Job(rpn_run, spec(kind, c, r)) for kind, c, r in interleaved_jobs(KINDS, channels, params["runs"])]
