@@ -72,8 +72,8 @@ def test_every_notebook_takes_the_executor_options_and_refuses_what_it_cannot_ru
     scope = {"profile": "smoke", "seed": 0, "results_dir": "results", "device": "auto", "executor": "submitit-local"}
     assert chapter("08_close_calls").resolve_scope(scope)["executor"] == "submitit-local"
     with pytest.raises(ValueError, match="do not go through thesislib.jobs yet"):
-        chapter("05_spherical_disks").resolve_scope(scope)
-    assert chapter("05_spherical_disks").resolve_scope({**scope, "executor": "local"})["slurm_minutes"] == 120
+        chapter("04_projection_invariance").resolve_scope(scope)
+    assert chapter("04_projection_invariance").resolve_scope({**scope, "executor": "local"})["slurm_minutes"] == 120
     monkeypatch.setattr("shutil.which", lambda name: None)
     with pytest.raises(ValueError, match="executor 'slurm' needs SLURM's sbatch"):
         chapter("08_close_calls").resolve_scope({**scope, "executor": "slurm"})
