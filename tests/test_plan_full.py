@@ -17,11 +17,12 @@ def _tool():
     return module
 
 
-@pytest.mark.parametrize("notebook", ["06_vehicle_distances", "08_close_calls"])
+@pytest.mark.parametrize("notebook", ["05_spherical_disks", "06_vehicle_distances", "08_close_calls"])
 def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
     full = chapter(notebook).defaults("full")
-    expected = (full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"]
-                if notebook.startswith("06") else full["runs"])
+    expected = {"05": lambda: 2 * full["runs"] * (len(full["channels"].split(",")) + 2),  # every c, two extra settings
+                "06": lambda: full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"],
+                "08": lambda: full["runs"]}[notebook[:2]]()
     planned = _tool().plan(notebook)
     shown = capsys.readouterr().out
     assert planned["jobs"] == expected and planned["todo"] <= expected
@@ -30,4 +31,4 @@ def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
 
 def test_the_plan_refuses_a_notebook_without_jobs():
     with pytest.raises(SystemExit, match="NB must be one of"):
-        _tool().plan("05_spherical_disks")
+        _tool().plan("04_projection_invariance")

@@ -1,6 +1,6 @@
 """What a notebook's ``full`` run would submit, what is done, and what the rest would cost.
 
-    python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances
+    python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances (or 05, 08)
 
 Lists the notebook's jobs at the ``full`` profile (:mod:`thesislib.jobs`; the same functions the
 notebook calls build them), marks those whose folder under ``<data_dir>/jobs`` is complete, and
@@ -46,7 +46,20 @@ def _jobs_08(params, data):
     return seeds, seed_work
 
 
-PLANNERS = {"06_vehicle_distances": _jobs_06, "08_close_calls": _jobs_08}
+def _jobs_05(params, data):
+    from thesislib.spherical.chapters import parse_channels
+    from thesislib.spherical.rpn import planned_runs, run_work
+
+    channels = parse_channels(params["channels"])
+    jobs = planned_runs(params, channels)
+    for settings in ({"anywhere": True}, {"antialias": True}):  # the experiments beyond the thesis
+        jobs += planned_runs(params, [params["extra_c"]], **settings)
+    if params["extra_c"] not in channels:
+        jobs += planned_runs(params, [params["extra_c"]])
+    return jobs, run_work
+
+
+PLANNERS = {"05_spherical_disks": _jobs_05, "06_vehicle_distances": _jobs_06, "08_close_calls": _jobs_08}
 
 
 def plan(notebook: str) -> dict:
@@ -59,7 +72,7 @@ def plan(notebook: str) -> dict:
     params = chapter(notebook).resolve_scope({"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"})
     data = resolve_results_dir(params["data_dir"])
     jobs, work = PLANNERS[notebook](params, data)
-    kind = lambda spec: spec.get("arm", "seed")  # jobs of one kind cost alike per unit of work
+    kind = lambda spec: spec.get("arm", spec.get("kind", "seed"))  # jobs of one kind cost alike per unit of work
     rate = defaultdict(lambda: [0.0, 0.0])  # per kind: seconds and work of the jobs done on this machine
     for done in (data / "jobs").glob(f"*/{DONE}"):
         record = json.loads(done.read_text())
@@ -73,7 +86,7 @@ def plan(notebook: str) -> dict:
     print(f"{notebook} at full: {len(jobs)} jobs of {jobs[0].name}, {len(jobs) - len(todo)} done under {data / 'jobs'}")
     for job in jobs:
         state = "done" if complete(job.folder(data / "jobs")) else "to run"
-        arm = job.spec.get("arm", "seed")
+        arm = job.spec.get("arm", job.spec.get("kind", "seed"))
         print(f"  {job.folder(data / 'jobs').name}  {arm:<9} seed {job.spec['seed']:<4} {work(job.spec):>9.0f} units  "
               f"{state}")
     if left is None:

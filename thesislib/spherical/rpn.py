@@ -290,3 +290,9 @@ def planned_runs(params: dict, channels, **cap_settings) -> list:
                                "reading": params["reading"], "caps": dict(cap_settings),
                                **{k: params[k] for k in ("n_train", "n_val", "n_test", "budget_s", "epochs", "device")}}
     return [Job(rpn_run, spec(kind, c, r)) for kind, c, r in interleaved_jobs(KINDS, channels, params["runs"])]
+
+
+def run_work(spec: dict) -> float:
+    """An :func:`rpn_run`'s work in seconds of budget (it also trains at least ``epochs`` epochs and
+    evaluates), for ``make plan-full``'s estimates."""
+    return float(spec["budget_s"])
