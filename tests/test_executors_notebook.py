@@ -3,7 +3,9 @@
 A notebook at ``smoke`` runs twice, its jobs once on ``local`` (forked processes) and once on
 ``submitit-local`` (one subprocess per job), each with its own fresh ``data_dir`` so that neither
 reads the other's data or job folders; their metrics must agree, timings aside. Notebook 06 runs in
-``make test``; the others are marked ``cluster`` and run in ``make test-cluster``.
+``make test``; the others are marked ``cluster`` and run in ``make test-cluster``. Notebook 05 is
+not among them: its runs stop at a budget of seconds, so two runs of it differ by the machine's
+timing whatever the executor.
 """
 
 import json
@@ -46,6 +48,6 @@ def test_notebook_06_gives_the_same_metrics_on_local_and_submitit_local(tmp_path
 
 
 @pytest.mark.cluster
-def test_notebook_08_gives_the_same_metrics_on_local_and_submitit_local(tmp_path):
-    notebook = "08_close_calls"
+@pytest.mark.parametrize("notebook", ["08_close_calls"])
+def test_the_other_notebooks_give_the_same_metrics_on_local_and_submitit_local(tmp_path, notebook):
     assert _run(tmp_path, notebook, "local") == _run(tmp_path, notebook, "submitit-local")
