@@ -17,11 +17,13 @@ def _tool():
     return module
 
 
-@pytest.mark.parametrize("notebook", ["05_spherical_disks", "06_vehicle_distances", "08_close_calls"])
+@pytest.mark.parametrize("notebook", ["05_spherical_disks", "06_vehicle_distances", "07_spherical_distances",
+                                      "08_close_calls"])
 def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
     full = chapter(notebook).defaults("full")
     expected = {"05": lambda: 2 * full["runs"] * (len(full["channels"].split(",")) + 2),  # every c, two extra settings
                 "06": lambda: full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"],
+                "07": lambda: 4 * full["runs"],  # four arms
                 "08": lambda: full["runs"]}[notebook[:2]]()
     planned = _tool().plan(notebook)
     shown = capsys.readouterr().out

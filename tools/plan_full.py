@@ -59,7 +59,20 @@ def _jobs_05(params, data):
     return jobs, run_work
 
 
-PLANNERS = {"05_spherical_disks": _jobs_05, "06_vehicle_distances": _jobs_06, "08_close_calls": _jobs_08}
+def _jobs_07(params, data):
+    from thesislib.traffic import intersection_camera
+    from thesislib.traffic.dataset import dataset_folder
+    from thesislib.traffic.poses import PoseRanges
+    from thesislib.traffic.view_distance import ARMS, planned_view_runs, run_work
+
+    folder = lambda k: dataset_folder(data / "traffic", 4 * params["seed"] + k, intersection_camera(), 30.0,
+                                      (PoseRanges(), "seen"))
+    return planned_view_runs(params, ARMS, (folder(0), params["n_train_frames"]),
+                             (folder(1), params["n_val_frames"])), run_work
+
+
+PLANNERS = {"05_spherical_disks": _jobs_05, "06_vehicle_distances": _jobs_06, "07_spherical_distances": _jobs_07,
+            "08_close_calls": _jobs_08}
 
 
 def plan(notebook: str) -> dict:
@@ -72,7 +85,7 @@ def plan(notebook: str) -> dict:
     params = chapter(notebook).resolve_scope({"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"})
     data = resolve_results_dir(params["data_dir"])
     jobs, work = PLANNERS[notebook](params, data)
-    kind = lambda spec: spec.get("arm", spec.get("kind", "seed"))  # jobs of one kind cost alike per unit of work
+    kind = lambda spec: spec.get("arm", spec.get("kind", spec.get("view", "seed")))  # one kind costs alike per unit
     rate = defaultdict(lambda: [0.0, 0.0])  # per kind: seconds and work of the jobs done on this machine
     for done in (data / "jobs").glob(f"*/{DONE}"):
         record = json.loads(done.read_text())
@@ -86,7 +99,7 @@ def plan(notebook: str) -> dict:
     print(f"{notebook} at full: {len(jobs)} jobs of {jobs[0].name}, {len(jobs) - len(todo)} done under {data / 'jobs'}")
     for job in jobs:
         state = "done" if complete(job.folder(data / "jobs")) else "to run"
-        arm = job.spec.get("arm", job.spec.get("kind", "seed"))
+        arm = job.spec.get("arm", job.spec.get("kind", job.spec.get("view", "seed")))
         print(f"  {job.folder(data / 'jobs').name}  {arm:<9} seed {job.spec['seed']:<4} {work(job.spec):>9.0f} units  "
               f"{state}")
     if left is None:

@@ -290,7 +290,7 @@ SPHERICAL_DISTANCES = Chapter(
                               low=1, high=99_999),
         "n_test_frames": Param("int", 8, 32, 200, "test frames of each pose set (seen and unseen poses, their own "
                                "seeds): every reported error", low=1, high=99_999),
-        "runs": Param("int", 2, 3, 5, "seeds per arm; run k of every arm shares seed k, its batches and its noise",
+        "runs": Param("int", 2, 5, 5, "seeds per arm; run k of every arm shares seed k, its batches and its noise",
                       low=1, high=50),
         "epochs": Param("int", 2, 36, 60, "epochs of every run (the same for every arm)", low=1, high=10_000),
         "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training, validation and test (the thesis: 0.2)",
@@ -299,7 +299,8 @@ SPHERICAL_DISTANCES = Chapter(
                            low=8, high=64),
         "margin": Param("float", 1.25, 1.25, 1.25, "a turned view covers the box's farthest corner ray times this",
                         low=1.0, high=4.0),
-        "workers": Param("int", 2, 2, 2, "processes simulating frames in parallel", low=1, high=64),
+        "workers": Param("int", 2, 2, 2, "processes simulating frames and training the runs in parallel", low=1,
+                         high=64),
     },
     constraints=(
         Constraint(lambda p: p["crop_size"] % 8 == 0, "crop_size must be a multiple of 8 (the spherical grid's bandwidth, halved "
@@ -330,4 +331,8 @@ SPHERICAL_DISTANCES = Chapter(
     ),
     seed_help="base random seed; run k uses seed + k, the data sets seeds 4 * seed ... 4 * seed + 3",
     device_help="auto | cpu | cuda: where the modules train and predict",
+    options={"data_dir": Option("data", "where the frames (<data_dir>/traffic) and the runs' job folders "
+                                "(<data_dir>/jobs) are cached (relative: from the repository root)",
+                                check=non_empty_path)},
+    jobs=True,  # every run of every arm is a job of thesislib.jobs
 )

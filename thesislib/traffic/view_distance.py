@@ -30,6 +30,9 @@ from .distance import DistanceModule
 from .views import VIEWS, box_rays, box_views
 
 BOX_INPUTS = ("pixels", "rays")
+# notebook 07's arms: (view, box input) by name
+ARMS = {"planar": ("planar", "rays"), "normalised": ("normalised", "rays"), "spherical": ("spherical", "rays"),
+        "planar_pixel_coords": ("planar", "pixels")}
 PLANAR_CHANNELS = (8, 16, 24)
 SPHERICAL_CHANNELS = (12, 18)
 
@@ -107,3 +110,58 @@ class ViewDistanceModule(DistanceModule):
 def pixel_branch_parameters(model: ViewDistanceModule) -> int:
     """Trainable parameters of the pixel branch alone."""
     return sum(p.numel() for p in model.d_pixels.parameters() if p.requires_grad)
+
+
+def view_run(spec: dict) -> dict:
+    """One run of notebook 07, as a job of :mod:`thesislib.jobs`: a fresh :class:`ViewDistanceModule`
+    of ``spec["view"]`` and ``spec["box_input"]`` (``crop_size``, ``margin``), its outputs fitted
+    to the training frames, trained by :func:`thesislib.traffic.distance.train` with the
+    :class:`~thesislib.traffic.distance.TrainConfig` fields ``spec["config"]`` and ``spec["seed"]``
+    on the frames ``spec["train"]``, its best epoch chosen on ``spec["validation"]`` (``[folder,
+    n_frames]`` of :func:`~thesislib.traffic.dataset.generate_dataset`, relative to the repository
+    root or absolute), on ``spec["device"]``, chosen where the job runs. Returns the module's
+    ``state`` and its training ``history``."""
+    from ..reproducibility import choose_device
+    from ..results import repo_root
+    from .dataset import VehiclePairs
+    from .distance import TrainConfig, train
+
+    train_data, val_data = (VehiclePairs(repo_root() / spec[k][0], n_frames=spec[k][1]) for k in ("train", "validation"))
+    torch.manual_seed(spec["seed"])
+    model = ViewDistanceModule(spec["view"], spec["box_input"], image_size=train_data.image_size,
+                               crop_size=spec["crop_size"], margin=spec["margin"]).to(choose_device(spec["device"]))
+    model.fit_targets(train_data)
+    history = train(model, train_data, val_data, TrainConfig(**spec["config"]), seed=spec["seed"])
+    return {"state": model.state_dict(), "history": history}
+
+
+def view_config(params: dict):
+    """Notebook 07's schedule, the same for every arm: ``epochs`` epochs of batches of 4 frames at
+    2e-3, one cosine period, the box noise ``k_noise`` (validation noise from ``seed``)."""
+    from .distance import TrainConfig
+
+    return TrainConfig(epochs=params["epochs"], frames_per_batch=4, lr=2e-3, k_noise=params["k_noise"],
+                       restart_epochs=params["epochs"], eval_seed=params["seed"])
+
+
+def planned_view_runs(params: dict, arms: dict, train: tuple, validation: tuple) -> list:
+    """Notebook 07's runs as jobs: for each run k (seed ``seed + k``) every arm of ``arms``
+    (``{name: (view, box_input)}``) in turn, on the frames ``train`` and ``validation``
+    (``(folder, n_frames)``), on :func:`view_config`'s schedule."""
+    from dataclasses import asdict
+
+    from ..jobs import Job, relative
+
+    config = view_config(params)
+
+    spec = lambda arm, k: {"view": arms[arm][0], "box_input": arms[arm][1], "seed": params["seed"] + k,
+                           "train": [relative(train[0]), int(train[1])],
+                           "validation": [relative(validation[0]), int(validation[1])], "config": asdict(config),
+                           "crop_size": params["crop_size"], "margin": params["margin"], "device": params["device"]}
+    return [Job(view_run, spec(arm, k)) for k in range(params["runs"]) for arm in arms]
+
+
+def run_work(spec: dict) -> float:
+    """A :func:`view_run`'s work in frame-epochs, for ``make plan-full``'s estimates."""
+    return float(spec["config"]["epochs"] * spec["train"][1])
+
