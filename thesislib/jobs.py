@@ -33,6 +33,7 @@ no pickles other than ``state_dict``\\ s are read. Our outputs are never pickles
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import json
@@ -83,12 +84,17 @@ class Job:
     def name(self) -> str:
         return _qualified(self.function)
 
-    def key(self) -> str:
-        """16 hex digits of the function, the spec and the code the function's module imports."""
+    @functools.cached_property
+    def _key(self) -> str:
         digest = hashlib.sha256(json.dumps({"function": self.name, "spec": jsonable(dict(self.spec))},
                                            sort_keys=True).encode())
         digest.update(source_digest(self.function.__module__).encode())
         return digest.hexdigest()[:16]
+
+    def key(self) -> str:
+        """16 hex digits of the function, the spec and the code the function's module imports,
+        taken once per job (an edit made later does not move its folder)."""
+        return self._key
 
     def folder(self, root) -> Path:
         return Path(root) / f"{self.function.__name__}-{self.key()}"
