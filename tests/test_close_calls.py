@@ -289,3 +289,33 @@ def test_notebook_parameters_are_checked():
         resolve_notebook("08_close_calls", "smoke", ttc_s=-1.0)
     with pytest.raises(ValueError, match="n_test_sequences"):
         resolve_notebook("08_close_calls", "smoke", n_test_sequences=0)
+
+
+def test_count_ratio_pools_items_averages_runs_and_leaves_no_prediction_undefined():
+    from thesislib.traffic.close_calls import count_ratio
+
+    counts = np.array([[[1, 1, 0], [1, 0, 2]], [[0, 0, 1], [0, 0, 3]]], float)  # (runs, items, [tp, fp, fn])
+    precision = count_ratio(counts, 0, [0, 1])
+    assert precision([0], [0, 1]) == pytest.approx(2 / 3)  # pooled over the items
+    assert np.isnan(precision([1], [0, 1]))  # a run without predictions: undefined, not 0
+    assert count_ratio(counts, 0, [0, 2])([0, 1], [0, 1]) == pytest.approx((2 / 4 + 0) / 2)  # recall, run mean
+
+
+def test_noisy_series_draws_each_noise_once_and_run_counts_sum_the_draws():
+    from thesislib.traffic.close_calls import estimated_series, noisy_series, observed, run_counts
+    from thesislib.traffic.sequences import observe, pair_truth, true_events
+
+    traffic = simulate_traffic(3, seconds=8.0, warm_up_s=20.0)
+    camera = intersection_camera()
+    det = observe(traffic, camera)
+    out = noisy_series([(traffic, det)], ("pixel_gap", "oracle"), None, None, 0.2, 2, 0, 1, 4)
+    assert len(out["oracle"][0]) == 2 and len(out["pixel_gap"][0]) == 2
+    for k in range(2):  # draw k of sequence 0 of run 1 takes the noise of [seed, run, sequence, tag, k]
+        seen = observed(det, 0.2, np.random.default_rng([0, 1, 0, 4, k]))
+        alone, _ = estimated_series(det, seen, traffic.times, "pixel_gap")
+        assert [s["tracks"] for s in alone] == [s["tracks"] for s in out["pixel_gap"][0][k][0]]
+        assert all(np.allclose(a["ttc"], b["ttc"], equal_nan=True) for a, b in zip(alone, out["pixel_gap"][0][k][0]))
+    truth = [true_events(traffic, pair_truth(traffic), camera)]
+    both = run_counts([out["oracle"]], truth, [(traffic, det)], 1.5)
+    one = [run_counts([[[draw]]], truth, [(traffic, det)], 1.5)[0, 0] for draw in out["oracle"][0]]
+    assert both.shape == (1, 1, 3) and np.array_equal(both[0, 0], one[0] + one[1])

@@ -291,6 +291,43 @@ def event_counts(series: list[dict], vehicle_of_track: np.ndarray, truth: list[d
     return np.array([tp, fp, fn], float), events, matches
 
 
+def noisy_series(sequences, estimators, model, homography, k_noise: float, noise_draws: int, seed: int, run: int,
+                 tag: int) -> dict[str, list[list[tuple[list[dict], np.ndarray]]]]:
+    """Run ``run``'s draws of noisy boxes and their tracks for every sequence of ``sequences``
+    (``[(traffic, detections)]``), through each estimator: ``{estimator: [[(series, each track's
+    vehicle) per draw] per sequence]}``. Draw ``k`` of sequence ``i`` takes its noise from the
+    generator of ``[seed, run, i, tag, k]`` (``tag`` tells the splits apart), the same for every
+    estimator; the oracle's distances, which no noise changes, are computed once per sequence."""
+    integer("noise_draws", noise_draws, low=1)
+    out = {est: [[] for _ in sequences] for est in estimators}
+    for i, (traffic, det) in enumerate(sequences):
+        exact = distances("oracle", det, {"pairs": frame_pairs(det["frame"]), "boxes": det["box"]}) \
+            if "oracle" in estimators else None
+        for k in range(noise_draws):
+            seen = observed(det, k_noise, np.random.default_rng([seed, run, i, tag, k]))
+            for est in estimators:
+                out[est][i].append(estimated_series(det, seen, traffic.times, est, model, homography,
+                                                    known=exact if est == "oracle" else None))
+    return out
+
+
+def run_counts(per_run, truths, sequences, ttc_s: float) -> np.ndarray:
+    """``(runs, sequences, 3)``: each run's ``[tp, fp, fn]`` on each sequence at threshold ``ttc_s``,
+    summed over its draws; ``per_run[r][i]`` holds run r's draws of sequence i (:func:`noisy_series`)."""
+    return np.array([[sum(event_counts(s, vt, truths[i], sequences[i][0].times, ttc_s)[0] for s, vt in draws)
+                      for i, draws in enumerate(draws_of_run)] for draws_of_run in per_run])
+
+
+def count_ratio(counts: np.ndarray, num: int, den) -> "callable":
+    """``statistic(runs, items)`` for :func:`thesislib.stats.estimate`: the share ``counts[..., num]``
+    of ``counts[..., den]`` (summed columns), pooled over the items and averaged over the runs;
+    ``nan`` in a run with nothing to divide by (precision without predictions is undefined)."""
+    def share(r, items):
+        below = counts[r][items][:, den].sum()
+        return counts[r][items][:, num].sum() / below if below > 0 else np.nan
+    return lambda runs, items: float(np.mean([share(r, items) for r in runs]))
+
+
 def training_pairs(sequences, stride: int, image_size):
     """The detections of every ``stride``-th frame of ``sequences`` (``[(traffic, detections)]``) as
     :class:`thesislib.traffic.dataset.VehiclePairs` for D_d^no-pixel, the closest distance between
