@@ -35,6 +35,18 @@ def test_outputs_come_back_as_written_and_a_half_written_folder_is_not_complete(
         read_output(tmp_path / "half")
 
 
+def test_large_arrays_come_back_memory_mapped_and_equal(tmp_path, monkeypatch):
+    monkeypatch.setattr(jobs, "LARGE_BYTES", 100)
+    big, small = np.arange(64, dtype=np.float16).reshape(4, 16), np.arange(3)
+    folder = write_output(tmp_path / "maps", {"big": big, "small": small}, {})
+    assert (folder / "big.npy").is_file() and not (folder / "small.npy").exists()
+    back = read_output(folder)
+    assert isinstance(back["big"], np.memmap) and back["big"].dtype == np.float16
+    assert np.array_equal(back["big"], big) and np.array_equal(back["small"], small)
+    back["big"][0, 0] = 7  # copy-on-write: the reader may write, the folder stays as it was
+    assert read_output(folder)["big"][0, 0] == 0
+
+
 def test_executors_are_checked_before_any_work(monkeypatch):
     with pytest.raises(ValueError, match="executor must be one of"):
         Executor("cluster")

@@ -43,10 +43,3 @@ def test_single_thread_restores_on_error():
             assert torch.get_num_threads() == 1
             raise RuntimeError
     assert torch.get_num_threads() == before
-
-
-def test_train_side_by_side_returns_each_calls_cached_flag():
-    from thesislib.binpicking.pipeline import train_side_by_side
-
-    calls = [lambda: ("model", {"cached": True}), lambda: ("model", {"cached": False})]
-    assert train_side_by_side(calls, workers=2, device="cpu") == [True, False]

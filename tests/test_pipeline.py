@@ -1,94 +1,129 @@
-"""Notebook 03's relationship runs kept on disk (``thesislib.binpicking.pipeline``), which
-notebook 09 reads: one training, the same numbers read back, a key that follows what the run
-depends on, and a corrupt checkpoint trained again."""
+"""Notebook 03's experiment as jobs (``thesislib.binpicking.pipeline``), which notebook 09 reads:
+a detector job's records read back as the scenes they came from, one relationship run trained
+once and read back with the same numbers, the ablation's full model sharing the main runs' jobs,
+and settings refused before any work."""
 
 import numpy as np
 import pytest
 import torch
 
-from thesislib.binpicking.pipeline import (RelationSettings, detector_slices, fragment_masks, relation_key, relation_run,
-                                           split_family)
-from thesislib.binpicking.relation_training import SceneRecord
+from thesislib import jobs
+from thesislib.binpicking import pipeline
+from thesislib.binpicking.pipeline import (RelationSettings, ablation_runs, detector_slices, fragment_masks,
+                                           main_runs, records_of, split_family, test_fragments)
 
 S = 64
+N, N_TRAIN, N_VAL = 10, 6, 2  # scenes, training scenes, validation scenes (the rest test)
 
 
-def _records(n, seed):
-    gen = torch.Generator().manual_seed(seed)
-    out = []
-    for _ in range(n):
-        boxes = torch.tensor([[4, 4, 30, 30], [20, 20, 50, 50], [40, 8, 60, 28]], dtype=torch.float32)
-        out.append(SceneRecord(torch.randn(8, S // 8, S // 8, generator=gen), boxes, np.array([[0, 1], [1, 0]]),
-                               boxes.numpy() + 1.0))
-    return {"train": out[: n - 4], "val": out[n - 4: n - 2], "test": out[n - 2:]}
+def _labels(k):
+    boxes = np.array([[4, 4, 30, 30], [20, 20, 50, 50], [40, 8, 60, 28]], np.float32) + k
+    return {"boxes": boxes, "edges": np.array([[0, 1], [1, 0]]), "tags": {"edge_in_two_cycle": [True, True]},
+            "physical_edges": None, "visible_pixels": np.array([50.0 + k, 500.0, 20.0]), "image_id": f"s{k}"}
 
 
-def _family(n=10):
-    images = torch.zeros(n, 3, S, S, dtype=torch.uint8)
-    labels = [{"boxes": np.array([[4, 4, 30, 30]], np.float32), "edges": np.zeros((0, 2), np.int64),
-               "visible_pixels": np.array([50 + k])} for k in range(n)]
-    return split_family(images, labels, n - 4, 2)
+def _detector_output(tmp_path):
+    """What :func:`pipeline.detector_job` writes for one family ``bin``, with 8-channel maps."""
+    gen = torch.Generator().manual_seed(0)
+    labels = [_labels(k) for k in range(N)]
+    found = [(l["boxes"][: 1 + k % 3] + 1.0, np.linspace(0.9, 0.3, 1 + k % 3).astype(np.float32))
+             for k, l in enumerate(labels[N_TRAIN:])]
+    result = {"maps_bin": torch.randn(N, 8, S // 8, S // 8, generator=gen).half().numpy(),
+              "boxes_bin": np.concatenate([b for b, _ in found]), "scores_bin": np.concatenate([s for _, s in found]),
+              "counts_bin": np.array([len(b) for b, _ in found]),
+              "info": {"score_threshold": 0.5}, "labels": {"bin": labels},
+              "splits": {"bin": [N_TRAIN, N_TRAIN + N_VAL, N]}}
+    return jobs.write_output(tmp_path / "detector_job-fake", result, {}), found
 
 
-SETTINGS = RelationSettings("gn", width=4, margin=2.0, iterations=3, checkpoints=1, imbalance="ratio", seed=0)
+def test_records_read_back_as_the_scenes_and_detections_they_came_from(tmp_path):
+    folder, found = _detector_output(tmp_path)
+    records = records_of(jobs.read_output(folder), "bin")
+    assert [len(records[s]) for s in ("train", "val", "test")] == [N_TRAIN, N_VAL, N - N_TRAIN - N_VAL]
+    detections = records["detections"]["val"] + records["detections"]["test"]
+    for k, r in enumerate(records["val"] + records["test"]):
+        boxes, scores = found[k]
+        assert np.array_equal(r.pred_boxes, boxes[scores >= 0.5])  # kept from the score threshold
+        assert np.array_equal(r.boxes.numpy(), _labels(N_TRAIN + k)["boxes"])
+        assert np.array_equal(detections[k][0], boxes) and np.array_equal(detections[k][1], scores)
+    assert records["train"][0].tags == {"edge_in_two_cycle": [True, True]}
+    # fragments: under 100 visible pixels at 256 x 256, which is 6.25 at 64 x 64
+    assert [f.tolist() for f in test_fragments(records, 100, S)] == [[False, False, False]] * 2
+    assert [f.tolist() for f in test_fragments(records, 1000, S)] == [[True, False, True]] * 2
 
 
-def test_a_relationship_run_trains_once_and_reads_the_same_numbers(tmp_path):
-    records, calls = _records(10, 0), []
-    lazy = lambda: calls.append(1) or records
-    key = relation_key("detector", _family(), 0.5, SETTINGS, None, "cpu")
-    model, first = relation_run(tmp_path, key, SETTINGS, lazy, S, None, "cpu", in_channels=8)
-    again, second = relation_run(tmp_path, key, SETTINGS, lazy, S, None, "cpu", in_channels=8)
-    assert calls == [1] and not first["cached"] and second["cached"]  # the records are not even made the second time
-    for boxes in ("pred", "gt"):
-        assert second["held_out"][boxes]["threshold"] == first["held_out"][boxes]["threshold"]
-        assert second["held_out"][boxes]["test_f1"] == first["held_out"][boxes]["test_f1"]
-        assert np.array_equal(second["held_out"][boxes]["counts"], first["held_out"][boxes]["counts"])
-    assert second["curves"] == first["curves"] and second["seconds"] == first["seconds"]
-    for a, b in zip(model.state_dict().values(), again.state_dict().values()):
-        assert torch.equal(a, b)
-    # a truncated checkpoint fails its checksum: trained again, not served
-    weights = tmp_path / "relations" / key / "model.pt"
-    weights.write_bytes(weights.read_bytes()[:64])
-    _, third = relation_run(tmp_path, key, SETTINGS, lazy, S, None, "cpu", in_channels=8)
-    assert not third["cached"] and calls == [1, 1]
+def _job(folder, **settings):
+    base = dict(kind="gn", width=4, margin=2.0, iterations=3, imbalance="ratio", seed=0, checkpoints=1)
+    return jobs.Job(pipeline.relation_job, {"records": str(folder), "family": "bin",
+                                            "settings": {**base, **settings}, "image_size": S,
+                                            "fragment_pixels": 100, "device": "cpu"})
 
 
-def test_two_processes_asking_for_one_run_train_it_once(tmp_path):
-    """The folder's lock: the second caller waits for the first to train, then reads its run."""
-    import threading
+def test_a_relationship_run_trains_once_and_reads_back_the_same_numbers(tmp_path, monkeypatch):
+    folder, _ = _detector_output(tmp_path)
+    job = _job(folder)
+    first = jobs.run([job], tmp_path / "jobs", jobs.Executor("submitit-debug"))[0]
+    calls = []
+    monkeypatch.setattr(pipeline, "train_with_curves", lambda *a, **k: calls.append(1))
+    again = jobs.run([job], tmp_path / "jobs", jobs.Executor("submitit-debug"))[0]
+    assert calls == []  # read from its folder, not trained again
+    for boxes in ("pred", "gt", "pred_no_fragments"):
+        assert pipeline.run_scores(again)[boxes]["test_f1"] == pipeline.run_scores(first)[boxes]["test_f1"]
+        assert np.array_equal(again[f"counts_{boxes}"], first[f"counts_{boxes}"])
+        assert again[f"counts_{boxes}"].shape == (N - N_TRAIN - N_VAL, 3)
+    assert again["curves"]["iterations"] == [0, 3]
+    model = pipeline.model_of(again, job.spec["settings"], "cpu", in_channels=8)
+    for name, value in model.state_dict().items():
+        assert torch.equal(value, first["model"][name])
 
-    records, calls, outs = _records(10, 0), [], []
-    lazy = lambda: calls.append(1) or records
-    key = relation_key("detector", _family(), 0.5, SETTINGS, None, "cpu")
-    work = lambda: outs.append(relation_run(tmp_path, key, SETTINGS, lazy, S, None, "cpu", in_channels=8)[1])
-    threads = [threading.Thread(target=work) for _ in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert calls == [1] and sorted(o["cached"] for o in outs) == [False, True]
+
+def test_a_run_without_a_curve_trains_the_same_model_as_the_one_with_it(tmp_path):
+    """Curves only evaluate: with or without them, the same seed gives the same weights."""
+    folder, _ = _detector_output(tmp_path)
+    with_curve, without = jobs.run([_job(folder), _job(folder, checkpoints=0)], tmp_path / "jobs")
+    assert "curves" not in without and without["seconds"] > 0
+    for name, value in with_curve["model"].items():
+        assert torch.equal(value, without["model"][name])
 
 
-def test_the_key_follows_data_settings_detector_and_device():
-    family = _family()
-    key = relation_key("detector", family, 0.5, SETTINGS, None, "cpu")
-    assert key == relation_key("detector", _family(), 0.5, SETTINGS, None, "cpu")
-    changed = _family()
-    changed["labels"][3]["edges"] = np.array([[0, 0]])
-    other_images = _family()
-    other_images["images"][0, 0, 0, 0] = 1
-    assert len({key, relation_key("other", family, 0.5, SETTINGS, None, "cpu"),
-                relation_key("detector", family, 0.4, SETTINGS, None, "cpu"),
-                relation_key("detector", family, 0.5, RelationSettings(**{**SETTINGS.__dict__, "seed": 1}), None, "cpu"),
-                relation_key("detector", changed, 0.5, SETTINGS, None, "cpu"),
-                relation_key("detector", other_images, 0.5, SETTINGS, None, "cpu"),
-                relation_key("detector", split_family(family["images"], family["labels"], 5, 3), 0.5, SETTINGS, None, "cpu"),
-                relation_key("detector", family, 0.5, SETTINGS, None, "cuda")}) == 8
+PARAMS = {"families": "bin,table", "ablation_family": "bin", "width": 4, "margin": 2.0, "iterations": 3,
+          "ablation_iterations": 3, "imbalance": "ratio", "seed": 0, "checkpoints": 1, "runs": 2,
+          "image_size": S, "fragment_pixels": 100, "device": "cpu"}
+
+
+def test_the_ablations_full_model_is_the_main_runs_job_when_the_iterations_agree(tmp_path):
+    from thesislib.binpicking.report import ABLATION_VARIANTS
+
+    main = main_runs(PARAMS, tmp_path)
+    assert list(main)[:4] == [("bin", "gn", 0), ("bin", "gn", 1), ("bin", "baseline", 0), ("bin", "baseline", 1)]
+    assert len({j.key() for j in main.values()}) == 8
+    runs = {None: 3, "all": 1}
+    same = ablation_runs(PARAMS, tmp_path, ABLATION_VARIANTS, runs)
+    full = (("intersection", True, True), None)
+    assert [same[(*full, k)] is main[("bin", "gn", k)] for k in range(3)] == [True, True, False]  # run 2: no main run
+    assert next(iter(same))[1] == "all"  # the longest runs first
+    assert len(same) == 8 * 3 + 1
+    other = ablation_runs({**PARAMS, "ablation_iterations": 2}, tmp_path, ABLATION_VARIANTS, runs)
+    assert all(other[(*full, k)].key() not in {j.key() for j in main.values()} for k in range(3))
+    assert other[(*full, 0)].spec["settings"]["checkpoints"] == 0
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"kind": "vmrn"}, "kind must be one of"), ({"pairs": "some"}, "pairs must be one of"),
+    ({"edge_box": "box"}, "edge_box must be one of"), ({"imbalance": "log"}, "imbalance must be one of"),
+    ({"kind": "baseline", "message_passing": False}, "the GN's switches"), ({"iterations": 0}, "iterations"),
+])
+def test_bad_settings_are_refused_naming_the_field(change, message):
+    base = dict(kind="gn", width=4, margin=2.0, iterations=3, imbalance="ratio", seed=0)
+    with pytest.raises(ValueError, match=message):
+        RelationSettings(**{**base, **change})
 
 
 def test_splits_and_fragments():
-    family = _family()
+    images = torch.zeros(N, 3, S, S, dtype=torch.uint8)
+    labels = [{"boxes": np.array([[4, 4, 30, 30]], np.float32), "edges": np.zeros((0, 2), np.int64),
+               "visible_pixels": np.array([50 + k])} for k in range(N)]
+    family = split_family(images, labels, N - 4, 2)
     assert (family["train"], family["val"], family["test"]) == (slice(0, 6), slice(6, 8), slice(8, None))
     fit, held = detector_slices({"bin": family}, 2)
     assert fit["bin"] == range(0, 4) and held["bin"] == slice(4, 6)

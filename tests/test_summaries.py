@@ -4,7 +4,7 @@ inconclusive, and must then name no winner; fed the same metrics with verdicts t
 
 import pytest
 
-from thesislib.binpicking.summaries import LEARNED, POLICY_NAMES, picking_order
+from thesislib.binpicking.summaries import ALL_PAIRS, LEARNED, POLICY_NAMES, picking_order, relationship_models
 from thesislib.claims import in_words
 from thesislib.spherical.summaries import lower_at_budget, spherical_disks
 from thesislib.stats import VERDICTS, Comparison
@@ -76,7 +76,26 @@ def _picking_order(v):
     return picking_order(metrics, {"n_scenes": 12, "model_runs": 5}, skipped=1)
 
 
-SUMMARIES = [_vehicle_distances, _spherical_distances, _close_calls, _spherical_disks, _picking_order]
+def _relationship_models(v):
+    f1 = lambda x: {"test_pred_boxes": [x] * 5, "test_gt_boxes": [2 * x] * 5, "test_ap_gt_boxes": [x] * 5,
+                    "test_pred_boxes_no_fragments": [x] * 5}
+    families = ("bin", "table")
+    fit = {"k": 1.5, "a": 1e-4}
+    metrics = {"comparisons": {f: {k: _comparison(v) for k in ("f1_pred_boxes", "f1_gt_boxes", "ap_gt_boxes")}
+                               for f in families},
+               "f1": {f: {"gn": f1(0.6), "baseline": f1(0.1)} for f in families},
+               "trivial": {f: {"pred": {"all_positive": {"f1": 0.05}, "oracle": {"f1": 0.7}}} for f in families},
+               "detector": {"rgb": {f: {"ap50": 0.8} for f in families}}, "rgbd": {},
+               "ablation_effects": {k: _comparison(v) for k in ("edge box B∩m (vs B∪)", "box embeddings",
+                                                                "message passing", ALL_PAIRS)},
+               "inference_time_vs_n": {"fit": {"gn": fit, "baseline": fit}, "pairs_fit": {"gn": fit, "baseline": fit},
+                                       "fit_from_objects": 8, "objects": [8, 30], "seconds": {"gn": [0.01, 0.05],
+                                                                                          "baseline": [0.01, 0.2]}}}
+    return relationship_models(metrics, {"runs": 5, "ablation_runs": 5, "ablation_family": "bin"}, True, "cpu")
+
+
+SUMMARIES = [_vehicle_distances, _spherical_distances, _close_calls, _spherical_disks, _picking_order,
+             _relationship_models]
 
 
 @pytest.mark.parametrize("summary", SUMMARIES, ids=lambda f: f.__name__.strip("_"))

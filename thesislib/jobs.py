@@ -9,7 +9,8 @@ folders, never from the processes' returns, so that a rerun after a killed, pree
 job runs only the jobs that are missing. A folder is written whole or not at all: the outputs go to
 a temporary folder beside it, which is renamed into place last.
 
-What a job returns is a flat ``dict``: numpy arrays (written to ``arrays.npz``), ``state_dict``\\ s
+What a job returns is a flat ``dict``: numpy arrays (written to ``arrays.npz``, or past 64 MiB each
+to a ``<name>.npy`` that is read back memory-mapped), ``state_dict``\\ s
 of torch modules (``<name>.pt``, read back with ``weights_only=True``) and JSON values
 (``values.json``). A job must rebuild its inputs from its spec (a data set from its cache folder,
 say): under ``submitit-local`` and ``slurm`` it runs in another process, on another machine.
@@ -55,6 +56,7 @@ from .results import jsonable
 __all__ = ["EXECUTORS", "Executor", "Job", "complete", "default_root", "execute", "probe", "read_output", "relative", "run",
            "slurm_submit", "write_output"]
 DONE = "done.json"
+LARGE_BYTES = 64 * 2 ** 20  # arrays above this size get a .npy file of their own, read memory-mapped
 
 
 def _qualified(function: Callable) -> str:
@@ -140,8 +142,11 @@ def write_output(folder, result: Mapping[str, Any], about: Mapping[str, Any]) ->
         arrays = {k: v for k, v in result.items() if isinstance(v, np.ndarray)}
         states = {k: v for k, v in result.items() if k not in arrays and _is_state_dict(v)}
         values = {k: v for k, v in result.items() if k not in arrays and k not in states}
-        if arrays:
-            np.savez(temporary / "arrays.npz", **arrays)
+        large = {k for k, v in arrays.items() if v.nbytes > LARGE_BYTES}
+        if len(arrays) > len(large):
+            np.savez(temporary / "arrays.npz", **{k: v for k, v in arrays.items() if k not in large})
+        for k in large:  # read back memory-mapped: a reader pays only for the pages it touches
+            np.save(temporary / f"{k}.npy", arrays[k], allow_pickle=False)
         for k, state in states.items():
             torch.save({name: t.detach().cpu() for name, t in state.items()}, temporary / f"{k}.pt")
         (temporary / "values.json").write_text(json.dumps(jsonable(values), indent=1) + "\n")
@@ -167,6 +172,8 @@ def read_output(folder) -> dict[str, Any]:
     if (folder / "arrays.npz").is_file():
         with np.load(folder / "arrays.npz", allow_pickle=False) as data:
             out.update({k: data[k] for k in data.files})
+    for path in sorted(folder.glob("*.npy")):
+        out[path.stem] = np.load(path, mmap_mode="c", allow_pickle=False)  # copy-on-write: writable, lazy
     for path in sorted(folder.glob("*.pt")):
         out[path.stem] = torch.load(path, weights_only=True)
     return out

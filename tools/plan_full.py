@@ -1,6 +1,6 @@
 """What a notebook's ``full`` run would submit, what is done, and what the rest would cost.
 
-    python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances (or 05, 08)
+    python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances (or 03, 05, 07, 08)
 
 Lists the notebook's jobs at the ``full`` profile (:mod:`thesislib.jobs`; the same functions the
 notebook calls build them), marks those whose folder under ``<data_dir>/jobs`` is complete, and
@@ -71,7 +71,38 @@ def _jobs_07(params, data):
                              (folder(1), params["n_val_frames"])), run_work
 
 
-PLANNERS = {"05_spherical_disks": _jobs_05, "06_vehicle_distances": _jobs_06, "07_spherical_distances": _jobs_07,
+def _jobs_03(params, data):
+    from thesislib.binpicking import pipeline
+    from thesislib.binpicking.report import ABLATION_VARIANTS
+    from thesislib.jobs import Job
+
+    variants = {"rgb": 3} | ({"rgbd": 4} if params["rgbd_runs"] else {})
+    detectors = {v: Job(pipeline.detector_job, pipeline.detector_spec(params, c, data)) for v, c in variants.items()}
+    folder = lambda v: detectors[v].folder(data / "jobs")
+    main = pipeline.main_runs(params, folder("rgb"))
+    runs = {None: params["ablation_runs"], "all": params["ablation_runs"]}
+    ablation = pipeline.ablation_runs(params, folder("rgb"), ABLATION_VARIANTS, runs)
+    rgbd = pipeline.main_runs(params, folder("rgbd"), params["rgbd_runs"], curves=False) if "rgbd" in detectors else {}
+    unique = {job.key(): job for job in [*detectors.values(), *main.values(), *ablation.values(), *rgbd.values()]}
+    return list(unique.values()), pipeline.job_work
+
+
+def _kind(spec) -> str:
+    """Jobs of one kind cost alike per unit of work."""
+    if "settings" in spec:  # notebook 03's relationship runs: the model and its ablation switches
+        s = spec["settings"]
+        return "/".join([s["kind"], s["edge_box"][:5], "emb" if s["embeddings"] else "-", "mp" if s["message_passing"]
+                         else "-", s["pairs"][:5]])
+    if "channels" in spec:
+        return "detector"
+    return spec.get("arm", spec.get("kind", spec.get("view", "seed")))
+
+
+def _seed(spec) -> int:
+    return spec.get("seed", spec.get("settings", {}).get("seed", 0))
+
+
+PLANNERS = {"03_relationship_models": _jobs_03, "05_spherical_disks": _jobs_05, "06_vehicle_distances": _jobs_06, "07_spherical_distances": _jobs_07,
             "08_close_calls": _jobs_08}
 
 
@@ -85,23 +116,24 @@ def plan(notebook: str) -> dict:
     params = chapter(notebook).resolve_scope({"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"})
     data = resolve_results_dir(params["data_dir"])
     jobs, work = PLANNERS[notebook](params, data)
-    kind = lambda spec: spec.get("arm", spec.get("kind", spec.get("view", "seed")))  # one kind costs alike per unit
+    kind = lambda spec: _kind(spec)
     rate = defaultdict(lambda: [0.0, 0.0])  # per kind: seconds and work of the jobs done on this machine
-    for done in (data / "jobs").glob(f"*/{DONE}"):
+    names = {job.name for job in jobs}
+    roots = {job.folder(data / "jobs").parent for job in jobs}
+    for done in (path for root in roots for path in root.glob(f"*/{DONE}")):
         record = json.loads(done.read_text())
-        if record["function"] == jobs[0].name and work(record["spec"]) > 0:
+        if record["function"] in names and work(record["spec"]) > 0:
             rate[kind(record["spec"])][0] += record["seconds"]
             rate[kind(record["spec"])][1] += work(record["spec"])
     todo = [job for job in jobs if not complete(job.folder(data / "jobs"))]
     unmeasured = sorted({kind(job.spec) for job in todo if not rate[kind(job.spec)][1]})
     left = None if unmeasured else sum(work(job.spec) * rate[kind(job.spec)][0] / rate[kind(job.spec)][1]
                                        for job in todo)
-    print(f"{notebook} at full: {len(jobs)} jobs of {jobs[0].name}, {len(jobs) - len(todo)} done under {data / 'jobs'}")
+    print(f"{notebook} at full: {len(jobs)} jobs of {', '.join(sorted(names))}, {len(jobs) - len(todo)} done")
     for job in jobs:
         state = "done" if complete(job.folder(data / "jobs")) else "to run"
-        arm = job.spec.get("arm", job.spec.get("kind", job.spec.get("view", "seed")))
-        print(f"  {job.folder(data / 'jobs').name}  {arm:<9} seed {job.spec['seed']:<4} {work(job.spec):>9.0f} units  "
-              f"{state}")
+        print(f"  {job.folder(data / 'jobs').name}  {kind(job.spec):<9} seed {_seed(job.spec):<4} "
+              f"{work(job.spec):>9.0f} units  {state}")
     if left is None:
         print(f"no job of the kind {', '.join(unmeasured)} is done here yet, so no rate to estimate from: run the "
               "notebook at book first")

@@ -153,9 +153,9 @@ RELATIONSHIP_MODELS = Chapter(
                             "thesis: about 10^5)", low=1),
         "ablation_iterations": Param("int", 4, 150, 100000, "training batches of each ablation variant (equal to "
                                      "iterations: the full model's runs are reused as its first seeds)", low=1),
-        "runs": Param("int", 1, 3, 5, "seeds of each relationship model per family (the thesis: 3 and 2)", low=1, high=50),
-        "ablation_runs": Param("int", 2, 3, 3, "seeds of each of the 2^3 ablation variants", low=1, high=50),
-        "rgbd_runs": Param("int", 1, 1, 5, "seeds of each relationship model on the RGB-D detector's maps, beyond the "
+        "runs": Param("int", 1, 5, 5, "seeds of each relationship model per family (the thesis: 3 and 2)", low=1, high=50),
+        "ablation_runs": Param("int", 2, 5, 5, "seeds of each of the 2^3 ablation variants", low=1, high=50),
+        "rgbd_runs": Param("int", 1, 0, 5, "seeds of each relationship model on the RGB-D detector's maps, beyond the "
                            "thesis (0: no RGB-D rows; fewer than runs: exploratory)", low=0, high=50),
         "checkpoints": Param("int", 2, 5, 20, "evaluations along each training curve, after iteration 0", low=1, high=1000),
         "width": Param("int", 8, 16, 64, "channels of the relationship modules' maps after the first 1x1 convolution "
@@ -275,7 +275,7 @@ PICKING_ORDER = Chapter(
     params={
         "n_scenes": Param("int", 2, 12, 300, "picking scenes per family: the first of notebook 03's test scenes (one "
                           "target each)", low=1, high=999_999),
-        "model_runs": Param("int", 1, 3, 3, "seeds of each learned model (notebook 03's runs 0, 1, ...), each a run of "
+        "model_runs": Param("int", 1, 5, 5, "seeds of each learned model (notebook 03's runs 0, 1, ...), each a run of "
                             "its policies", low=1, high=50),
         "policies": Param("str", *(("oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",) * 3),
                           "policies compared, from " + ", ".join(POLICIES) + ", separated by commas"),

@@ -1,49 +1,49 @@
-"""Notebook 03's detector and relationship runs, as one function each, so that notebook 09 (the
-picking episodes) uses the very models notebook 03 trained and reports on, read from their caches.
+"""Notebook 03's experiment as jobs (:mod:`thesislib.jobs`), shared with notebook 09, which
+picks with the very models notebook 03 trained and reports on.
 
-- :func:`split_family` -- a family's images and labels with its training, validation and test
-  slices (the last ``n_test`` scenes are the test scenes);
-- :func:`chapter_detector` -- the one detector of all families (:func:`cached_detector`), its
-  score threshold chosen on the training scenes held out from it, and what notebook 03 reports of it;
-- :func:`family_records` -- a family's records for the relationship modules;
-- :func:`relation_run` -- one seed of one relationship model on one family: trained with its
-  learning curves, its decision thresholds chosen on the validation scenes, scored on the test
-  scenes, and kept under ``root/relations/<key>/`` (weights and every number of the run), so a
-  later build, or notebook 09, reads it instead of training again. ``key``
-  (:func:`relation_key`) hashes the detector's key, the family's images and labels, the splits,
-  the score threshold, the settings, the code that trains and scores (:mod:`thesislib.codehash`)
-  and the torch version and device kind. A process that finds another one training the same run
-  waits for it on the folder's lock, then reads it. A run trains on one thread
-  (:func:`thesislib.parallel.single_thread`), whether or not others train beside it;
-- :func:`train_side_by_side` -- calls that train and cache models (:func:`chapter_detector`,
-  :func:`relation_run`), ``workers`` at a time (:func:`thesislib.parallel.run_jobs`), so that the
-  notebook's loops then read every model from its cache.
+Three kinds of job, each a module-level function of a small JSON spec whose content key names its
+output folder under ``<data_dir>/jobs/`` (so a later build, notebook 09, or a cluster node reads a
+finished job instead of running it again):
+
+- :func:`detector_job` -- the one detector of all families for ``channels`` 3 (RGB) or 4 (RGB-D),
+  trained (or read from its own cache, :func:`chapter_detector`) with its score threshold, and what
+  the relationship modules see of every scene of every family: the backbone's half-precision maps,
+  the detector's boxes on the validation and test scenes, and the labels;
+- :func:`relation_job` -- one seed of one relationship model variant (:class:`RelationSettings`:
+  the baseline or the GN with the ablation's switches) on one family of a detector job's records:
+  trained with ground-truth boxes (with learning curves when ``checkpoints`` > 0), its decision
+  thresholds chosen on the validation scenes, scored on the test scenes with both kinds of box.
+  Notebook 03's main runs, its RGB-D runs, its ablation and notebook 09 all train through it;
+- the specs come from the notebooks' resolved parameters: :func:`family_spec`,
+  :func:`detector_spec`, :func:`main_runs`, :func:`ablation_runs` (the full model's runs are the
+  main runs' jobs when the iterations agree).
+
+Readers: :func:`detector_of` (the trained detector), :func:`records_of` (a family's
+:class:`~thesislib.binpicking.relation_training.SceneRecord` lists and detections, from a detector
+job's folder), :func:`model_of` (a relationship run's weights in its model), :func:`run_scores`
+(its held-out scores, counts as arrays). Every job trains on one thread (or the CPUs of its SLURM
+allocation), so its numbers do not depend on what runs beside it.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import torch
-import torchvision
 from torch.utils.data import ConcatDataset, Subset
 
-from ..codehash import source_digest
-from ..parallel import run_jobs, single_thread
-from ..shards import locked
-from .checkpoints import load_checkpoint, save_checkpoint
+from ..checks import integer
 from .detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
                        native_bf16)
 from .detector_cache import DetectorSettings, cached_detector
-from .relation_experiment import fragment_free_scores, held_out_scores, make_model, train_with_curves
-from .relation_training import make_records
-
+from .relation_experiment import (MODEL_KINDS, fragment_free_scores, held_out_scores, load_scenes, make_model,
+                                  train_with_curves)
+from .relation_models import EDGE_BOXES, PAIR_SETS
+from .relation_training import IMBALANCE, SceneRecord, make_records, train_relations
+from .sources import real_splits, to_tensors
 
 def split_family(images: torch.Tensor, labels: list[dict], n_train: int, n_val: int) -> dict:
     """``{"images", "labels", "train", "val", "test"}``: the slices in scene order."""
@@ -115,106 +115,282 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
                       "training_objects": int(sum(len(b) for b in boxes))}
 
 
-def family_records(detector: torch.nn.Module, family: dict, score_threshold: float, folder=None) -> dict:
-    """A family's ``{"train", "val", "test"}`` records as notebook 03 makes them: the detector's
-    half-precision maps (memory-mapped under ``folder`` past 2 GB) and, for the held-out scenes,
-    its boxes kept from ``score_threshold``."""
-    maps = feature_maps(detector, family["images"], dtype=torch.float16, spill_bytes=2e9, folder=folder)
-    out = {"train": make_records(maps[family["train"]], family["labels"][family["train"]])}
-    for split in ("val", "test"):
-        out[split] = make_records(maps[family[split]], family["labels"][family[split]],
-                                  detect(detector, family["images"][family[split]]), score_threshold)
+def _path(relative_or_absolute: str) -> Path:
+    from ..results import repo_root
+
+    return repo_root() / relative_or_absolute  # an absolute path stays as it is
+
+
+def family_spec(params: dict, family: str, data_dir) -> dict:
+    """What names one family's data set in a job's spec: the source (``simulated``, ``vmrd``,
+    ``coco`` and its root), the cache folder, the scene counts and splits, the image size, the seed."""
+    from ..jobs import relative
+
+    return {"family": family, "source": params.get("data_source", "simulated"), "root": params.get("data_root"),
+            "data_dir": relative(data_dir), "n_scenes": int(params["n_scenes"]), "n_val": int(params["n_val"]),
+            "n_test": int(params["n_test"]), "image_size": int(params["image_size"]), "seed": int(params["seed"])}
+
+
+def load_family(spec: dict, depth: bool = False, workers: int = 1) -> dict:
+    """The data set a :func:`family_spec` names, as :func:`split_family` gives it, plus
+    ``"skipped"``: the ``(image_id, reason)`` of images a real source left out (read from the
+    simulator's cache, made there with ``workers`` processes if missing)."""
+    n_train = spec["n_scenes"] - spec["n_val"] - spec["n_test"]
+    if spec["source"] == "simulated":
+        images, labels = load_scenes(_path(spec["data_dir"]), spec["family"], spec["n_scenes"], spec["image_size"],
+                                     spec["seed"], workers, depth=depth)
+        n_val, skipped = spec["n_val"], []
+    else:
+        train, val, test, skipped = real_splits(spec["source"], Path(spec["root"]), n_train, spec["n_val"],
+                                                spec["n_test"])
+        images, labels = to_tensors(train + val + test, spec["image_size"])
+        n_train, n_val = len(train), len(val)
+    return split_family(images, labels, n_train, n_val) | {"skipped": skipped}
+
+
+DETECTOR_PARAMS = ("image_size", "detector_iterations", "detector_width", "detector_lr", "detector_precision",
+                   "detector_holdout", "fragment_pixels", "score_threshold", "seed", "device")
+
+
+def detector_spec(params: dict, channels: int, data_dir) -> dict:
+    """The spec of :func:`detector_job` from notebook 03's resolved ``params``."""
+    if channels not in (3, 4):
+        raise ValueError(f"channels must be 3 (RGB) or 4 (RGB-D), got {channels!r}")
+    return {"families": [family_spec(params, f, data_dir) for f in params["families"].split(",")],
+            "channels": channels, **{k: params[k] for k in DETECTOR_PARAMS}}
+
+
+def _data_of(spec: dict, workers: int = 1) -> dict[str, dict]:
+    return {s["family"]: load_family(s, depth=spec["channels"] == 4, workers=workers) for s in spec["families"]}
+
+
+def detector_of(spec: dict, device, data: dict | None = None, curve: bool = False) -> tuple[torch.nn.Module, dict]:
+    """The detector a :func:`detector_spec` names, on ``device``, and its summary
+    (:func:`chapter_detector`): read from its cache, trained there first if missing."""
+    data = data if data is not None else _data_of(spec)
+    fragments = fragment_masks(data, spec["fragment_pixels"], spec["image_size"])
+    return chapter_detector(_path(spec["families"][0]["data_dir"]), data, spec, spec["channels"], fragments, device,
+                            curve=curve)
+
+
+def _label_values(label: dict) -> dict:
+    keep = ("boxes", "edges", "tags", "physical_edges", "visible_pixels", "image_id")
+    return {k: label.get(k) for k in keep}
+
+
+def detector_job(spec: dict) -> dict:
+    """One detector (module doc) and its records of every family: ``maps_<family>`` (float16,
+    every scene), ``boxes_<family>``, ``scores_<family>``, ``counts_<family>`` (the detections
+    of the validation then the test scenes, concatenated, with the number per scene), and the
+    values ``info`` (:func:`chapter_detector`'s summary) and ``labels`` (per family, the labels
+    the relationship modules and their scores read)."""
+    from ..reproducibility import choose_device
+
+    device = choose_device(spec["device"])
+    data = _data_of(spec)
+    detector, info = detector_of(spec, device, data, curve=True)
+    channels, out = spec["channels"], {"info": info, "labels": {}, "splits": {}}
+    folder = _path(spec["families"][0]["data_dir"])
+    for family, d in data.items():
+        maps = feature_maps(detector, d["images"][:, :channels], dtype=torch.float16, spill_bytes=2e9, folder=folder)
+        found = detect(detector, d["images"][d["val"].start:, :channels])
+        out[f"maps_{family}"] = maps.cpu().numpy()
+        out[f"boxes_{family}"] = np.concatenate([b for b, _ in found] or [np.zeros((0, 4), np.float32)])
+        out[f"scores_{family}"] = np.concatenate([s for _, s in found] or [np.zeros(0, np.float32)])
+        out[f"counts_{family}"] = np.array([len(b) for b, _ in found], np.int64)
+        out["labels"][family] = [_label_values(l) for l in d["labels"]]
+        out["splits"][family] = [d["train"].stop, d["val"].stop, len(d["labels"])]
     return out
+
+
+def _labels(values: list[dict]) -> list[dict]:
+    """Labels read back from a job's JSON: arrays again."""
+    out = []
+    for v in values:
+        physical, visible = v["physical_edges"], v["visible_pixels"]
+        out.append({"boxes": np.asarray(v["boxes"], np.float32).reshape(-1, 4),
+                    "edges": np.asarray(v["edges"], np.int64).reshape(-1, 2), "tags": v["tags"] or {},
+                    "physical_edges": None if physical is None else np.asarray(physical, np.int64).reshape(-1, 2),
+                    "visible_pixels": None if visible is None else np.asarray(visible, np.float64),
+                    "image_id": v["image_id"]})
+    return out
+
+
+def records_of(output: dict, family: str) -> dict[str, Any]:
+    """A family's records from a :func:`detector_job`'s output: ``{"train", "val", "test"}`` lists of
+    :class:`~thesislib.binpicking.relation_training.SceneRecord` (the held-out ones with the
+    detector's boxes kept from its score threshold), ``"detections"`` (``{"val", "test"}``: the
+    ``(boxes, scores)`` of each scene), ``"labels"`` and the slices ``"slices"``."""
+    n_train, n_val, n = output["splits"][family]
+    labels, threshold = _labels(output["labels"][family]), output["info"]["score_threshold"]
+    maps = torch.from_numpy(np.asarray(output[f"maps_{family}"]))
+    ends = np.cumsum(output[f"counts_{family}"])
+    found = [(b, s) for b, s in zip(np.split(output[f"boxes_{family}"], ends[:-1]),
+                                    np.split(output[f"scores_{family}"], ends[:-1]))]
+    slices = {"train": slice(0, n_train), "val": slice(n_train, n_val), "test": slice(n_val, n)}
+    detections = {"val": found[:n_val - n_train], "test": found[n_val - n_train:]}
+    out = {"train": make_records(maps[slices["train"]], labels[slices["train"]])}
+    for split in ("val", "test"):
+        out[split] = make_records(maps[slices[split]], labels[slices[split]], detections[split], threshold)
+    return out | {"detections": detections, "labels": labels, "slices": slices}
+
+
+def test_fragments(records: dict, fragment_pixels: float, image_size: int) -> list | None:
+    """Per test scene, which objects are fragments (fewer visible pixels than ``fragment_pixels``
+    at 256 x 256); ``None`` when the source does not know its objects' visible pixels."""
+    px = fragment_pixels * (image_size / 256) ** 2
+    visible = [l["visible_pixels"] for l in records["labels"][records["slices"]["test"]]]
+    return None if any(v is None for v in visible) else [v < px for v in visible]
 
 
 @dataclass(frozen=True)
 class RelationSettings:
-    """What shapes one relationship run besides its data (notebook 03's parameters)."""
+    """One relationship run besides its data: the model (``kind``, ``width``, ``margin`` and, for the
+    GN, the ablation's ``edge_box``, ``embeddings``, ``message_passing`` and scored ``pairs``), its
+    training (``iterations``, ``imbalance``, ``seed``) and ``checkpoints`` along its learning curve
+    (0: no curve)."""
 
     kind: str
     width: int
     margin: float
     iterations: int
-    checkpoints: int
     imbalance: str
     seed: int
+    checkpoints: int = 0
+    edge_box: str = "intersection"
+    embeddings: bool = True
+    message_passing: bool = True
+    pairs: str = "intersection"
+
+    def __post_init__(self):
+        if self.kind not in MODEL_KINDS:
+            raise ValueError(f"kind must be one of {', '.join(MODEL_KINDS)}; got {self.kind!r}")
+        for name in ("width", "iterations"):
+            integer(name, getattr(self, name), low=1)
+        integer("checkpoints", self.checkpoints, low=0)
+        integer("seed", self.seed)
+        if self.imbalance not in IMBALANCE:
+            raise ValueError(f"imbalance must be one of {', '.join(IMBALANCE)}; got {self.imbalance!r}")
+        if self.edge_box not in EDGE_BOXES:
+            raise ValueError(f"edge_box must be one of {', '.join(EDGE_BOXES)}; got {self.edge_box!r}")
+        if self.pairs not in PAIR_SETS:
+            raise ValueError(f"pairs must be one of {', '.join(PAIR_SETS)}; got {self.pairs!r}")
+        if self.kind == "baseline" and (self.edge_box, self.embeddings, self.message_passing, self.pairs) != \
+                ("intersection", True, True, "intersection"):
+            raise ValueError("edge_box, embeddings, message_passing and pairs are the GN's switches: leave them at "
+                             "their defaults for the baseline")
+
+    def make(self, in_channels: int = 256) -> torch.nn.Module:
+        """The untrained model."""
+        if self.kind == "baseline":
+            return make_model("baseline", self.width, self.margin, in_channels)
+        return make_model("gn", self.width, self.margin, in_channels, edge_box=self.edge_box,
+                          embeddings=self.embeddings, message_passing=self.message_passing, pairs=self.pairs)
 
 
-def relation_key(detector_key: str, family: dict, score_threshold: float, settings: RelationSettings,
-                 fragments: list | None, device) -> str:
-    """12 hex digits of the sha256 of everything a relationship run depends on (module doc)."""
-    digest = hashlib.sha256(json.dumps({
-        "detector": detector_key, "settings": asdict(settings), "score_threshold": float(score_threshold),
-        "splits": [[family[s].start, family[s].stop] for s in ("train", "val", "test")], "scenes": len(family["labels"]),
-        "torch": torch.__version__, "torchvision": torchvision.__version__, "device": torch.device(device).type,
-    }, sort_keys=True).encode())
-    digest.update(source_digest(__name__).encode())
-    digest.update(family["images"][:, :3].contiguous().numpy().tobytes())
-    for k, label in enumerate(family["labels"]):
-        digest.update(np.ascontiguousarray(label["boxes"], np.float32).tobytes() + b"|")
-        digest.update(np.ascontiguousarray(label["edges"], np.int64).tobytes() + b"|")
-        if fragments is not None:
-            digest.update(np.ascontiguousarray(fragments[k], bool).tobytes() + b"|")
-    return digest.hexdigest()[:12]
+def relation_job(spec: dict) -> dict:
+    """One relationship run (module doc): ``spec["records"]`` the folder of a :func:`detector_job`
+    (relative to the repository root, or absolute), ``spec["family"]``, ``spec["settings"]`` (the
+    fields of :class:`RelationSettings`), ``spec["fragment_pixels"]`` and ``spec["device"]``.
+
+    Returns the weights ``model``; the values ``seconds``, ``pos_weight``, ``loss``, ``curves``
+    and ``final`` (with a curve) and ``held_out`` (for ``"pred"`` and ``"gt"`` boxes, and
+    ``"pred_no_fragments"`` where fragments are known: the threshold chosen on the validation
+    scenes, its validation F1, the test F1 and, with ground-truth boxes, the test AP); and the
+    per-scene test counts ``counts_<boxes>`` (tp, fp, fn)."""
+    from ..jobs import read_output
+    from ..reproducibility import choose_device
+
+    settings, device = RelationSettings(**spec["settings"]), choose_device(spec["device"])
+    records = records_of(read_output(_path(spec["records"])), spec["family"])
+    size = spec["image_size"]
+    torch.manual_seed(settings.seed)
+    model = settings.make(records["train"][0].features.shape[0])
+    if settings.checkpoints:
+        out = train_with_curves(model, records["train"], records["val"], size, settings.iterations,
+                                settings.checkpoints, settings.seed, settings.imbalance, progress=False, device=device)
+    else:
+        trained = train_relations(model, records["train"], size, settings.iterations, seed=settings.seed,
+                                  imbalance=settings.imbalance, progress=False, device=device)
+        out = {k: trained[k] for k in ("seconds", "pos_weight", "loss")}
+    held = {boxes: held_out_scores(model, records["val"], records["test"], size, boxes) for boxes in ("pred", "gt")}
+    fragments = test_fragments(records, spec["fragment_pixels"], size)
+    if fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
+        held["pred_no_fragments"] = fragment_free_scores(model, records["test"], size, held["pred"]["threshold"],
+                                                         fragments)
+    counts = {f"counts_{b}": np.asarray(h.pop("counts"), np.int64) for b, h in held.items()}
+    return {"model": model.state_dict(), **out, "held_out": held, **counts}
 
 
-def _plain(value):
-    """JSON-ready: arrays as lists, numpy scalars as Python numbers."""
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
+def model_of(output: dict, settings: dict | RelationSettings, device, in_channels: int = 256) -> torch.nn.Module:
+    """The trained model of a :func:`relation_job`'s output, on ``device``, in eval mode."""
+    settings = settings if isinstance(settings, RelationSettings) else RelationSettings(**settings)
+    model = settings.make(in_channels)
+    model.load_state_dict(output["model"])
+    return model.to(device).eval()
 
 
-def relation_run(root, key: str, settings: RelationSettings, records: Callable[[], dict], image_size: int,
-                 test_fragments: list | None, device, in_channels: int = 256) -> tuple[torch.nn.Module, dict]:
-    """One relationship run (module doc): ``(model, out)``, from ``root/relations/<key>/`` when it
-    is there and intact, else trained on ``device`` and kept. ``records()`` gives the family's
-    ``{"train", "val", "test"}`` records; it is called only when the run must train.
-
-    ``out`` holds the curves, ``final``, ``seconds``, ``pos_weight``, ``loss`` and ``held_out``:
-    for ``"pred"`` and ``"gt"`` boxes the threshold chosen on the validation scenes, its
-    validation F1, the test F1, the per-scene test ``counts`` (an array) and, with ground-truth
-    boxes, the test AP; ``"pred_no_fragments"`` when ``test_fragments`` are known. ``out["cached"]``
-    says whether it was read."""
-    folder = Path(root) / "relations" / key
-    with locked(folder):  # a process training the same run finishes first; this one then reads it
-        fresh = lambda: make_model(settings.kind, settings.width, settings.margin, in_channels)
-        model, info = load_checkpoint(folder, "model", fresh())
-        if model is None:
-            if info != "not trained yet":
-                print(info)
-            rec = records()
-            torch.manual_seed(settings.seed)
-            model = fresh()
-            with single_thread():  # the same numbers whether or not another run trains beside it (thesislib.parallel)
-                out = train_with_curves(model, rec["train"], rec["val"], image_size, settings.iterations,
-                                        settings.checkpoints, settings.seed, settings.imbalance, progress=False,
-                                        device=device)
-                out["held_out"] = {boxes: held_out_scores(model, rec["val"], rec["test"], image_size, boxes)
-                                   for boxes in ("pred", "gt")}
-                if test_fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
-                    out["held_out"]["pred_no_fragments"] = fragment_free_scores(
-                        model, rec["test"], image_size, out["held_out"]["pred"]["threshold"], test_fragments)
-            info = save_checkpoint(folder, "model", model, {"settings": asdict(settings), "device": str(torch.device(device)),
-                                                            "written": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                                                            "out": _plain(out)})
-            return model.to(device), {**out, "cached": False, "key": key}
-        out = info["out"]
-        for scores in out["held_out"].values():
-            scores["counts"] = np.asarray(scores["counts"], dtype=np.int64).reshape(-1, 3)
-        return model.to(device), {**out, "cached": True, "key": key}
+def run_scores(output: dict) -> dict:
+    """A :func:`relation_job`'s held-out scores, each with its ``counts`` array back in place."""
+    return {b: {**h, "counts": output[f"counts_{b}"]} for b, h in output["held_out"].items()}
 
 
-def train_side_by_side(calls: Sequence[Callable[[], tuple]], workers: int, device) -> list[bool]:
-    """Call each of ``calls`` -- functions such as :func:`chapter_detector` or :func:`relation_run`
-    that return ``(model, info)`` and keep the model in a cache, ``info["cached"]`` saying whether
-    it was read from there -- ``workers`` at a time, one thread each
-    (:func:`thesislib.parallel.run_jobs`); returns those flags. Calling the same functions again
-    then reads every model from its cache (the flags say which were trained just now)."""
-    return run_jobs([lambda call=call: bool(call()[1]["cached"]) for call in calls], workers, device)
+def relation_spec(params: dict, records_folder, family: str, settings: RelationSettings) -> dict:
+    from ..jobs import relative
+
+    return {"records": relative(records_folder), "family": family, "settings": asdict(settings),
+            "image_size": int(params["image_size"]), "fragment_pixels": params["fragment_pixels"],
+            "device": params["device"]}
+
+
+def main_settings(params: dict, kind: str, k: int, curves: bool = True) -> RelationSettings:
+    """Run ``k`` of model ``kind`` as notebook 03's main runs train it: seed ``seed + k``, with the
+    learning curve's ``checkpoints`` (or none)."""
+    return RelationSettings(kind, params["width"], params["margin"], params["iterations"], params["imbalance"],
+                            params["seed"] + k, checkpoints=params["checkpoints"] if curves else 0)
+
+
+def main_runs(params: dict, records_folder, runs: int | None = None, curves: bool = True) -> dict:
+    """Notebook 03's main runs as jobs, ``{(family, kind, k): Job}``, the GN's first (they are longer):
+    ``runs`` seeds (default ``params["runs"]``) of each model on each family, from the detector job
+    whose folder is ``records_folder`` (the RGB-D runs: the RGB-D detector's, without ``curves``).
+    Notebook 09 reads the same jobs."""
+    from ..jobs import Job
+
+    runs = params["runs"] if runs is None else runs
+    kinds = sorted(MODEL_KINDS, key=lambda m: m != "gn")
+    return {(f, kind, k): Job(relation_job, relation_spec(params, records_folder, f,
+                                                          main_settings(params, kind, k, curves)))
+            for f in params["families"].split(",") for kind in kinds for k in range(runs)}
+
+
+def ablation_runs(params: dict, records_folder, variants, runs: dict) -> dict:
+    """The ablation's runs as jobs, ``{(variant, pair_set, k): Job}`` on ``params["ablation_family"]``
+    (``variants``: ``((edge_box, embeddings, message_passing), pair_set)``; ``runs``: seeds per
+    ``pair_set``). The full model's run ``k`` is main run ``k`` (the same job, so it trains once)
+    when the iterations agree and there is such a run."""
+    from ..jobs import Job
+
+    family, jobs = params["ablation_family"], {}
+    main = main_runs(params, records_folder)
+    for variant, pair_set in variants:
+        edge_box, embeddings, message_passing = variant
+        for k in range(runs[pair_set]):
+            if (variant, pair_set) == (("intersection", True, True), None) and \
+                    params["ablation_iterations"] == params["iterations"] and k < params["runs"]:
+                jobs[(variant, pair_set, k)] = main[(family, "gn", k)]
+                continue
+            settings = RelationSettings("gn", params["width"], params["margin"], params["ablation_iterations"],
+                                        params["imbalance"], params["seed"] + k, edge_box=edge_box,
+                                        embeddings=embeddings, message_passing=message_passing,
+                                        pairs=pair_set or "intersection")
+            jobs[(variant, pair_set, k)] = Job(relation_job, relation_spec(params, records_folder, family, settings))
+    return dict(sorted(jobs.items(), key=lambda kv: (kv[0][1] != "all", not kv[0][0][2])))  # the longest first
+
+
+def job_work(spec: dict) -> float:
+    """A job's work for ``make plan-full``: a relationship run's training batches; a detector's
+    batches times 4 (one detector batch costs about three GN batches, ``benchmarks/bench_training_steps.py``)."""
+    if "settings" in spec:
+        return float(spec["settings"]["iterations"])
+    return float(spec["detector_iterations"] * 4)

@@ -1,16 +1,19 @@
-"""The closing summary of notebook 09, computed from its metrics alone, worded from the verdicts
-(:func:`thesislib.claims.in_words`): no line ranks policies or models by their means;
-``tests/test_summaries.py`` feeds it inconclusive comparisons."""
+"""The closing summaries of notebooks 03 and 09, computed from their metrics alone, worded from the
+verdicts (:func:`thesislib.claims.in_words`): no line ranks policies or models by their means;
+``tests/test_summaries.py`` feeds them inconclusive comparisons."""
 
 from __future__ import annotations
 
 from statistics import mean
 
+import numpy as np
+
 from ..claims import in_words
 from ..stats import Comparison
 from .policies import LEARNED, POLICY_NAMES
 
-PRIMARY = "gn_vs_baseline_success"  # the claim's primary comparison; the others are one family
+PRIMARY = "gn_vs_baseline_success"
+ALL_PAIRS = "union on all pairs vs on the B∩m pairs"  # notebook 03's ablation row beside its main effects  # the claim's primary comparison; the others are one family
 
 
 def _said(cmp: dict, key: str, first: str, second: str) -> str:
@@ -53,4 +56,62 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
                      f"{_said(cmp, 'gn_vs_depth_success', 'the GN (open-loop)', 'the depth rule')}.")
     lines.append(f"- The {len(cmp) - (PRIMARY in cmp)} other comparisons are one family, each interval at the Bonferroni "
                  "level, so that their verdicts hold together.")
+    return lines
+
+
+def _stated(c: dict | None) -> str:
+    if c is None:
+        return "undefined (no edge in the test scenes)"
+    return f"{c['effect']:+.3f} [{c['low']:+.3f}, {c['high']:+.3f}], {c['verdict']}"
+
+
+def relationship_models(metrics: dict, params: dict, fragments: bool, device: str) -> list[str]:
+    """Notebook 03: per family the GN against the baseline with both kinds of box and in AP, the
+    detector against its targets and the ceiling it leaves, the RGB-D rows, the ablation's main
+    effects and the prediction times, each comparison with its interval and verdict."""
+    mean_of = lambda family, kind, s: float(np.mean(metrics["f1"][family][kind][s]))
+    lines = []
+    for family, c in metrics["comparisons"].items():
+        f1 = metrics["f1"][family]
+        ap = lambda kind: "—" if None in f1[kind]["test_ap_gt_boxes"] else f"{mean_of(family, kind, 'test_ap_gt_boxes'):.3f}"
+        lines.append(
+            f"- `{family}`, test F1 with the detector's boxes: {mean_of(family, 'gn', 'test_pred_boxes'):.3f} (GN) against "
+            f"{mean_of(family, 'baseline', 'test_pred_boxes'):.3f} (baseline), all-positive "
+            f"{metrics['trivial'][family]['pred']['all_positive']['f1']:.3f}; GN − baseline {_stated(c['f1_pred_boxes'])}. "
+            f"With ground-truth boxes {mean_of(family, 'gn', 'test_gt_boxes'):.3f} against "
+            f"{mean_of(family, 'baseline', 'test_gt_boxes'):.3f}: {_stated(c['f1_gt_boxes'])}; average precision "
+            f"{ap('gn')} against {ap('baseline')}: {_stated(c['ap_gt_boxes'])} ({params['runs']} run(s) per model).")
+        det = metrics["detector"]["rgb"][family]
+        ratio = mean_of(family, "gn", "test_pred_boxes") / max(1e-9, mean_of(family, "gn", "test_gt_boxes"))
+        lines.append(
+            f"- `{family}`: the detector's AP at IoU 0.5 is {det['ap50']:.3f} (target 0.75: "
+            f"{'met' if det['ap50'] >= 0.75 else 'not met'}); the GN's F1 with its boxes is {ratio:.0%} of its F1 with "
+            f"ground-truth boxes (target: at least half, {'met' if ratio >= 0.5 else 'not met'}), where a perfect "
+            f"relationship module on the same boxes would reach {metrics['trivial'][family]['pred']['oracle']['f1']:.3f}; "
+            + (f"without the fragments it would be {np.mean(f1['gn']['test_pred_boxes_no_fragments']):.3f} instead of "
+               f"{mean_of(family, 'gn', 'test_pred_boxes'):.3f}." if fragments else
+               "fragments are not known for this source."))
+        if metrics["rgbd"]:
+            rgbd = metrics["rgbd"][family]["gn"]
+            lines.append(
+                f"- `{family}`, RGB-D (beyond the thesis): detector AP {metrics['detector']['rgbd'][family]['ap50']:.3f}; "
+                f"GN F1 with its boxes {np.mean(rgbd['test_pred_boxes']):.3f}, RGB-D − RGB "
+                f"{rgbd['rgbd_minus_rgb']['pred']['effect']:+.3f} on the same seeds (exploratory: one detector per input, "
+                "no verdict).")
+    fx = metrics["ablation_effects"]
+    factors = [name for name in fx if name != ALL_PAIRS]  # the three main effects
+    said = {"agrees": "helps", "differs": "hurts"}
+    lines.append(f"- Ablation on `{params['ablation_family']}` ({params['ablation_runs']} seed(s) per variant), main "
+                 "effects on the test F1: " + "; ".join(
+                     f"{name} {fx[name]['effect']:+.3f} [{fx[name]['low']:+.3f}, {fx[name]['high']:+.3f}], "
+                     f"{said.get(fx[name]['verdict'], fx[name]['verdict'])}" for name in factors) + ".")
+    timing = metrics["inference_time_vs_n"]
+    fits, pairs = timing["fit"], timing["pairs_fit"]
+    if all(fits.values()):
+        lines.append(
+            f"- From {timing['fit_from_objects']} to {max(timing['objects'])} visible objects, prediction time grows as "
+            f"n^{fits['gn']['k']:.2f} for the GN and n^{fits['baseline']['k']:.2f} for the baseline; the pairs they "
+            f"score grow as n^{pairs['gn']['k']:.2f} and n^{pairs['baseline']['k']:.2f}. At {max(timing['objects'])} "
+            f"objects the GN takes {1e3 * timing['seconds']['gn'][-1]:.0f} ms and the baseline "
+            f"{1e3 * timing['seconds']['baseline'][-1]:.0f} ms on {device}.")
     return lines

@@ -1,0 +1,379 @@
+"""What notebook 03 reports, computed from its jobs' outputs (:mod:`thesislib.binpicking.pipeline`):
+the data and the detector's scores, each run's metrics, the comparisons through
+:mod:`thesislib.stats`, the ablation, the hard cases, the lift label and the prediction times.
+The notebook holds the narrative, the calls, the tables and the plots."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import torch
+from torchvision.ops import box_iou
+
+from ..stats import compare, compare_f1, family_confidence
+from .detector import average_precision, drop_ignored, feature_maps
+from .relation_experiment import ABLATION, CURVE_SETS, FACTORS, MODEL_KINDS, ablation_key, main_effects
+from .relation_models import ordered_pairs
+from .summaries import ALL_PAIRS
+from .relation_training import (ceiling_counts, difficulty_scores, fit_power_law, make_records, predict_edges, score,
+                                time_prediction)
+
+BOX_KINDS = ("pred", "gt")
+MODEL_NAMES = {"gn": "GN", "baseline": "baseline"}
+TAGS = ("cycles", "occluded_boundary", "small_overlap", "related")
+
+
+def data_summary(family: dict, seconds: float) -> dict:
+    """A family's splits, objects and edges per scene and the share of ordered pairs that are edges."""
+    n_obj = np.array([len(l["boxes"]) for l in family["labels"]])
+    n_edges = np.array([len(l["edges"]) for l in family["labels"]])
+    return {"train_scenes": family["train"].stop, "val_scenes": family["val"].stop - family["val"].start,
+            "test_scenes": len(family["labels"]) - family["test"].start,
+            "objects_per_scene": float(n_obj.mean()), "edges_per_scene": float(n_edges.mean()),
+            "edge_density": float(n_edges.sum() / max(1, (n_obj * (n_obj - 1)).sum())), "seconds": round(seconds, 1),
+            "skipped_images": [i for i, _ in family["skipped"]]}
+
+
+def detector_scores(records: dict, threshold: float, fragments: Sequence[np.ndarray] | None) -> dict:
+    """The detector on a family's test scenes (``records`` of :func:`~.pipeline.records_of`): AP at
+    IoU 0.5, the recall of all its detections and of the boxes kept from ``threshold``, boxes kept
+    and objects per image, and, where the test scenes' ``fragments`` are known, the AP without them."""
+    labels = records["labels"][records["slices"]["test"]]
+    found = records["detections"]["test"]
+    truth = [l["boxes"] for l in labels]
+    ap = average_precision(truth, found)
+    kept = [(b[s >= threshold], s[s >= threshold]) for b, s in found]
+    out = {"ap50": ap["ap"], "recall_all": ap["recall"], "recall_kept": average_precision(truth, kept)["recall"],
+           "kept_per_image": float(np.mean([len(b) for b, _ in kept])),
+           "objects_per_image": float(np.mean([len(b) for b in truth]))}
+    if fragments is not None:  # the same detections scored without the fragments (neither found nor missed)
+        out["ap50_without_fragments"] = average_precision(
+            [b[~f] for b, f in zip(truth, fragments)],
+            [drop_ignored(b, s, t, f) for (b, s), t, f in zip(found, truth, fragments)])["ap"]
+    return out
+
+
+def visibility_bins(image_size: int) -> np.ndarray:
+    """Edges of the visible-pixel bins (scaled from 256 x 256), the first from 0."""
+    edges = np.array([30, 100, 250, 500, 1000, 2000, 10 ** 6]) * (image_size / 256) ** 2
+    edges[0] = 0.0  # every object, whatever the simulator's own lower bound
+    return edges
+
+
+def recall_by_visibility(records: dict, edges: np.ndarray) -> dict:
+    """The share of a family's validation objects found by a kept box (IoU >= 0.5), per bin of
+    visible pixels (``edges``), and the objects per bin."""
+    labels = records["labels"][records["slices"]["val"]]
+    vis, hit = [], []
+    for r, l in zip(records["val"], labels):
+        vis.append(l["visible_pixels"])
+        iou = box_iou(r.boxes, torch.as_tensor(r.pred_boxes)) if len(r.pred_boxes) else torch.zeros(len(r.boxes), 0)
+        hit.append((iou.amax(1) >= 0.5).numpy() if iou.shape[1] else np.zeros(len(r.boxes), bool))
+    vis, hit = np.concatenate(vis), np.concatenate(hit)
+    index = np.digitize(vis, edges) - 1
+    bins = len(edges) - 1
+    return {"recall": [float(hit[index == b].mean()) if (index == b).any() else None for b in range(bins)],
+            "objects": np.bincount(index, minlength=bins)[:bins].tolist()}
+
+
+def run_metrics(scores: dict[str, list[dict]], outputs: dict[str, list[dict]], fragments: bool) -> dict:
+    """Per model kind, every run's numbers from its :func:`~.pipeline.relation_job` ``outputs`` and
+    ``scores`` (:func:`~.pipeline.run_scores`): the ``f1`` lists (final curve values, test F1 and
+    thresholds for both box kinds, test AP, F1 without fragments), ``test_counts``, ``curves``
+    and ``seconds``."""
+    f1 = {kind: {**{s: [o["final"][s] for o in outputs[kind]] for s in CURVE_SETS},
+                 **{f"test_{b}_boxes": [s[b]["test_f1"] for s in scores[kind]] for b in BOX_KINDS},
+                 **{f"threshold_{b}_boxes": [s[b]["threshold"] for s in scores[kind]] for b in BOX_KINDS},
+                 "test_ap_gt_boxes": [s["gt"]["test_ap"] for s in scores[kind]],
+                 "test_pred_boxes_no_fragments": [s["pred_no_fragments"]["test_f1"] for s in scores[kind]]
+                 if fragments else None} for kind in scores}
+    return {"f1": f1,
+            "test_counts": {kind: {b: np.stack([s[b]["counts"] for s in scores[kind]]).tolist() for b in BOX_KINDS}
+                            for kind in scores},
+            "curves": {kind: [o["curves"] for o in outputs[kind]] for kind in scores},
+            "seconds": {kind: [round(o["seconds"], 1) for o in outputs[kind]] for kind in scores}}
+
+
+def family_comparisons(test_counts: dict, f1: dict, test_records, gn_effects: dict, ceiling_effects: dict) -> dict:
+    """A family's comparisons on its test scenes (runs paired by seed, scenes paired): GN against
+    the baseline with each kind of box (``gn_effects``: the claim's δ and the thesis's effect), the
+    perfect relationship module against the GN on the detector's boxes (``ceiling_effects``), the
+    GN with ground-truth against detector boxes, and GN against baseline in AP (``None`` when the
+    test scenes hold no edge)."""
+    counts = {kind: {b: np.array(test_counts[kind][b]) for b in BOX_KINDS} for kind in test_counts}
+    runs = len(counts["gn"]["pred"])
+    ceiling = np.repeat(ceiling_counts(test_records)[None], runs, axis=0)  # one rule, repeated
+    ap = f1["gn"]["test_ap_gt_boxes"], f1["baseline"]["test_ap_gt_boxes"]
+    return {"f1_pred_boxes": compare_f1(counts["gn"]["pred"], counts["baseline"]["pred"], **gn_effects).as_dict(),
+            "f1_gt_boxes": compare_f1(counts["gn"]["gt"], counts["baseline"]["gt"], **gn_effects).as_dict(),
+            "ceiling_vs_gn_pred_boxes": compare_f1(ceiling, counts["gn"]["pred"], **ceiling_effects).as_dict(),
+            "gn_gt_vs_pred_boxes": compare_f1(counts["gn"]["gt"], counts["gn"]["pred"]).as_dict(),
+            "ap_gt_boxes": compare(*ap).as_dict() if None not in ap[0] else None}
+
+
+def rgbd_metrics(scores: list[dict], outputs: list[dict], rgb_counts: dict) -> dict:
+    """One model's RGB-D runs beside the RGB runs of the same seeds (``rgb_counts``, per box kind):
+    test F1 with both kinds of box, seconds and RGB-D − RGB, exploratory (one detector per input:
+    its training variance is in no interval)."""
+    n = len(scores)
+    effect = {b: compare_f1(np.stack([s[b]["counts"] for s in scores]), np.array(rgb_counts[b])[:n]).as_dict()
+              for b in BOX_KINDS}
+    for b in effect:
+        effect[b]["verdict"] = "exploratory"
+    return {"test_pred_boxes": [s["pred"]["test_f1"] for s in scores],
+            "test_gt_boxes": [s["gt"]["test_f1"] for s in scores],
+            "seconds": [round(o["seconds"], 1) for o in outputs], "rgbd_minus_rgb": effect}
+
+
+ABLATION_VARIANTS = tuple((v, None) for v in ABLATION) + ((("union", True, True), "all"),)
+
+
+def ablation_name(variant: tuple, pair_set: str | None) -> str:
+    return ablation_key(*variant) + (" (all pairs)" if pair_set == "all" else "")
+
+
+def ablation_metrics(scores: dict, outputs: dict, runs: int) -> tuple[dict, dict]:
+    """The ablation's rows, ``{name: {val/test F1, test AP, seconds per run}}``, and the per-scene
+    ground-truth-box counts ``{name: (runs, scenes, 3)}``, from ``{(variant, pair_set, k): ...}``."""
+    rows, counts = {}, {}
+    for variant, pair_set in ABLATION_VARIANTS:
+        name = ablation_name(variant, pair_set)
+        s = [scores[(variant, pair_set, k)]["gt"] for k in range(runs)]
+        counts[name] = np.stack([x["counts"] for x in s])
+        rows[name] = {"val_gt_boxes": [x["val_f1"] for x in s], "test_gt_boxes": [x["test_f1"] for x in s],
+                      "test_ap_gt_boxes": [x["test_ap"] for x in s],
+                      "seconds": [round(outputs[(variant, pair_set, k)]["seconds"], 1) for k in range(runs)]}
+    return rows, counts
+
+
+def ablation_effects(counts: dict) -> dict:
+    """The three main effects (one family: Bonferroni) and the union box on all pairs against the
+    union box on the B∩m pairs (95 %)."""
+    effects = {name: c.as_dict() for name, c in
+               main_effects(counts, confidence=family_confidence(len(FACTORS))).items()}
+    effects[ALL_PAIRS] = compare_f1(counts["B∪+emb+mp (all pairs)"],
+                                                                   counts["B∪+emb+mp"]).as_dict()
+    return effects
+
+
+def metric_comparison(model, test, image_size: int, threshold: float, boxes: str) -> dict:
+    """The thesis's typed scores and VMRN's triplet scores of one model's test predictions."""
+    return score(test, predict_edges(model, test, image_size, boxes, threshold), boxes)
+
+
+def typed_share(errors: dict) -> float:
+    """The share of false positives (or negatives) of types 2–4: a box without a match."""
+    return sum(errors[t] for t in (2, 3, 4)) / max(1, sum(errors.values()))
+
+
+def difficulty(models: dict, test, image_size: int, thresholds: dict) -> dict:
+    """Per tag of :data:`TAGS` and predictor (each model at its threshold, and all-positive): the
+    scores on the object pairs of tagged edges (ground-truth boxes)."""
+    predictions = {kind: predict_edges(models[kind], test, image_size, "gt", thresholds[kind]) for kind in models}
+    predictions["all_positive"] = [ordered_pairs(len(r.boxes)).numpy() for r in test]
+    scored = {kind: difficulty_scores(test, p) for kind, p in predictions.items()}
+    return {t: {kind: scored[kind][t] for kind in scored} for t in TAGS}
+
+
+def physical_scores(detector, models: dict, images, labels, image_size: int, thresholds: dict) -> dict:
+    """Both models (ground-truth boxes, their thresholds) against the occlusion and the lift label
+    of held-out scenes labelled by lifting each object."""
+    phys = make_records(feature_maps(detector, images, dtype=torch.float16), labels)
+    out = {"scenes": len(phys), "lift_edges": int(sum(len(r.physical_edges) for r in phys)),
+           "occlusion_edges": int(sum(len(r.edges) for r in phys))}
+    for kind, model in models.items():
+        predicted = predict_edges(model, phys, image_size, "gt", thresholds[kind])
+        for label in ("occlusion", "physical"):
+            s = score(phys, predicted, "gt", labels=label)["thesis"]
+            out[f"{kind}_{label}"] = {k: s[k] for k in ("precision", "recall", "f1")}
+    return out
+
+
+def prediction_times(detector, models: dict, scenes, image_size: int) -> dict:
+    """One forward pass of each model timed on each of ``scenes`` (simulated, ground-truth boxes),
+    the pairs it scores, and power laws in the visible objects fitted from 8 objects on (or from
+    all counts when fewer than two are that large)."""
+    timing = {"objects": [], "pairs": {k: [] for k in models}, "seconds": {k: [] for k in models}}
+    for scene in scenes:
+        image = torch.from_numpy(scene.rgb).permute(2, 0, 1).float()[None] / 255.0
+        features = feature_maps(detector, image, dtype=torch.float16)[0]
+        boxes = torch.as_tensor(scene.boxes)
+        timing["objects"].append(len(boxes))
+        for kind, model in models.items():
+            timing["pairs"][kind].append(len(model.candidate_pairs(boxes, image_size)))
+            timing["seconds"][kind].append(time_prediction(model, features, boxes, image_size))
+    n = timing["objects"]
+    large = [k for k, x in enumerate(n) if x >= 8]
+    points = large if len({n[k] for k in large}) >= 2 else list(range(len(n)))
+    timing["fit_from_objects"] = min(n[k] for k in points)
+    can_fit = len({n[k] for k in points}) >= 2
+    fit = lambda values: fit_power_law([n[k] for k in points], [values[k] for k in points]) if can_fit else None
+    timing["fit"] = {kind: fit(timing["seconds"][kind]) for kind in models}
+    timing["pairs_fit"] = {kind: fit([max(1, p) for p in timing["pairs"][kind]]) for kind in models}
+    return timing
+
+
+def parameter_count(model: torch.nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
+
+
+
+
+# ----------------------------------------------------------------------------------- the tables
+
+def _md(header: list[str], rows: list[list]) -> str:
+    from ..style import markdown_table
+
+    return markdown_table(header, rows)
+
+
+def _input(variant: str) -> str:
+    return variant.upper().replace("RGBD", "RGB-D")
+
+
+def detector_table(detectors: dict, families: list[str], device) -> str:
+    """Each detector's scores on each family's test scenes (``metrics["detector"]``)."""
+    cell = lambda m, k: f"{m[k]:.3f}" if k in m else "—"
+    return _md(["family", "input", f"training time ({device}, both families)", "AP at IoU 0.5 (test)",
+                "AP without fragments", "recall (all detections)", "recall (kept boxes)", "boxes kept per image",
+                "objects per image"],
+               [[f, _input(v), f"{info['seconds']:.0f} s", cell(m, "ap50"), cell(m, "ap50_without_fragments"),
+                 cell(m, "recall_all"), cell(m, "recall_kept"), f"{m['kept_per_image']:.1f}",
+                 f"{m['objects_per_image']:.1f}"] for f in families for v, info in detectors.items() for m in [info[f]]])
+
+
+def detector_line(variant: str, info: dict, iterations: int, given: bool) -> str:
+    """How a detector was trained and where its score threshold comes from."""
+    chosen = info["held_out_box_f1"]
+    source = (" (given)" if given else
+              f" (box F1 {chosen['f1']:.3f} on {info['held_out_scenes']} held-out training scenes)" if chosen
+              else " (no held-out training scene holds an object: 0.5)")
+    return (f"{variant} detector: {iterations} iterations, {info['seconds']:.0f} s of training on {info['device']}"
+            + (" (read from its cache)" if info["cached"] else "") + f"; score threshold {info['score_threshold']:g}"
+            + source)
+
+
+def runs_table(metrics: dict, families: list[str], fragments: bool, rgbd_runs: int) -> str:
+    """Both models' F1 per run (range over runs), with the RGB-D rows and the all-positive predictor."""
+    from ..style import span
+
+    rows = []
+    for family in families:
+        for kind in MODEL_KINDS:
+            f = metrics["f1"][family][kind]
+            rows.append([family, MODEL_NAMES[kind], span(f["train"]), span(f["test_pred_boxes"]),
+                         span(f["test_pred_boxes_no_fragments"]) if fragments else "—", span(f["test_gt_boxes"]),
+                         span(f["test_ap_gt_boxes"]), f"{np.mean(metrics['seconds'][family][kind]):.0f} s",
+                         f"{metrics['parameters'][kind]:,}"])
+        for kind, f in metrics["rgbd"].get(family, {}).items():
+            rows.append([family, f"{MODEL_NAMES[kind]}, RGB-D ({rgbd_runs} run(s), exploratory)", "—",
+                         span(f["test_pred_boxes"]), "—", span(f["test_gt_boxes"]), "—",
+                         f"{np.mean(f['seconds']):.0f} s", f"{metrics['parameters'][kind]:,}"])
+        t = metrics["trivial"][family]
+        rows.append([family, "all-positive", "—", f"{t['pred']['all_positive']['f1']:.3f}", "—",
+                     f"{t['gt']['all_positive']['f1']:.3f}", "—", "—", "—"])
+    return _md(["family", "model", "training F1 (0.5)", "test F1 (pred. boxes)", "test F1 (pred. boxes, without "
+                "fragments)", "test F1 (GT boxes)", "test AP (GT boxes)", "training time per run", "parameters"], rows)
+
+
+COMPARISON_NAMES = {"f1_pred_boxes": "GN − baseline: F1, detector's boxes",
+                    "f1_gt_boxes": "GN − baseline: F1, ground-truth boxes",
+                    "ap_gt_boxes": "GN − baseline: AP, ground-truth boxes (interval over seeds only)",
+                    "gn_gt_vs_pred_boxes": "GN: F1 with ground-truth boxes − with the detector's",
+                    "ceiling_vs_gn_pred_boxes": "perfect module − GN: F1, detector's boxes"}
+
+
+def comparisons_table(comparisons: dict) -> str:
+    """Every family's comparisons (``metrics["comparisons"]``): effect, interval, runs, verdict."""
+    return _md(["family", "comparison", "effect", "95 % interval", "runs", "verdict"],
+               [[family, COMPARISON_NAMES[k], f"{c['effect']:+.3f}", f"[{c['low']:+.3f}, {c['high']:+.3f}]", c["n"],
+                 c["verdict"]] for family, cs in comparisons.items() for k, c in cs.items() if c is not None])
+
+
+def rgbd_table(metrics: dict, families: list[str], rgbd_runs: int) -> str:
+    """The RGB-D rows beside the RGB runs of the same seeds, and RGB-D − RGB."""
+    rows = [[family, f"{MODEL_NAMES[kind]}, RGB-D", f"{np.mean(m['test_pred_boxes']):.3f}",
+             f"{np.mean(metrics['f1'][family][kind]['test_pred_boxes'][:rgbd_runs]):.3f}",
+             f"{m['rgbd_minus_rgb']['pred']['effect']:+.3f}", f"{np.mean(m['test_gt_boxes']):.3f}",
+             f"{m['rgbd_minus_rgb']['gt']['effect']:+.3f}", f"{np.mean(m['seconds']):.0f} s"]
+            for family in families for kind in MODEL_KINDS for m in [metrics["rgbd"][family][kind]]]
+    return _md(["family", "model", "F1, pred. boxes (RGB-D)", "same seeds, RGB", "RGB-D − RGB", "F1, GT boxes (RGB-D)",
+                "RGB-D − RGB", "training time per run"], rows)
+
+
+def ablation_tables(rows: dict, effects: dict) -> tuple[str, str]:
+    """The ablation's variants sorted by validation F1 (which ranks; the test columns report), and
+    its effects with their verdicts read as "helps" or "hurts"."""
+    mean = lambda v: float(np.mean(v))
+    variants = _md(["variant", "validation F1", "test F1", "test AP", "training time"],
+                   [[k, f"{mean(v['val_gt_boxes']):.3f}", f"{mean(v['test_gt_boxes']):.3f}",
+                     "—" if None in v["test_ap_gt_boxes"] else f"{mean(v['test_ap_gt_boxes']):.3f}",
+                     f"{mean(v['seconds']):.0f} s"]
+                    for k, v in sorted(rows.items(), key=lambda kv: -mean(kv[1]["val_gt_boxes"]))])
+    reading = {"agrees": "helps", "differs": "hurts"}
+    return variants, _md(["factor", "effect on F1", "interval", "seeds", "the factor"],
+                         [[name, f"{c['effect']:+.3f}", f"[{c['low']:+.3f}, {c['high']:+.3f}]", c["n"],
+                           reading.get(c["verdict"], c["verdict"])] for name, c in effects.items()])
+
+
+def metric_rows(family: str, kind: str, boxes: str, s: dict) -> list:
+    """One row of the table of the thesis's metric beside VMRN's."""
+    th, vm = s["thesis"], s["vmrn"]
+    return [family, MODEL_NAMES[kind], "detector" if boxes == "pred" else "ground truth", f"{th['precision']:.3f}",
+            f"{th['recall']:.3f}", f"{th['f1']:.3f}", f"{typed_share(th['fp']):.2f} / {typed_share(th['fn']):.2f}",
+            f"{vm['precision']:.3f}", f"{vm['recall']:.3f}", f"{vm['image_accuracy']:.3f}"]
+
+
+def trivial_table(trivial: dict, coverage: dict, margin: float) -> str:
+    """The trivial predictors, the perfect module on the detector's boxes and the B∩m coverage."""
+    rows = []
+    for family, t in trivial.items():
+        o = t["pred"]["oracle"]
+        rows.append([family, f"{t['gt']['all_positive']['f1']:.3f}", f"{t['pred']['all_positive']['f1']:.3f}",
+                     f"{t['gt']['all_negative']['f1']:.3f}",
+                     f"{o['f1']:.3f} ({o['recall']:.2f} / {o['precision']:.2f})", f"{coverage[family]:.3f}"])
+    return _md(["family", "all-positive F1 (GT boxes, test)", "all-positive F1 (detector's boxes, test)",
+                "all-negative F1", "perfect module on the detector's boxes: F1 (recall / precision)",
+                f"share of edges with a defined B∩m (ε_m = {margin:g} px)"], rows)
+
+
+TAG_NAMES = {"cycles": "in a 2-cycle", "occluded_boundary": "occluded boundary", "small_overlap": "small overlap",
+             "related": "all related pairs"}
+
+
+def difficulty_table(by_difficulty: dict) -> str:
+    """F1 (recall / precision) per tag, family and predictor (``metrics["by_difficulty"]``)."""
+    cell = lambda s: ("undefined (no tagged edge)" if s["f1"] is None
+                      else f"{s['f1']:.3f} ({s['recall']:.2f} / {s['precision']:.2f})")
+    families = list(next(iter(by_difficulty.values())))
+    rows = [[family, TAG_NAMES[t], by_difficulty[t][family]["gn"]["tagged_edges"]]
+            + [cell(by_difficulty[t][family][k]) for k in ("gn", "baseline", "all_positive")]
+            for family in families for t in TAGS]
+    return _md(["family", "tag", "tagged edges", "GN", "baseline", "all-positive"], rows)
+
+
+def physical_table(physical: dict) -> str:
+    """Both models against the occlusion and the lift label (``metrics["physical"]``)."""
+    return _md(["family", "model", "scenes", "F1 against the occlusion label", "F1 against the lift label"],
+               [[family, MODEL_NAMES[kind], p["scenes"], f"{p[f'{kind}_occlusion']['f1']:.3f}",
+                 f"{p[f'{kind}_physical']['f1']:.3f}"] for family, p in physical.items() for kind in MODEL_KINDS])
+
+
+def timing_table(timing: dict) -> str:
+    """Pairs scored and time of one forward pass per object count (``metrics["inference_time_vs_n"]``)."""
+    return _md(["visible objects", "GN: pairs scored / time", "baseline: pairs scored / time"],
+               [[n] + [f"{timing['pairs'][k][i]} / {1e3 * timing['seconds'][k][i]:.1f} ms" for k in ("gn", "baseline")]
+                for i, n in enumerate(timing["objects"])])
+
+
+def input_name(variant: str) -> str:
+    """``"RGB"`` or ``"RGB-D"``."""
+    return _input(variant)
+
+
+def bin_centres(edges: np.ndarray, image_size: int) -> np.ndarray:
+    """Where to draw each visible-pixel bin on a log axis: the geometric middle of its edges (the
+    first from 15 pixels at 256 x 256, the last at most four times its lower edge)."""
+    return np.sqrt(np.maximum(edges[:-1], 15 * (image_size / 256) ** 2)
+                   * np.minimum(edges[1:], 4 * np.maximum(edges[:-1], 1)))
