@@ -47,10 +47,12 @@ def detector_step(box_roi_pool=None):
         goals.append({"boxes": torch.cat([low, low + 20 + torch.rand(10, 2, generator=gen) * 36], 1),
                       "labels": torch.ones(10, dtype=torch.int64)})
 
-    def step():
+    def step() -> float:
         opt.zero_grad()
-        sum(model(images, goals).values()).backward()
+        loss = sum(model(images, goals).values())
+        loss.backward()
         opt.step()
+        return float(loss.detach())
     return step
 
 

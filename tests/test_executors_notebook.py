@@ -48,6 +48,6 @@ def test_notebook_06_gives_the_same_metrics_on_local_and_submitit_local(tmp_path
 
 
 @pytest.mark.cluster
-@pytest.mark.parametrize("notebook", ["08_close_calls"])
+@pytest.mark.parametrize("notebook", ["03_relationship_models", "08_close_calls"])
 def test_the_other_notebooks_give_the_same_metrics_on_local_and_submitit_local(tmp_path, notebook):
     assert _run(tmp_path, notebook, "local") == _run(tmp_path, notebook, "submitit-local")

@@ -10,7 +10,7 @@ import torch
 from thesislib import jobs
 from thesislib.binpicking import pipeline
 from thesislib.binpicking.pipeline import (RelationSettings, ablation_runs, detector_slices, fragment_masks,
-                                           main_runs, records_of, split_family, test_fragments)
+                                           main_runs, records_of, split_family, fragments_in_test)
 
 S = 64
 N, N_TRAIN, N_VAL = 10, 6, 2  # scenes, training scenes, validation scenes (the rest test)
@@ -48,8 +48,8 @@ def test_records_read_back_as_the_scenes_and_detections_they_came_from(tmp_path)
         assert np.array_equal(detections[k][0], boxes) and np.array_equal(detections[k][1], scores)
     assert records["train"][0].tags == {"edge_in_two_cycle": [True, True]}
     # fragments: under 100 visible pixels at 256 x 256, which is 6.25 at 64 x 64
-    assert [f.tolist() for f in test_fragments(records, 100, S)] == [[False, False, False]] * 2
-    assert [f.tolist() for f in test_fragments(records, 1000, S)] == [[True, False, True]] * 2
+    assert [f.tolist() for f in fragments_in_test(records, 100, S)] == [[False, False, False]] * 2
+    assert [f.tolist() for f in fragments_in_test(records, 1000, S)] == [[True, False, True]] * 2
 
 
 def _job(folder, **settings):
@@ -100,7 +100,8 @@ def test_the_ablations_full_model_is_the_main_runs_job_when_the_iterations_agree
     runs = {None: 3, "all": 1}
     same = ablation_runs(PARAMS, tmp_path, ABLATION_VARIANTS, runs)
     full = (("intersection", True, True), None)
-    assert [same[(*full, k)] is main[("bin", "gn", k)] for k in range(3)] == [True, True, False]  # run 2: no main run
+    assert [same[(*full, k)].key() == main[("bin", "gn", k)].key() for k in range(2)] == [True, True]
+    assert same[(*full, 2)].spec["settings"]["checkpoints"] == 0  # no main run 2: its own job, no curve
     assert next(iter(same))[1] == "all"  # the longest runs first
     assert len(same) == 8 * 3 + 1
     other = ablation_runs({**PARAMS, "ablation_iterations": 2}, tmp_path, ABLATION_VARIANTS, runs)

@@ -17,14 +17,18 @@ def _tool():
     return module
 
 
-@pytest.mark.parametrize("notebook", ["05_spherical_disks", "06_vehicle_distances", "07_spherical_distances",
-                                      "08_close_calls"])
+@pytest.mark.parametrize("notebook", ["03_relationship_models", "05_spherical_disks", "06_vehicle_distances",
+                                      "07_spherical_distances", "08_close_calls", "09_picking_order"])
 def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
     full = chapter(notebook).defaults("full")
-    expected = {"05": lambda: 2 * full["runs"] * (len(full["channels"].split(",")) + 2),  # every c, two extra settings
+    n03 = chapter("03_relationship_models").defaults("full")
+    ablation = 9 * n03["ablation_runs"] - n03["runs"] * (n03["ablation_iterations"] == n03["iterations"])
+    expected = {"03": lambda: 2 + 4 * full["runs"] + ablation + 4 * full["rgbd_runs"],  # two detectors
+                "05": lambda: 2 * full["runs"] * (len(full["channels"].split(",")) + 2),  # every c, two extra settings
                 "06": lambda: full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"],
                 "07": lambda: 4 * full["runs"],  # four arms
-                "08": lambda: full["runs"]}[notebook[:2]]()
+                "08": lambda: full["runs"],
+                "09": lambda: 1 + 4 * full["model_runs"] + 2 * -(-full["n_scenes"] // 6)}[notebook[:2]]()
     planned = _tool().plan(notebook)
     shown = capsys.readouterr().out
     assert planned["jobs"] == expected and planned["todo"] <= expected

@@ -53,8 +53,8 @@ from .codehash import source_digest
 from .profiles import EXECUTORS, check_executor
 from .results import jsonable
 
-__all__ = ["EXECUTORS", "Executor", "Job", "complete", "default_root", "execute", "probe", "read_output", "relative", "run",
-           "slurm_submit", "write_output"]
+__all__ = ["EXECUTORS", "Executor", "Job", "complete", "current_folder", "default_root", "execute", "probe", "read_output",
+           "relative", "run", "slurm_submit", "write_output"]
 DONE = "done.json"
 LARGE_BYTES = 64 * 2 ** 20  # arrays above this size get a .npy file of their own, read memory-mapped
 
@@ -186,14 +186,28 @@ def _threads_of_allocation() -> None:
     torch.set_num_threads(int(os.environ.get("SLURM_CPUS_PER_TASK", "1")))
 
 
+_CURRENT: Path | None = None  # the output folder of the job this process runs
+
+
+def current_folder() -> Path | None:
+    """The output folder of the job running in this process (``None`` outside a job): a long job
+    keeps its resumable training state beside it (:func:`thesislib.training.resume_for`)."""
+    return _CURRENT
+
+
 def execute(job: Job, folder: str) -> str:
     """Run one job and write its output ``folder`` (what every executor calls). The folder is named
     once, by the caller, so that a module edited while jobs run cannot send the output elsewhere."""
+    global _CURRENT
     if complete(folder):
         return str(folder)
     _threads_of_allocation()
     start = time.perf_counter()
-    result = job.function(dict(job.spec))
+    _CURRENT = Path(folder)
+    try:
+        result = job.function(dict(job.spec))
+    finally:
+        _CURRENT = None
     write_output(folder, result, {"function": job.name, "spec": dict(job.spec), "key": job.key(),
                                   "seconds": time.perf_counter() - start})
     return str(folder)

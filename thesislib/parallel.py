@@ -9,9 +9,9 @@ ratio). Two processes that each take both cores slow each other down many times 
 each does not. The price: a lone job (one detector, ``workers=1``) also trains on one thread.
 
 - :func:`single_thread` -- a context in which torch computes on one thread. Every cached run
-  trains and is scored in it (:func:`~thesislib.binpicking.pipeline.relation_run`,
+  trains and is scored in it (:func:`~thesislib.binpicking.pipeline.relation_job`,
   :func:`~thesislib.binpicking.detector_cache.cached_detector`), in a worker or not, so a run's
-  numbers do not depend on how many ran beside it.
+  numbers do not depend on how many ran beside it; :func:`threads` sets another fixed count.
 - :func:`run_jobs` -- call each job, ``workers`` at a time, in forked processes (the jobs are
   closures over data already in memory, which the processes share until they write to it), and
   return the results in order. With one worker, or on a GPU, the jobs run here, one after the
@@ -34,14 +34,19 @@ _JOBS: Sequence[Callable] | None = None  # what the forked workers call, by inde
 
 
 @contextlib.contextmanager
-def single_thread():
-    """torch on one thread inside the block; the previous thread count after it."""
+def threads(n: int):
+    """torch on ``n`` threads inside the block; the previous thread count after it."""
     before = torch.get_num_threads()
-    torch.set_num_threads(1)
+    torch.set_num_threads(n)
     try:
         yield
     finally:
         torch.set_num_threads(before)
+
+
+def single_thread():
+    """torch on one thread inside the block; the previous thread count after it."""
+    return threads(1)
 
 
 def _call(k: int):

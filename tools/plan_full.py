@@ -1,6 +1,6 @@
 """What a notebook's ``full`` run would submit, what is done, and what the rest would cost.
 
-    python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances (or 03, 05, 07, 08)
+    python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances (or 03, 05, 07, 08, 09)
 
 Lists the notebook's jobs at the ``full`` profile (:mod:`thesislib.jobs`; the same functions the
 notebook calls build them), marks those whose folder under ``<data_dir>/jobs`` is complete, and
@@ -87,6 +87,23 @@ def _jobs_03(params, data):
     return list(unique.values()), pipeline.job_work
 
 
+def _jobs_09(params, data):
+    from thesislib.binpicking import pipeline
+    from thesislib.binpicking.episodes import episode_jobs
+    from thesislib.binpicking.picking import PickingConfig
+    from thesislib.jobs import Job
+    from thesislib.profiles import resolve_notebook
+
+    upstream = resolve_notebook("03_relationship_models", "full", seed=params["seed"], device=params["device"])
+    detector = Job(pipeline.detector_job, pipeline.detector_spec(upstream, 3, data))
+    runs = pipeline.main_runs(upstream, detector.folder(data / "jobs"), runs=params["model_runs"])
+    picking = PickingConfig(settle_steps=params["settle_steps"], max_picks=params["max_picks"])
+    episodes = episode_jobs(upstream, detector, runs, params["n_scenes"], params["policies"].split(","), picking,
+                            params["device"], data / "jobs")
+    work = lambda spec: len(spec["scenes"]) * len(spec["policies"]) if "scenes" in spec else pipeline.job_work(spec)
+    return [detector, *runs.values(), *episodes], work
+
+
 def _kind(spec) -> str:
     """Jobs of one kind cost alike per unit of work."""
     if "settings" in spec:  # notebook 03's relationship runs: the model and its ablation switches
@@ -95,6 +112,8 @@ def _kind(spec) -> str:
                          else "-", s["pairs"][:5]])
     if "channels" in spec:
         return "detector"
+    if "scenes" in spec:  # notebook 09's episodes
+        return "episodes"
     return spec.get("arm", spec.get("kind", spec.get("view", "seed")))
 
 
@@ -102,7 +121,7 @@ def _seed(spec) -> int:
     return spec.get("seed", spec.get("settings", {}).get("seed", 0))
 
 
-PLANNERS = {"03_relationship_models": _jobs_03, "05_spherical_disks": _jobs_05, "06_vehicle_distances": _jobs_06, "07_spherical_distances": _jobs_07,
+PLANNERS = {"03_relationship_models": _jobs_03, "09_picking_order": _jobs_09, "05_spherical_disks": _jobs_05, "06_vehicle_distances": _jobs_06, "07_spherical_distances": _jobs_07,
             "08_close_calls": _jobs_08}
 
 

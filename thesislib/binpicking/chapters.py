@@ -145,6 +145,10 @@ RELATIONSHIP_MODELS = Chapter(
                                     "same numbers on every CPU of a kind), bf16 (mixed precision: faster where the CPU "
                                     "has AVX-512 BF16 or AMX, different numbers), or auto (bf16 where the device "
                                     "computes it natively)", choices=("auto", "bf16", "fp32")),
+        "detector_threads": Param("int", 1, 2, 1, "torch threads of each detector's training (a fixed number, part "
+                                  "of its cache key: a run's numbers do not depend on the machine; the detectors train "
+                                  "side by side, so this times the detectors trained may not exceed workers)",
+                                  low=1, high=64),
         "detector_holdout": Param("int", 2, 16, 200, "training scenes per family held out from the detector: its "
                                   "learning curve and its score threshold", low=1, high=999_999),
         "fragment_pixels": Param("int", 100, 100, 100, "objects with fewer visible pixels (at 256 x 256) are ignored "
@@ -181,6 +185,9 @@ RELATIONSHIP_MODELS = Chapter(
         Constraint(lambda p: p["ablation_family"] in p["families"].split(","), "ablation_family must be one of families", ('ablation_family', 'families')),
         Constraint(lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations", ('checkpoints', 'iterations')),
         Constraint(lambda p: counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas", ('timing_objects',)),
+        Constraint(lambda p: p["detector_threads"] * (1 + (p["rgbd_runs"] > 0)) <= p["workers"],
+         "detector_threads times the detectors trained (2 with rgbd_runs > 0, else 1) may not exceed workers: two "
+         "torch processes that share cores slow each other many times over", ('detector_threads', 'rgbd_runs', 'workers')),
         Constraint(lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)", ('rgbd_runs', 'runs')),
     ),
     options={
@@ -244,6 +251,7 @@ RELATIONSHIP_MODELS = Chapter(
               primary_label="predicted boxes", secondary=_gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON, optional=True),
     ),
+    jobs=True,  # the detectors and every relationship run are jobs of thesislib.jobs
     seed_help="base random seed; run k of a model uses seed + k, the held-out lift scenes data seed seed + 1",
     device_help="auto | cpu | cuda: where the detector and the relationship modules train and predict",
 )
@@ -282,6 +290,7 @@ PICKING_ORDER = Chapter(
         "settle_steps": Param("int", 120, 240, 240, "simulation steps (240 a second) the scene settles after each removal",
                               low=0, high=10_000),
         "max_picks": Param("int", 30, 30, 30, "removals before the target is lifted, at most", low=0, high=1000),
+        "workers": Param("int", 2, 2, 2, "episode jobs played side by side, one thread each", low=1, high=64),
     },
     constraints=(
         Constraint(lambda p: p["n_scenes"] <= _notebook_03(p["profile"], "n_test"),
@@ -317,6 +326,7 @@ PICKING_ORDER = Chapter(
               unit="success rate", smallest_effect=0.05, smallest_effect_reason="one episode in twenty picked or "
               "failed: the smallest change in success a bin-picking cell would notice over a shift", kind="beyond"),
     ),
+    jobs=True,  # its episodes, and notebook 03's runs it reads, are jobs of thesislib.jobs
     seed_help="notebook 03's base seed (its models' seeds, its data sets); the targets are drawn from it too",
     device_help="auto | cpu | cuda: where the detector and the relationship models predict (and train, if not cached)",
 )

@@ -35,6 +35,7 @@ from torchvision.ops import box_iou
 from tqdm import tqdm
 
 from ..checks import integer
+from ..training import Resume, device_of, synchronise, warm_up_cosine
 from .roi_align import SingleScaleRoIAlign
 
 FEATURE_STRIDE = 8
@@ -186,7 +187,7 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
                    batch: int = 4, lr: float | None = None, seed: int = 0, progress: bool = True,
                    ignore: Sequence[np.ndarray] | None = None, warm_up: float = 0.05,
                    device: str | torch.device = "cpu", checkpoints: Sequence[int] = (),
-                   on_checkpoint=None, precision: str = "fp32") -> list[float]:
+                   on_checkpoint=None, precision: str = "fp32", resume: Resume | None = None) -> list[float]:
     """Train on ``images`` ``(N, C, S, S)`` (uint8, or float in [0, 1]) with their ground-truth ``boxes``; returns the
     total loss of each iteration.
 
@@ -206,6 +207,9 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         (mixed precision: the weights, the optimiser and the loss stay float32; convolutions and
         matrix products run in bfloat16, faster on a CPU with AMX or AVX-512 BF16:
         ``benchmarks/bench_chapter3_runs.py`` measures it).
+    resume : a :class:`~thesislib.training.Resume` file: the training state is saved there as it
+        goes and read back when training starts again, so that a killed job continues (with the
+        numbers of an uninterrupted run); deleted at the end.
 
     Batches are drawn at random (seeded); each image is flipped left-right and top-bottom with
     probability 1/2 each (a top-down view of a pile has no preferred side). SGD with momentum 0.9
@@ -229,15 +233,20 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
     targets = _targets(boxes, ignore)
     params = [p for p in model.parameters() if p.requires_grad]
     optimiser = torch.optim.SGD(params, lr=lr, momentum=0.9, weight_decay=1e-4)
-    warm = max(1, int(round(iterations * warm_up)))
-    schedule = torch.optim.lr_scheduler.LambdaLR(
-        optimiser, lambda t: (t + 1) / warm if t < warm else 0.5 * (1 + math.cos(math.pi * (t - warm) / max(1, iterations - warm))))
+    schedule = warm_up_cosine(optimiser, iterations, warm_up)
     size = images[0].shape[-1]
-    marks, seconds = set(checkpoints), 0.0
+    marks, seconds, losses, first = set(checkpoints), 0.0, [], 1
+    state = resume.load() if resume is not None else None
+    if state is not None:  # a killed run's state: continue from its iteration
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        schedule.load_state_dict(state["schedule"])
+        generator.set_state(state["generator"])
+        torch.set_rng_state(state["rng"])
+        first, seconds, losses = state["t"] + 1, state["seconds"], list(state["losses"])
     model.train()
-    losses = []
     # disable=None: a bar on a terminal only, never in an executed notebook's page
-    for t in tqdm(range(1, iterations + 1), desc="training the detector", unit="it", disable=None if progress else True):
+    for t in tqdm(range(first, iterations + 1), desc="training the detector", unit="it", disable=None if progress else True):
         start = time.perf_counter()
         index = torch.randint(len(images), (batch,), generator=generator).tolist()
         flips = (torch.rand(batch, 2, generator=generator) < 0.5).tolist()
@@ -258,12 +267,17 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         optimiser.step()
         schedule.step()
         losses.append(float(loss.detach()))
-        if device.type == "cuda":
-            torch.cuda.synchronize(device)
+        synchronise(device)
         seconds += time.perf_counter() - start
         if t in marks and on_checkpoint is not None:
             on_checkpoint(t, seconds)
             model.train()
+        if resume is not None and t < iterations and resume.due():
+            resume.save({"t": t, "seconds": seconds, "losses": losses, "model": model.state_dict(),
+                         "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(),
+                         "generator": generator.get_state(), "rng": torch.get_rng_state()})
+    if resume is not None:
+        resume.clear()
     return losses
 
 
@@ -271,7 +285,7 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
 def detect(model: FasterRCNN, images: torch.Tensor, batch: int = 8) -> list[tuple[np.ndarray, np.ndarray]]:
     """``(boxes, scores)`` per image, sorted by decreasing score."""
     model.eval()
-    device = next(model.parameters()).device
+    device = device_of(model)
     out = []
     for start in range(0, len(images), batch):
         for d in model(list(as_float(images[start:start + batch].to(device)))):
@@ -290,7 +304,7 @@ def feature_maps(model: FasterRCNN, images: torch.Tensor, batch: int = 8,
     memory-mapped and unlinked at once (:func:`disk_backed`): the operating system keeps what fits
     in memory and reads the rest back from disk, so a data set's maps need not fit in RAM."""
     model.eval()
-    device = next(model.parameters()).device
+    device = device_of(model)
     maps = None  # filled in place: no second copy of the maps, even for a moment
     for start in range(0, len(images), batch):
         normalised, _ = model.transform(list(as_float(images[start:start + batch].to(device))))

@@ -12,7 +12,10 @@ incomplete; a checkpoint whose size or checksum disagrees with ``info.json`` is 
 A process that finds another one training the same detector (nbmake runs notebooks 03 and 09 side
 by side) waits for it on the folder's lock, then reads what it wrote. A detector trains on one
 thread (:func:`thesislib.parallel.single_thread`), so that notebook 03 can train the RGB and the
-RGB-D detector side by side with the same numbers as one after the other.
+RGB-D detector side by side with the same numbers as one after the other; a lone detector may
+take ``threads`` = 2 (notebook 03's ``detector_threads``), which is part of its key, since its
+numbers differ from a one-thread run's. Inside a job (:mod:`thesislib.jobs`) its training state is
+kept every few minutes (:class:`thesislib.training.Resume`), so that a requeued job continues.
 """
 
 from __future__ import annotations
@@ -29,8 +32,9 @@ import torchvision
 
 from ..checks import integer
 from ..codehash import source_digest
-from ..parallel import single_thread
+from ..parallel import threads
 from ..shards import locked
+from ..training import resume_for
 from .checkpoints import load_checkpoint, save_checkpoint
 from .detector import PRECISIONS, make_detector, train_detector
 
@@ -49,9 +53,10 @@ class DetectorSettings:
     anchor_sizes: tuple[int, ...] | None = None  # None: make_detector's default
     seed: int = 0
     precision: str = "fp32"  # "bf16": mixed-precision forward passes (train_detector)
+    threads: int = 1  # torch's threads while it trains: a fixed number, so its numbers do not depend on the machine
 
     def __post_init__(self):
-        for name in ("image_size", "iterations", "batch", "width"):
+        for name in ("image_size", "iterations", "batch", "width", "threads"):
             value = getattr(self, name)
             integer(name, value, low=1)
         if self.in_channels not in (3, 4):
@@ -112,15 +117,19 @@ def cached_detector(root, images: torch.Tensor, boxes: Sequence[np.ndarray], set
         torch.manual_seed(settings.seed)
         model = settings.make()
         curve, marks = [], set(checkpoints if evaluate is not None else ())
+        resume = resume_for(f"detector-{key}")  # inside a job: a requeued job continues its training
+        if resume is not None:
+            resume.keep(curve=curve)
 
         def check(t, seconds):
             curve.append({"iteration": t, "seconds": round(seconds, 2), **(evaluate(model) if t in marks else {})})
 
-        with single_thread():  # the same numbers whether or not another run trains beside it (thesislib.parallel)
+        # the same numbers whether or not another run trains beside it (thesislib.parallel)
+        with threads(settings.threads):
             losses = train_detector(model, images, boxes, settings.iterations, batch=settings.batch, lr=settings.lr,
                                     seed=settings.seed, ignore=ignore, warm_up=settings.warm_up, device=device,
                                     checkpoints=sorted(marks | {settings.iterations}), on_checkpoint=check,
-                                    progress=progress, precision=settings.precision)
+                                    progress=progress, precision=settings.precision, resume=resume)
         info = save_checkpoint(folder, "detector", model, {
             "settings": asdict(settings), "seconds": round(curve[-1]["seconds"], 1),
             "curve": [c for c in curve if len(c) > 2], "loss_first_last": [float(np.mean(losses[:10])), float(np.mean(losses[-10:]))],

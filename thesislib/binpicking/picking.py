@@ -65,6 +65,7 @@ from ..checks import integer, number
 from ..graphs import ObstructionGraph
 from ..graphs.metrics import assign_vertices
 from ..stats import EXPLORATORY, compare, compare_successes, estimate
+from ..training import device_of
 from .detector import detect, feature_maps
 from .policies import LEARNED, POLICIES
 from .scenes import Scene, SceneConfig, _boxes, _render, build_scene, positions, raise_body, render_and_label
@@ -152,7 +153,7 @@ class Perception:
         if len(boxes) < 2:
             return boxes, ObstructionGraph(len(boxes))
         features = feature_maps(self.detector, image, dtype=torch.float16).float()  # as notebook 03 stores them
-        device = next(self.model.parameters()).device
+        device = device_of(self.model)
         self.model.eval()
         (pairs, logits), = self.model(features.to(device), [torch.as_tensor(boxes).to(device)], self.image_size)
         pairs = pairs.cpu().numpy().reshape(-1, 2)
@@ -268,17 +269,33 @@ def _learned_plan(scene: PickingScene, client: int, remaining: list[int], target
     return [int(objects[d]) for d in plan if objects[d] >= 0], True
 
 
+def movers(scene: PickingScene, target: int, config: PickingConfig = PickingConfig()) -> set[int]:
+    """The objects of ``scene`` (vertices) that move by more than ``move_tolerance_m`` when
+    ``target`` is lifted at once in the start scene, by the episodes' gripper: the lift label of
+    that target, what physically has to go before it (notebook 09's "unnecessary" removals are the
+    others)."""
+    others = [v for v in range(scene.scene.n) if v != target]
+    with scene.live() as (client, _):
+        before = positions(client, [scene.bodies[v] for v in others])
+        raise_body(client, scene.bodies[target], config.lift_m, config.lift_steps, config.max_force)
+        after = positions(client, [scene.bodies[v] for v in others])
+    moved = np.linalg.norm(after - before, axis=1) > config.move_tolerance_m
+    return {v for v, m in zip(others, moved) if m}
+
+
 def run_episode(scene: PickingScene, target: int, policy: str, config: PickingConfig = PickingConfig(),
-                perception: Perception | None = None) -> Episode:
+                perception: Perception | None = None, needed: set[int] | None = None) -> Episode:
     """One episode of ``policy`` on ``scene`` and ``target`` (see the module's doc); the same
-    arguments give the same episode."""
+    arguments give the same episode. A removal is *unnecessary* when its object is not in
+    ``needed`` (default: what the ground-truth graph says must be cleared first; notebook 09 passes
+    the physical :func:`movers`)."""
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     integer("target", target, low=0, high=scene.scene.n - 1, unit="(an object of the scene)")
     learned = policy.removesuffix("_closed")
     if learned in LEARNED and perception is None:
         raise ValueError(f"policy {policy!r} needs a perception (the detector and a relationship model)")
-    needed = scene.graph.must_clear_before(target)
+    needed = scene.graph.must_clear_before(target) if needed is None else needed
     others = [v for v in range(scene.scene.n) if v != target]
     with scene.live() as (client, hidden):
         bodies = [scene.bodies[v] for v in others] + hidden  # every object but the target, seen or not

@@ -36,13 +36,14 @@ import torch
 from torch.utils.data import ConcatDataset, Subset
 
 from ..checks import integer
+from ..training import resume_for
 from .detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
                        native_bf16)
 from .detector_cache import DetectorSettings, cached_detector
 from .relation_experiment import (MODEL_KINDS, fragment_free_scores, held_out_scores, load_scenes, make_model,
                                   train_with_curves)
 from .relation_models import EDGE_BOXES, PAIR_SETS
-from .relation_training import IMBALANCE, SceneRecord, make_records, train_relations
+from .relation_training import IMBALANCE, make_records, train_relations
 from .sources import real_splits, to_tensors
 
 def split_family(images: torch.Tensor, labels: list[dict], n_train: int, n_val: int) -> dict:
@@ -97,7 +98,8 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     settings = DetectorSettings(image_size=params["image_size"], iterations=params["detector_iterations"],
                                 in_channels=channels, width=params["detector_width"], lr=params["detector_lr"],
                                 anchor_sizes=anchor_sizes_for(objects), seed=params["seed"],
-                                precision=detector_precision(params["detector_precision"], device))
+                                precision=detector_precision(params["detector_precision"], device),
+                                threads=params.get("detector_threads", 1))
     held_ap = lambda model: {f: average_precision([l["boxes"] for l in d["labels"][held[f]]],
                                                   detect(model, d["images"][held[f], :channels]))["ap"] for f, d in data.items()}
     marks = np.linspace(0, params["detector_iterations"], 7).round().astype(int)[1:].tolist() if curve else []
@@ -149,7 +151,7 @@ def load_family(spec: dict, depth: bool = False, workers: int = 1) -> dict:
 
 
 DETECTOR_PARAMS = ("image_size", "detector_iterations", "detector_width", "detector_lr", "detector_precision",
-                   "detector_holdout", "fragment_pixels", "score_threshold", "seed", "device")
+                   "detector_threads", "detector_holdout", "fragment_pixels", "score_threshold", "seed", "device")
 
 
 def detector_spec(params: dict, channels: int, data_dir) -> dict:
@@ -235,7 +237,7 @@ def records_of(output: dict, family: str) -> dict[str, Any]:
     return out | {"detections": detections, "labels": labels, "slices": slices}
 
 
-def test_fragments(records: dict, fragment_pixels: float, image_size: int) -> list | None:
+def fragments_in_test(records: dict, fragment_pixels: float, image_size: int) -> list | None:
     """Per test scene, which objects are fragments (fewer visible pixels than ``fragment_pixels``
     at 256 x 256); ``None`` when the source does not know its objects' visible pixels."""
     px = fragment_pixels * (image_size / 256) ** 2
@@ -306,15 +308,17 @@ def relation_job(spec: dict) -> dict:
     size = spec["image_size"]
     torch.manual_seed(settings.seed)
     model = settings.make(records["train"][0].features.shape[0])
+    resume = resume_for("relations")  # a requeued job continues its training
     if settings.checkpoints:
         out = train_with_curves(model, records["train"], records["val"], size, settings.iterations,
-                                settings.checkpoints, settings.seed, settings.imbalance, progress=False, device=device)
+                                settings.checkpoints, settings.seed, settings.imbalance, progress=False, device=device,
+                                resume=resume)
     else:
         trained = train_relations(model, records["train"], size, settings.iterations, seed=settings.seed,
-                                  imbalance=settings.imbalance, progress=False, device=device)
+                                  imbalance=settings.imbalance, progress=False, device=device, resume=resume)
         out = {k: trained[k] for k in ("seconds", "pos_weight", "loss")}
     held = {boxes: held_out_scores(model, records["val"], records["test"], size, boxes) for boxes in ("pred", "gt")}
-    fragments = test_fragments(records, spec["fragment_pixels"], size)
+    fragments = fragments_in_test(records, spec["fragment_pixels"], size)
     if fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
         held["pred_no_fragments"] = fragment_free_scores(model, records["test"], size, held["pred"]["threshold"],
                                                          fragments)

@@ -50,17 +50,18 @@ def load_scenes(root, family: str, n_scenes: int, image_size: int, seed: int, wo
 
 def train_with_curves(model, train: Sequence[SceneRecord], val: Sequence[SceneRecord], image_size: int,
                       iterations: int, checkpoints: int, seed: int, imbalance: str, n_track: int | None = None,
-                      progress: bool = True, device=None) -> dict:
+                      progress: bool = True, device=None, resume=None) -> dict:
     """Train ``model`` (ground-truth boxes) and record F1 at ``checkpoints`` evenly spaced iteration
     counts (and at 0) on the first ``n_track`` training scenes (default: as many as ``val``) with
-    ground-truth boxes, and on ``val`` with the detector's and with ground-truth boxes."""
+    ground-truth boxes, and on ``val`` with the detector's and with ground-truth boxes; ``resume``
+    as :func:`~thesislib.binpicking.relation_training.train_relations` takes it."""
     torch.manual_seed(seed)
     track = list(train[: n_track or len(val)])
     sets = {"train": (track, "gt"), "val_pred_boxes": (val, "pred"), "val_gt_boxes": (val, "gt")}
     marks = sorted({0, *np.linspace(0, iterations, checkpoints + 1).round().astype(int).tolist()})
     history = train_relations(model, train, image_size, iterations, seed=seed, imbalance=imbalance,
                               checkpoints=marks, on_checkpoint=lambda m: evaluate(m, sets, image_size),
-                              progress=progress, device=device)
+                              progress=progress, device=device, resume=resume)
     curves = {"iterations": history["checkpoints"],
               **{name: [e[name] for e in history["evaluations"]] for name in CURVE_SETS}}
     return {"curves": curves, "final": {name: curves[name][-1] for name in CURVE_SETS},

@@ -24,6 +24,7 @@ from tqdm import tqdm
 from ..checks import integer
 from ..graphs.metrics import EdgeConfusion, VmrnConfusion, assign_vertices, edge_confusion, vmrn_confusion
 from ..stats import f1_from_counts
+from ..training import Resume, device_of, synchronise
 from .relation_models import ordered_pairs, pair_targets
 
 BOXES = ("gt", "pred")
@@ -118,11 +119,6 @@ def positive_weight(model: nn.Module, records: Sequence[SceneRecord], image_size
     return {"ratio": ratio, "sqrt": ratio ** 0.5, "none": 1.0}[imbalance]
 
 
-def model_device(model: nn.Module) -> torch.device:
-    """Where ``model``'s parameters are: the batches of its training and evaluation go there."""
-    return next(model.parameters()).device
-
-
 def _inputs(records: Sequence[SceneRecord], box_list: Sequence, device: torch.device):
     """A batch on ``device``: the records' maps (stored in any precision) as float32, and boxes."""
     features = torch.stack([r.features for r in records]).to(device=device, dtype=torch.float32)
@@ -130,7 +126,7 @@ def _inputs(records: Sequence[SceneRecord], box_list: Sequence, device: torch.de
 
 
 def batch_loss(model: nn.Module, records: Sequence[SceneRecord], image_size: int, pos_weight: float) -> torch.Tensor:
-    device = model_device(model)
+    device = device_of(model)
     features, boxes = _inputs(records, [r.boxes for r in records], device)
     outputs = model(features, boxes, image_size)
     logits = torch.cat([lg for _, lg in outputs])
@@ -151,7 +147,7 @@ def edge_probabilities(model: nn.Module, records: Sequence[SceneRecord], image_s
     for index in _batches(len(records), batch):
         chunk = [records[k] for k in index]
         features, box_list = _inputs(chunk, [r.boxes if boxes == "gt" else r.pred_boxes for r in chunk],
-                                     model_device(model))
+                                     device_of(model))
         outputs = model(features, box_list, image_size)
         out += [(pairs.cpu().numpy().reshape(-1, 2), torch.sigmoid(logits).cpu().numpy()) for pairs, logits in outputs]
     return out
@@ -287,14 +283,16 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
                     batch: int = 4, lr: float = 1e-3, seed: int = 0, imbalance: str = "ratio",
                     checkpoints: Sequence[int] = (),
                     on_checkpoint: Callable[[nn.Module], dict] | None = None, progress: bool = True,
-                    device: str | torch.device | None = None) -> dict:
+                    device: str | torch.device | None = None, resume: Resume | None = None) -> dict:
     """AdamW (weight decay 1e-4) with a cosine learning rate over ``iterations`` batches of
     ``batch`` scenes, taken in order from shuffled passes over ``records`` (seeded), and the
     positive weight of :func:`positive_weight` with ``imbalance``. At each iteration count in
     ``checkpoints`` (0 = before training) ``on_checkpoint(model)`` is called and its result kept. Returns ``{"loss": [...],
     "checkpoints": [...], "evaluations": [...], "pos_weight": w, "seconds": s}``; ``seconds`` counts
     training only. The model moves to ``device`` (default: where it is); the records' maps may stay
-    on the CPU, each batch is moved."""
+    on the CPU, each batch is moved. With ``resume`` (a :class:`~thesislib.training.Resume` file)
+    the state is saved as training goes and read back when it starts again, so that a killed job
+    continues with the numbers of an uninterrupted run."""
     for name, value in (("iterations", iterations), ("batch", batch)):
         integer(name, value, low=1)
     if not records:
@@ -304,23 +302,32 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
         raise ValueError(f"checkpoints must lie in [0, iterations={iterations}], got {bad}")
     if device is not None:
         model.to(device)
-    synchronise = model_device(model).type == "cuda"
+    device = device_of(model)
     generator = torch.Generator().manual_seed(seed)
     weight = positive_weight(model, records, image_size, imbalance)
     optimiser = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=1e-4)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, iterations)
     history = {"loss": [], "checkpoints": [], "evaluations": [], "pos_weight": weight}
     wanted = sorted(set(checkpoints))
-    seconds, queue = 0.0, []
+    seconds, queue, first = 0.0, [], 1
 
     def check(t: int):
         if on_checkpoint is not None and t in wanted:
             history["checkpoints"].append(t)
             history["evaluations"].append(on_checkpoint(model))
 
-    check(0)
+    state = resume.load() if resume is not None else None
+    if state is None:
+        check(0)
+    else:  # a killed run's state: continue from its iteration
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        schedule.load_state_dict(state["schedule"])
+        generator.set_state(state["generator"])
+        torch.set_rng_state(state["rng"])
+        first, seconds, queue, history = state["t"] + 1, state["seconds"], list(state["queue"]), state["history"]
     # disable=None: a bar on a terminal only, never in an executed notebook's page
-    for t in tqdm(range(1, iterations + 1), desc="training relations", unit="it", disable=None if progress else True):
+    for t in tqdm(range(first, iterations + 1), desc="training relations", unit="it", disable=None if progress else True):
         start = time.perf_counter()
         model.train()
         while len(queue) < batch:  # shuffled passes over the scenes, so a batch holds distinct scenes
@@ -334,10 +341,15 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
             history["loss"].append(float(loss.detach()))
         # else: batch norm needs two pairs, and such a batch teaches nothing anyway; it still counts
         schedule.step()
-        if synchronise:
-            torch.cuda.synchronize()
+        synchronise(device)
         seconds += time.perf_counter() - start
         check(t)  # also after a skipped batch, so every run has every checkpoint
+        if resume is not None and t < iterations and resume.due():
+            resume.save({"t": t, "seconds": seconds, "queue": queue, "history": history, "model": model.state_dict(),
+                         "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(),
+                         "generator": generator.get_state(), "rng": torch.get_rng_state()})
+    if resume is not None:
+        resume.clear()
     history["seconds"] = seconds
     return history
 
@@ -399,7 +411,7 @@ def time_prediction(model: nn.Module, features: torch.Tensor, boxes: torch.Tenso
     """Median seconds of one forward pass on one image (eval mode, no gradients), on the model's
     device (CUDA synchronised before each clock reading)."""
     model.eval()
-    device = model_device(model)
+    device = device_of(model)
     features, box_list = features[None].to(device=device, dtype=torch.float32), [boxes.to(device)]
     times = []
     for _ in range(repeats + 1):

@@ -214,10 +214,6 @@ def prediction_times(detector, models: dict, scenes, image_size: int) -> dict:
     return timing
 
 
-def parameter_count(model: torch.nn.Module) -> int:
-    return sum(p.numel() for p in model.parameters())
-
-
 
 
 # ----------------------------------------------------------------------------------- the tables
@@ -377,3 +373,19 @@ def bin_centres(edges: np.ndarray, image_size: int) -> np.ndarray:
     first from 15 pixels at 256 x 256, the last at most four times its lower edge)."""
     return np.sqrt(np.maximum(edges[:-1], 15 * (image_size / 256) ** 2)
                    * np.minimum(edges[1:], 4 * np.maximum(edges[:-1], 1)))
+
+
+def data_table(data: dict) -> str:
+    """Each family's splits, objects and edges per scene (``metrics["data"]``)."""
+    return _md(["family", "training scenes", "validation scenes", "test scenes", "objects per scene",
+                "edges per scene", "share of ordered pairs that are edges"],
+               [[f, d["train_scenes"], d["val_scenes"], d["test_scenes"], f"{d['objects_per_scene']:.1f}",
+                 f"{d['edges_per_scene']:.1f}", f"{d['edge_density']:.3f}"] for f, d in data.items()])
+
+
+def metric_table(comparison: dict) -> str:
+    """The thesis's metric beside VMRN's, per family, model and kind of box (``metrics["metric_comparison"]``)."""
+    return _md(["family", "model", "boxes", "precision (thesis)", "recall (thesis)", "F1 (thesis)",
+                "share of FP / FN of types 2–4", "triplet precision (VMRN)", "triplet recall (VMRN)",
+                "image accuracy (VMRN)"],
+               [metric_rows(family, *key.split("_"), s) for family, m in comparison.items() for key, s in m.items()])

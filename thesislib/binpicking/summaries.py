@@ -53,7 +53,8 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
     if "depth" in pol:
         lines.append(f"- The depth rule, with the simulator's exact geometry and no learning: {pol['depth']['success']:.0%}, "
                      f"{pol['depth']['removed']:.1f} objects removed ({pol['depth']['unnecessary']:.1f} unnecessary); "
-                     f"{_said(cmp, 'gn_vs_depth_success', 'the GN (open-loop)', 'the depth rule')}.")
+                     f"{_said(cmp, 'gn_vs_depth_success', 'the GN (open-loop)', 'the depth rule')}; "
+                     f"{_said(cmp, 'oracle_vs_depth_success', 'the true graph', 'the depth rule')}.")
     lines.append(f"- The {len(cmp) - (PRIMARY in cmp)} other comparisons are one family, each interval at the Bonferroni "
                  "level, so that their verdicts hold together.")
     return lines
