@@ -96,7 +96,8 @@ def test_every_notebook_takes_the_executor_options_and_refuses_what_it_cannot_ru
 
 
 def test_slurm_jobs_go_out_as_one_array_with_their_allocation(tmp_path, monkeypatch):
-    """Up to submission, with a stand-in sbatch that keeps the script it is given (no cluster here)."""
+    """Up to submission, with a stand-in sbatch that keeps the script it is given (no cluster here): one
+    array, all of it at once (the cluster's scheduler limits it, not `workers`)."""
     from thesislib.jobs import slurm_submit
 
     bin_dir, kept = tmp_path / "bin", tmp_path / "submitted"
@@ -112,6 +113,21 @@ def test_slurm_jobs_go_out_as_one_array_with_their_allocation(tmp_path, monkeypa
     handles = slurm_submit(todo, tmp_path / "logs", ex)
     assert len(handles) == 3 and all(str(h.job_id).startswith("4242") for h in handles)
     script = next(kept.iterdir()).read_text()
-    for line in ("#SBATCH --array=0-2%2", "#SBATCH --partition=gpu", "#SBATCH --cpus-per-task=6",
+    for line in ("#SBATCH --array=0-2%3", "#SBATCH --partition=gpu", "#SBATCH --cpus-per-task=6",
                  "#SBATCH --gpus-per-node=1", "#SBATCH --time=90"):
         assert line in script, line
+
+
+def test_a_jobs_key_covers_the_modules_its_body_imports():
+    from thesislib.codehash import body_imports
+    from thesislib.traffic.close_calls import module_run
+
+    assert "thesislib.traffic.distance" in body_imports(module_run)  # imported only when it runs
+
+
+def test_a_failed_job_is_reported_after_the_others_finish(tmp_path):
+    """submitit-debug runs the jobs in turn: the second still runs after the first failed."""
+    bad, good = Job(probe, {"x": 1, "fail": True}), Job(probe, {"x": 2})
+    with pytest.raises(RuntimeError, match="1 of 2 job"):
+        run([bad, good], tmp_path, Executor("submitit-debug"))
+    assert complete(good.folder(tmp_path)) and not complete(bad.folder(tmp_path))

@@ -1,6 +1,7 @@
 """What the training loops share (``thesislib.training``): the schedule against its formula, and a
 loop killed midway that continues from its saved state with the numbers of a loop never stopped."""
 
+import json
 import math
 
 import numpy as np
@@ -48,10 +49,13 @@ def test_resume_keeps_the_lists_it_is_given_and_leaves_nothing_when_cleared(tmp_
     assert Resume(tmp_path / "state.pt").load() is None  # damaged: training starts again
 
 
-def test_a_job_names_its_resume_file_beside_its_folder(tmp_path, monkeypatch):
+def test_a_job_names_its_resume_file_beside_its_folder_and_deletes_it_once_written(tmp_path, monkeypatch):
     assert resume_for("x") is None  # outside a job
+    stale = tmp_path / ".probe-1.detector.resume.pt"
+    stale.write_bytes(b"state")
     jobs.execute(jobs.Job(jobs.probe, {"x": 1}), str(tmp_path / "probe-1"))
-    assert jobs.current_folder() is None  # reset once the job is done
+    assert jobs.current_folder() is None and not stale.exists()  # reset, and the state deleted
+    assert json.loads((tmp_path / "probe-1" / "done.json").read_text())["threads"] >= 1
     monkeypatch.setattr(jobs, "_CURRENT", tmp_path / "relation_job-abc")
     assert resume_for("relations").path == tmp_path / ".relation_job-abc.relations.resume.pt"
 
@@ -95,7 +99,7 @@ def test_relationship_training_killed_midway_continues_to_the_same_weights(tmp_p
     again = _gn()
     history = train_relations(again, records, 64, 8, seed=3, progress=False, checkpoints=[0, 4, 8],
                               on_checkpoint=lambda m: {"n": len(records)}, resume=resume)
-    assert not resume.path.exists()  # cleared at the end
+    assert resume.path.exists()  # kept until the job's folder is written (thesislib.jobs.execute deletes it)
     assert history["loss"] == reference["loss"] and history["checkpoints"] == [0, 4, 8]
     for name, value in whole.state_dict().items():
         assert torch.equal(value, again.state_dict()[name]), name

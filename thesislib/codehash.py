@@ -146,3 +146,39 @@ def tree_hash(root: str | Path, salt: str = "") -> str:
         if path.is_file() and "__pycache__" not in path.parts:
             digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
+
+
+def body_imports(function) -> list[str]:
+    """The thesislib modules that ``function``'s own body imports (run each time it is called):
+    what a job function reaches beyond its module's imports (:func:`call_digest`)."""
+    import inspect
+    import textwrap
+
+    module = function.__module__
+    package = module.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(textwrap.dedent(inspect.getsource(function)))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.split(".")[0] == PACKAGE}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1])
+                target = f"{base}.{node.module}" if node.module else base
+            else:
+                target = node.module or ""
+            if target.split(".")[0] != PACKAGE:
+                continue
+            found.add(target)
+            found |= {f"{target}.{a.name}" for a in node.names if _module_file(f"{target}.{a.name}", _ROOT)}
+    return sorted(found)
+
+
+def call_digest(function) -> str:
+    """sha256 of the code a call of ``function`` runs: :func:`source_digest` of its module and of
+    every thesislib module its body imports (:func:`body_imports`). A job's key uses it, so that an
+    edit to a module the job imports only when it runs still moves the job's folder."""
+    digest = hashlib.sha256(source_digest(function.__module__).encode())
+    for name in body_imports(function):
+        digest.update(name.encode() + b"\0" + source_digest(name).encode())
+    return digest.hexdigest()

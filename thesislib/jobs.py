@@ -2,8 +2,9 @@
 
 A **job** is a module-level function of a small spec (:class:`Job`): ``function(spec) -> dict``.
 Its content key (:meth:`Job.key`) hashes the function's name, the spec and the source of every
-thesislib module the function's module imports (:func:`thesislib.codehash.source_digest`, the
-rule of the data caches), and names the job's output folder under a root. :func:`run` drops the
+thesislib module that a call of the function runs: its module's imports (the rule of the data
+caches, :func:`thesislib.codehash.source_digest`) and those of its own body
+(:func:`thesislib.codehash.call_digest`), and names the job's output folder under a root. :func:`run` drops the
 jobs whose folder is complete, runs the rest on an executor, and reads every result back from the
 folders, never from the processes' returns, so that a rerun after a killed, preempted or timed-out
 job runs only the jobs that are missing. A folder is written whole or not at all: the outputs go to
@@ -21,7 +22,8 @@ The executors (:data:`EXECUTORS`, the notebooks' option ``executor``):
   (:func:`thesislib.parallel.run_jobs`);
 - ``submitit-debug``: submitit's in-process executor, for tests and a debugger;
 - ``submitit-local``: submitit's local executor, one subprocess per job, ``workers`` at a time;
-- ``slurm``: submitit's SLURM executor, one job array, with ``slurm_partition``,
+- ``slurm``: submitit's SLURM executor, one job array submitted whole (the cluster's scheduler
+  decides how many run at once), with ``slurm_partition``,
   ``slurm_gpus_per_job``, ``slurm_cpus_per_job`` and ``slurm_minutes``; logs under
   ``executor_folder`` (on the shared filesystem). It is refused before any work where ``sbatch``
   is not on the path. On the compute node a job's torch threads are its allocation's CPUs, and
@@ -49,7 +51,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .checks import integer
-from .codehash import source_digest
+from .codehash import call_digest
 from .profiles import EXECUTORS, check_executor
 from .results import jsonable
 
@@ -90,12 +92,13 @@ class Job:
     def _key(self) -> str:
         digest = hashlib.sha256(json.dumps({"function": self.name, "spec": jsonable(dict(self.spec))},
                                            sort_keys=True).encode())
-        digest.update(source_digest(self.function.__module__).encode())
+        digest.update(call_digest(self.function).encode())
         return digest.hexdigest()[:16]
 
     def key(self) -> str:
-        """16 hex digits of the function, the spec and the code the function's module imports,
-        taken once per job (an edit made later does not move its folder)."""
+        """16 hex digits of the function, the spec and the code a call of the function runs (its
+        module's imports and those of its own body: :func:`thesislib.codehash.call_digest`), taken
+        once per job (an edit made later does not move its folder)."""
         return self._key
 
     def folder(self, root) -> Path:
@@ -103,7 +106,8 @@ class Job:
 
 
 def default_root() -> Path:
-    """Where job folders go unless a notebook says otherwise: ``data/jobs`` of the repository."""
+    """Where job folders go unless a caller says otherwise: ``data/jobs`` of the repository (the
+    notebooks use ``<data_dir>/jobs``)."""
     from .results import repo_root
 
     return repo_root() / "data" / "jobs"
@@ -179,11 +183,9 @@ def read_output(folder) -> dict[str, Any]:
     return out
 
 
-def _threads_of_allocation() -> None:
+def _threads_of_allocation() -> int:
     """On a SLURM node, torch uses the job's CPUs; elsewhere one thread (as ``thesislib.parallel``)."""
-    import torch
-
-    torch.set_num_threads(int(os.environ.get("SLURM_CPUS_PER_TASK", "1")))
+    return int(os.environ.get("SLURM_CPUS_PER_TASK", "1"))
 
 
 _CURRENT: Path | None = None  # the output folder of the job this process runs
@@ -201,15 +203,27 @@ def execute(job: Job, folder: str) -> str:
     global _CURRENT
     if complete(folder):
         return str(folder)
-    _threads_of_allocation()
+    import socket
+
+    import torch
+
+    from .parallel import threads
+
     start = time.perf_counter()
     _CURRENT = Path(folder)
     try:
-        result = job.function(dict(job.spec))
+        with threads(_threads_of_allocation()):  # the caller's own count afterwards (submitit-debug runs here)
+            result = job.function(dict(job.spec))
+            used = torch.get_num_threads()
     finally:
         _CURRENT = None
+
     write_output(folder, result, {"function": job.name, "spec": dict(job.spec), "key": job.key(),
-                                  "seconds": time.perf_counter() - start})
+                                  "seconds": time.perf_counter() - start, "host": socket.gethostname(),
+                                  "threads": used,
+                                  "cuda": torch.cuda.get_device_name() if torch.cuda.is_initialized() else None})
+    for state in Path(folder).parent.glob(f".{Path(folder).name}.*.resume.pt"):  # its training is in the folder now
+        state.unlink(missing_ok=True)
     return str(folder)
 
 
@@ -263,18 +277,32 @@ def _submit(todo: list[tuple[Job, str]], root: Path, ex: Executor, device) -> No
     logs = Path(ex.executor_folder or root / ".submitit")
     if ex.executor == "submitit-debug":
         pool = submitit.DebugExecutor(folder=logs)
-        for job, folder in todo:
-            pool.submit(execute, job, folder).result()
+        _wait([pool.submit(execute, job, folder) for job, folder in todo])
         return
     if ex.executor == "submitit-local":
+        import torch
+
         pool = submitit.LocalExecutor(folder=logs)
-        pool.update_parameters(timeout_min=ex.slurm_minutes)
+        # submitit hides every GPU from a local job unless it is given some
+        pool.update_parameters(timeout_min=ex.slurm_minutes,
+                               gpus_per_node=ex.slurm_gpus_per_job if torch.cuda.is_available() else 0)
         for start in range(0, len(todo), ex.workers):  # at most `workers` subprocesses at a time
-            for handle in [pool.submit(execute, job, folder) for job, folder in todo[start:start + ex.workers]]:
-                handle.result()
+            _wait([pool.submit(execute, job, folder) for job, folder in todo[start:start + ex.workers]])
         return
-    for handle in slurm_submit(todo, logs, ex):
-        handle.result()
+    _wait(slurm_submit(todo, logs, ex))
+
+
+def _wait(handles: list) -> None:
+    """Wait for every handle, failed or not, so that no job is still running when the caller
+    returns (a rerun would otherwise submit it a second time); then raise the first failure."""
+    errors = []
+    for handle in handles:
+        try:
+            handle.result()
+        except Exception as error:  # noqa: BLE001 -- reported below, after the others are done
+            errors.append(error)
+    if errors:
+        raise RuntimeError(f"{len(errors)} of {len(handles)} job(s) failed; the first: {errors[0]}") from errors[0]
 
 
 def slurm_submit(todo: list[tuple[Job, str]], logs, ex: Executor) -> list:
@@ -285,7 +313,7 @@ def slurm_submit(todo: list[tuple[Job, str]], logs, ex: Executor) -> list:
     partition = {"slurm_partition": ex.slurm_partition} if ex.slurm_partition else {}
     pool.update_parameters(timeout_min=ex.slurm_minutes, gpus_per_node=ex.slurm_gpus_per_job,
                            cpus_per_task=ex.slurm_cpus_per_job, tasks_per_node=1, nodes=1,
-                           slurm_array_parallelism=max(ex.workers, 1), **partition)
+                           slurm_array_parallelism=len(todo), **partition)  # the cluster's scheduler limits it
     with pool.batch():  # one job array
         return [pool.submit(execute, job, folder) for job, folder in todo]
 
@@ -293,11 +321,14 @@ def slurm_submit(todo: list[tuple[Job, str]], logs, ex: Executor) -> list:
 def probe(spec: dict) -> dict:
     """A job that checks an executor: ``x`` squared, the process, its host and its torch threads.
     With ``die_once`` (a file path) the first call creates the file and kills its own process
-    midway, as a preempted or timed-out job would die, so that a rerun must redo it."""
+    midway, as a preempted or timed-out job would die, so that a rerun must redo it; with
+    ``fail`` it raises."""
     import socket
 
     import torch
 
+    if spec.get("fail"):
+        raise ValueError("the probe was asked to fail")
     marker = spec.get("die_once")
     if marker and not Path(marker).exists():
         Path(marker).write_text("died once\n")

@@ -11,10 +11,13 @@ rules really differ. What they do alike lives here:
 - :func:`parameter_count` -- trainable parameters;
 - :func:`warm_up_cosine` -- a linear warm-up over the first share of the iterations, then a
   cosine decay to zero, as a ``LambdaLR``;
-- :class:`Resume` -- a training loop's state (model, optimiser, schedule, random generators, its
-  history) written atomically every ``every_s`` seconds to one file, read back when the loop starts
-  again, deleted when it ends; :func:`resume_for` gives the file of the job that is running
-  (:func:`thesislib.jobs.current_folder`), or ``None`` outside a job.
+- :class:`Resume` -- a training loop's state (model, optimiser, schedule, random generators of the
+  CPU and of the GPUs, :func:`random_state`; its history) written atomically every ``every_s``
+  seconds to one file and read back when the loop starts again; :func:`resume_for` gives the file
+  of the job that is running (:func:`thesislib.jobs.current_folder`), or ``None`` outside a job,
+  and :func:`thesislib.jobs.execute` deletes it once the job's output folder is written (a job
+  killed after its training but before its folder trains its last iterations again, to the same
+  numbers).
 
 A resumed loop gives the same numbers as one that was never stopped (``tests/test_training.py``).
 """
@@ -28,7 +31,8 @@ from pathlib import Path
 
 import torch
 
-__all__ = ["Resume", "device_of", "parameter_count", "resume_for", "synchronise", "warm_up_cosine"]
+__all__ = ["Resume", "device_of", "parameter_count", "random_state", "resume_for", "set_random_state", "synchronise",
+           "warm_up_cosine"]
 
 
 def device_of(model: torch.nn.Module) -> torch.device:
@@ -48,6 +52,20 @@ def parameter_count(model: torch.nn.Module) -> int:
     return sum(p.numel() for p in model.parameters() if p.requires_grad)
 
 
+def random_state() -> dict:
+    """torch's global random generators: the CPU's and, where CUDA is in use, every GPU's (the
+    detector's samplers draw from the generator of the device they run on)."""
+    return {"cpu": torch.get_rng_state(),
+            "cuda": torch.cuda.get_rng_state_all() if torch.cuda.is_initialized() else []}
+
+
+def set_random_state(state: dict) -> None:
+    """The generators of :func:`random_state` back as they were."""
+    torch.set_rng_state(state["cpu"])
+    if state["cuda"]:
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
 def warm_up_cosine(optimiser: torch.optim.Optimizer, iterations: int, warm_up: float):
     """A ``LambdaLR``: the rate rises linearly over the first ``warm_up`` share of ``iterations``
     (at least one), then decays along a cosine to zero at ``iterations``."""
@@ -60,8 +78,7 @@ def warm_up_cosine(optimiser: torch.optim.Optimizer, iterations: int, warm_up: f
 class Resume:
     """A training loop's state in the file ``path``: :meth:`due` says when it is time to
     :meth:`save` again (every ``every_s`` seconds of training), :meth:`load` reads it back when the
-    loop starts (``None`` when there is nothing, or nothing whole, to read), :meth:`clear` deletes it
-    once the loop is done. Lists the caller fills during training (a learning curve) are registered
+    loop starts (``None`` when there is nothing, or nothing whole, to read), :meth:`clear` deletes it. Lists the caller fills during training (a learning curve) are registered
     with :meth:`keep`: they are saved with the state and refilled in place when it is loaded.
 
     The file is written to a temporary name and renamed, so a kill leaves the previous state whole;

@@ -130,6 +130,7 @@ def plan(notebook: str) -> dict:
     from thesislib.profiles import chapter
     from thesislib.results import resolve_results_dir
 
+    notebook = next((n for n in PLANNERS if n.startswith(notebook)), notebook) if notebook else notebook  # NB=09
     if notebook not in PLANNERS:
         raise SystemExit(f"NB must be one of {', '.join(PLANNERS)} (the notebooks whose runs are jobs); got {notebook!r}")
     params = chapter(notebook).resolve_scope({"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"})

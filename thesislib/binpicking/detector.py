@@ -35,7 +35,7 @@ from torchvision.ops import box_iou
 from tqdm import tqdm
 
 from ..checks import integer
-from ..training import Resume, device_of, synchronise, warm_up_cosine
+from ..training import Resume, device_of, random_state, set_random_state, synchronise, warm_up_cosine
 from .roi_align import SingleScaleRoIAlign
 
 FEATURE_STRIDE = 8
@@ -209,7 +209,8 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         ``benchmarks/bench_chapter3_runs.py`` measures it).
     resume : a :class:`~thesislib.training.Resume` file: the training state is saved there as it
         goes and read back when training starts again, so that a killed job continues (with the
-        numbers of an uninterrupted run); deleted at the end.
+        numbers of an uninterrupted run); :func:`thesislib.jobs.execute` deletes it once the
+        job's output folder is written.
 
     Batches are drawn at random (seeded); each image is flipped left-right and top-bottom with
     probability 1/2 each (a top-down view of a pile has no preferred side). SGD with momentum 0.9
@@ -242,7 +243,7 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         optimiser.load_state_dict(state["optimiser"])
         schedule.load_state_dict(state["schedule"])
         generator.set_state(state["generator"])
-        torch.set_rng_state(state["rng"])
+        set_random_state(state["rng"])
         first, seconds, losses = state["t"] + 1, state["seconds"], list(state["losses"])
     model.train()
     # disable=None: a bar on a terminal only, never in an executed notebook's page
@@ -275,9 +276,7 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         if resume is not None and t < iterations and resume.due():
             resume.save({"t": t, "seconds": seconds, "losses": losses, "model": model.state_dict(),
                          "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(),
-                         "generator": generator.get_state(), "rng": torch.get_rng_state()})
-    if resume is not None:
-        resume.clear()
+                         "generator": generator.get_state(), "rng": random_state()})
     return losses
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from .dataset import SEED_STRIDE
 from .picking import Episode, Perception, PickingConfig, PickingScene, choose_target, movers, run_episode
-from .pipeline import _path, detector_of, model_of, run_scores
+from .pipeline import _path, model_of, run_scores, trained_detector
 from .policies import LEARNED
 from .scenes import SceneConfig
 
@@ -43,8 +43,9 @@ def episodes_job(spec: dict) -> dict:
     from ..reproducibility import choose_device
 
     device = choose_device(spec["device"])
-    detector, info = detector_of(spec["detector"], device)
-    labels = read_output(_path(spec["records"]))["labels"]
+    records = read_output(_path(spec["records"]))
+    info, labels = records["info"], records["labels"]
+    detector = trained_detector(spec["detector"], info, device)  # the weights notebook 03's models learned on
     perceptions = {}
     for kind, runs in spec["runs"].items():
         for k, (folder, settings) in enumerate(runs):

@@ -18,11 +18,13 @@ finished job instead of running it again):
   :func:`detector_spec`, :func:`main_runs`, :func:`ablation_runs` (the full model's runs are the
   main runs' jobs when the iterations agree).
 
-Readers: :func:`detector_of` (the trained detector), :func:`records_of` (a family's
+Readers: :func:`trained_detector` (the weights a detector job trained, by the key it recorded),
+:func:`detector_of` (the detector a spec names, trained if missing), :func:`records_of` (a family's
 :class:`~thesislib.binpicking.relation_training.SceneRecord` lists and detections, from a detector
 job's folder), :func:`model_of` (a relationship run's weights in its model), :func:`run_scores`
-(its held-out scores, counts as arrays). Every job trains on one thread (or the CPUs of its SLURM
-allocation), so its numbers do not depend on what runs beside it.
+(its held-out scores, counts as arrays). Every job trains on a fixed number of threads (one here,
+the CPUs of its allocation on SLURM), so its numbers do not depend on what runs beside it; they
+do depend on that number and on the device, which its ``done.json`` records.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from ..checks import integer
 from ..training import resume_for
 from .detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
                        native_bf16)
-from .detector_cache import DetectorSettings, cached_detector
+from .detector_cache import DetectorSettings, cached_detector, load_cached
 from .relation_experiment import (MODEL_KINDS, fragment_free_scores, held_out_scores, load_scenes, make_model,
                                   train_with_curves)
 from .relation_models import EDGE_BOXES, PAIR_SETS
@@ -79,6 +81,13 @@ def detector_precision(choice: str, device) -> str:
     return choice
 
 
+def _detector_settings(params: dict, channels: int, anchor_sizes, precision: str) -> DetectorSettings:
+    return DetectorSettings(image_size=params["image_size"], iterations=params["detector_iterations"],
+                            in_channels=channels, width=params["detector_width"], lr=params["detector_lr"],
+                            anchor_sizes=tuple(anchor_sizes), seed=params["seed"], precision=precision,
+                            threads=params.get("detector_threads", 1))
+
+
 def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, fragments: dict | None,
                      device, curve: bool = True) -> tuple[torch.nn.Module, dict]:
     """Notebook 03's detector for ``channels`` 3 (RGB) or 4 (RGB-D): trained on the training scenes
@@ -95,11 +104,8 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     boxes = [d["labels"][k]["boxes"] for f, d in data.items() for k in fit[f]]
     ignore = [fragments[f][k] for f, d in data.items() for k in fit[f]] if fragments else None
     objects = boxes if ignore is None else [b[~i] for b, i in zip(boxes, ignore)]  # anchors for what it must find
-    settings = DetectorSettings(image_size=params["image_size"], iterations=params["detector_iterations"],
-                                in_channels=channels, width=params["detector_width"], lr=params["detector_lr"],
-                                anchor_sizes=anchor_sizes_for(objects), seed=params["seed"],
-                                precision=detector_precision(params["detector_precision"], device),
-                                threads=params.get("detector_threads", 1))
+    settings = _detector_settings(params, channels, anchor_sizes_for(objects),
+                                  detector_precision(params["detector_precision"], device))
     held_ap = lambda model: {f: average_precision([l["boxes"] for l in d["labels"][held[f]]],
                                                   detect(model, d["images"][held[f], :channels]))["ap"] for f, d in data.items()}
     marks = np.linspace(0, params["detector_iterations"], 7).round().astype(int)[1:].tolist() if curve else []
@@ -173,6 +179,18 @@ def detector_of(spec: dict, device, data: dict | None = None, curve: bool = Fals
     fragments = fragment_masks(data, spec["fragment_pixels"], spec["image_size"])
     return chapter_detector(_path(spec["families"][0]["data_dir"]), data, spec, spec["channels"], fragments, device,
                             curve=curve)
+
+
+def trained_detector(spec: dict, info: dict, device) -> torch.nn.Module:
+    """The detector that the detector job of ``spec`` trained, read from its cache folder by the key
+    the job recorded in ``info`` (its output's ``info``): the very weights whose maps and boxes the
+    relationship modules learned from, whatever device reads them (a detector trained on a GPU is
+    not trained again on a CPU). ``FileNotFoundError`` when the cache folder is gone."""
+    folder = _path(spec["families"][0]["data_dir"]) / "detectors" / info["key"]
+    model, why = load_cached(folder, _detector_settings(spec, spec["channels"], info["anchor_sizes"], info["precision"]))
+    if model is None:
+        raise FileNotFoundError(f"{folder}: {why}; delete the detector job's folder and run notebook 03 again")
+    return model.to(device).eval()
 
 
 def _label_values(label: dict) -> dict:

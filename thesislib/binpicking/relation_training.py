@@ -24,7 +24,7 @@ from tqdm import tqdm
 from ..checks import integer
 from ..graphs.metrics import EdgeConfusion, VmrnConfusion, assign_vertices, edge_confusion, vmrn_confusion
 from ..stats import f1_from_counts
-from ..training import Resume, device_of, synchronise
+from ..training import Resume, device_of, random_state, set_random_state, synchronise
 from .relation_models import ordered_pairs, pair_targets
 
 BOXES = ("gt", "pred")
@@ -324,7 +324,7 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
         optimiser.load_state_dict(state["optimiser"])
         schedule.load_state_dict(state["schedule"])
         generator.set_state(state["generator"])
-        torch.set_rng_state(state["rng"])
+        set_random_state(state["rng"])
         first, seconds, queue, history = state["t"] + 1, state["seconds"], list(state["queue"]), state["history"]
     # disable=None: a bar on a terminal only, never in an executed notebook's page
     for t in tqdm(range(first, iterations + 1), desc="training relations", unit="it", disable=None if progress else True):
@@ -347,9 +347,7 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
         if resume is not None and t < iterations and resume.due():
             resume.save({"t": t, "seconds": seconds, "queue": queue, "history": history, "model": model.state_dict(),
                          "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(),
-                         "generator": generator.get_state(), "rng": torch.get_rng_state()})
-    if resume is not None:
-        resume.clear()
+                         "generator": generator.get_state(), "rng": random_state()})
     history["seconds"] = seconds
     return history
 
