@@ -162,3 +162,41 @@ def test_the_rpn_trains_and_predicts_on_the_given_device(device):
     assert next(model.parameters()).device.type == device and history["epochs"] == 1
     diameters = predict_diameters(model, torch.as_tensor(val.images))  # images on the CPU, moved batch by batch
     assert isinstance(diameters, np.ndarray) and diameters.shape == (32,)
+
+
+def test_a_run_killed_inside_a_job_continues_with_the_same_numbers(tmp_path, monkeypatch):
+    """The job's state is kept after every epoch (here: at once); a run killed during an epoch's
+    evaluation, started again in the same job, ends with the weights and errors of a run never
+    stopped (epochs are counted, not seconds, so that the machine's speed does not enter)."""
+    from thesislib import jobs
+    from thesislib.spherical import rpn
+
+    train, val = random_caps(64, np.random.default_rng(5)), random_caps(16, np.random.default_rng(6))
+
+    def fresh():
+        torch.manual_seed(0)
+        return CircleRPN("planar", 1)
+
+    whole = fresh()
+    reference = train_for(whole, train, val, budget_s=1e9, seed=0, max_epochs=4)
+    monkeypatch.setattr(rpn, "RESUME_EVERY_S", 0.0)
+    monkeypatch.setattr(jobs, "_CURRENT", tmp_path / "rpn_run-x")
+    errors, calls = rpn.percentage_errors, []
+
+    def dies(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 4:  # the evaluation after epoch 3
+            raise KeyboardInterrupt
+        return errors(*args, **kwargs)
+
+    monkeypatch.setattr(rpn, "percentage_errors", dies)
+    with pytest.raises(KeyboardInterrupt):
+        train_for(fresh(), train, val, budget_s=1e9, seed=0, max_epochs=4)
+    assert list(tmp_path.glob(".rpn_run-x.rpn.resume.pt"))
+    again = fresh()
+    history = train_for(again, train, val, budget_s=1e9, seed=0, max_epochs=4)
+    assert len(calls) == 4 + 2  # resumed after epoch 2: the evaluations after epochs 3 and 4 only
+    assert history["epoch"] == reference["epoch"] == [0, 1, 2, 3, 4]
+    assert history["val_ape"] == reference["val_ape"]
+    for name, value in whole.state_dict().items():
+        assert torch.equal(value, again.state_dict()[name]), name

@@ -255,3 +255,35 @@ def test_the_distance_modules_train_and_evaluate_on_the_given_device(data, devic
     assert next(with_pixels.parameters()).device.type == device
     result = evaluate(with_pixels, data, k_noise=0.2, seed=0)
     assert isinstance(result["err_d"], np.ndarray) and np.isfinite(result["mae_d"])
+
+
+def test_training_killed_inside_a_job_continues_at_its_next_epoch_with_the_same_numbers(data, tmp_path,
+                                                                                       monkeypatch):
+    """The job's training state is kept after every epoch (here: at once); a run killed during an
+    epoch's validation, started again in the same job, gives the weights and history of a run never
+    stopped."""
+    from thesislib import jobs
+    from thesislib.traffic import distance
+
+    config = TrainConfig(epochs=4, frames_per_batch=8, lr=1e-2, k_noise=0.1, restart_epochs=2, weight_decay=0.0)
+    whole, reference = train_no_pixel(data, data, config, seed=0, width=16)
+    monkeypatch.setattr(distance, "RESUME_EVERY_S", 0.0)
+    monkeypatch.setattr(jobs, "_CURRENT", tmp_path / "distance_run-x")
+    evaluate, calls = distance.evaluate, []
+
+    def dies_at_the_third(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt  # a kill during epoch 3's validation
+        return evaluate(*args, **kwargs)
+
+    monkeypatch.setattr(distance, "evaluate", dies_at_the_third)
+    with pytest.raises(KeyboardInterrupt):
+        train_no_pixel(data, data, config, seed=0, width=16)
+    assert list(tmp_path.glob(".distance_run-x.distance-*.resume.pt"))
+    again, history = train_no_pixel(data, data, config, seed=0, width=16)
+    assert len(calls) == 3 + 2  # epochs 3 and 4 only
+    assert history["val"] == reference["val"] and history["lr"] == reference["lr"]
+    assert history["best_epoch"] == reference["best_epoch"]
+    for name, value in whole.state_dict().items():
+        assert torch.equal(value, again.state_dict()[name]), name

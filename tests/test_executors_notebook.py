@@ -17,7 +17,9 @@ import pytest
 
 from thesislib.results import repo_root
 
-TIMINGS = ("seconds", "elapsed_s", "started", "finished")
+# timings, and keys (which name each run's data_dir)
+TIMINGS = ("seconds", "elapsed_s", "started", "finished", "key", "seconds_per_epoch", "predict_ms_per_pair",
+           "inference_time_vs_n")
 
 
 def _without_timings(value):
@@ -48,6 +50,7 @@ def test_notebook_06_gives_the_same_metrics_on_local_and_submitit_local(tmp_path
 
 
 @pytest.mark.cluster
-@pytest.mark.parametrize("notebook", ["03_relationship_models", "08_close_calls"])
+@pytest.mark.parametrize("notebook", ["03_relationship_models", "07_spherical_distances", "08_close_calls",
+                                      "09_picking_order"])
 def test_the_other_notebooks_give_the_same_metrics_on_local_and_submitit_local(tmp_path, notebook):
     assert _run(tmp_path, notebook, "local") == _run(tmp_path, notebook, "submitit-local")

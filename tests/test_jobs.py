@@ -1,6 +1,7 @@
 """The job interface (thesislib.jobs): keys, whole-or-nothing folders, executors, reruns after a kill."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -118,16 +119,25 @@ def test_slurm_jobs_go_out_as_one_array_with_their_allocation(tmp_path, monkeypa
         assert line in script, line
 
 
-def test_a_jobs_key_covers_the_modules_its_body_imports():
-    from thesislib.codehash import body_imports
-    from thesislib.traffic.close_calls import module_run
+def test_a_jobs_key_covers_the_modules_its_functions_import_when_they_run():
+    from thesislib.codehash import source_files
 
-    assert "thesislib.traffic.distance" in body_imports(module_run)  # imported only when it runs
+    def names(module, calls):
+        return {p.relative_to(Path(jobs.__file__).parents[1]).as_posix() for p in source_files(module, calls=calls)}
+
+    # notebook 08's module runs import the distance module's training inside the job function, and
+    # the pairs' closest distances come from a module that VehiclePairs imports inside its __init__
+    for helper in ("thesislib/traffic/distance.py", "thesislib/traffic/separation.py"):
+        assert helper in names("thesislib.traffic.close_calls", True)
+    assert "thesislib/traffic/separation.py" not in names("thesislib.traffic.close_calls", False)
+    # notebook 03's jobs read the simulated scenes through a loader that imports the simulator when called
+    assert "thesislib/binpicking/scenes.py" in names("thesislib.binpicking.pipeline", True)
 
 
-def test_a_failed_job_is_reported_after_the_others_finish(tmp_path):
-    """submitit-debug runs the jobs in turn: the second still runs after the first failed."""
+@pytest.mark.parametrize("executor", ["submitit-debug", "local"])
+def test_a_failed_job_is_reported_after_the_others_finish(tmp_path, executor):
+    """The jobs run in turn here: the second still runs after the first failed."""
     bad, good = Job(probe, {"x": 1, "fail": True}), Job(probe, {"x": 2})
     with pytest.raises(RuntimeError, match="1 of 2 job"):
-        run([bad, good], tmp_path, Executor("submitit-debug"))
+        run([bad, good], tmp_path, Executor(executor))
     assert complete(good.folder(tmp_path)) and not complete(bad.folder(tmp_path))

@@ -47,6 +47,8 @@ def test_resume_keeps_the_lists_it_is_given_and_leaves_nothing_when_cleared(tmp_
     assert Resume(tmp_path / "state.pt").load() is None and not list(tmp_path.iterdir())
     (tmp_path / "state.pt").write_bytes(b"not a checkpoint")
     assert Resume(tmp_path / "state.pt").load() is None  # damaged: training starts again
+    Resume(tmp_path / "state.pt").save({"t": 1})
+    assert Resume(tmp_path / "state.pt").load("meta") is None  # saved for another kind of device
 
 
 def test_a_job_names_its_resume_file_beside_its_folder_and_deletes_it_once_written(tmp_path, monkeypatch):
@@ -55,7 +57,7 @@ def test_a_job_names_its_resume_file_beside_its_folder_and_deletes_it_once_writt
     stale.write_bytes(b"state")
     jobs.execute(jobs.Job(jobs.probe, {"x": 1}), str(tmp_path / "probe-1"))
     assert jobs.current_folder() is None and not stale.exists()  # reset, and the state deleted
-    assert json.loads((tmp_path / "probe-1" / "done.json").read_text())["threads"] >= 1
+    assert json.loads((tmp_path / "probe-1" / "done.json").read_text())["threads"] == 1  # off a SLURM job
     monkeypatch.setattr(jobs, "_CURRENT", tmp_path / "relation_job-abc")
     assert resume_for("relations").path == tmp_path / ".relation_job-abc.relations.resume.pt"
 

@@ -7,7 +7,8 @@ is read from the code itself: the ``import`` statements that run when a module i
 followed through thesislib (relative and absolute imports, package ``__init__`` files included),
 parsed with :mod:`ast` without importing anything. Imports inside functions are left out: they run
 only when called (the results writer's look-up of the profiles, say), and following them would tie
-the data caches to modules that do not make the data.
+the data caches to modules that do not make the data. A job's key (:func:`call_digest`) follows
+them too, since a job runs its function.
 """
 
 from __future__ import annotations
@@ -46,12 +47,14 @@ def _executed(tree: ast.AST):
         yield from _executed(node)
 
 
-def _imports(path: Path, name: str, root: Path) -> set[str]:
-    """Dotted names of the thesislib modules that ``path`` (module ``name``) imports."""
+def _imports(path: Path, name: str, root: Path, inner: bool = False) -> set[str]:
+    """Dotted names of the thesislib modules that ``path`` (module ``name``) imports when it is
+    imported (with ``inner``: also inside its functions)."""
     is_package = path.name == "__init__.py"
     package = name if is_package else name.rpartition(".")[0]
     found = set()
-    for node in _executed(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    for node in ast.walk(tree) if inner else _executed(tree):
         if isinstance(node, ast.Import):
             found |= {a.name for a in node.names if a.name.split(".")[0] == PACKAGE}
         elif isinstance(node, ast.ImportFrom):
@@ -71,8 +74,10 @@ def _imports(path: Path, name: str, root: Path) -> set[str]:
     return found | {".".join(t.split(".")[:k]) for t in found for k in range(1, len(t.split(".")))}
 
 
-def source_files(module: str, root: str | Path | None = None) -> list[Path]:
-    """Every thesislib source file that importing ``module`` (dotted name) would run, sorted."""
+def source_files(module: str, root: str | Path | None = None, calls: bool = False) -> list[Path]:
+    """Every thesislib source file that importing ``module`` (dotted name) would run, sorted; with
+    ``calls``, also every file that calling its functions may import (imports inside functions
+    followed too, except through the :data:`INFRASTRUCTURE` modules, which compute nothing)."""
     root = Path(root) if root is not None else _ROOT
     seen: dict[str, Path] = {}
     todo = [module]
@@ -84,16 +89,17 @@ def source_files(module: str, root: str | Path | None = None) -> list[Path]:
         if path is None:
             raise ValueError(f"module must be a thesislib module with a source file; no file for {name!r}")
         seen[name] = path
-        todo += sorted(_imports(path, name, root) - set(seen))
+        inner = calls and path.relative_to(root).as_posix() not in INFRASTRUCTURE
+        todo += sorted(_imports(path, name, root, inner) - set(seen))
     return sorted(seen.values())
 
 
-def source_digest(module: str, root: str | Path | None = None) -> str:
-    """sha256 of the paths and contents of :func:`source_files` of ``module``, the
-    :data:`INFRASTRUCTURE` modules left out."""
+def source_digest(module: str, root: str | Path | None = None, calls: bool = False) -> str:
+    """sha256 of the paths and contents of :func:`source_files` of ``module`` (with ``calls``: of
+    what calling it may run), the :data:`INFRASTRUCTURE` modules left out."""
     root = Path(root) if root is not None else _ROOT
     digest = hashlib.sha256()
-    for path in source_files(module, root):
+    for path in source_files(module, root, calls):
         if path.relative_to(root).as_posix() in INFRASTRUCTURE:
             continue
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
@@ -148,37 +154,10 @@ def tree_hash(root: str | Path, salt: str = "") -> str:
     return digest.hexdigest()[:16]
 
 
-def body_imports(function) -> list[str]:
-    """The thesislib modules that ``function``'s own body imports (run each time it is called):
-    what a job function reaches beyond its module's imports (:func:`call_digest`)."""
-    import inspect
-    import textwrap
-
-    module = function.__module__
-    package = module.rpartition(".")[0]
-    found = set()
-    for node in ast.walk(ast.parse(textwrap.dedent(inspect.getsource(function)))):
-        if isinstance(node, ast.Import):
-            found |= {a.name for a in node.names if a.name.split(".")[0] == PACKAGE}
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                parts = package.split(".")
-                base = ".".join(parts[:len(parts) - node.level + 1])
-                target = f"{base}.{node.module}" if node.module else base
-            else:
-                target = node.module or ""
-            if target.split(".")[0] != PACKAGE:
-                continue
-            found.add(target)
-            found |= {f"{target}.{a.name}" for a in node.names if _module_file(f"{target}.{a.name}", _ROOT)}
-    return sorted(found)
-
 
 def call_digest(function) -> str:
-    """sha256 of the code a call of ``function`` runs: :func:`source_digest` of its module and of
-    every thesislib module its body imports (:func:`body_imports`). A job's key uses it, so that an
-    edit to a module the job imports only when it runs still moves the job's folder."""
-    digest = hashlib.sha256(source_digest(function.__module__).encode())
-    for name in body_imports(function):
-        digest.update(name.encode() + b"\0" + source_digest(name).encode())
-    return digest.hexdigest()
+    """sha256 of the code a call of ``function`` may run: every thesislib module its module imports,
+    at import time or inside any function, followed to the end (:func:`source_digest` with
+    ``calls``). A job's key uses it, so that an edit to a module that a job imports only when it
+    runs (a helper's import inside its body) still moves the job's folder."""
+    return source_digest(function.__module__, calls=True)

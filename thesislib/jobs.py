@@ -184,8 +184,10 @@ def read_output(folder) -> dict[str, Any]:
 
 
 def _threads_of_allocation() -> int:
-    """On a SLURM node, torch uses the job's CPUs; elsewhere one thread (as ``thesislib.parallel``)."""
-    return int(os.environ.get("SLURM_CPUS_PER_TASK", "1"))
+    """In a job that submitit sent to SLURM, torch uses the job's CPUs; elsewhere one thread (as
+    ``thesislib.parallel``), also for local jobs started inside someone's SLURM allocation."""
+    slurm = os.environ.get("SUBMITIT_EXECUTOR") == "slurm"
+    return int(os.environ.get("SLURM_CPUS_PER_TASK", "1")) if slurm else 1
 
 
 _CURRENT: Path | None = None  # the output folder of the job this process runs
@@ -220,9 +222,9 @@ def execute(job: Job, folder: str) -> str:
 
     write_output(folder, result, {"function": job.name, "spec": dict(job.spec), "key": job.key(),
                                   "seconds": time.perf_counter() - start, "host": socket.gethostname(),
-                                  "threads": used,
+                                  "threads": used,  # the job's; a detector trains on its own detector_threads
                                   "cuda": torch.cuda.get_device_name() if torch.cuda.is_initialized() else None})
-    for state in Path(folder).parent.glob(f".{Path(folder).name}.*.resume.pt"):  # its training is in the folder now
+    for state in Path(folder).parent.glob(f".{Path(folder).name}.*.resume.pt*"):  # its training is in the folder now
         state.unlink(missing_ok=True)
     return str(folder)
 
@@ -266,43 +268,63 @@ def run(jobs: Sequence[Job], root, executor: Executor | None = None, device=None
     return [read_output(folder) for folder in folders]
 
 
+def _attempt(job: Job, folder: str) -> str | None:
+    """:func:`execute`, its failure returned as text (so that the jobs after it still run)."""
+    try:
+        execute(job, folder)
+        return None
+    except Exception as error:  # noqa: BLE001 -- raised by the caller once every job has run
+        return f"{job.folder('.').name}: {type(error).__name__}: {error}"
+
+
 def _submit(todo: list[tuple[Job, str]], root: Path, ex: Executor, device) -> None:
     if ex.executor == "local":
         from .parallel import run_jobs
 
-        run_jobs([lambda job=job, folder=folder: execute(job, folder) for job, folder in todo], ex.workers, device)
+        _raise_failures(run_jobs([lambda job=job, folder=folder: _attempt(job, folder) for job, folder in todo],
+                                 ex.workers, device))
         return
     import submitit
 
     logs = Path(ex.executor_folder or root / ".submitit")
     if ex.executor == "submitit-debug":
         pool = submitit.DebugExecutor(folder=logs)
-        _wait([pool.submit(execute, job, folder) for job, folder in todo])
+        _raise_failures(_wait([pool.submit(execute, job, folder) for job, folder in todo]))
         return
     if ex.executor == "submitit-local":
         import torch
 
         pool = submitit.LocalExecutor(folder=logs)
-        # submitit hides every GPU from a local job unless it is given some
-        pool.update_parameters(timeout_min=ex.slurm_minutes,
-                               gpus_per_node=ex.slurm_gpus_per_job if torch.cuda.is_available() else 0)
-        for start in range(0, len(todo), ex.workers):  # at most `workers` subprocesses at a time
-            _wait([pool.submit(execute, job, folder) for job, folder in todo[start:start + ex.workers]])
+        gpu = torch.cuda.is_available()
+        # submitit hides every GPU from a local job unless it is given some, and gives each job the
+        # first ones: on a GPU the jobs take turns, as the local executor's do
+        pool.update_parameters(timeout_min=ex.slurm_minutes, gpus_per_node=ex.slurm_gpus_per_job if gpu else 0)
+        step, failures = 1 if gpu else ex.workers, []
+        for start in range(0, len(todo), step):  # at most `workers` subprocesses at a time
+            failures += _wait([pool.submit(execute, job, folder) for job, folder in todo[start:start + step]])
+        _raise_failures(failures)
         return
-    _wait(slurm_submit(todo, logs, ex))
+    _raise_failures(_wait(slurm_submit(todo, logs, ex)))
 
 
-def _wait(handles: list) -> None:
+def _wait(handles: list) -> list[str | None]:
     """Wait for every handle, failed or not, so that no job is still running when the caller
-    returns (a rerun would otherwise submit it a second time); then raise the first failure."""
-    errors = []
+    returns (a rerun would otherwise submit it a second time): each one's failure, or ``None``."""
+    failures = []
     for handle in handles:
         try:
             handle.result()
-        except Exception as error:  # noqa: BLE001 -- reported below, after the others are done
-            errors.append(error)
-    if errors:
-        raise RuntimeError(f"{len(errors)} of {len(handles)} job(s) failed; the first: {errors[0]}") from errors[0]
+            failures.append(None)
+        except Exception as error:  # noqa: BLE001 -- raised once every job is done
+            failures.append(f"{type(error).__name__}: {error}")
+    return failures
+
+
+def _raise_failures(failures: list[str | None]) -> None:
+    failed = [f for f in failures if f is not None]
+    if failed:
+        raise RuntimeError(f"{len(failed)} of {len(failures)} job(s) failed (the others are done); the first: "
+                           f"{failed[0]}")
 
 
 def slurm_submit(todo: list[tuple[Job, str]], logs, ex: Executor) -> list:

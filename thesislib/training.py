@@ -81,8 +81,11 @@ class Resume:
     loop starts (``None`` when there is nothing, or nothing whole, to read), :meth:`clear` deletes it. Lists the caller fills during training (a learning curve) are registered
     with :meth:`keep`: they are saved with the state and refilled in place when it is loaded.
 
-    The file is written to a temporary name and renamed, so a kill leaves the previous state whole;
-    it holds tensors and plain values only and is read with ``weights_only=True``."""
+    The file is written to a temporary name beside it and renamed, so a kill leaves the previous
+    state whole; it holds tensors and plain values only and is read with ``weights_only=True``.
+    :meth:`save` records the kind of device and the thread count, and :meth:`load` refuses a state
+    saved elsewhere. ``every_s``: the loops save at the first step (or epoch) that ends that long
+    after the last save."""
 
     def __init__(self, path, every_s: float = 300.0):
         self.path, self.every_s = Path(path), float(every_s)
@@ -95,20 +98,26 @@ class Resume:
     def due(self) -> bool:
         return time.monotonic() - self._last >= self.every_s
 
-    def save(self, state: dict) -> None:
+    def save(self, state: dict, device=None) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        temporary = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        torch.save({**state, "kept": {k: list(v) for k, v in self._kept.items()}}, temporary)
+        temporary = self.path.with_name(f"{self.path.name}.{os.getpid()}.tmp")
+        torch.save({**state, "kept": {k: list(v) for k, v in self._kept.items()}, "where": _where(device)}, temporary)
         os.replace(temporary, self.path)
         self._last = time.monotonic()
 
-    def load(self) -> dict | None:
+    def load(self, device=None) -> dict | None:
+        """The saved state, or ``None``: nothing saved, a damaged file, or a state saved on another
+        kind of device or with another number of threads (its numbers would not be those of an
+        uninterrupted run here), when training starts again from the beginning."""
         if not self.path.is_file():
             return None
         try:
             state = torch.load(self.path, weights_only=True)
         except Exception as error:  # a file from an older torch, or damaged: start again
             print(f"{self.path}: not resumable ({type(error).__name__}); training from the start")
+            return None
+        if state.pop("where", None) != _where(device):
+            print(f"{self.path}: saved on another device or thread count; training from the start")
             return None
         for name, values in state.pop("kept", {}).items():
             if name in self._kept:
@@ -117,6 +126,10 @@ class Resume:
 
     def clear(self) -> None:
         self.path.unlink(missing_ok=True)
+
+
+def _where(device) -> list:
+    return [torch.device(device if device is not None else "cpu").type, torch.get_num_threads()]
 
 
 def resume_for(name: str, every_s: float = 300.0) -> Resume | None:

@@ -237,7 +237,7 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
     schedule = warm_up_cosine(optimiser, iterations, warm_up)
     size = images[0].shape[-1]
     marks, seconds, losses, first = set(checkpoints), 0.0, [], 1
-    state = resume.load() if resume is not None else None
+    state = resume.load(device) if resume is not None else None
     if state is not None:  # a killed run's state: continue from its iteration
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
@@ -276,7 +276,7 @@ def train_detector(model: FasterRCNN, images: torch.Tensor, boxes: Sequence[np.n
         if resume is not None and t < iterations and resume.due():
             resume.save({"t": t, "seconds": seconds, "losses": losses, "model": model.state_dict(),
                          "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(),
-                         "generator": generator.get_state(), "rng": random_state()})
+                         "generator": generator.get_state(), "rng": random_state()}, device)
     return losses
 
 

@@ -316,7 +316,7 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
             history["checkpoints"].append(t)
             history["evaluations"].append(on_checkpoint(model))
 
-    state = resume.load() if resume is not None else None
+    state = resume.load(device) if resume is not None else None
     if state is None:
         check(0)
     else:  # a killed run's state: continue from its iteration
@@ -347,7 +347,7 @@ def train_relations(model: nn.Module, records: Sequence[SceneRecord], image_size
         if resume is not None and t < iterations and resume.due():
             resume.save({"t": t, "seconds": seconds, "queue": queue, "history": history, "model": model.state_dict(),
                          "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(),
-                         "generator": generator.get_state(), "rng": random_state()})
+                         "generator": generator.get_state(), "rng": random_state()}, device)
     history["seconds"] = seconds
     return history
 

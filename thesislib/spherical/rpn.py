@@ -24,6 +24,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from ..checks import integer
+from ..training import random_state, resume_for, set_random_state
 from .caps import Caps
 from .grid import s2_grid, s2_points
 from .layers import S2Conv, SO3Conv
@@ -31,6 +32,8 @@ from .layers import S2Conv, SO3Conv
 KINDS = ("planar", "spherical")
 ANCHOR_DIAMETERS = (0.5, 0.85, 1.3)  # radians: the caps' diameters lie in [pi/8, pi/2[
 FEATURE_BANDWIDTH = 4  # the 8 x 8 grid of anchor positions
+
+RESUME_EVERY_S = 300.0  # how often a job's training state is kept (thesislib.training.Resume)
 
 
 class CircleRPN(nn.Module):
@@ -176,8 +179,20 @@ def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_s
         history["val_ape"].append(float(history["val_errors"][-1].mean()))
 
     elapsed, budget_seen = 0.0, False
-    evaluate(elapsed, 0)
-    for _ in range(max_epochs):
+    # inside a job (thesislib.jobs) the state after each epoch is kept every few minutes, so that a
+    # requeued job continues with its training time so far (the budget counts it) and the same numbers
+    resume = resume_for("rpn", RESUME_EVERY_S)
+    state = resume.load(device) if resume is not None else None
+    if state is None:
+        evaluate(elapsed, 0)
+    else:
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        set_random_state(state["rng"])
+        rng.bit_generator.state = state["numpy_rng"]
+        elapsed, budget_seen = state["elapsed"], state["budget_seen"]
+        history = {k: [e.numpy() for e in v] if k.endswith("_errors") else v for k, v in state["history"].items()}
+    for _ in range(history["epochs"], max_epochs):
         order = torch.as_tensor(rng.permutation(len(images)), device=device)
         for b, s in enumerate(range(0, len(images), batch_size)):
             start = time.perf_counter()
@@ -198,6 +213,11 @@ def train_for(model: CircleRPN, train: Caps, val: Caps, budget_s: float, batch_s
         evaluate(elapsed, history["epochs"])
         if budget_seen and history["epochs"] >= min_epochs:
             break
+        if resume is not None and resume.due():
+            resume.save({"model": model.state_dict(), "optimiser": optimiser.state_dict(), "rng": random_state(),
+                         "numpy_rng": rng.bit_generator.state, "elapsed": elapsed, "budget_seen": budget_seen,
+                         "history": {k: [torch.from_numpy(e) for e in v] if k.endswith("_errors") else v
+                                     for k, v in history.items()}}, device)
     return history
 
 

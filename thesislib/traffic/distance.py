@@ -16,6 +16,8 @@ vehicle, as a detector gives) and every pair of them is scored.
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -27,11 +29,14 @@ from torch import nn
 from torchvision.models.resnet import BasicBlock
 
 from ..checks import integer, number
+from ..training import random_state, resume_for, set_random_state
 from .boxes import noisy_boxes
 from .dataset import VehiclePairs, crop_boxes
 
 BOX_KINDS = ("corners", "mask")
 TARGETS = ("centroid", "closest")
+
+RESUME_EVERY_S = 300.0  # how often a job's training state is kept (thesislib.training.Resume)
 
 
 def _pixel_branch(width: int) -> nn.Sequential:
@@ -239,6 +244,10 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
         raise ValueError(f"config must be a TrainConfig, got {type(config).__name__}")
     torch.manual_seed(seed)
     rng = np.random.default_rng([seed, 1])
+    # inside a job (thesislib.jobs), the state after each epoch is kept every few minutes, so that a
+    # requeued job continues at its next epoch with the numbers of an uninterrupted run
+    tag = hashlib.sha256(json.dumps([asdict(config), seed, model.use_pixels], sort_keys=True).encode()).hexdigest()[:8]
+    resume = resume_for(f"distance-{tag}", RESUME_EVERY_S)
     if config.freeze_boxes:
         for p in model.d_bbox.parameters():
             p.requires_grad_(False)
@@ -248,8 +257,17 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
     schedule = torch.optim.lr_scheduler.CosineAnnealingWarmRestarts(optimiser, T_0=config.restart_epochs * n_batches)
     keys = ("err_a", "err_b", "err_d")
     history = {"lr": [], "train": {k: [] for k in keys}, "val": {k: [] for k in keys}}
-    best, best_state, start = math.inf, None, time.perf_counter()
-    for epoch in range(config.epochs):
+    best, best_state, start, first, before = math.inf, None, time.perf_counter(), 0, 0.0
+    state = resume.load(_device(model)) if resume is not None else None
+    if state is not None:
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        schedule.load_state_dict(state["schedule"])
+        set_random_state(state["rng"])
+        rng.bit_generator.state = state["numpy_rng"]
+        history, best, best_state, first, before = (state["history"], state["best"], state["best_state"],
+                                                    state["epoch"] + 1, state["seconds"])
+    for epoch in range(first, config.epochs):
         model.train()
         history["lr"].append(optimiser.param_groups[0]["lr"])
         sums, count = np.zeros(3), 0
@@ -279,11 +297,16 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
             history["best_epoch"] = epoch + 1
         if progress is not None:
             progress.update(1)
+        if resume is not None and epoch < config.epochs - 1 and resume.due():
+            resume.save({"epoch": epoch, "model": model.state_dict(), "optimiser": optimiser.state_dict(),
+                         "schedule": schedule.state_dict(), "rng": random_state(), "numpy_rng": rng.bit_generator.state,
+                         "history": history, "best": best, "best_state": best_state,
+                         "seconds": before + time.perf_counter() - start}, _device(model))
     model.load_state_dict(best_state)
     for p in model.parameters():
         p.requires_grad_(True)
-    history.update(best_val_mae_m=float(best), total_epochs=config.epochs, seconds=time.perf_counter() - start,
-                   config=asdict(config))
+    history.update(best_val_mae_m=float(best), total_epochs=config.epochs,
+                   seconds=before + time.perf_counter() - start, config=asdict(config))
     return history
 
 
