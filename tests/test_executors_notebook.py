@@ -17,9 +17,10 @@ import pytest
 
 from thesislib.results import repo_root
 
-# timings, and keys (which name each run's data_dir)
+# timings, keys (which name each run's data_dir), and the closing summaries (worded from the metrics, timings
+# included: notebook 07 says how many times slower an arm trains)
 TIMINGS = ("seconds", "elapsed_s", "started", "finished", "key", "seconds_per_epoch", "predict_ms_per_pair",
-           "inference_time_vs_n")
+           "inference_time_vs_n", "summary")
 
 
 def _without_timings(value):
