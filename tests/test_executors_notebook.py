@@ -31,23 +31,36 @@ def _without_timings(value):
     return value
 
 
-def _run(tmp_path, notebook, executor):
+def _start(tmp_path, notebook, executor, workers=None):
     out = tmp_path / executor
     out.mkdir(parents=True)
     command = [sys.executable, "-m", "papermill", f"notebooks/{notebook}.ipynb", str(out / "run.ipynb"),
                "-p", "profile", "smoke", "-p", "executor", executor, "-p", "data_dir", str(out / "data"),
                "-p", "results_dir", str(out / "results"), "-p", "executor_folder", str(out / "logs")]
+    command += ["-p", "workers", str(workers)] if workers else []
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    done = subprocess.run(command, cwd=repo_root(), env=env, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr[-3000:]
+    return out, subprocess.Popen(command, cwd=repo_root(), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True)
+
+
+def _metrics(notebook, started):
+    out, process = started
+    _, stderr = process.communicate()
+    assert process.returncode == 0, stderr[-3000:]
     record = json.loads((out / "results" / "smoke" / f"{notebook}.json").read_text())
     assert list((out / "data" / "jobs").glob("*/done.json"))  # the runs went through thesislib.jobs
     return _without_timings(record["metrics"])
 
 
+def _run(tmp_path, notebook, executor):
+    return _metrics(notebook, _start(tmp_path, notebook, executor))
+
+
 def test_notebook_06_gives_the_same_metrics_on_local_and_submitit_local(tmp_path):
+    """Both at once, one worker each (a job's numbers do not depend on how many run beside it)."""
     notebook = "06_vehicle_distances"
-    assert _run(tmp_path, notebook, "local") == _run(tmp_path, notebook, "submitit-local")
+    local, submitit_local = (_start(tmp_path, notebook, e, workers=1) for e in ("local", "submitit-local"))
+    assert _metrics(notebook, local) == _metrics(notebook, submitit_local)
 
 
 @pytest.mark.cluster

@@ -14,6 +14,7 @@ them too, since a job runs its function.
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 from pathlib import Path
 
@@ -90,8 +91,15 @@ def source_files(module: str, root: str | Path | None = None, calls: bool = Fals
             raise ValueError(f"module must be a thesislib module with a source file; no file for {name!r}")
         seen[name] = path
         inner = calls and path.relative_to(root).as_posix() not in INFRASTRUCTURE
-        todo += sorted(_imports(path, name, root, inner) - set(seen))
+        stat = path.stat()
+        todo += sorted(_parsed_imports(path, stat.st_mtime_ns, stat.st_size, name, root, inner) - set(seen))
     return sorted(seen.values())
+
+
+@functools.lru_cache(maxsize=4096)
+def _parsed_imports(path: Path, mtime_ns: int, size: int, name: str, root: Path, inner: bool) -> frozenset:
+    """:func:`_imports`, parsed once per version of the file (its modification time and size)."""
+    return frozenset(_imports(path, name, root, inner))
 
 
 def source_digest(module: str, root: str | Path | None = None, calls: bool = False) -> str:
