@@ -224,7 +224,8 @@ def _md(header: list[str], rows: list[list]) -> str:
     return markdown_table(header, rows)
 
 
-def _input(variant: str) -> str:
+def input_name(variant: str) -> str:
+    """``"RGB"`` or ``"RGB-D"``."""
     return variant.upper().replace("RGBD", "RGB-D")
 
 
@@ -234,7 +235,7 @@ def detector_table(detectors: dict, families: list[str], device) -> str:
     return _md(["family", "input", f"training time ({device}, both families)", "AP at IoU 0.5 (test)",
                 "AP without fragments", "recall (all detections)", "recall (kept boxes)", "boxes kept per image",
                 "objects per image"],
-               [[f, _input(v), f"{info['seconds']:.0f} s", cell(m, "ap50"), cell(m, "ap50_without_fragments"),
+               [[f, input_name(v), f"{info['seconds']:.0f} s", cell(m, "ap50"), cell(m, "ap50_without_fragments"),
                  cell(m, "recall_all"), cell(m, "recall_kept"), f"{m['kept_per_image']:.1f}",
                  f"{m['objects_per_image']:.1f}"] for f in families for v, info in detectors.items() for m in [info[f]]])
 
@@ -361,11 +362,6 @@ def timing_table(timing: dict) -> str:
     return _md(["visible objects", "GN: pairs scored / time", "baseline: pairs scored / time"],
                [[n] + [f"{timing['pairs'][k][i]} / {1e3 * timing['seconds'][k][i]:.1f} ms" for k in ("gn", "baseline")]
                 for i, n in enumerate(timing["objects"])])
-
-
-def input_name(variant: str) -> str:
-    """``"RGB"`` or ``"RGB-D"``."""
-    return _input(variant)
 
 
 def bin_centres(edges: np.ndarray, image_size: int) -> np.ndarray:
