@@ -258,9 +258,9 @@ def records_of(output: dict, family: str) -> dict[str, Any]:
 def fragments_in_test(records: dict, fragment_pixels: float, image_size: int) -> list | None:
     """Per test scene, which objects are fragments (fewer visible pixels than ``fragment_pixels``
     at 256 x 256); ``None`` when the source does not know its objects' visible pixels."""
-    px = fragment_pixels * (image_size / 256) ** 2
-    visible = [l["visible_pixels"] for l in records["labels"][records["slices"]["test"]]]
-    return None if any(v is None for v in visible) else [v < px for v in visible]
+    masks = fragment_masks({"test": {"labels": records["labels"][records["slices"]["test"]]}}, fragment_pixels,
+                           image_size)
+    return None if masks is None else masks["test"]
 
 
 @dataclass(frozen=True)
