@@ -64,3 +64,45 @@ def test_a_claim_that_reads_an_undeclared_field_fails():
     assert chapter.check_metrics({"labelling_counts": []})[:1] == ["missing field 'worked_example'"]
     assert "'labelling_counts' is a list, the schema says <class 'dict'>" in chapter.check_metrics({"labelling_counts": []})
     assert "undeclared field 'extra'" in chapter.check_metrics({"extra": 1})
+
+
+def _comparison(effect):
+    from thesislib.stats import Comparison
+
+    return Comparison(effect, effect - 1, effect + 1, 5, 10, "inconclusive", "t", 0.95)
+
+
+def test_mark_primary_tags_the_stored_comparison_a_claim_reads_and_only_it():
+    from types import SimpleNamespace
+
+    from thesislib.claims import Claim
+    from thesislib.results import jsonable, mark_primary
+    from thesislib.stats import Comparison
+
+    read = lambda m: Comparison.from_dict(m["comparisons"]["b"])
+    derived = lambda m: _comparison(m["comparisons"]["a"]["effect"] * 3)
+    claims = [Claim("reads", "", "", "", "nb", primary=read, smallest_effect=0.1, smallest_effect_reason="r"),
+              Claim("derives", "", "", "", "nb", primary=derived, smallest_effect=0.1, smallest_effect_reason="r"),
+              Claim("other_file", "", "", "", "nb-vmrd", primary=read, smallest_effect=0.1, smallest_effect_reason="r"),
+              Claim("missing", "", "", "", "nb", primary=lambda m: read(m["absent"]), smallest_effect=0.1,
+                    smallest_effect_reason="r")]
+    chapter = SimpleNamespace(claims=claims, view=lambda m: m)
+    stored = jsonable({"comparisons": {"a": _comparison(1.0).as_dict(), "b": _comparison(2.0).as_dict()}})
+    marked = mark_primary(stored, chapter, "nb")
+    assert marked == [("reads", ("comparisons", "b")), ("derives", ("primary", "derives"))]
+    assert stored["comparisons"]["b"]["primary"] is True and stored["comparisons"]["b"]["claim"] == "reads"
+    assert "primary" not in stored["comparisons"]["a"]  # an effect of 1 is not the claim's 2, nor the derived 3 × 1
+    assert stored["primary"]["derives"]["effect"] == 3.0 and stored["primary"]["derives"]["primary"] is True
+    assert Comparison.from_dict(stored["comparisons"]["b"]) == _comparison(2.0)  # still reads back as it was
+
+
+def test_every_comparative_claim_marks_one_primary_comparison_in_its_file(smoke_results):
+    def tagged(value, key):
+        if isinstance(value, dict):
+            return int(value.get("claim") == key and value.get("primary") is True) + \
+                sum(tagged(v, key) for v in value.values())
+        return sum(tagged(v, key) for v in value) if isinstance(value, list) else 0
+
+    for claim in all_claims():
+        if claim.primary is not None and claim.notebook in smoke_results:
+            assert tagged(smoke_results[claim.notebook]["metrics"], claim.key) == 1, claim.key

@@ -286,7 +286,8 @@ class Chapter:
         """What is wrong with ``metrics`` against the schema (missing, undeclared or mistyped
         fields, a ``parse`` that fails); empty when nothing is."""
         problems = [f"missing field {name!r}" for name in self.metrics if name not in metrics]
-        problems += [f"undeclared field {name!r}" for name in metrics if name not in self.metrics]
+        problems += [f"undeclared field {name!r}" for name in metrics
+                     if name not in self.metrics and name != "primary"]  # results.mark_primary's derived ones
         for name, spec in self.metrics.items():
             if name not in metrics:
                 continue

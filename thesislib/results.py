@@ -240,6 +240,45 @@ def provenance(device: str, started: float) -> dict[str, Any]:
     }
 
 
+def _comparisons_equal_to(value: Any, target: Mapping[str, Any], path: tuple = ()):
+    """The paths of the stored comparisons (dicts with an effect, an interval and a verdict) inside
+    ``value`` whose fields all equal ``target``'s."""
+    if isinstance(value, dict):
+        if {"effect", "low", "high", "verdict"} <= value.keys() and all(value.get(k) == v for k, v in target.items()):
+            yield path
+        for key, item in value.items():
+            yield from _comparisons_equal_to(item, target, path + (key,))
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            yield from _comparisons_equal_to(item, target, path + (i,))
+
+
+def mark_primary(stored: dict[str, Any], chapter, name: str) -> list[tuple[str, tuple]]:
+    """Mark, in the JSON-ready metrics ``stored`` of results file ``name``, each claim's primary
+    comparison: ``"primary": true`` and ``"claim": <key>`` in the stored comparison the claim reads
+    (under ``stored["primary"][<key>]`` when the claim derives it rather than reads it). Returns
+    the (claim, path) pairs marked; a claim whose numbers are not in ``stored`` is left out."""
+    marked = []
+    for claim in chapter.claims:
+        if claim.primary is None or claim.notebook != name:
+            continue
+        try:
+            target = jsonable(claim.primary(chapter.view(stored)).as_dict())
+        except (KeyError, TypeError, IndexError, AttributeError):  # a run that does not hold this claim's arms
+            continue
+        paths = list(_comparisons_equal_to(stored, target))
+        if not paths:
+            stored.setdefault("primary", {})[claim.key] = dict(target)
+            paths = [("primary", claim.key)]
+        for path in paths:
+            node = stored
+            for key in path:
+                node = node[key]
+            node.update(primary=True, claim=claim.key)
+            marked.append((claim.key, path))
+    return marked
+
+
 class Run:
     """A notebook's run: created right after its parameters are resolved, closed by :meth:`write`.
 
@@ -316,12 +355,15 @@ class Run:
         moved = sorted(p for p, h in self._start["code"].items() if now.get(p) != h)
         if moved:  # edited while the run went on: the hashes are the run's, and the file says so
             prov["changed_during_run"] = moved
+        stored = jsonable(metrics)
+        if base is not None:
+            mark_primary(stored, base, self.name)
         record = {
             "notebook": self.name,
             "profile": self.params["profile"],
             "params": jsonable(self.params),
             "custom": jsonable(self.custom),
-            "metrics": jsonable(metrics),
+            "metrics": stored,
             "provenance": prov,
         }
         return atomic_write_text(self.path, json.dumps(record, indent=2, allow_nan=False) + "\n")
