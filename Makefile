@@ -50,16 +50,19 @@ book: setup
 	@rm -rf _build/html && cp -r _build/book/_build/html _build/html
 	@echo "The book is built: open $(abspath _build/html/index.html)"
 
+# make test's unit step leaves the after_notebooks tests to its notebooks step, which gives them
+# nbmake's results files (run alone, make unit makes its own).
 test: setup
-	$(MAKE) --no-print-directory unit notebooks book-smoke
+	$(MAKE) --no-print-directory unit notebooks book-smoke UNIT_MARKS="not cluster and not after_notebooks"
 	@echo "All checks passed."
 
 # Two workers, one thread each: two torch processes that each take both cores slow each other
 # down many times over (the unit tests took 5 min 58 s so, 1 min 05 s with one thread each).
 ONE_THREAD := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+UNIT_MARKS ?= not cluster
 
 unit: setup
-	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --durations=12 -m "not cluster" tests
+	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --durations=12 -m "$(UNIT_MARKS)" tests
 
 # What a notebook's full run would submit, what is done and the hours of the rest (thesislib.jobs)
 plan-full: setup
@@ -78,7 +81,7 @@ test-cluster: setup
 notebooks: setup
 	@rm -rf .executed results/smoke && mkdir -p .executed && cp -r notebooks .executed/
 	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite .executed/notebooks
-	THESISLIB_RESULTS=results/smoke $(NONET) $(BIN)/python -m pytest -q tests/test_results_files.py
+	THESISLIB_RESULTS=results/smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -q -m after_notebooks tests
 
 book-smoke: notebooks
 	$(BIN)/python tools/stage_smoke_book.py .executed/notebooks _build/smoke-src

@@ -3,7 +3,7 @@
 A notebook at ``smoke`` runs twice, its jobs once on ``local`` (forked processes) and once on
 ``submitit-local`` (one subprocess per job), each with its own fresh ``data_dir`` so that neither
 reads the other's data or job folders; their metrics must agree, timings aside. Notebook 06 runs in
-``make test``; the others are marked ``cluster`` and run in ``make test-cluster``. Notebook 05 is
+``make test`` (against nbmake's own run of it there); the others are marked ``cluster`` and run in ``make test-cluster``. Notebook 05 is
 not among them: its runs stop at a budget of seconds, so two runs of it differ by the machine's
 timing whatever the executor.
 """
@@ -56,9 +56,18 @@ def _run(tmp_path, notebook, executor):
     return _metrics(notebook, _start(tmp_path, notebook, executor))
 
 
+@pytest.mark.after_notebooks
 def test_notebook_06_gives_the_same_metrics_on_local_and_submitit_local(tmp_path):
-    """Both at once, one worker each (a job's numbers do not depend on how many run beside it)."""
+    """In ``make test``, the local run is nbmake's own (``THESISLIB_RESULTS`` names its results
+    folder: its jobs ran on ``local``, the default) and only the ``submitit-local`` run is made here;
+    alone, both run at once, one worker each (a job's numbers do not depend on how many run beside it)."""
     notebook = "06_vehicle_distances"
+    given = os.environ.get("THESISLIB_RESULTS")
+    if given:
+        record = json.loads((repo_root() / given / f"{notebook}.json").read_text())
+        assert record["params"]["executor"] == "local" and record["params"]["profile"] == "smoke"
+        assert _run(tmp_path, notebook, "submitit-local") == _without_timings(record["metrics"])
+        return
     local, submitit_local = (_start(tmp_path, notebook, e, workers=1) for e in ("local", "submitit-local"))
     assert _metrics(notebook, local) == _metrics(notebook, submitit_local)
 

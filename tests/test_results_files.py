@@ -38,6 +38,7 @@ def smoke_results(tmp_path_factory):
     return records
 
 
+@pytest.mark.after_notebooks
 def test_every_file_matches_its_chapters_schema(smoke_results):
     for name, record in smoke_results.items():
         chapter = chapters()[name.split("-")[0]]
@@ -45,6 +46,7 @@ def test_every_file_matches_its_chapters_schema(smoke_results):
         assert record["params"]["profile"] == "smoke"
 
 
+@pytest.mark.after_notebooks
 def test_every_claim_reads_its_numbers_from_a_real_file(smoke_results):
     rows = comparison_rows(smoke_results, {})
     shown = [r for r, c in zip(rows, [c for c in all_claims() if not c.optional]) if c.notebook in smoke_results]
@@ -96,6 +98,7 @@ def test_mark_primary_tags_the_stored_comparison_a_claim_reads_and_only_it():
     assert Comparison.from_dict(stored["comparisons"]["b"]) == _comparison(2.0)  # still reads back as it was
 
 
+@pytest.mark.after_notebooks
 def test_every_comparative_claim_marks_one_primary_comparison_in_its_file(smoke_results):
     def tagged(value, key):
         if isinstance(value, dict):
