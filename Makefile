@@ -38,10 +38,20 @@ help:
 
 setup: $(STAMP)
 
+# uv (its version pinned in environment.txt) installs the rest with pip's own package sources
+# (tools/uv_flags.py): about 20 s here, where pip took 114 s for the same versions; where uv
+# cannot be had, pip does it.
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.txt
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@$(BIN)/python -m pip install --quiet --disable-pip-version-check "$$(grep -m1 '^uv==' environment.txt)" || true
+	if test -x $(BIN)/uv; then \
+	  mapfile -t flags < <($(BIN)/python tools/uv_flags.py) && \
+	  $(BIN)/uv pip install --quiet --python $(BIN)/python "$${flags[@]}" -r environment.txt && \
+	  $(BIN)/uv pip install --quiet --python $(BIN)/python --no-deps --no-build-isolation -e .; \
+	else \
+	  $(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.txt && \
+	  $(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .; \
+	fi
 	@rm -f $(VENV)/.installed-*
 	@touch $@
 

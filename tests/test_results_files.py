@@ -109,3 +109,19 @@ def test_every_comparative_claim_marks_one_primary_comparison_in_its_file(smoke_
     for claim in all_claims():
         if claim.primary is not None and claim.notebook in smoke_results:
             assert tagged(smoke_results[claim.notebook]["metrics"], claim.key) == 1, claim.key
+
+
+def test_mark_primary_tells_equal_comparisons_apart_by_what_the_claim_reads():
+    from types import SimpleNamespace
+
+    from thesislib.claims import Claim
+    from thesislib.results import jsonable, mark_primary
+    from thesislib.stats import Comparison
+
+    reader = lambda key: (lambda m: Comparison.from_dict(m["comparisons"][key]))
+    claims = [Claim(key, "", "", "", "nb", primary=reader(key), smallest_effect=0.1, smallest_effect_reason="r")
+              for key in ("x", "y")]
+    stored = jsonable({"comparisons": {k: _comparison(0.0).as_dict() for k in ("w", "x", "y")}})  # all three equal
+    assert mark_primary(stored, SimpleNamespace(claims=claims, view=lambda m: m), "nb") == \
+        [("x", ("comparisons", "x")), ("y", ("comparisons", "y"))]
+    assert [stored["comparisons"][k].get("claim") for k in "wxy"] == [None, "x", "y"]

@@ -240,42 +240,63 @@ def provenance(device: str, started: float) -> dict[str, Any]:
     }
 
 
-def _comparisons_equal_to(value: Any, target: Mapping[str, Any], path: tuple = ()):
-    """The paths of the stored comparisons (dicts with an effect, an interval and a verdict) inside
-    ``value`` whose fields all equal ``target``'s."""
+class _Traced(dict):
+    """A stored comparison that notes its path in ``read`` when its verdict is read."""
+
+    def __init__(self, value, path, read):
+        super().__init__(value)
+        self.path, self.read = path, read
+
+    def __getitem__(self, key):
+        if key == "verdict":
+            self.read.append(self.path)
+        return super().__getitem__(key)
+
+    def get(self, key, default=None):
+        return self[key] if key in self else default
+
+
+def _traced(value: Any, read: list, path: tuple = ()):
+    """A copy of ``value`` whose comparisons (dicts with an effect, an interval and a verdict) are
+    :class:`_Traced`."""
     if isinstance(value, dict):
-        if {"effect", "low", "high", "verdict"} <= value.keys() and all(value.get(k) == v for k, v in target.items()):
-            yield path
-        for key, item in value.items():
-            yield from _comparisons_equal_to(item, target, path + (key,))
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            yield from _comparisons_equal_to(item, target, path + (i,))
+        copy = {k: _traced(v, read, path + (k,)) for k, v in value.items()}
+        return _Traced(copy, path, read) if {"effect", "low", "high", "verdict"} <= value.keys() else copy
+    if isinstance(value, list):
+        return [_traced(v, read, path + (i,)) for i, v in enumerate(value)]
+    return value
 
 
 def mark_primary(stored: dict[str, Any], chapter, name: str) -> list[tuple[str, tuple]]:
     """Mark, in the JSON-ready metrics ``stored`` of results file ``name``, each claim's primary
-    comparison: ``"primary": true`` and ``"claim": <key>`` in the stored comparison the claim reads
-    (under ``stored["primary"][<key>]`` when the claim derives it rather than reads it). Returns
-    the (claim, path) pairs marked; a claim whose numbers are not in ``stored`` is left out."""
+    comparison: ``"primary": true`` and ``"claim": <key>`` in the stored comparison that the claim
+    reads (found by tracing which one its reader opens, so that two equal comparisons are never
+    confused), or under ``stored["primary"][<key>]`` when the claim derives it rather than reads it.
+    Returns the (claim, path) pairs marked; a claim whose numbers are not in ``stored`` is left out."""
     marked = []
     for claim in chapter.claims:
         if claim.primary is None or claim.notebook != name:
             continue
+        read: list = []
         try:
-            target = jsonable(claim.primary(chapter.view(stored)).as_dict())
+            target = jsonable(claim.primary(chapter.view(_traced(stored, read))).as_dict())
         except (KeyError, TypeError, IndexError, AttributeError):  # a run that does not hold this claim's arms
             continue
-        paths = list(_comparisons_equal_to(stored, target))
-        if not paths:
-            stored.setdefault("primary", {})[claim.key] = dict(target)
-            paths = [("primary", claim.key)]
-        for path in paths:
+        paths = []
+        for path in dict.fromkeys(read):
             node = stored
             for key in path:
                 node = node[key]
-            node.update(primary=True, claim=claim.key)
-            marked.append((claim.key, path))
+            if all(node.get(k) == v for k, v in target.items()):
+                paths.append(path)
+        if len(paths) != 1:  # derived from the stored numbers, not one of them
+            stored.setdefault("primary", {})[claim.key] = dict(target)
+            paths = [("primary", claim.key)]
+        node = stored
+        for key in paths[0]:
+            node = node[key]
+        node.update(primary=True, claim=claim.key)
+        marked.append((claim.key, paths[0]))
     return marked
 
 
