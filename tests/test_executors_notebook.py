@@ -2,9 +2,10 @@
 
 A notebook at ``smoke`` runs twice, its jobs once on ``local`` (forked processes) and once on
 ``submitit-local`` (one subprocess per job), each with its own fresh ``data_dir`` so that neither
-reads the other's data or job folders; their metrics must agree, timings aside. Notebook 06 runs in
-``make test`` (against nbmake's own run of it there); the others are marked ``cluster`` and run in ``make test-cluster``. Notebook 05 is
-not among them: its runs stop at a budget of seconds, so two runs of it differ by the machine's
+reads the other's data or job folders; their metrics must agree, timings aside. They are marked
+``cluster`` and run in ``make test-cluster``; ``make test`` runs submitit-local on small jobs only
+(``tests/test_jobs.py``), since notebook 06 on it alone took 105 s of the 7 minutes that ``make
+test`` may take. Notebook 05 is not among them: its runs stop at a budget of seconds, so two runs of it differ by the machine's
 timing whatever the executor.
 """
 
@@ -31,13 +32,12 @@ def _without_timings(value):
     return value
 
 
-def _start(tmp_path, notebook, executor, workers=None):
+def _start(tmp_path, notebook, executor):
     out = tmp_path / executor
     out.mkdir(parents=True)
     command = [sys.executable, "-m", "papermill", f"notebooks/{notebook}.ipynb", str(out / "run.ipynb"),
                "-p", "profile", "smoke", "-p", "executor", executor, "-p", "data_dir", str(out / "data"),
                "-p", "results_dir", str(out / "results"), "-p", "executor_folder", str(out / "logs")]
-    command += ["-p", "workers", str(workers)] if workers else []
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     return out, subprocess.Popen(command, cwd=repo_root(), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                  text=True)
@@ -56,24 +56,8 @@ def _run(tmp_path, notebook, executor):
     return _metrics(notebook, _start(tmp_path, notebook, executor))
 
 
-@pytest.mark.after_notebooks
-def test_notebook_06_gives_the_same_metrics_on_local_and_submitit_local(tmp_path):
-    """In ``make test``, the local run is nbmake's own (``THESISLIB_RESULTS`` names its results
-    folder: its jobs ran on ``local``, the default) and only the ``submitit-local`` run is made here;
-    alone, both run at once, one worker each (a job's numbers do not depend on how many run beside it)."""
-    notebook = "06_vehicle_distances"
-    given = os.environ.get("THESISLIB_RESULTS")
-    if given:
-        record = json.loads((repo_root() / given / f"{notebook}.json").read_text())
-        assert record["params"]["executor"] == "local" and record["params"]["profile"] == "smoke"
-        assert _run(tmp_path, notebook, "submitit-local") == _without_timings(record["metrics"])
-        return
-    local, submitit_local = (_start(tmp_path, notebook, e, workers=1) for e in ("local", "submitit-local"))
-    assert _metrics(notebook, local) == _metrics(notebook, submitit_local)
-
-
 @pytest.mark.cluster
-@pytest.mark.parametrize("notebook", ["03_relationship_models", "07_spherical_distances", "08_close_calls",
-                                      "09_picking_order"])
-def test_the_other_notebooks_give_the_same_metrics_on_local_and_submitit_local(tmp_path, notebook):
+@pytest.mark.parametrize("notebook", ["03_relationship_models", "06_vehicle_distances", "07_spherical_distances",
+                                      "08_close_calls", "09_picking_order"])
+def test_the_notebooks_give_the_same_metrics_on_local_and_submitit_local(tmp_path, notebook):
     assert _run(tmp_path, notebook, "local") == _run(tmp_path, notebook, "submitit-local")

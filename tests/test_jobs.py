@@ -58,7 +58,7 @@ def test_executors_are_checked_before_any_work(monkeypatch):
         Executor("local", workers=0)
 
 
-@pytest.mark.parametrize("executor", ["local", "submitit-debug"])  # submitit-local: make test-cluster
+@pytest.mark.parametrize("executor", ["local", "submitit-debug", "submitit-local"])  # whole notebooks: make test-cluster
 def test_every_executor_gives_the_same_results_read_from_the_folders(tmp_path, executor):
     todo = [Job(probe, {"x": x}) for x in (1, 2, 3)]
     out = run(todo, tmp_path / "jobs", Executor(executor, workers=2, executor_folder=str(tmp_path / "logs")))
