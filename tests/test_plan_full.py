@@ -26,7 +26,8 @@ def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
     expected = {"03": lambda: 2 + 4 * full["runs"] + ablation + 4 * full["rgbd_runs"],  # two detectors
                 "05": lambda: 2 * full["runs"] * (len(full["channels"].split(",")) + 2),  # every c, two extra settings
                 "06": lambda: full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"],
-                "07": lambda: 4 * full["runs"],  # four arms
+                "07": lambda: 5 * len(full["lr_grid"].split(",")) + full["runs"] * (  # the pilot, then the runs
+                    3 + len(full["reference_arms"].split(","))) + 2 * full["secondary_runs"],
                 "08": lambda: full["runs"],
                 "09": lambda: 1 + 4 * full["model_runs"] + 2 * -(-full["n_scenes"] // 6)}[notebook[:2]]()
     planned = _tool().plan(notebook)

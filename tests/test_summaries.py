@@ -30,12 +30,17 @@ def _vehicle_distances(v):
 
 
 def _spherical_distances(v):
-    arms = ("planar", "normalised", "spherical", "planar_pixel_coords")
-    metrics = {"mae_m": {a: {"seen": [1.0 + i] * 5, "unseen": [2.0 - 0.5 * i] * 5} for i, a in enumerate(arms)},
-               "comparisons": {f"{a}_vs_planar_{s}": _comparison(v) for a in ("spherical", "normalised")
-                               for s in ("seen", "unseen")},
+    arms = ("rays_only", "planar", "normalised", "spherical", "planar_pixel_coords")
+    tests = ("seen", "unseen", "extrapolated")
+    errors = lambda i: {t: [1.0 + i - 0.3 * j] * 5 for j, t in enumerate(tests)}
+    names = [f"gap_spherical_vs_planar_{t}" for t in ("unseen", "extrapolated")]
+    names += [f"{a}_vs_{b}_{t}" for a, b in (("spherical", "rays_only"), ("spherical", "planar")) for t in tests]
+    metrics = {"mae_m": {a: errors(i) for i, a in enumerate(arms)},
+               "mae_m_all_poses": {a: errors(i + 2) for i, a in enumerate(("planar", "spherical"))},
+               "comparisons": {k: _comparison(v) for k in names},
+               "convergence": {"planar/seen": [{"run": 0, "late": True}], "spherical/all": [{"run": 1, "late": False}]},
                "cost": {a: {"seconds_per_epoch": 1.0 + i} for i, a in enumerate(arms)}}
-    return spherical_distances(metrics, {"runs": 5})
+    return spherical_distances(metrics, {"runs": 5, "secondary_runs": 3, "crop_size": 16, "epochs": 36})
 
 
 def _close_calls(v):

@@ -7,7 +7,8 @@ import torch
 from thesislib.camera import WideAngleCamera
 from thesislib.traffic.poses import PoseRanges, camera_from_vector, pose_vector
 from thesislib.traffic.view_distance import ViewDistanceModule, pixel_branch_parameters
-from thesislib.traffic.views import box_rays, box_views, cap_directions, normalised_directions, view_frames
+from thesislib.traffic.views import (box_rays, box_views, cap_directions, direction_pixels, normalised_directions,
+                                    planar_pixels, sample_cells, view_frames)
 
 
 def _render(camera, environment):
@@ -53,19 +54,66 @@ def test_normalised_view_centres_the_box_centre_ray(u, v):
     assert np.allclose(frames[0] @ frames[0].T, np.eye(3), atol=1e-9)
 
 
-def test_a_bright_dot_at_the_ray_lands_at_the_caps_pole():
+def test_a_bright_dot_at_the_ray_lands_at_the_caps_pole_when_stretched():
     camera = WideAngleCamera(yaw_deg=30.0)
     direction = camera.ray(500.0, 120.0)
     dot = lambda d: np.exp(-np.sum((d - direction) ** 2, axis=-1) / (2 * np.radians(0.6) ** 2))
     image = _render(camera, dot)
     box = torch.as_tensor(_box_of(camera, direction, 3.0), dtype=torch.float32)
-    cap = box_views("spherical", image, [0], box, [camera], size=16)[0, 0]  # (polar angle, azimuth)
+    cap = box_views("spherical", image, [0], box, [camera], size=16, spherical_map="stretched")[0, 0]
     rows = cap.mean(1)
     assert int(rows.argmax()) == 0 and rows[0] > 5 * rows[4:].max()
     frames, radius = view_frames(camera, box.numpy())
-    first_ring = cap_directions(frames, radius, 8)[0, 0]
+    first_ring = cap_directions(frames, 8, radius=radius)[0, 0]
     angles = np.arccos(np.clip(first_ring @ frames[0, 0], -1, 1))  # from the box's centre ray
     assert np.allclose(angles, radius[0] / 32, atol=1e-9)  # beta_0 = pi / (4b) of pi, scaled to the cap
+
+
+@pytest.mark.parametrize("alpha_deg, azimuth_deg", [(20.0, 0.0), (34.0, 90.0), (9.0, 200.0)])
+def test_a_bright_dot_at_angle_alpha_from_the_ray_lands_at_polar_angle_alpha(alpha_deg, azimuth_deg):
+    """The isometric spherical view: the grid's polar angle is the true angle from the box's ray,
+    its azimuth the turn about the ray from the view's up (towards its right)."""
+    camera = WideAngleCamera(pitch_deg=40.0, yaw_deg=30.0)
+    box = np.array([[300.0, 170.0, 330.0, 190.0]])
+    frames, _ = view_frames(camera, box)
+    forward, right, up = frames[0]
+    a, t = np.radians(alpha_deg), np.radians(azimuth_deg)
+    direction = np.cos(a) * forward + np.sin(a) * (np.cos(t) * up + np.sin(t) * right)
+    dot = lambda d: np.exp(-np.sum((d - direction) ** 2, axis=-1) / (2 * np.radians(1.5) ** 2))
+    b = 16
+    view = box_views("spherical", _render(camera, dot), [0], torch.as_tensor(box, dtype=torch.float32), [camera],
+                     size=2 * b)[0, 0].numpy()
+    j, k = np.unravel_index(view.argmax(), view.shape)
+    beta, alpha = np.pi * (2 * j + 1) / (4 * b), 2 * np.pi * k / (2 * b)  # the grid's point of that cell
+    assert abs(np.degrees(beta) - alpha_deg) <= 180 / (4 * b) + 1e-9  # within half a polar cell
+    assert abs((np.degrees(alpha) - azimuth_deg + 180) % 360 - 180) <= 360 / (4 * b) + 1e-9
+    directions = cap_directions(frames, b)[0]
+    assert np.allclose(np.arccos(np.clip(directions @ forward, -1, 1)),
+                       (np.pi * (2 * np.arange(2 * b) + 1) / (4 * b))[:, None], atol=1e-9)  # isometric
+
+
+def test_direction_pixels_is_the_cameras_projection():
+    rng = np.random.default_rng(0)
+    cameras = [WideAngleCamera(pitch_deg=p, yaw_deg=y, position=np.array([x, 2.0, h]))
+               for p, y, x, h in ((35.0, 10.0, 1.0, 8.0), (55.0, 250.0, -3.0, 14.0))]
+    directions = rng.normal(size=(2, 5, 7, 3))
+    directions /= np.linalg.norm(directions, axis=-1, keepdims=True)
+    got = direction_pixels(cameras, directions)
+    want = np.stack([c.project(c.position + d) for c, d in zip(cameras, directions)])
+    assert np.array_equal(np.isnan(got), np.isnan(want)) and np.allclose(got[~np.isnan(got)], want[~np.isnan(want)])
+
+
+def test_the_planar_view_samples_as_roi_align_inside_the_image():
+    """One sampler: the planar view's four taps per cell are roi_align's (sampling_ratio=2,
+    aligned) for a box inside the image; outside it, every view reads zeros."""
+    from thesislib.traffic.dataset import crop_boxes
+
+    image = torch.rand(1, 3, 40, 60, generator=torch.Generator().manual_seed(0))
+    box = np.array([[10.3, 7.8, 31.6, 25.1]])
+    ours = sample_cells(image, [0], planar_pixels(box, 8, margin=1.0, taps=2), 2)
+    assert torch.allclose(ours, crop_boxes(image, [0], torch.as_tensor(box, dtype=torch.float32), size=8), atol=1e-5)
+    outside = sample_cells(image, [0], planar_pixels(np.array([[70.0, 50.0, 90.0, 70.0]]), 4, taps=2), 2)
+    assert float(outside.abs().max()) == 0.0
 
 
 def test_turning_the_camera_about_its_centre_leaves_the_turned_views_of_a_ray():
@@ -73,8 +121,6 @@ def test_turning_the_camera_about_its_centre_leaves_the_turned_views_of_a_ray():
     frames agree, and at one radius the normalised and spherical views agree up to resampling,
     while the planar crops do not. (How the 2D box of a real object changes as the camera turns,
     and with it the radius, is outside this test.)"""
-    from thesislib.traffic.views import _sample
-
     environment = lambda d: 0.5 + 0.25 * np.sin(60 * d[..., 0]) * np.cos(50 * d[..., 1]) + 0.2 * np.sin(45 * d[..., 2])
     a = WideAngleCamera(pitch_deg=40.0, yaw_deg=10.0)
     b = WideAngleCamera(pitch_deg=55.0, yaw_deg=60.0)
@@ -87,8 +133,10 @@ def test_turning_the_camera_about_its_centre_leaves_the_turned_views_of_a_ray():
         image = _render(camera, environment)
         radius = np.radians([4.0])
         views[name] = {
-            "normalised": _sample(image, [0], normalised_directions(frames_of[name], radius, 16), [camera], image.shape[-2:])[0],
-            "spherical": _sample(image, [0], cap_directions(frames_of[name], radius, 8), [camera], image.shape[-2:])[0],
+            "normalised": sample_cells(image, [0], direction_pixels([camera], normalised_directions(
+                frames_of[name], radius, 16)), 1)[0],
+            "spherical": sample_cells(image, [0], direction_pixels([camera], cap_directions(
+                frames_of[name], 8, radius=radius)), 1)[0],
             "planar": box_views("planar", image, [0], torch.as_tensor(box, dtype=torch.float32), [camera], size=16)[0]}
     assert np.allclose(frames_of["a"], frames_of["b"], atol=1e-9)
     gap = {v: float((views["a"][v] - views["b"][v]).abs().mean()) for v in views["a"]}
@@ -99,12 +147,19 @@ def test_turning_the_camera_about_its_centre_leaves_the_turned_views_of_a_ray():
 
 def test_pose_sets_are_disjoint_and_within_their_ranges():
     ranges = PoseRanges()
-    for pose_set, other in (("seen", "unseen"), ("unseen", "seen")):
+    limits = {"seen": (6, 15, 30, 60), "unseen": (9, 12, 40, 50), "extrapolated": (15, 20, 60, 70),
+              "all": (6, 20, 30, 70)}
+    for pose_set, (h0, h1, p0, p1) in limits.items():
         cameras = [ranges.camera(s, pose_set) for s in range(200)]
-        assert all(ranges.contains(c, pose_set) and not ranges.contains(c, other) for c in cameras)
-        assert all(6 <= c.height_m <= 15 and 30 <= c.pitch_deg <= 60 and 0 <= c.yaw_deg < 360 for c in cameras)
+        others = [o for o in ("seen", "unseen", "extrapolated") if o != pose_set and pose_set != "all"]
+        assert all(ranges.contains(c, pose_set) and not any(ranges.contains(c, o) for o in others) for c in cameras)
+        assert all(h0 <= c.height_m <= h1 and p0 <= c.pitch_deg <= p1 and 0 <= c.yaw_deg < 360 for c in cameras)
         nearest = [np.linalg.norm(ranges.corners() - c.position[:2], axis=1).min() for c in cameras]
         assert max(nearest) <= ranges.pole_offset_m + 1e-9  # every pole stands near a corner of the crossing
+    every = [ranges.camera(s, "all") for s in range(300)]  # the reference's poses cover all three sets
+    assert all(sum(ranges.contains(c, o) for c in every) > 10 for o in ("seen", "unseen", "extrapolated"))
+    extrapolated = [ranges.camera(s, "extrapolated") for s in range(50)]
+    assert min(c.height_m for c in extrapolated) >= 15 and min(c.pitch_deg for c in extrapolated) >= 60
     camera = ranges.camera(3, "seen")
     assert np.allclose(pose_vector(ranges.camera(3, "seen")), pose_vector(camera))  # the same seed, the same camera
     assert np.allclose(pose_vector(camera_from_vector(pose_vector(camera))), pose_vector(camera))
@@ -115,8 +170,9 @@ def test_pose_sets_are_disjoint_and_within_their_ranges():
     (lambda: PoseRanges(height_m=(15.0, 6.0)), "height_m must have low < high"),
     (lambda: PoseRanges(pitch_deg=(30.0, 95.0)), r"pitch_deg\[1\] must be a number in \[5, 85\]"),
     (lambda: PoseRanges(pole_offset_m=-1.0), "pole_offset_m must be"),
+    (lambda: PoseRanges(height_m=(6.0, 25.0)), r"extrapolated_height_m must lie above height_m's top \(25.0\)"),
     (lambda: PoseRanges().camera(0, "familiar"), "pose_set must be one of seen, unseen"),
-    (lambda: ViewDistanceModule("fisheye"), "view must be one of planar, normalised, spherical"),
+    (lambda: ViewDistanceModule("fisheye"), "view must be one of planar, normalised, spherical, none"),
     (lambda: ViewDistanceModule("planar", box_input="gps"), "box_input must be one of pixels, rays"),
     (lambda: ViewDistanceModule("spherical", crop_size=12), "crop_size must be a multiple of 8"),
     (lambda: box_views("fisheye", torch.zeros(1, 3, 8, 8), [0], torch.zeros(1, 4), [None]), "view must be one of"),
@@ -138,6 +194,7 @@ def test_notebook_07_checks_its_parameters():
 def test_pixel_branches_have_about_the_same_parameters():
     counts = {v: pixel_branch_parameters(ViewDistanceModule(v)) for v in ("planar", "normalised", "spherical")}
     assert max(counts.values()) <= 1.1 * min(counts.values())
+    assert pixel_branch_parameters(ViewDistanceModule("none")) == 0  # rays_only: zero pixel features
 
 
 def test_a_module_trains_on_frames_with_poses(tmp_path):
@@ -154,6 +211,13 @@ def test_a_module_trains_on_frames_with_poses(tmp_path):
     data = VehiclePairs(folder)
     assert len(data.cameras) == 8 and all(ranges.contains(c, "unseen") for c in data.cameras)
     assert len({round(c.yaw_deg, 6) for c in data.cameras}) == 8
+    sub = data.subset([5, 2])  # a run's draw from a pool: frames 5 and 2, renumbered 0 and 1
+    assert sub.n_frames == 2 and sub.cameras[0] is data.cameras[5] and torch.equal(sub.rgb[1], data.rgb[2])
+    for new, old in ((0, 5), (1, 2)):
+        assert np.allclose(sorted(sub.distance_m[sub.frame_pairs[new]]), sorted(data.distance_m[data.frame_pairs[old]]))
+        assert np.allclose(sorted(sub.closest_m[sub.frame_pairs[new]]), sorted(data.closest_m[data.frame_pairs[old]]))
+    with pytest.raises(ValueError, match="frames must be distinct indices in"):
+        data.subset([1, 1])
     for view in ("normalised", "spherical"):
         torch.manual_seed(0)
         model = ViewDistanceModule(view)
@@ -191,3 +255,61 @@ def test_the_view_modules_are_distance_modules_built_by_their_parent():
         assert torch.equal(value, d_pixels.state_dict()[name])
     for name, value in model.d_head.state_dict().items():
         assert torch.equal(value, hand.d_head.state_dict()[name])
+
+
+def test_the_spherical_readouts_keep_or_pool_the_turn_about_the_ray():
+    from thesislib.traffic.view_distance import so3_readout
+
+    n = 8
+    alpha = 2 * np.pi * np.arange(n) / n
+    turn = torch.as_tensor(np.cos(alpha[:, None] + alpha[None, :]), dtype=torch.float32)  # f(alpha + gamma)
+    x = torch.zeros(1, 1, n, n, n)
+    x[0, 0, 0] = 2.0 + turn  # at the first polar angle: depends on the turn alone
+    assert float(so3_readout(x, "identity")) == pytest.approx(3.0, abs=1e-6)  # read at no turn: f(0) = 2 + 1
+    assert float(so3_readout(x, "roll")) == pytest.approx(2.0, abs=1e-6)  # pooled over the turn
+    with pytest.raises(ValueError, match="readout must be one of identity, roll, integral"):
+        so3_readout(x, "max")
+
+
+def test_early_stopping_stops_once_patience_runs_out(tmp_path):
+    from thesislib.traffic import VehiclePairs, generate_dataset
+    from thesislib.traffic.distance import TrainConfig, train
+
+    data = VehiclePairs(generate_dataset(tmp_path, n_frames=4, seed=2, workers=1, poses=(PoseRanges(), "seen"),
+                                         progress=False))
+    model = ViewDistanceModule("none")
+    model.fit_targets(data)
+    history = train(model, data, data, TrainConfig(epochs=10, lr=1e-12, weight_decay=0.0, patience=2), seed=0)
+    assert history["best_epoch"] == 1 and history["epochs_run"] == 3 and history["total_epochs"] == 10
+
+
+def test_the_runs_pair_their_arms_and_draw_their_own_frames():
+    from thesislib.profiles import resolve_notebook
+    from thesislib.traffic.view_distance import (ARMS, PRIMARY_ARMS, SECONDARY_ARMS, chosen_rates, pilot_runs,
+                                                 planned_view_runs, view_datasets)
+
+    params = resolve_notebook("07_spherical_distances", "smoke", runs=3, secondary_runs=2, pool_frames=40,
+                              n_train_frames=10, reference_arms="planar,spherical")
+    pools = {"seen": ("/tmp/pool_seen", 40), "all": ("/tmp/pool_all", 40)}
+    validation = {"seen": ("/tmp/val_seen", 8), "all": ("/tmp/val_all", 8)}
+    planned = planned_view_runs(params, {arm: 0.004 for arm in ARMS}, pools, validation)
+    labels = [label for label, _ in planned]
+    assert labels.count(("planar", "all", 2)) == 1 and ("normalised", "seen", 2) not in labels  # fewer runs
+    assert {a for a, p, k in labels if p == "seen" and k == 0} == set(PRIMARY_ARMS + SECONDARY_ARMS)
+    frames = {label: job.spec["train_frames"] for label, job in planned}
+    for k in range(3):
+        drawn = {tuple(f) for (a, p, run), f in frames.items() if run == k}
+        assert len(drawn) == 1  # every arm of run k, and its references, take the same frame indices
+        assert all(len(f) == 10 and len(set(f)) == 10 and max(f) < 40 for f in drawn)
+    assert frames[("planar", "seen", 0)] != frames[("planar", "seen", 1)]  # a pose sample per run
+    assert {job.spec["train"][0].rsplit("/", 1)[-1] for (a, p, k), job in planned if p == "all"} == {"pool_all"}
+    sets = view_datasets(params)
+    assert {sets[f"test_{t}"][2] for t in ("seen", "unseen", "extrapolated")} == {4 * params["seed"] + 2}
+    assert sets["pool_seen"][2] == sets["pool_all"][2] and sets["pool_all"][0] == "all"
+    pilots = pilot_runs(params, PRIMARY_ARMS, pools, validation)
+    assert len(pilots) == 2 * len(PRIMARY_ARMS) and all(j.spec["seed"] == params["seed"] + 1000 for j in pilots)
+    assert all(j.spec["config"]["epochs"] == params["pilot_epochs"] for j in pilots)
+    errors = iter([3.0, 2.0, 1.0, 1.0, 2.0, 2.5])  # rays_only: 0.004 wins; planar: a tie goes to 0.002
+    results = [{"history": {"best_val_mae_m": next(errors)}} for _ in pilots]
+    rates = chosen_rates(params, PRIMARY_ARMS, pilots, results)
+    assert [rates[a]["lr"] for a in PRIMARY_ARMS] == [0.004, 0.002, 0.002]

@@ -59,3 +59,15 @@ def number(name: str, value: Any, low: float | None = None, high: float | None =
     if not ok:
         _fail(name, value, _bounds("number", low, high, open_low, open_high), optional, unit)
     return float(value)
+
+
+def number_list(name: str, text: Any, low: float, high: float) -> tuple[float, ...]:
+    """Distinct numbers in ``(low, high)`` written ``"2e-3,4e-3"`` (a parameter given as text), as a
+    tuple of floats; anything else raises a ``ValueError`` naming ``name``."""
+    try:
+        values = tuple(float(v) for v in str(text).split(","))
+    except ValueError:
+        values = ()
+    if not values or not all(math.isfinite(v) and low < v < high for v in values) or len(set(values)) != len(values):
+        raise ValueError(f"{name} must be distinct numbers in ({low:g}, {high:g}) separated by commas, got {text!r}")
+    return values

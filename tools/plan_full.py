@@ -63,12 +63,17 @@ def _jobs_07(params, data):
     from thesislib.traffic import intersection_camera
     from thesislib.traffic.dataset import dataset_folder
     from thesislib.traffic.poses import PoseRanges
-    from thesislib.traffic.view_distance import ARMS, planned_view_runs, run_work
+    from thesislib.traffic.view_distance import (PRIMARY_ARMS, SECONDARY_ARMS, learning_rates, pilot_runs,
+                                                 planned_view_runs, run_work, view_datasets)
 
-    folder = lambda k: dataset_folder(data / "traffic", 4 * params["seed"] + k, intersection_camera(), 30.0,
-                                      (PoseRanges(), "seen"))
-    return planned_view_runs(params, ARMS, (folder(0), params["n_train_frames"]),
-                             (folder(1), params["n_val_frames"])), run_work
+    sets = {name: (dataset_folder(data / "traffic", seed, intersection_camera(), 30.0, (PoseRanges(), poses)), n)
+            for name, (poses, n, seed) in view_datasets(params).items()}
+    pools = {"seen": sets["pool_seen"], "all": sets["pool_all"]}
+    validation = {"seen": sets["val_seen"], "all": sets["val_all"]}
+    arms = PRIMARY_ARMS + SECONDARY_ARMS
+    pilots = pilot_runs(params, arms, pools, validation)
+    rates = {arm: learning_rates(params["lr_grid"])[0] for arm in arms}  # the runs' keys follow the pilot's choice
+    return pilots + [job for _, job in planned_view_runs(params, rates, pools, validation)], run_work
 
 
 def _jobs_03(params, data):

@@ -19,7 +19,7 @@ box noise, the distance modules, and the close calls of notebook 08. Its public 
 - :mod:`thesislib.traffic.movements` -- Traffic through the simulated crossing over time: turning
   movements, yielding and close calls (beyond the thesis, notebook 08);
 - :mod:`thesislib.traffic.poses` -- Cameras whose pose changes from frame to frame (notebook 07), in
-  two disjoint sets;
+  pose sets that never overlap;
 - :mod:`thesislib.traffic.safety` -- Surrogate safety measures between vehicles on the ground plane
   (beyond the thesis, notebook 08);
 - :mod:`thesislib.traffic.scene` -- Simulated wide-angle intersections (thesis Sections 4.1-4.2,
@@ -35,8 +35,10 @@ box noise, the distance modules, and the close calls of notebook 08. Its public 
 - :mod:`thesislib.traffic.view_distance` -- Distance modules whose pixel branch sees the frame as a
   plane, as turned pinhole views or as a sphere (notebook 07), under cameras whose pose changes from
   frame to frame;
+- :mod:`thesislib.traffic.view_report` -- What notebook 07 reports from its runs: test errors per arm
+  and pose set, the generalisation gaps, their comparisons and the convergence checks;
 - :mod:`thesislib.traffic.views` -- What a distance module's pixel branch sees of a box (notebook
-  07): three resamplings of a frame.
+  07): resamplings of a frame.
 """
 
 from ..lazy import exports

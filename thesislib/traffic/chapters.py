@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+from ..checks import number_list
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
 from ..stats import Comparison
@@ -265,71 +266,118 @@ CLOSE_CALLS = Chapter(
 # --------------------------------------------------------------------------- 07: spherical distances
 
 def _views_ours(m) -> str:
-    mae = m.mae_m
     mean = lambda v: sum(v) / len(v)
-    return "; ".join(f"{split}: " + ", ".join(f"{view} {mean(mae[view][split]):.2f} m" for view in
-                                             ("planar", "normalised", "spherical")) for split in ("seen", "unseen"))
+    seen, every = m.mae_m, m.mae_m_all_poses
+    parts = [f"{test}: " + ", ".join(f"{arm} {mean(seen[arm][test]):.2f} m (all poses: {mean(every[arm][test]):.2f})"
+                                     for arm in ("planar", "spherical") if arm in every)
+             for test in ("unseen", "extrapolated")]
+    return "; ".join(parts) + f"; rays only {mean(seen['rays_only']['extrapolated']):.2f} m extrapolated"
 
 
 def _views_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["spherical_vs_planar_unseen"])
+    return Comparison.from_dict(m.comparisons["gap_spherical_vs_planar_extrapolated"])
 
 
 def _views_secondary(m) -> dict:
     return {name.replace("_vs_", " − ").replace("_", " "): Comparison.from_dict(c)
-            for name, c in m.comparisons.items() if name != "spherical_vs_planar_unseen"}
+            for name, c in m.comparisons.items() if name != "gap_spherical_vs_planar_extrapolated"}
+
+
+VIEW_ARMS = ("rays_only", "planar", "normalised", "spherical", "planar_pixel_coords")  # view_distance.ARMS' names
+
+
+def _check_grid(text: str) -> bool:
+    try:
+        number_list("lr_grid", text, 0.0, 1.0)
+    except ValueError:
+        return False
+    return True
 
 
 SPHERICAL_DISTANCES = Chapter(
     notebook="07_spherical_distances",
     title="Beyond the thesis: distance modules that see the image as a sphere, under unseen cameras",
     params={
-        "n_train_frames": Param("int", 8, 96, 600, "training frames, each from its own camera of the seen poses",
+        "n_train_frames": Param("int", 8, 96, 600, "training frames of each run, drawn from its pose set's pool",
                                 low=1, high=99_999),
-        "n_val_frames": Param("int", 8, 24, 120, "validation frames (seen poses, another seed): each run's best epoch",
-                              low=1, high=99_999),
-        "n_test_frames": Param("int", 8, 32, 200, "test frames of each pose set (seen and unseen poses, their own "
-                               "seeds): every reported error", low=1, high=99_999),
-        "runs": Param("int", 2, 5, 5, "seeds per arm; run k of every arm shares seed k, its batches and its noise",
-                      low=1, high=50),
-        "epochs": Param("int", 2, 36, 60, "epochs of every run (the same for every arm)", low=1, high=10_000),
+        "pool_frames": Param("int", 12, 160, 6000, "frames of each training pool (seen poses; all poses), from "
+                             "which run k draws its n_train_frames with seed + k", low=1, high=99_999),
+        "n_val_frames": Param("int", 8, 24, 120, "validation frames of each pool's poses (another seed): each run's "
+                              "best epoch and the learning-rate pilot", low=1, high=99_999),
+        "n_test_frames": Param("int", 8, 32, 200, "test frames of each pose set (seen, unseen, extrapolated: the "
+                               "same scenes, other cameras): every reported error", low=1, high=99_999),
+        "runs": Param("int", 2, 5, 10, "seeds of the primary arms (rays only, planar, spherical) and of the all-poses "
+                      "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=50),
+        "secondary_runs": Param("int", 2, 3, 10, "seeds of the normalised and pixel-coordinate arms (the first runs)",
+                                low=1, high=50),
+        "reference_arms": Param("str", "planar,spherical,normalised", "planar,spherical", "planar,spherical,normalised",
+                                "arms also trained on all pose bands (their gaps; planar's is every gap's baseline)"),
+        "epochs": Param("int", 2, 36, 60, "the most epochs of every run (the same for every arm)", low=1, high=10_000),
+        "patience": Param("int", 2, 12, 15, "early stopping: epochs without a lower validation error before a run stops",
+                          low=0, high=10_000),
+        "lr_grid": Param("str", "0.002,0.004", "0.004,0.008", "0.002,0.004,0.008", "learning rates each arm's pilot "
+                         "tries (seed + 1000, seen poses); the one with the lowest validation error is then fixed"),
+        "pilot_epochs": Param("int", 2, 12, 60, "epochs of each pilot run (its own cosine period)", low=1, high=10_000),
         "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training, validation and test (the thesis: 0.2)",
                          low=0.0, high=1.0),
-        "crop_size": Param("int", 16, 16, 16, "side of every view (the spherical grid: bandwidth crop_size / 2)",
+        "crop_size": Param("int", 16, 16, 32, "side of every view (the spherical grid: bandwidth crop_size / 2)",
                            low=8, high=64),
-        "margin": Param("float", 1.25, 1.25, 1.25, "a turned view covers the box's farthest corner ray times this",
-                        low=1.0, high=4.0),
+        "margin": Param("float", 1.25, 1.25, 1.25, "the views cover the box (planar) or its farthest corner ray "
+                        "(normalised) times this", low=1.0, high=4.0),
+        "spherical_map": Param("str", "isometric", "isometric", "isometric", "isometric: the grid's polar angle is the "
+                               "true angle from the box's ray | stretched: the normalised view's cap over the whole "
+                               "grid (the earlier reading)", choices=("isometric", "stretched")),
+        "spherical_readout": Param("str", "identity", "identity", "identity", "the spherical branch's features: at the "
+                                   "rotations nearest the identity | roll: pooled over the turn about the ray | "
+                                   "integral: over all of SO(3)", choices=("identity", "roll", "integral")),
         "workers": Param("int", 2, 2, 2, "processes simulating frames and training the runs in parallel", low=1,
                          high=64),
     },
     constraints=(
         Constraint(lambda p: p["crop_size"] % 8 == 0, "crop_size must be a multiple of 8 (the spherical grid's bandwidth, halved "
                                             "twice, stays an integer)", ('crop_size',)),
+        Constraint(lambda p: p["pool_frames"] >= p["n_train_frames"], "pool_frames must be at least n_train_frames "
+                   "(each run draws its training frames from the pool)", ("pool_frames", "n_train_frames")),
+        Constraint(lambda p: p["secondary_runs"] <= p["runs"], "secondary_runs must be at most runs",
+                   ("secondary_runs", "runs")),
+        Constraint(lambda p: len(set(a := p["reference_arms"].split(","))) == len(a) and set(a) <= set(VIEW_ARMS),
+                   f"reference_arms must be distinct arms of {', '.join(VIEW_ARMS)}, separated by commas",
+                   ("reference_arms",)),
+        Constraint(lambda p: _check_grid(p["lr_grid"]), "lr_grid must be distinct learning rates in (0, 1) separated "
+                   "by commas", ("lr_grid",)),
     ),
     metrics={
         "device": Field(str, "where the modules trained and predicted"),
-        "data": Field(dict, "per split: frames, pairs, and the pose bands it was drawn from"),
+        "data": Field(dict, "per data set: poses, frames, pairs, and the pose bands it was drawn from"),
         "param_counts": Field(dict, "per arm: trainable parameters of the whole module and of its pixel branch"),
-        "mae_m": Field(dict, "per arm and pose set (seen, unseen): each run's test distance error in metres"),
-        "position_mae_m": Field(dict, "per arm and pose set: each run's test position error in metres"),
-        "best_val_mae_m": Field(dict, "per arm: each run's best validation error and its epoch"),
+        "learning_rates": Field(dict, "per arm: the chosen learning rate and the pilot's validation error at each rate"),
+        "mae_m": Field(dict, "per arm trained on seen poses and test pose set (seen, unseen, extrapolated): each "
+                       "run's test distance error in metres"),
+        "mae_m_all_poses": Field(dict, "per reference arm trained on all pose bands and test pose set: each run's "
+                                 "test distance error in metres"),
+        "position_mae_m": Field(dict, "per arm trained on seen poses and test pose set: each run's position error"),
+        "convergence": Field(dict, "per arm and poses trained on: each run's best validation error, best epoch, epochs "
+                             "run, and whether the best epoch fell in the last 10 % of the most epochs"),
         "off_axis": Field(dict, "per arm and pose set: bin edges in degrees and the distance error in each bin"),
-        "comparisons": Field(dict, "the arms' comparisons on each pose set (thesislib.stats): effect, interval, verdict"),
+        "comparisons": Field(dict, "the gaps, the views against rays only and against planar (thesislib.stats): "
+                             "effect, interval, verdict"),
         "cost": Field(dict, "per arm: seconds per training epoch and milliseconds of prediction per pair"),
         "summary": SUMMARY,
     },
     claims=(
         Claim("views_under_unseen_cameras", "§4.3–4.5, beyond", "If planar convolutions suffer from the rectilinear "
-              "image's distortion (Section 4.3), a pixel branch that sees each vehicle as a sphere, or as a turned "
-              "pinhole view, should estimate distances better than planar crops under camera poses never seen in "
-              "training (ours: the same D_d and box inputs, only the pixel branch's view differs).",
+              "image's distortion (Section 4.3), a pixel branch that sees each vehicle on the sphere should lose "
+              "less than planar crops when the cameras move beyond the poses it was trained on: its generalisation "
+              "gap (trained on seen poses against trained on every pose band, on the same test frames) smaller than "
+              "planar's on extrapolated poses (ours: the same D_d, the same box inputs, only the pixel branch's "
+              "view differs).",
               "not tested (the thesis trains D_d on one camera)", "07_spherical_distances", _views_ours,
-              short="spherical vs planar view, unseen", primary=_views_primary,
-              primary_label="spherical against planar crops, unseen poses",
+              short="planar's gap − spherical's, extrapolated", primary=_views_primary,
+              primary_label="planar's generalisation gap minus the spherical view's, extrapolated poses",
               secondary=_views_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
               smallest_effect_reason=DISTANCE_DELTA_REASON, kind="beyond"),
     ),
-    seed_help="base random seed; run k uses seed + k, the data sets seeds 4 * seed ... 4 * seed + 3",
+    seed_help="base random seed; run k uses seed + k, the pools seed 4 * seed, validation 4 * seed + 1, tests 4 * seed + 2",
     device_help="auto | cpu | cuda: where the modules train and predict",
     options={"data_dir": Option("data", "where the frames (<data_dir>/traffic) and the runs' job folders "
                                 "(<data_dir>/jobs) are cached (relative: from the repository root)",

@@ -185,6 +185,30 @@ class VehiclePairs:
         self.closest_m = np.asarray(closest_m(self.vehicles, self.pairs), dtype=float)
         return self
 
+    def subset(self, frames) -> "VehiclePairs":
+        """The pairs of the frames ``frames`` alone (indices into this set, each at most once),
+        renumbered ``0 .. len(frames) - 1`` in the order given: a run's draw from a pool of frames."""
+        frames = np.asarray(frames, dtype=np.int64).reshape(-1)
+        if len(frames) == 0 or len(np.unique(frames)) != len(frames) or frames.min() < 0 or frames.max() >= self.n_frames:
+            raise ValueError(f"frames must be distinct indices in [0, {self.n_frames}), at least one; got {frames!r}")
+        new = type(self).__new__(type(self))
+        new.folder, new.image_size = self.folder, self.image_size
+        new.rgb = None if self.rgb is None else self.rgb[frames]
+        new.seeds = None if self.seeds is None else self.seeds[frames]
+        new.poses = None if self.poses is None else self.poses[frames]
+        new.cameras = None if self.cameras is None else [self.cameras[f] for f in frames]
+        renumber = np.full(self.n_frames, -1)
+        renumber[frames] = np.arange(len(frames))
+        keep = np.flatnonzero(renumber[self.vehicles["frame"]] >= 0)
+        keep = keep[np.argsort(renumber[self.vehicles["frame"][keep]], kind="stable")]  # frame by frame, as loaded
+        vehicles = {k: v[keep] for k, v in self.vehicles.items()}
+        vehicles["frame"] = renumber[vehicles["frame"]]
+        new._index(vehicles, len(frames))
+        old_row = {tuple(keep[p]): i for i, p in enumerate(new.pairs)}  # a pair's rows in this set
+        lookup = {tuple(p): i for i, p in enumerate(self.pairs)}
+        new.closest_m = np.array([self.closest_m[lookup[key]] for key in old_row], dtype=float)
+        return new
+
     def _index(self, vehicles: dict, n: int) -> None:
         self.vehicles = vehicles
         self.n_frames = n

@@ -136,9 +136,11 @@ class TrainConfig:
     same_offset: bool = False
     freeze_boxes: bool = False
     eval_seed: int = 0  # seeds the validation noise, the same every epoch (notebook 06: its own seed)
+    patience: int = 0  # stop once this many epochs in a row have not lowered the validation error (0: never)
 
     def __post_init__(self):
-        for name, low in (("epochs", 1), ("frames_per_batch", 1), ("restart_epochs", 1), ("eval_seed", 0)):
+        for name, low in (("epochs", 1), ("frames_per_batch", 1), ("restart_epochs", 1), ("eval_seed", 0),
+                          ("patience", 0)):
             value = getattr(self, name)
             integer(name, value, low=low)
         for name in ("lr", "weight_decay", "k_noise"):
@@ -239,7 +241,8 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
     """Train ``model`` in place; keep the weights of the epoch with the lowest validation distance
     error. Returns the history: per epoch the learning rate at its start and the training
     (running, with fresh noise) and validation (fixed noise) errors of A, B and the distance;
-    ``best_epoch`` (1-based), ``best_val_mae_m``, ``total_epochs``, ``seconds``, ``config``."""
+    ``best_epoch`` (1-based), ``best_val_mae_m``, ``total_epochs`` (the most it may run),
+    ``epochs_run`` (fewer when ``config.patience`` stopped it early), ``seconds``, ``config``."""
     if not isinstance(config, TrainConfig):
         raise ValueError(f"config must be a TrainConfig, got {type(config).__name__}")
     torch.manual_seed(seed)
@@ -295,6 +298,10 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
         if val["mae_d"] < best:
             best, best_state = val["mae_d"], copy.deepcopy(model.state_dict())
             history["best_epoch"] = epoch + 1
+        if config.patience and epoch + 1 - history["best_epoch"] >= config.patience:  # early stopping
+            if progress is not None:
+                progress.update(1)
+            break
         if progress is not None:
             progress.update(1)
         if resume is not None and epoch < config.epochs - 1 and resume.due():
@@ -305,7 +312,7 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
     model.load_state_dict(best_state)
     for p in model.parameters():
         p.requires_grad_(True)
-    history.update(best_val_mae_m=float(best), total_epochs=config.epochs,
+    history.update(best_val_mae_m=float(best), total_epochs=config.epochs, epochs_run=len(history["lr"]),
                    seconds=before + time.perf_counter() - start, config=asdict(config))
     return history
 

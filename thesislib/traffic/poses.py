@@ -1,12 +1,13 @@
-"""Cameras whose pose changes from frame to frame (notebook 07), in two disjoint sets.
+"""Cameras whose pose changes from frame to frame (notebook 07), in pose sets that never overlap.
 
 The lens stays the thesis's (150° rectilinear, 640 x 360); the pole stands near one of the four
-corners of the crossing, at a random height, pitch and heading. The two sets split the ranges of
-height and pitch into three bands each: the *seen* poses (training, validation, one test split) take
-both from the outer bands, the *unseen* poses (the other test split) both from the middle band, so
-an unseen pose lies between seen ones without ever being one of them. Heading and pole position are
-drawn alike in both sets. ``PoseRanges.camera(seed, pose_set)`` gives the same camera for the same
-seed.
+corners of the crossing, at a random height, pitch and heading. The ranges of height and pitch are
+split into three bands each: the *seen* poses (training, validation, one test split) take both from
+the outer bands, the *unseen* poses both from the middle band (between seen ones: interpolation),
+and the *extrapolated* poses both from beyond the upper bands (taller poles and steeper pitches
+than any seen pose: extrapolation). The *all* set draws from the whole range of the three (the
+reference that trains on every band). Heading and pole position are drawn alike in every set.
+``PoseRanges.camera(seed, pose_set)`` gives the same camera for the same seed.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from ..camera import WideAngleCamera
 from ..checks import number
 from .scene import HALF_ROAD_M, INTERSECTION
 
-POSE_SETS = ("seen", "unseen")
+POSE_SETS = ("seen", "unseen", "extrapolated", "all")
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,8 @@ class PoseRanges:
     pitch_deg: tuple[float, float] = (30.0, 60.0)  # downward tilt of the optical axis
     yaw_deg: tuple[float, float] = (0.0, 360.0)  # heading, clockwise from +y
     pole_offset_m: float = 3.0  # the pole stands within this distance of a corner of the crossing
+    extrapolated_height_m: float = 20.0  # the extrapolated poles stand from height_m's top up to this
+    extrapolated_pitch_deg: float = 70.0  # and pitch from pitch_deg's top down to this
 
     def __post_init__(self):
         for name, low, high in (("height_m", 2.0, 50.0), ("pitch_deg", 5.0, 85.0), ("yaw_deg", -360.0, 720.0)):
@@ -41,14 +44,22 @@ class PoseRanges:
             if not lo < hi:
                 raise ValueError(f"{name} must have low < high, got {value!r}")
         number("pole_offset_m", self.pole_offset_m, 0.0, 20.0)
+        for name, high in (("height_m", 50.0), ("pitch_deg", 85.0)):
+            top = number(f"extrapolated_{name}", getattr(self, f"extrapolated_{name}"), high=high)
+            if not top > getattr(self, name)[1]:
+                raise ValueError(f"extrapolated_{name} must lie above {name}'s top ({getattr(self, name)[1]}): the "
+                                 f"extrapolated poses go beyond every seen one; got {top}")
 
     def bands(self, name: str, pose_set: str) -> list[tuple[float, float]]:
         """The intervals of ``height_m`` or ``pitch_deg`` that ``pose_set`` draws from."""
         if pose_set not in POSE_SETS:
             raise ValueError(f"pose_set must be one of {', '.join(POSE_SETS)}; got {pose_set!r}")
+        if name not in ("height_m", "pitch_deg"):
+            raise ValueError(f"name must be height_m or pitch_deg; got {name!r}")
         lo, hi = getattr(self, name)
+        top = getattr(self, f"extrapolated_{name}")
         a, b = lo + (hi - lo) / 3, lo + 2 * (hi - lo) / 3
-        return [(a, b)] if pose_set == "unseen" else [(lo, a), (b, hi)]
+        return {"seen": [(lo, a), (b, hi)], "unseen": [(a, b)], "extrapolated": [(hi, top)], "all": [(lo, top)]}[pose_set]
 
     def camera(self, seed: int, pose_set: str) -> WideAngleCamera:
         """The camera of frame seed ``seed`` in ``pose_set``."""

@@ -51,24 +51,36 @@ def vehicle_distances(metrics: dict, params: dict) -> list[str]:
     ]
 
 
-def spherical_distances(metrics: dict, params: dict, primary: str = "spherical_vs_planar_unseen") -> list[str]:
-    """Notebook 07: the views' errors on seen and unseen poses, the primary comparison and its family."""
-    mae = {arm: {split: mean(v) for split, v in by.items()} for arm, by in metrics["mae_m"].items()}
+def spherical_distances(metrics: dict, params: dict, primary: str = "gap_spherical_vs_planar_extrapolated") -> list[str]:
+    """Notebook 07: the arms' errors, the generalisation gaps' primary comparison and its family, the
+    views against the rays-only control, and the convergence check, worded from the verdicts."""
+    mae = {arm: {t: mean(v) for t, v in by.items()} for arm, by in metrics["mae_m"].items()}
+    every = {arm: {t: mean(v) for t, v in by.items()} for arm, by in metrics["mae_m_all_poses"].items()}
     cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items()}
-    views = [a for a in ("planar", "normalised", "spherical") if a in mae]
-    cost = metrics["cost"]
     secondary = {k: c for k, c in cmp.items() if k != primary}
-    lines = [
-        "- Test distance error, " + "; ".join(f"{split} poses: " + ", ".join(f"{arm} {mae[arm][split]:.2f} m" for arm in views)
-                                              for split in mae["planar"]) + f" ({params['runs']} runs each).",
-        f"- The claim's primary comparison, unseen poses: {in_words(cmp[primary], 'spherical caps', 'planar crops', 'm')}. "
-        "This tests our architecture under our camera poses, not the thesis's argument in general.",
-        f"- The {len(secondary)} secondary comparisons (Bonferroni): "
-        + "; ".join(f"{k.replace('_vs_', ' − ').replace('_', ' ')}: {c.verdict}" for k, c in secondary.items()) + ".",
-        f"- Cost: {cost['spherical']['seconds_per_epoch'] / cost['planar']['seconds_per_epoch']:.1f} times the planar "
-        f"arm's training time per epoch for the spherical arm, "
-        f"{cost['normalised']['seconds_per_epoch'] / cost['planar']['seconds_per_epoch']:.1f} for the normalised arm.",
-    ]
+    shown = lambda arm, by: ", ".join(f"{t} {v:.2f} m" for t, v in by[arm].items())
+    lines = ["- Test distance error trained on seen poses: " + "; ".join(f"{arm}: {shown(arm, mae)}" for arm in mae)
+             + f" ({params['runs']} runs of the primary arms, {params['secondary_runs']} of the others); trained on "
+             "every pose band: " + "; ".join(f"{arm}: {shown(arm, every)}" for arm in every) + "."]
+    if primary in cmp:
+        lines.append(f"- The claim's primary comparison, planar's generalisation gap minus the spherical view's on "
+                     f"extrapolated poses: {in_words(cmp[primary], 'the spherical view', 'planar crops', 'm')}. This "
+                     "tests this architecture (an isometric sphere at bandwidth "
+                     f"{params['crop_size'] // 2}, read near the identity) under our camera poses, not the thesis's "
+                     "argument in general.")
+    control = {k: c for k, c in cmp.items() if "_vs_rays_only_" in k}
+    if control:
+        lines.append("- Against the rays-only control (does a pixel branch help at all?): " + _by_verdict(
+            {k.replace("_vs_rays_only_", " on ").replace("_", " "): c for k, c in control.items()}) + ".")
+    lines.append(f"- The {len(secondary)} secondary comparisons (one family, Bonferroni): "
+                 + _by_verdict({k.replace("_vs_", " − ").replace("_", " "): c for k, c in secondary.items()}) + ".")
+    late = [f"{arm} run {r['run']}" for arm, runs in metrics["convergence"].items() for r in runs if r["late"]]
+    lines.append(f"- Convergence: {len(late)} run(s) had their best epoch in the last 10 % of {params['epochs']} epochs"
+                 + (f" ({', '.join(late)}): they may still have been improving." if late else "."))
+    cost = metrics["cost"]
+    if "planar" in cost and "spherical" in cost:
+        lines.append(f"- Cost: the spherical arm trains {cost['spherical']['seconds_per_epoch'] / cost['planar']['seconds_per_epoch']:.1f}"
+                     " times as long per epoch as the planar arm.")
     return lines
 
 

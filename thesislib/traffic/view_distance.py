@@ -5,8 +5,10 @@ The structure is the thesis's D_d (Section 4.5): a box branch and a pixel branch
 by both vehicles, and a head that returns both 3D positions and the distance. Only two things vary:
 
 - what the pixel branch sees (:data:`thesislib.traffic.views.VIEWS`): ``planar`` crops through a
-  small CNN, ``normalised`` turned views through the same CNN, or ``spherical`` caps through
-  ``S2Conv`` → ``SO3Conv`` → the integral over SO(3) (:mod:`thesislib.spherical`);
+  small CNN, ``normalised`` turned views through the same CNN, ``spherical`` views of the sphere
+  about the box's ray through ``S2Conv`` → ``SO3Conv`` → a readout near the identity rotation
+  (:mod:`thesislib.spherical`), or ``none``: zero pixel features, D_d^no-pixel's analogue (the
+  ``rays_only`` control, which shows what the box branch alone gets from the rays and the pose);
 - what the box branch sees: ``pixels``, the box's normalised pixel coordinates (notebook 06's
   input, which cannot know where the camera is), or ``rays``, the world directions of the box's
   centre and corners and the camera's position (the pose is recorded with each frame).
@@ -23,16 +25,17 @@ import numpy as np
 import torch
 from torch import nn
 
-from ..checks import integer
+from ..checks import integer, number_list
 from ..spherical.layers import S2Conv, SO3Conv
 from ..spherical.transforms import so3_integrate
 from .distance import DistanceModule
-from .views import VIEWS, box_rays, box_views
+from .views import SPHERICAL_MAPS, VIEWS, box_rays, box_views
 
 BOX_INPUTS = ("pixels", "rays")
-# notebook 07's arms: (view, box input) by name
-ARMS = {"planar": ("planar", "rays"), "normalised": ("normalised", "rays"), "spherical": ("spherical", "rays"),
-        "planar_pixel_coords": ("planar", "pixels")}
+READOUTS = ("identity", "roll", "integral")
+# notebook 07's arms: (view, box input) by name; "none" is no pixel branch (zero pixel features)
+ARMS = {"rays_only": ("none", "rays"), "planar": ("planar", "rays"), "normalised": ("normalised", "rays"),
+        "spherical": ("spherical", "rays"), "planar_pixel_coords": ("planar", "pixels")}
 PLANAR_CHANNELS = (8, 16, 24)
 SPHERICAL_CHANNELS = (12, 18)
 
@@ -45,22 +48,43 @@ def planar_branch(width: int, channels=PLANAR_CHANNELS) -> nn.Sequential:
                          nn.Linear(c3, width), nn.ReLU())
 
 
+def so3_readout(x: torch.Tensor, readout: str = "identity") -> torch.Tensor:
+    """Features ``(..., C)`` of SO(3) signals ``(..., C, 2b, 2b, 2b)`` (beta, alpha, gamma):
+    ``identity``, the mean over the grid's rotations nearest the identity (the first polar angle,
+    ``gamma = -alpha``: tilts by beta_0 without a turn about the ray, so the view's up is kept);
+    ``roll``, the mean over every alpha and gamma at that polar angle (invariant to the turn about the
+    ray); ``integral``, the mean over the whole group (invariant to every rotation)."""
+    if readout not in READOUTS:
+        raise ValueError(f"readout must be one of {', '.join(READOUTS)}; got {readout!r}")
+    if readout == "integral":
+        return so3_integrate(x)
+    first = x[..., 0, :, :]  # (..., C, alpha, gamma) at beta_0
+    if readout == "roll":
+        return first.mean((-1, -2))
+    n = first.shape[-1]
+    k = torch.arange(n, device=x.device)
+    return first[..., k, (-k) % n].mean(-1)
+
+
 class SphericalBranch(nn.Module):
     """S² signals ``(K, 3, 2b, 2b)`` → ``S2Conv`` (bandwidth b → b/2) → ``SO3Conv`` (b/2 → b/4) →
-    the integral over SO(3) (invariant to every rotation of the cap) → a linear layer."""
+    :func:`so3_readout` → a linear layer."""
 
-    def __init__(self, width: int, b: int, channels=SPHERICAL_CHANNELS):
+    def __init__(self, width: int, b: int, channels=SPHERICAL_CHANNELS, readout: str = "identity"):
         super().__init__()
         if b % 4 or b < 4:
             raise ValueError(f"b must be a multiple of 4 of at least 4 (crop_size a multiple of 8), got {b!r}")
+        if readout not in READOUTS:
+            raise ValueError(f"readout must be one of {', '.join(READOUTS)}; got {readout!r}")
         c1, c2 = channels
+        self.readout = readout
         self.s2 = S2Conv(3, c1, b, b // 2)
         self.so3 = SO3Conv(c1, c2, b // 2, b // 4)
         self.out = nn.Sequential(nn.Linear(c2, width), nn.ReLU())
 
     def forward(self, x):
         x = torch.relu(self.so3(torch.relu(self.s2(x))))
-        return self.out(so3_integrate(x))
+        return self.out(so3_readout(x, self.readout))
 
 
 class ViewDistanceModule(DistanceModule):
@@ -69,20 +93,23 @@ class ViewDistanceModule(DistanceModule):
     ``cameras[i]`` the camera of ``images[i]``."""
 
     def __init__(self, view: str, box_input: str = "rays", image_size=(640, 360), crop_size: int = 16,
-                 width: int = 32, margin: float = 1.25):
-        if view not in VIEWS:
-            raise ValueError(f"view must be one of {', '.join(VIEWS)}; got {view!r}")
+                 width: int = 32, margin: float = 1.25, spherical_map: str = "isometric", readout: str = "identity"):
+        if view not in VIEWS + ("none",):
+            raise ValueError(f"view must be one of {', '.join(VIEWS + ('none',))}; got {view!r}")
+        if spherical_map not in SPHERICAL_MAPS:
+            raise ValueError(f"spherical_map must be one of {', '.join(SPHERICAL_MAPS)}; got {spherical_map!r}")
         if box_input not in BOX_INPUTS:
             raise ValueError(f"box_input must be one of {', '.join(BOX_INPUTS)}; got {box_input!r}")
         integer("crop_size", crop_size, low=8, high=64)
         integer("width", width, low=4, high=1024)
         if view == "spherical" and crop_size % 8:
             raise ValueError(f"crop_size must be a multiple of 8 for the spherical view, got {crop_size}")
-        make_branch = (lambda: SphericalBranch(width, crop_size // 2)) if view == "spherical" else \
+        make_branch = (lambda: SphericalBranch(width, crop_size // 2, readout=readout)) if view == "spherical" else \
             (lambda: planar_branch(width))
-        super().__init__(True, image_size, crop_size, width, box_inputs=4 if box_input == "pixels" else 18,
-                         pixel_branch=make_branch)  # the parent's layers and head, this view's pixel branch
-        self.view, self.box_input, self.margin = view, box_input, margin
+        # the parent's layers and head, this view's pixel branch (unused by "none", as D_d^no-pixel's)
+        super().__init__(view != "none", image_size, crop_size, width, box_inputs=4 if box_input == "pixels" else 18,
+                         pixel_branch=make_branch)
+        self.view, self.box_input, self.margin, self.spherical_map = view, box_input, margin, spherical_map
 
     def frame_inputs(self, data, frames) -> dict:
         if getattr(data, "cameras", None) is None:
@@ -103,65 +130,147 @@ class ViewDistanceModule(DistanceModule):
 
     def branch(self, images, image_index, boxes, cameras):
         features = self.d_bbox(self.box_features(image_index, boxes, cameras))
-        views = box_views(self.view, images, image_index, boxes, cameras, size=self.crop_size, margin=self.margin)
+        if not self.use_pixels:
+            return torch.cat([features, features.new_zeros(len(boxes), self.width)], dim=1)
+        views = box_views(self.view, images, image_index, boxes, cameras, size=self.crop_size, margin=self.margin,
+                          spherical_map=self.spherical_map)
         return torch.cat([features, self.d_pixels(views - 0.5)], dim=1)
 
 
 def pixel_branch_parameters(model: ViewDistanceModule) -> int:
-    """Trainable parameters of the pixel branch alone."""
-    return sum(p.numel() for p in model.d_pixels.parameters() if p.requires_grad)
+    """Trainable parameters of the pixel branch alone (0 for the ``none`` view, which uses none)."""
+    return sum(p.numel() for p in model.d_pixels.parameters() if p.requires_grad) if model.use_pixels else 0
 
 
 def view_run(spec: dict) -> dict:
     """One run of notebook 07, as a job of :mod:`thesislib.jobs`: a fresh :class:`ViewDistanceModule`
-    of ``spec["view"]`` and ``spec["box_input"]`` (``crop_size``, ``margin``), its outputs fitted
-    to the training frames, trained by :func:`thesislib.traffic.distance.train` with the
-    :class:`~thesislib.traffic.distance.TrainConfig` fields ``spec["config"]`` and ``spec["seed"]``
-    on the frames ``spec["train"]``, its best epoch chosen on ``spec["validation"]`` (``[folder,
-    n_frames]`` of :func:`~thesislib.traffic.dataset.generate_dataset`, relative to the repository
-    root or absolute), on ``spec["device"]``, chosen where the job runs. Returns the module's
-    ``state`` and its training ``history``."""
+    of ``spec["view"]`` and ``spec["box_input"]`` (``crop_size``, ``margin``, ``spherical_map``,
+    ``readout``), its outputs fitted to its training frames, trained by
+    :func:`thesislib.traffic.distance.train` with the :class:`~thesislib.traffic.distance.TrainConfig`
+    fields ``spec["config"]`` and ``spec["seed"]`` on the frames ``spec["train_frames"]`` of the pool
+    ``spec["train"]``, its best epoch chosen on ``spec["validation"]`` (``[folder, n_frames]`` of
+    :func:`~thesislib.traffic.dataset.generate_dataset`, relative to the repository root or
+    absolute), on ``spec["device"]``, chosen where the job runs. Returns the module's ``state`` and
+    its training ``history``."""
     from ..reproducibility import choose_device
     from ..results import repo_root
     from .dataset import VehiclePairs
     from .distance import TrainConfig, train
 
-    train_data, val_data = (VehiclePairs(repo_root() / spec[k][0], n_frames=spec[k][1]) for k in ("train", "validation"))
+    pool, val_data = (VehiclePairs(repo_root() / spec[k][0], n_frames=spec[k][1]) for k in ("train", "validation"))
+    train_data = pool.subset(spec["train_frames"])
     torch.manual_seed(spec["seed"])
     model = ViewDistanceModule(spec["view"], spec["box_input"], image_size=train_data.image_size,
-                               crop_size=spec["crop_size"], margin=spec["margin"]).to(choose_device(spec["device"]))
+                               crop_size=spec["crop_size"], margin=spec["margin"], spherical_map=spec["spherical_map"],
+                               readout=spec["readout"]).to(choose_device(spec["device"]))
     model.fit_targets(train_data)
     history = train(model, train_data, val_data, TrainConfig(**spec["config"]), seed=spec["seed"])
     return {"state": model.state_dict(), "history": history}
 
 
-def view_config(params: dict):
-    """Notebook 07's schedule, the same for every arm: ``epochs`` epochs of batches of 4 frames at
-    2e-3, one cosine period, the box noise ``k_noise`` (validation noise from ``seed``)."""
+def view_datasets(params: dict) -> dict:
+    """Notebook 07's data sets: ``{name: (pose set, frames, data seed)}``. The two training pools
+    (seen poses; all pose bands) share their scenes (seed ``4 * seed``) and differ in their cameras,
+    as do the two validation sets (``4 * seed + 1``) and the three test sets (``4 * seed + 2``: the
+    same scenes from seen, unseen and extrapolated poses)."""
+    base = 4 * params["seed"]
+    return {"pool_seen": ("seen", params["pool_frames"], base), "pool_all": ("all", params["pool_frames"], base),
+            "val_seen": ("seen", params["n_val_frames"], base + 1), "val_all": ("all", params["n_val_frames"], base + 1),
+            **{f"test_{t}": (t, params["n_test_frames"], base + 2) for t in ("seen", "unseen", "extrapolated")}}
+
+
+# the arms every run trains (the primary comparison's and its control) and the arms of fewer runs
+PRIMARY_ARMS = ("rays_only", "planar", "spherical")
+SECONDARY_ARMS = ("normalised", "planar_pixel_coords")
+PILOT_SEED = 1000  # the learning rates are chosen on a run of seed + PILOT_SEED, never one of the reported runs
+
+
+def learning_rates(text: str) -> tuple[float, ...]:
+    """The grid ``"2e-3,4e-3"`` of ``lr_grid`` as floats (:func:`thesislib.checks.number_list`)."""
+    return number_list("lr_grid", text, 0.0, 1.0)
+
+
+def view_config(params: dict, lr: float, epochs: int | None = None):
+    """Notebook 07's schedule, the same for every arm but its learning rate: at most ``epochs``
+    epochs (``params["epochs"]`` unless given) of batches of 4 frames, one cosine period, early
+    stopping after ``patience`` epochs without a lower validation error, the box noise ``k_noise``
+    (validation noise from ``seed``)."""
     from .distance import TrainConfig
 
-    return TrainConfig(epochs=params["epochs"], frames_per_batch=4, lr=2e-3, k_noise=params["k_noise"],
-                       restart_epochs=params["epochs"], eval_seed=params["seed"])
+    epochs = params["epochs"] if epochs is None else epochs
+    return TrainConfig(epochs=epochs, frames_per_batch=4, lr=float(lr), k_noise=params["k_noise"],
+                       restart_epochs=epochs, eval_seed=params["seed"], patience=params["patience"])
 
 
-def planned_view_runs(params: dict, arms: dict, train: tuple, validation: tuple) -> list:
-    """Notebook 07's runs as jobs: for each run k (seed ``seed + k``) every arm of ``arms``
-    (``{name: (view, box_input)}``) in turn, on the frames ``train`` and ``validation``
-    (``(folder, n_frames)``), on :func:`view_config`'s schedule."""
+def training_frames(params: dict, run_seed: int, pool_frames: int) -> list[int]:
+    """The ``n_train_frames`` frames that the run of seed ``run_seed`` draws from a pool of
+    ``pool_frames`` (the same for every arm of that run, and for its all-poses reference in its own
+    pool), sorted."""
+    rng = np.random.default_rng([int(run_seed), 11])
+    return sorted(int(f) for f in rng.choice(pool_frames, size=params["n_train_frames"], replace=False))
+
+
+def _spec(params: dict, arm: str, seed: int, lr: float, train: tuple, validation: tuple, epochs=None) -> dict:
     from dataclasses import asdict
 
-    from ..jobs import Job, relative
+    from ..jobs import relative
 
-    config = view_config(params)
+    view, box_input = ARMS[arm]
+    return {"view": view, "box_input": box_input, "seed": int(seed), "train": [relative(train[0]), int(train[1])],
+            "train_frames": training_frames(params, seed, int(train[1])),
+            "validation": [relative(validation[0]), int(validation[1])],
+            "config": asdict(view_config(params, lr, epochs)), "crop_size": params["crop_size"], "margin": params["margin"],
+            "spherical_map": params["spherical_map"], "readout": params["spherical_readout"],
+            "device": params["device"]}
 
-    spec = lambda arm, k: {"view": arms[arm][0], "box_input": arms[arm][1], "seed": params["seed"] + k,
-                           "train": [relative(train[0]), int(train[1])],
-                           "validation": [relative(validation[0]), int(validation[1])], "config": asdict(config),
-                           "crop_size": params["crop_size"], "margin": params["margin"], "device": params["device"]}
-    return [Job(view_run, spec(arm, k)) for k in range(params["runs"]) for arm in arms]
+
+def pilot_runs(params: dict, arms, pools: dict, validation: dict) -> list:
+    """The learning-rate pilot: every arm of ``arms`` at every rate of ``lr_grid``, on the seen pool
+    with seed ``seed + PILOT_SEED``, for ``pilot_epochs`` epochs (none when the grid has one rate)."""
+    from ..jobs import Job
+
+    grid = learning_rates(params["lr_grid"])
+    if len(grid) == 1:
+        return []
+    return [Job(view_run, _spec(params, arm, params["seed"] + PILOT_SEED, lr, pools["seen"], validation["seen"],
+                                params["pilot_epochs"])) for arm in arms for lr in grid]
+
+
+def chosen_rates(params: dict, arms, pilots: list, results: list) -> dict:
+    """Each arm's learning rate: the grid's one, or the pilot's with the lowest best validation error
+    (ties to the smaller rate); with the pilot's errors: ``{arm: {"lr", "val_mae_m": {lr: error}}}``."""
+    grid = learning_rates(params["lr_grid"])
+    if len(grid) == 1:
+        return {arm: {"lr": grid[0], "val_mae_m": {}} for arm in arms}
+    chosen = {}
+    for arm in arms:
+        errors = {job.spec["config"]["lr"]: r["history"]["best_val_mae_m"] for job, r in zip(pilots, results)
+                  if (job.spec["view"], job.spec["box_input"]) == ARMS[arm]}
+        chosen[arm] = {"lr": min(sorted(errors), key=lambda lr: errors[lr]), "val_mae_m": errors}
+    return chosen
+
+
+def planned_view_runs(params: dict, rates: dict, pools: dict, validation: dict) -> list:
+    """Notebook 07's runs as jobs, with the labels ``(arm, poses trained on, run)``: for each run k
+    (seed ``seed + k``), every arm of :data:`PRIMARY_ARMS` on the seen pool, the reference arms
+    (``reference_arms``) on the all-poses pool, and for the first ``secondary_runs`` runs the arms
+    of :data:`SECONDARY_ARMS`; ``pools`` and ``validation`` map ``"seen"`` and ``"all"`` to
+    ``(folder, n_frames)``, ``rates`` each arm to its learning rate."""
+    from ..jobs import Job
+
+    reference = [a for a in params["reference_arms"].split(",") if a]
+    planned = []
+    for k in range(params["runs"]):
+        seed = params["seed"] + k
+        todo = [(a, "seen") for a in PRIMARY_ARMS] + [(a, "all") for a in reference]
+        todo += [(a, "seen") for a in SECONDARY_ARMS] if k < params["secondary_runs"] else []
+        for arm, poses in todo:
+            job = Job(view_run, _spec(params, arm, seed, rates[arm], pools[poses], validation[poses]))
+            planned.append(((arm, poses, k), job))
+    return planned
 
 
 def run_work(spec: dict) -> float:
     """A :func:`view_run`'s work in frame-epochs, for ``make plan-full``'s estimates."""
-    return float(spec["config"]["epochs"] * spec["train"][1])
-
+    frames = len(spec["train_frames"]) if "train_frames" in spec else spec["train"][1]  # older specs: the whole set
+    return float(spec["config"]["epochs"] * frames)

@@ -1,22 +1,26 @@
-"""What a distance module's pixel branch sees of a box (notebook 07): three resamplings of a frame.
+"""What a distance module's pixel branch sees of a box (notebook 07): resamplings of a frame.
 
-- ``planar``: the rectilinear image itself, cropped at the box (``roi_align``, as notebook 06);
+- ``planar``: the rectilinear image itself, at the box enlarged by ``margin`` about its centre;
 - ``normalised``: a virtual pinhole camera at the real camera's centre, turned to look along the ray
-  through the box's centre, whose image is resampled from the frame (``grid_sample``);
-- ``spherical``: the directions around that ray on a Driscoll–Healy-type grid of the sphere
-  (:func:`thesislib.spherical.grid.s2_grid`), for S² and SO(3) convolutions.
+  through the box's centre, whose field of view follows the box;
+- ``spherical``: the sphere of directions around that ray, laid *isometrically* on the
+  Driscoll–Healy grid of :func:`thesislib.spherical.grid.s2_grid`: the grid's polar angle is the
+  true angle from the box's ray and its azimuth the turn about it, so the whole frame is on the
+  sphere (directions the camera does not see are zeros) and a vehicle keeps its true angular size.
+  ``spherical_map="stretched"`` is the earlier reading, kept as an option: the cap of the turned
+  view's radius stretched over the whole grid (the rim at the grid's south pole), which is not an
+  isometry.
 
 Both turned views share one frame per box: forward along the centre ray, "up" the world's vertical
 made orthogonal to it (the camera's own up when the ray is within 6° of vertical, where the view's
 roll then follows the camera), so turning the camera about its centre leaves them unchanged up to
-how the 2D box itself moves: nearly so for a small, far vehicle, approximately for a near one.
-Their field of view follows the box: the angle from the centre ray to the farthest corner ray, times
-``margin`` (at most 80°). The planar crop covers the box enlarged by ``margin`` about its centre,
-so all three views see the same surroundings; they still differ in sampling (``roi_align`` averages
-four taps per pixel, ``grid_sample`` takes one). The spherical view maps the grid's
-polar angle linearly onto that angular radius (the rim is the grid's south pole) and its azimuth to
-the turn about the ray: the S² and SO(3) convolutions are then exactly equivariant to turning the
-view about the ray, and the map is not an isometry of the sphere, which we state rather than hide.
+how the 2D box itself moves. The normalised view's field of view is the angle from the centre ray
+to the farthest corner ray, times ``margin`` (at most 80°).
+
+**One sampler for every view**: each output cell is the mean of ``taps`` × ``taps`` bilinear samples
+spread evenly over the cell (as ``roi_align(sampling_ratio=2)`` does for ``taps=2``), and a sample
+that falls outside the image, or behind the camera, is zero, whatever the view
+(:func:`sample_cells`).
 """
 
 from __future__ import annotations
@@ -28,9 +32,10 @@ import torch.nn.functional as F
 from ..camera import WideAngleCamera
 from ..checks import integer, number
 from ..spherical.grid import s2_grid
-from .dataset import crop_boxes
 
 VIEWS = ("planar", "normalised", "spherical")
+SPHERICAL_MAPS = ("isometric", "stretched")
+TAPS = 2  # samples per output cell along each axis, for every view
 
 
 def box_rays(camera: WideAngleCamera, boxes) -> np.ndarray:
@@ -43,7 +48,7 @@ def box_rays(camera: WideAngleCamera, boxes) -> np.ndarray:
 
 def view_frames(camera: WideAngleCamera, boxes, margin: float = 1.25, min_radius_deg: float = 2.0):
     """Each box's view: rotations ``(K, 3, 3)`` whose rows are forward, right and up in the world,
-    and the angular radius ``(K,)`` in radians that the view covers."""
+    and the angular radius ``(K,)`` in radians that the normalised view covers."""
     number("margin", margin, low=1.0, high=4.0)
     rays = box_rays(camera, boxes)
     forward = rays[:, 0]
@@ -58,25 +63,29 @@ def view_frames(camera: WideAngleCamera, boxes, margin: float = 1.25, min_radius
     return np.stack([forward, right, up], axis=1), radius
 
 
-def _sample(images, image_index, directions, camera_of, frames_h_w):
-    """Bilinear samples of ``images`` along world ``directions`` ``(K, H, W, 3)``; zeros outside."""
-    h, w = frames_h_w
-    grids = np.empty(directions.shape[:-1] + (2,), dtype=np.float32)
-    for k, camera in enumerate(camera_of):
-        pixels = camera.project(camera.position + directions[k])
-        grids[k, ..., 0] = (pixels[..., 0] / w) * 2 - 1
-        grids[k, ..., 1] = (pixels[..., 1] / h) * 2 - 1
-    grids = np.nan_to_num(grids, nan=-2.0)  # behind the camera: outside the image
-    grid = torch.from_numpy(grids).to(images.device, images.dtype)
-    index = torch.as_tensor(image_index, device=images.device, dtype=torch.long)
-    return F.grid_sample(images[index], grid, mode="bilinear", padding_mode="zeros", align_corners=False)
+def tap_positions(cells: int, taps: int = 1) -> np.ndarray:
+    """Where the samples of ``cells`` output cells lie, as fractions of the whole side ``(cells *
+    taps,)``: cell ``i``'s ``taps`` samples at ``(i + (t + 1/2) / taps) / cells``."""
+    integer("taps", taps, low=1, high=8)
+    return ((np.arange(cells)[:, None] + (np.arange(taps)[None] + 0.5) / taps) / cells).ravel()
 
 
-def normalised_directions(frames, radius, size: int) -> np.ndarray:
-    """World directions ``(K, size, size, 3)`` of the pixels of each box's virtual pinhole camera
+def planar_pixels(boxes, size: int, margin: float = 1.25, taps: int = 1) -> np.ndarray:
+    """Pixels ``(K, size * taps, size * taps, 2)`` (u, v) of the box enlarged by ``margin`` about its
+    centre, rows from top to bottom."""
+    b = np.asarray(boxes, float).reshape(-1, 4)
+    centre, half = (b[:, :2] + b[:, 2:]) / 2, (b[:, 2:] - b[:, :2]) / 2 * margin
+    s = tap_positions(size, taps) * 2 - 1
+    u = centre[:, 0, None] + half[:, 0, None] * s[None]  # (K, n)
+    v = centre[:, 1, None] + half[:, 1, None] * s[None]
+    return np.stack(np.broadcast_arrays(u[:, None, :], v[:, :, None]), axis=-1)
+
+
+def normalised_directions(frames, radius, size: int, taps: int = 1) -> np.ndarray:
+    """World directions ``(K, size * taps, size * taps, 3)`` of each box's virtual pinhole camera
     (rows from top to bottom, columns left to right; half field of view ``radius``)."""
     integer("size", size, low=2, high=512)
-    t = np.tan(radius)[:, None] * ((np.arange(size) + 0.5) / size * 2 - 1)[None]  # (K, size)
+    t = np.tan(radius)[:, None] * (tap_positions(size, taps) * 2 - 1)[None]  # (K, n)
     x = t[:, None, :]  # right
     y = -t[:, :, None]  # up, rows go down
     local = np.stack(np.broadcast_arrays(np.ones_like(x + y), x + 0 * y, y + 0 * x), axis=-1)
@@ -84,35 +93,75 @@ def normalised_directions(frames, radius, size: int) -> np.ndarray:
     return np.einsum("khwi,kij->khwj", local, frames)
 
 
-def cap_directions(frames, radius, b: int) -> np.ndarray:
-    """World directions ``(K, 2b, 2b, 3)`` of the S² grid of bandwidth ``b`` laid on each box's cap:
-    polar index ``j`` at angle ``radius * beta_j / pi`` from the centre ray, azimuth ``alpha_k``
-    about it (0 towards the view's up)."""
-    beta, alpha = s2_grid(b)
-    theta = radius[:, None, None] * (beta / np.pi)[None, :, None]
+def cap_directions(frames, b: int, taps: int = 1, radius=None) -> np.ndarray:
+    """World directions ``(K, 2b * taps, 2b * taps, 3)`` of the S² grid of bandwidth ``b`` about each
+    box's centre ray: polar index ``j`` at angle ``beta_j`` (isometric: the true angle) or, given
+    ``radius`` ``(K,)``, at ``radius * beta_j / pi`` (the stretched cap); azimuth ``alpha_k`` about
+    the ray, 0 towards the view's up. With ``taps > 1`` each cell's samples spread over its polar
+    and azimuthal extent, the cell's centre (the grid's point) in their middle."""
+    integer("b", b, low=1, high=256)
+    beta = np.pi * tap_positions(2 * b, taps)  # cell j spans [pi j / 2b, pi (j + 1) / 2b]: its centre beta_j
+    alpha = 2 * np.pi * (tap_positions(2 * b, taps) - 0.5 / (2 * b))  # cell k centred on alpha_k = 2 pi k / 2b
+    theta = beta[None, :, None] if radius is None else np.asarray(radius, float)[:, None, None] * (beta / np.pi)[None, :, None]
     a = alpha[None, None, :]
     local = np.stack(np.broadcast_arrays(np.cos(theta), np.sin(theta) * np.sin(a), np.sin(theta) * np.cos(a)), axis=-1)
+    local = np.broadcast_to(local, (len(frames),) + local.shape[1:])
     return np.einsum("khwi,kij->khwj", local, frames)
 
 
-def box_views(view: str, images: torch.Tensor, image_index, boxes, cameras, size: int = 16,
-              margin: float = 1.25) -> torch.Tensor:
+def direction_pixels(cameras, directions) -> np.ndarray:
+    """Rectilinear pixels ``(K, ..., 2)`` of world ``directions`` ``(K, ..., 3)`` seen from
+    ``cameras[k]``'s centre; NaN behind the camera."""
+    rotation = np.stack([c.rotation for c in cameras])  # (K, 3, 3): rows forward, right, up
+    focal = np.array([c.focal_px for c in cameras])
+    centre = np.array([c.centre for c in cameras], float)
+    local = np.einsum("k...j,kij->k...i", directions, rotation)
+    depth = np.where(local[..., 0] > 1e-9, local[..., 0], np.nan)
+    shape = (-1,) + (1,) * (directions.ndim - 2)
+    u = centre[:, 0].reshape(shape) + focal.reshape(shape) * local[..., 1] / depth
+    v = centre[:, 1].reshape(shape) - focal.reshape(shape) * local[..., 2] / depth
+    return np.stack([u, v], axis=-1)
+
+
+def sample_cells(images: torch.Tensor, image_index, pixels, taps: int) -> torch.Tensor:
+    """``(K, 3, H, W)``: the mean of each cell's ``taps`` × ``taps`` bilinear samples of
+    ``images[image_index[k]]`` at ``pixels`` ``(K, H * taps, W * taps, 2)`` (u, v: pixel centres at
+    half-integers); a sample outside the image or NaN (behind the camera) is zero."""
+    h, w = images.shape[-2:]
+    p = np.asarray(pixels, dtype=np.float64)
+    grid = np.stack([p[..., 0] / w * 2 - 1, p[..., 1] / h * 2 - 1], axis=-1)
+    grid = torch.from_numpy(np.nan_to_num(grid, nan=-2.0).astype(np.float32)).to(images.device, images.dtype)
+    index = np.asarray(image_index, dtype=np.int64)
+    k, rows, cols = grid.shape[:3]
+    samples = images.new_empty((k, images.shape[1], rows, cols))
+    for i in np.unique(index):  # one call per frame, its boxes' grids stacked (no copy of the frame per box)
+        mine = torch.as_tensor(np.flatnonzero(index == i), device=images.device)
+        stacked = F.grid_sample(images[int(i)][None], grid[mine].reshape(1, -1, cols, 2), mode="bilinear",
+                                padding_mode="zeros", align_corners=False)  # (1, C, n * rows, cols)
+        samples[mine] = stacked[0].reshape(images.shape[1], len(mine), rows, cols).transpose(0, 1)
+    return F.avg_pool2d(samples, taps) if taps > 1 else samples
+
+
+def box_views(view: str, images: torch.Tensor, image_index, boxes, cameras, size: int = 16, margin: float = 1.25,
+              taps: int = TAPS, spherical_map: str = "isometric") -> torch.Tensor:
     """Each box's pixels as ``view`` sees them: ``(K, 3, size, size)`` for every view (the spherical
     grid has bandwidth ``size // 2``). ``cameras[i]`` is the camera of ``images[i]``; ``image_index``
-    ``(K,)`` and ``boxes`` ``(K, 4)`` (pixels) as :func:`thesislib.traffic.crop_boxes` takes them."""
+    ``(K,)`` and ``boxes`` ``(K, 4)`` (pixels). Every view goes through :func:`sample_cells`."""
     if view not in VIEWS:
         raise ValueError(f"view must be one of {', '.join(VIEWS)}; got {view!r}")
+    if spherical_map not in SPHERICAL_MAPS:
+        raise ValueError(f"spherical_map must be one of {', '.join(SPHERICAL_MAPS)}; got {spherical_map!r}")
     integer("size", size, low=4, high=256)
-    if view == "planar":
-        boxes = torch.as_tensor(boxes, dtype=images.dtype)
-        centre, half = (boxes[:, :2] + boxes[:, 2:]) / 2, (boxes[:, 2:] - boxes[:, :2]) / 2 * margin
-        return crop_boxes(images, image_index, torch.cat([centre - half, centre + half], dim=1), size=size)
     index = np.asarray(torch.as_tensor(image_index).cpu(), dtype=np.int64)
     boxes_np = np.asarray(torch.as_tensor(boxes).detach().cpu(), dtype=float).reshape(-1, 4)
-    directions = np.empty((len(boxes_np), size, size, 3))
+    if view == "planar":
+        return sample_cells(images, index, planar_pixels(boxes_np, size, margin, taps), taps)
+    frames, radius = np.empty((len(boxes_np), 3, 3)), np.empty(len(boxes_np))
     for i in np.unique(index):
         rows = np.flatnonzero(index == i)
-        frames, radius = view_frames(cameras[i], boxes_np[rows], margin)
-        directions[rows] = (normalised_directions(frames, radius, size) if view == "normalised"
-                            else cap_directions(frames, radius, size // 2))
-    return _sample(images, index, directions, [cameras[i] for i in index], images.shape[-2:])
+        frames[rows], radius[rows] = view_frames(cameras[i], boxes_np[rows], margin)
+    if view == "normalised":
+        directions = normalised_directions(frames, radius, size, taps)
+    else:
+        directions = cap_directions(frames, size // 2, taps, radius if spherical_map == "stretched" else None)
+    return sample_cells(images, index, direction_pixels([cameras[i] for i in index], directions), taps)
