@@ -17,6 +17,16 @@ def _tool():
     return module
 
 
+def _jobs_07(full):
+    """Notebook 07 at full: the pilot (every arm, rate and pilot seed), then each arm's seen runs and,
+    for the reference arms, as many all-poses runs."""
+    seen = {"rays_only": full["runs"], "planar": full["runs"], "spherical": full["runs"],
+            "normalised": full["secondary_runs"], "planar_pixel_coords": full["secondary_runs"]}
+    seen |= {a: full["whole_frame_runs"] for a in ("whole_frame", "whole_frame_planar") if full["whole_frame_runs"]}
+    pilot = len(seen) * len(full["lr_grid"].split(",")) * full["pilot_seeds"]
+    return pilot + sum(seen.values()) + sum(seen.get(a, 0) for a in full["reference_arms"].split(","))
+
+
 @pytest.mark.parametrize("notebook", ["03_relationship_models", "05_spherical_disks", "06_vehicle_distances",
                                       "07_spherical_distances", "08_close_calls", "09_picking_order"])
 def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
@@ -26,8 +36,7 @@ def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
     expected = {"03": lambda: 2 + 4 * full["runs"] + ablation + 4 * full["rgbd_runs"],  # two detectors
                 "05": lambda: 2 * full["runs"] * (len(full["channels"].split(",")) + 2),  # every c, two extra settings
                 "06": lambda: full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"],
-                "07": lambda: 5 * len(full["lr_grid"].split(",")) + full["runs"] * (  # the pilot, then the runs
-                    3 + len(full["reference_arms"].split(","))) + 2 * full["secondary_runs"],
+                "07": lambda: _jobs_07(full),
                 "08": lambda: full["runs"],
                 "09": lambda: 1 + 4 * full["model_runs"] + 2 * -(-full["n_scenes"] // 6)}[notebook[:2]]()
     planned = _tool().plan(notebook)

@@ -38,7 +38,8 @@ def _spherical_distances(v):
     metrics = {"mae_m": {a: errors(i) for i, a in enumerate(arms)},
                "mae_m_all_poses": {a: errors(i + 2) for i, a in enumerate(("planar", "spherical"))},
                "comparisons": {k: _comparison(v) for k in names},
-               "convergence": {"planar/seen": [{"run": 0, "late": True}], "spherical/all": [{"run": 1, "late": False}]},
+               "convergence": {"planar/seen": [{"run": 0, "late": True, "improving": True}],
+                               "spherical/all": [{"run": 1, "late": False, "improving": False}]},
                "cost": {a: {"seconds_per_epoch": 1.0 + i} for i, a in enumerate(arms)}}
     return spherical_distances(metrics, {"runs": 5, "secondary_runs": 3, "crop_size": 16, "epochs": 36})
 

@@ -69,8 +69,9 @@ def test_a_bright_dot_at_the_ray_lands_at_the_caps_pole_when_stretched():
     assert np.allclose(angles, radius[0] / 32, atol=1e-9)  # beta_0 = pi / (4b) of pi, scaled to the cap
 
 
-@pytest.mark.parametrize("alpha_deg, azimuth_deg", [(20.0, 0.0), (34.0, 90.0), (9.0, 200.0)])
-def test_a_bright_dot_at_angle_alpha_from_the_ray_lands_at_polar_angle_alpha(alpha_deg, azimuth_deg):
+@pytest.mark.parametrize("alpha_deg, azimuth_deg, b", [(20.0, 0.0, 16), (34.0, 90.0, 16), (9.0, 200.0, 16),
+                                                        (30.0, 45.0, 8), (14.0, 250.0, 8)])
+def test_a_bright_dot_at_angle_alpha_from_the_ray_lands_at_polar_angle_alpha(alpha_deg, azimuth_deg, b):
     """The isometric spherical view: the grid's polar angle is the true angle from the box's ray,
     its azimuth the turn about the ray from the view's up (towards its right)."""
     camera = WideAngleCamera(pitch_deg=40.0, yaw_deg=30.0)
@@ -80,7 +81,6 @@ def test_a_bright_dot_at_angle_alpha_from_the_ray_lands_at_polar_angle_alpha(alp
     a, t = np.radians(alpha_deg), np.radians(azimuth_deg)
     direction = np.cos(a) * forward + np.sin(a) * (np.cos(t) * up + np.sin(t) * right)
     dot = lambda d: np.exp(-np.sum((d - direction) ** 2, axis=-1) / (2 * np.radians(1.5) ** 2))
-    b = 16
     view = box_views("spherical", _render(camera, dot), [0], torch.as_tensor(box, dtype=torch.float32), [camera],
                      size=2 * b)[0, 0].numpy()
     j, k = np.unravel_index(view.argmax(), view.shape)
@@ -156,8 +156,9 @@ def test_pose_sets_are_disjoint_and_within_their_ranges():
         assert all(h0 <= c.height_m <= h1 and p0 <= c.pitch_deg <= p1 and 0 <= c.yaw_deg < 360 for c in cameras)
         nearest = [np.linalg.norm(ranges.corners() - c.position[:2], axis=1).min() for c in cameras]
         assert max(nearest) <= ranges.pole_offset_m + 1e-9  # every pole stands near a corner of the crossing
-    every = [ranges.camera(s, "all") for s in range(300)]  # the reference's poses cover all three sets
-    assert all(sum(ranges.contains(c, o) for c in every) > 10 for o in ("seen", "unseen", "extrapolated"))
+    every = [ranges.camera(s, "all") for s in range(300)]  # the reference's poses: a third from each set
+    assert all(70 < sum(ranges.contains(c, o) for c in every) < 130 for o in ("seen", "unseen", "extrapolated"))
+    assert all(ranges.contains(c, "all") for c in every)
     extrapolated = [ranges.camera(s, "extrapolated") for s in range(50)]
     assert min(c.height_m for c in extrapolated) >= 15 and min(c.pitch_deg for c in extrapolated) >= 60
     camera = ranges.camera(3, "seen")
@@ -195,6 +196,8 @@ def test_pixel_branches_have_about_the_same_parameters():
     counts = {v: pixel_branch_parameters(ViewDistanceModule(v)) for v in ("planar", "normalised", "spherical")}
     assert max(counts.values()) <= 1.1 * min(counts.values())
     assert pixel_branch_parameters(ViewDistanceModule("none")) == 0  # rays_only: zero pixel features
+    assert pixel_branch_parameters(ViewDistanceModule("whole_frame_planar")) == counts["planar"]  # the same layers
+    assert pixel_branch_parameters(ViewDistanceModule("whole_frame")) == counts["spherical"]
 
 
 def test_a_module_trains_on_frames_with_poses(tmp_path):
@@ -218,7 +221,7 @@ def test_a_module_trains_on_frames_with_poses(tmp_path):
         assert np.allclose(sorted(sub.closest_m[sub.frame_pairs[new]]), sorted(data.closest_m[data.frame_pairs[old]]))
     with pytest.raises(ValueError, match="frames must be distinct indices in"):
         data.subset([1, 1])
-    for view in ("normalised", "spherical"):
+    for view in ("normalised", "spherical", "whole_frame", "whole_frame_planar"):
         torch.manual_seed(0)
         model = ViewDistanceModule(view)
         model.fit_targets(data)
@@ -289,13 +292,14 @@ def test_the_runs_pair_their_arms_and_draw_their_own_frames():
                                                  planned_view_runs, view_datasets)
 
     params = resolve_notebook("07_spherical_distances", "smoke", runs=3, secondary_runs=2, pool_frames=40,
-                              n_train_frames=10, reference_arms="planar,spherical")
+                              n_train_frames=10, reference_arms="planar,spherical", whole_frame_runs=1)
     pools = {"seen": ("/tmp/pool_seen", 40), "all": ("/tmp/pool_all", 40)}
     validation = {"seen": ("/tmp/val_seen", 8), "all": ("/tmp/val_all", 8)}
     planned = planned_view_runs(params, {arm: 0.004 for arm in ARMS}, pools, validation)
     labels = [label for label, _ in planned]
     assert labels.count(("planar", "all", 2)) == 1 and ("normalised", "seen", 2) not in labels  # fewer runs
-    assert {a for a, p, k in labels if p == "seen" and k == 0} == set(PRIMARY_ARMS + SECONDARY_ARMS)
+    assert {a for a, p, k in labels if p == "seen" and k == 0} == set(ARMS)
+    assert {a for a, p, k in labels if p == "seen" and k == 1} == set(PRIMARY_ARMS + SECONDARY_ARMS)
     frames = {label: job.spec["train_frames"] for label, job in planned}
     for k in range(3):
         drawn = {tuple(f) for (a, p, run), f in frames.items() if run == k}
@@ -313,3 +317,54 @@ def test_the_runs_pair_their_arms_and_draw_their_own_frames():
     results = [{"history": {"best_val_mae_m": next(errors)}} for _ in pilots]
     rates = chosen_rates(params, PRIMARY_ARMS, pilots, results)
     assert [rates[a]["lr"] for a in PRIMARY_ARMS] == [0.004, 0.002, 0.002]
+
+
+def test_the_whole_frame_sphere_agrees_with_the_lens_model():
+    """Each grid cell of the whole-frame sphere reads the frame where the lens model puts its
+    direction: a bright dot rendered along a cell's direction peaks in that cell, and the cells'
+    pixels go back to their directions through the camera's rays."""
+    from thesislib.traffic.view_distance import WholeFrameSpherical
+
+    camera = WideAngleCamera(pitch_deg=42.0, yaw_deg=75.0)
+    branch = WholeFrameSpherical(8, 16)
+    directions = cap_directions(camera.rotation[None], 16)[0]  # the cells' centres, (32, 32, 3)
+    pixels = direction_pixels([camera], directions[None])[0]
+    seen = np.all(np.isfinite(pixels), -1) & (pixels[..., 0] > 0) & (pixels[..., 0] < camera.width) & \
+        (pixels[..., 1] > 0) & (pixels[..., 1] < camera.height)
+    back = camera.ray(pixels[seen][:, 0], pixels[seen][:, 1])
+    assert seen.sum() > 100 and np.allclose(back, directions[seen], atol=1e-9)
+    for j, k in ((3, 5), (6, 20), (9, 30)):
+        if not seen[j, k]:
+            continue
+        target = directions[j, k]
+        dot = lambda d: np.exp(-np.sum((d - target) ** 2, axis=-1) / (2 * np.radians(1.0) ** 2))
+        sphere = branch.sphere(_render(camera, dot), [camera])[0, 0].numpy()
+        assert np.unravel_index(sphere.argmax(), sphere.shape) == (j, k)
+
+
+def test_whole_frame_pooling_covers_the_box_and_sums_to_one():
+    from thesislib.traffic.view_distance import WholeFrameSpherical
+
+    camera = WideAngleCamera(pitch_deg=35.0)
+    branch = WholeFrameSpherical(8, 16)
+    poles = cap_directions(camera.rotation[None], 8)[0]
+    u, v = camera.project(camera.position + poles[4, 3])
+    boxes = np.array([[u - 3, v - 3, u + 3, v + 3], [u - 40, v - 30, u + 40, v + 30]])
+    weights = branch.pooling(np.array([0, 0]), boxes, [camera]).numpy()
+    assert np.allclose(weights.sum((1, 2)), 1.0)
+    assert weights[0, 4, 3] > 0  # the pole at the small box's centre ray (the nearest one, at least)
+    assert (weights[1] > 0).sum() > (weights[0] > 0).sum()  # a larger box pools over more poles
+
+
+def test_coarse_cells_average_their_area_instead_of_aliasing():
+    """A checkerboard of one-pixel squares seen through cells 12 pixels wide: every cell reads about
+    its mean, 0.5, where point samples would read 0 or 1 (the pyramid of sample_cells)."""
+    from thesislib.traffic.views import tap_levels
+
+    checker = torch.as_tensor((np.indices((64, 96)).sum(0) % 2)[None, None].repeat(3, 1), dtype=torch.float32)
+    box = np.array([[0.0, 0.0, 96.0, 64.0]])
+    pixels = planar_pixels(box, 8, margin=1.0, taps=2)
+    assert set(np.unique(tap_levels(pixels))) == {2}  # taps 6 and 4 pixels apart: the level of 4 x 4 means
+    cells = sample_cells(checker, [0], pixels, 2)
+    assert float((cells - 0.5).abs().max()) < 0.02
+    assert tap_levels(planar_pixels(box, 64, margin=1.0, taps=2)).max() == 0  # fine taps read the frame itself

@@ -63,14 +63,14 @@ def _jobs_07(params, data):
     from thesislib.traffic import intersection_camera
     from thesislib.traffic.dataset import dataset_folder
     from thesislib.traffic.poses import PoseRanges
-    from thesislib.traffic.view_distance import (PRIMARY_ARMS, SECONDARY_ARMS, learning_rates, pilot_runs,
-                                                 planned_view_runs, run_work, view_datasets)
+    from thesislib.traffic.view_distance import (learning_rates, pilot_runs, planned_view_runs, run_work,
+                                                 trained_arms, view_datasets)
 
     sets = {name: (dataset_folder(data / "traffic", seed, intersection_camera(), 30.0, (PoseRanges(), poses)), n)
             for name, (poses, n, seed) in view_datasets(params).items()}
     pools = {"seen": sets["pool_seen"], "all": sets["pool_all"]}
     validation = {"seen": sets["val_seen"], "all": sets["val_all"]}
-    arms = PRIMARY_ARMS + SECONDARY_ARMS
+    arms = trained_arms(params)
     pilots = pilot_runs(params, arms, pools, validation)
     rates = {arm: learning_rates(params["lr_grid"])[0] for arm in arms}  # the runs' keys follow the pilot's choice
     return pilots + [job for _, job in planned_view_runs(params, rates, pools, validation)], run_work

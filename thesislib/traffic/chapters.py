@@ -279,11 +279,28 @@ def _views_primary(m) -> Comparison:
 
 
 def _views_secondary(m) -> dict:
-    return {name.replace("_vs_", " − ").replace("_", " "): Comparison.from_dict(c)
+    return {view_comparison_label(name): Comparison.from_dict(c)
             for name, c in m.comparisons.items() if name != "gap_spherical_vs_planar_extrapolated"}
 
 
-VIEW_ARMS = ("rays_only", "planar", "normalised", "spherical", "planar_pixel_coords")  # view_distance.ARMS' names
+# notebook 07's arms (view_distance.ARMS' names) and how the page names them
+VIEW_LABELS = {"rays_only": "rays only (no pixels)", "planar": "planar", "normalised": "normalised",
+               "spherical": "spherical", "planar_pixel_coords": "planar (pixel coordinates)",
+               "whole_frame": "whole frame on the sphere", "whole_frame_planar": "whole frame, planar"}
+VIEW_ARMS = tuple(VIEW_LABELS)
+
+
+def view_comparison_label(name: str) -> str:
+    """What a comparison of notebook 07 compares, in the direction of its effect:
+    ``gap_spherical_vs_planar_extrapolated`` → "planar's gap − spherical's gap, extrapolated poses";
+    ``spherical_vs_rays_only_seen`` → "spherical against rays only (no pixels), seen poses" (the
+    effect: how much lower the first arm's error is)."""
+    what, test = name.rsplit("_", 1)
+    if what.startswith("gap_"):
+        arm, base = what[len("gap_"):].split("_vs_")
+        return f"{VIEW_LABELS[base]}'s gap − {VIEW_LABELS[arm]}'s gap, {test} poses"
+    a, b = what.split("_vs_")
+    return f"{VIEW_LABELS[a]} against {VIEW_LABELS[b]}, {test} poses"
 
 
 def _check_grid(text: str) -> bool:
@@ -310,7 +327,11 @@ SPHERICAL_DISTANCES = Chapter(
                       "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=50),
         "secondary_runs": Param("int", 2, 3, 10, "seeds of the normalised and pixel-coordinate arms (the first runs)",
                                 low=1, high=50),
-        "reference_arms": Param("str", "planar,spherical,normalised", "planar,spherical", "planar,spherical,normalised",
+        "whole_frame_runs": Param("int", 2, 0, 10, "seeds of the whole-frame arms (the frame on the sphere once, and "
+                                  "its planar comparator; 0: not run)", low=0, high=50),
+        "reference_arms": Param("str", "rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
+                                "rays_only,planar,spherical",
+                                "rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
                                 "arms also trained on all pose bands (their gaps; planar's is every gap's baseline)"),
         "epochs": Param("int", 2, 36, 60, "the most epochs of every run (the same for every arm)", low=1, high=10_000),
         "patience": Param("int", 2, 12, 15, "early stopping: epochs without a lower validation error before a run stops",
@@ -318,6 +339,8 @@ SPHERICAL_DISTANCES = Chapter(
         "lr_grid": Param("str", "0.002,0.004", "0.004,0.008", "0.002,0.004,0.008", "learning rates each arm's pilot "
                          "tries (seed + 1000, seen poses); the one with the lowest validation error is then fixed"),
         "pilot_epochs": Param("int", 2, 12, 60, "epochs of each pilot run (its own cosine period)", low=1, high=10_000),
+        "pilot_seeds": Param("int", 1, 1, 3, "seeds of the pilot at each rate (their mean validation error decides)",
+                             low=1, high=10),
         "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training, validation and test (the thesis: 0.2)",
                          low=0.0, high=1.0),
         "crop_size": Param("int", 16, 16, 32, "side of every view (the spherical grid: bandwidth crop_size / 2)",
@@ -340,6 +363,8 @@ SPHERICAL_DISTANCES = Chapter(
                    "(each run draws its training frames from the pool)", ("pool_frames", "n_train_frames")),
         Constraint(lambda p: p["secondary_runs"] <= p["runs"], "secondary_runs must be at most runs",
                    ("secondary_runs", "runs")),
+        Constraint(lambda p: p["whole_frame_runs"] <= p["runs"], "whole_frame_runs must be at most runs",
+                   ("whole_frame_runs", "runs")),
         Constraint(lambda p: len(set(a := p["reference_arms"].split(","))) == len(a) and set(a) <= set(VIEW_ARMS),
                    f"reference_arms must be distinct arms of {', '.join(VIEW_ARMS)}, separated by commas",
                    ("reference_arms",)),

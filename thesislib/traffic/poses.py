@@ -5,8 +5,8 @@ corners of the crossing, at a random height, pitch and heading. The ranges of he
 split into three bands each: the *seen* poses (training, validation, one test split) take both from
 the outer bands, the *unseen* poses both from the middle band (between seen ones: interpolation),
 and the *extrapolated* poses both from beyond the upper bands (taller poles and steeper pitches
-than any seen pose: extrapolation). The *all* set draws from the whole range of the three (the
-reference that trains on every band). Heading and pole position are drawn alike in every set.
+than any seen pose: extrapolation). The *all* set takes each camera from one of the three with
+equal chances (the reference that trains on every band, each a third of its frames). Heading and pole position are drawn alike in every set.
 ``PoseRanges.camera(seed, pose_set)`` gives the same camera for the same seed.
 """
 
@@ -62,11 +62,13 @@ class PoseRanges:
         return {"seen": [(lo, a), (b, hi)], "unseen": [(a, b)], "extrapolated": [(hi, top)], "all": [(lo, top)]}[pose_set]
 
     def camera(self, seed: int, pose_set: str) -> WideAngleCamera:
-        """The camera of frame seed ``seed`` in ``pose_set``."""
+        """The camera of frame seed ``seed`` in ``pose_set``; an ``all`` camera is a seen, unseen or
+        extrapolated one with equal chances (every band equally represented)."""
         rng = np.random.default_rng([int(seed), 7, POSE_SETS.index(pose_set) if pose_set in POSE_SETS else 0])
+        drawn_from = POSE_SETS[int(rng.integers(3))] if pose_set == "all" else pose_set
 
         def draw(name):
-            bands = self.bands(name, pose_set)
+            bands = self.bands(name, drawn_from)
             widths = np.array([h - l for l, h in bands])
             l, h = bands[rng.choice(len(bands), p=widths / widths.sum())]
             return float(rng.uniform(l, h))
@@ -83,7 +85,10 @@ class PoseRanges:
         return INTERSECTION + np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]]) * (HALF_ROAD_M + 1.5)
 
     def contains(self, camera: WideAngleCamera, pose_set: str) -> bool:
-        """Whether ``camera``'s height and pitch lie in ``pose_set``'s bands."""
+        """Whether ``camera``'s height and pitch lie in ``pose_set``'s bands (for ``all``: in those of
+        one of the three sets)."""
+        if pose_set == "all":
+            return any(self.contains(camera, p) for p in POSE_SETS[:3])
         inside = lambda v, bands: any(l <= v <= h for l, h in bands)
         return inside(camera.height_m, self.bands("height_m", pose_set)) and \
             inside(camera.pitch_deg, self.bands("pitch_deg", pose_set))

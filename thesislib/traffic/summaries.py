@@ -54,6 +54,8 @@ def vehicle_distances(metrics: dict, params: dict) -> list[str]:
 def spherical_distances(metrics: dict, params: dict, primary: str = "gap_spherical_vs_planar_extrapolated") -> list[str]:
     """Notebook 07: the arms' errors, the generalisation gaps' primary comparison and its family, the
     views against the rays-only control, and the convergence check, worded from the verdicts."""
+    from .chapters import view_comparison_label
+
     mae = {arm: {t: mean(v) for t, v in by.items()} for arm, by in metrics["mae_m"].items()}
     every = {arm: {t: mean(v) for t, v in by.items()} for arm, by in metrics["mae_m_all_poses"].items()}
     cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items()}
@@ -61,22 +63,28 @@ def spherical_distances(metrics: dict, params: dict, primary: str = "gap_spheric
     shown = lambda arm, by: ", ".join(f"{t} {v:.2f} m" for t, v in by[arm].items())
     lines = ["- Test distance error trained on seen poses: " + "; ".join(f"{arm}: {shown(arm, mae)}" for arm in mae)
              + f" ({params['runs']} runs of the primary arms, {params['secondary_runs']} of the others); trained on "
-             "every pose band: " + "; ".join(f"{arm}: {shown(arm, every)}" for arm in every) + "."]
+             "every pose band (a third of the frames from each set): "
+             + "; ".join(f"{arm}: {shown(arm, every)}" for arm in every) + "."]
     if primary in cmp:
         lines.append(f"- The claim's primary comparison, planar's generalisation gap minus the spherical view's on "
-                     f"extrapolated poses: {in_words(cmp[primary], 'the spherical view', 'planar crops', 'm')}. This "
-                     "tests this architecture (an isometric sphere at bandwidth "
-                     f"{params['crop_size'] // 2}, read near the identity) under our camera poses, not the thesis's "
-                     "argument in general.")
+                     f"extrapolated poses: {in_words(cmp[primary], 'the spherical view’s gap', 'planar’s gap', 'm')}"
+                     f" (δ = {cmp[primary].smallest_effect:g} m). This tests this architecture (an isometric sphere "
+                     f"at bandwidth {params['crop_size'] // 2}, read near the identity) under our camera poses, not "
+                     "the thesis's argument in general; a small gap alone is not invariance (an arm that ignores "
+                     "its pixels has one too: compare the rays-only arm's gap), and the runs share part of their "
+                     "training frames, so the interval covers the draw of poses only in part.")
     control = {k: c for k, c in cmp.items() if "_vs_rays_only_" in k}
     if control:
         lines.append("- Against the rays-only control (does a pixel branch help at all?): " + _by_verdict(
-            {k.replace("_vs_rays_only_", " on ").replace("_", " "): c for k, c in control.items()}) + ".")
+            {view_comparison_label(k): c for k, c in control.items()}) + ".")
     lines.append(f"- The {len(secondary)} secondary comparisons (one family, Bonferroni): "
-                 + _by_verdict({k.replace("_vs_", " − ").replace("_", " "): c for k, c in secondary.items()}) + ".")
-    late = [f"{arm} run {r['run']}" for arm, runs in metrics["convergence"].items() for r in runs if r["late"]]
-    lines.append(f"- Convergence: {len(late)} run(s) had their best epoch in the last 10 % of {params['epochs']} epochs"
-                 + (f" ({', '.join(late)}): they may still have been improving." if late else "."))
+                 + _by_verdict({view_comparison_label(k): c for k, c in secondary.items()}) + ".")
+    runs = [(arm, r) for arm, by in metrics["convergence"].items() for r in by]
+    improving = [f"{arm} run {r['run']}" for arm, r in runs if r.get("improving")]
+    lines.append(f"- Convergence: {sum(r['late'] for _, r in runs)} of {len(runs)} runs had their best epoch in the "
+                 f"last 10 % of {params['epochs']} epochs, as a cosine schedule's end makes likely; "
+                 f"{len(improving)} were still improving there by more than 1 %"
+                 + (f" ({', '.join(improving)}): they may not have converged." if improving else "."))
     cost = metrics["cost"]
     if "planar" in cost and "spherical" in cost:
         lines.append(f"- Cost: the spherical arm trains {cost['spherical']['seconds_per_epoch'] / cost['planar']['seconds_per_epoch']:.1f}"

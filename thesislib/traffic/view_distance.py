@@ -29,13 +29,15 @@ from ..checks import integer, number_list
 from ..spherical.layers import S2Conv, SO3Conv
 from ..spherical.transforms import so3_integrate
 from .distance import DistanceModule
-from .views import SPHERICAL_MAPS, VIEWS, box_rays, box_views
+from .views import SPHERICAL_MAPS, TAPS, VIEWS, box_rays, box_views, cap_directions, direction_pixels, sample_cells
 
 BOX_INPUTS = ("pixels", "rays")
 READOUTS = ("identity", "roll", "integral")
 # notebook 07's arms: (view, box input) by name; "none" is no pixel branch (zero pixel features)
 ARMS = {"rays_only": ("none", "rays"), "planar": ("planar", "rays"), "normalised": ("normalised", "rays"),
-        "spherical": ("spherical", "rays"), "planar_pixel_coords": ("planar", "pixels")}
+        "spherical": ("spherical", "rays"), "planar_pixel_coords": ("planar", "pixels"),
+        "whole_frame": ("whole_frame", "rays"), "whole_frame_planar": ("whole_frame_planar", "rays")}
+WHOLE_FRAME_VIEWS = ("whole_frame", "whole_frame_planar")  # the frame seen once, each box pooled from it
 PLANAR_CHANNELS = (8, 16, 24)
 SPHERICAL_CHANNELS = (12, 18)
 
@@ -53,7 +55,8 @@ def so3_readout(x: torch.Tensor, readout: str = "identity") -> torch.Tensor:
     ``identity``, the mean over the grid's rotations nearest the identity (the first polar angle,
     ``gamma = -alpha``: tilts by beta_0 without a turn about the ray, so the view's up is kept);
     ``roll``, the mean over every alpha and gamma at that polar angle (invariant to the turn about the
-    ray); ``integral``, the mean over the whole group (invariant to every rotation)."""
+    ray, and averaging the tilts by beta_0 in every direction too: more than the roll alone);
+    ``integral``, the mean over the whole group (invariant to every rotation)."""
     if readout not in READOUTS:
         raise ValueError(f"readout must be one of {', '.join(READOUTS)}; got {readout!r}")
     if readout == "integral":
@@ -87,6 +90,82 @@ class SphericalBranch(nn.Module):
         return self.out(so3_readout(x, self.readout))
 
 
+class WholeFrameSpherical(nn.Module):
+    """The whole frame on the sphere, no per-box canonicalisation: the directions about the camera's
+    optical axis on the isometric grid of bandwidth ``b`` (the camera's own frame: forward, right,
+    up), sampled from the rectilinear frame through the lens model (zeros where the lens sees
+    nothing), ``S2Conv`` (b → b/2) → ``SO3Conv`` (b/2 → b/2) once per frame; each box then takes the
+    mean of the SO(3) features over the rotations whose pole lies within its angular radius of its
+    centre ray (every turn about it; at least the nearest pole), and a linear layer."""
+
+    def __init__(self, width: int, b: int, channels=SPHERICAL_CHANNELS, margin: float = 1.25):
+        super().__init__()
+        if b % 2 or b < 4:
+            raise ValueError(f"b must be an even integer of at least 4 (crop_size), got {b!r}")
+        c1, c2 = channels
+        self.b, self.margin = b, margin
+        self.s2 = S2Conv(3, c1, b, b // 2)
+        self.so3 = SO3Conv(c1, c2, b // 2, b // 2)
+        self.out = nn.Sequential(nn.Linear(c2, width), nn.ReLU())
+
+    def sphere(self, images, cameras) -> torch.Tensor:
+        """Each frame on the grid: ``(F, 3, 2b, 2b)``."""
+        frames = np.stack([c.rotation for c in cameras])
+        pixels = direction_pixels(cameras, cap_directions(frames, self.b, TAPS))
+        return sample_cells(images, np.arange(len(cameras)), pixels, TAPS)
+
+    def pooling(self, image_index, boxes, cameras) -> torch.Tensor:
+        """Weights ``(K, 2b', 2b')`` of each box over the output grid's poles (``b' = b / 2``), rows summing to 1."""
+        from .views import view_frames
+
+        n = self.b // 2
+        index = np.asarray(image_index, dtype=np.int64)
+        b = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        weights = np.zeros((len(b), 2 * n, 2 * n))
+        for i in np.unique(index):
+            rows = np.flatnonzero(index == i)
+            poles = cap_directions(cameras[i].rotation[None], n)[0]  # (2n, 2n, 3) in the world
+            frames, radius = view_frames(cameras[i], b[rows], self.margin)
+            angles = np.arccos(np.clip(np.einsum("hwj,kj->khw", poles, frames[:, 0]), -1, 1))
+            inside = angles <= radius[:, None, None]
+            nearest = angles.reshape(len(rows), -1).argmin(1)
+            inside.reshape(len(rows), -1)[np.arange(len(rows)), nearest] = True
+            weights[rows] = inside / inside.sum((1, 2), keepdims=True)
+        return torch.as_tensor(weights, dtype=torch.float32)
+
+    def forward(self, images, image_index, boxes, cameras):
+        x = torch.relu(self.so3(torch.relu(self.s2(self.sphere(images, cameras) - 0.5))))  # (F, C, 2n, 2n, 2n)
+        index = torch.as_tensor(np.asarray(image_index, dtype=np.int64), device=x.device)
+        weights = self.pooling(image_index, boxes.detach().cpu().numpy(), cameras).to(x.device, x.dtype)
+        pooled = torch.einsum("kcjag,kja->kc", x[index], weights) / x.shape[-1]  # every turn about the ray
+        return self.out(pooled)
+
+
+class WholeFramePlanar(nn.Module):
+    """The planar comparator of :class:`WholeFrameSpherical`: the whole rectilinear frame at half
+    resolution through the planar branch's three convolutions (strides 1, 2, 2: a map at 1/8 of the
+    frame), then each box, enlarged by ``margin``, pooled from that map by ``roi_align`` (2 x 2,
+    averaged), and the same linear layer; its parameters are the planar branch's."""
+
+    def __init__(self, width: int, channels=PLANAR_CHANNELS, margin: float = 1.25):
+        super().__init__()
+        c1, c2, c3 = channels
+        self.margin = margin
+        self.convs = nn.Sequential(nn.Conv2d(3, c1, 3, padding=1), nn.ReLU(), nn.Conv2d(c1, c2, 3, stride=2, padding=1),
+                                   nn.ReLU(), nn.Conv2d(c2, c3, 3, stride=2, padding=1), nn.ReLU())
+        self.out = nn.Sequential(nn.Linear(c3, width), nn.ReLU())
+
+    def forward(self, images, image_index, boxes, cameras):
+        from torchvision.ops import roi_align
+
+        features = self.convs(torch.nn.functional.avg_pool2d(images, 2) - 0.5)  # (F, C, H / 8, W / 8)
+        centre, half = (boxes[:, :2] + boxes[:, 2:]) / 2, (boxes[:, 2:] - boxes[:, :2]) / 2 * self.margin
+        index = torch.as_tensor(np.asarray(image_index), dtype=boxes.dtype, device=boxes.device).reshape(-1, 1)
+        rois = torch.cat([index, centre - half, centre + half], dim=1).detach()
+        pooled = roi_align(features, rois, output_size=(2, 2), spatial_scale=1 / 8, sampling_ratio=2, aligned=True)
+        return self.out(pooled.mean((-1, -2)))
+
+
 class ViewDistanceModule(DistanceModule):
     """D_d with pixel branch ``view`` and box input ``box_input``; ``forward(images, image_index,
     boxes, pairs, cameras)`` as :class:`~thesislib.traffic.distance.DistanceModule`'s, with
@@ -94,8 +173,9 @@ class ViewDistanceModule(DistanceModule):
 
     def __init__(self, view: str, box_input: str = "rays", image_size=(640, 360), crop_size: int = 16,
                  width: int = 32, margin: float = 1.25, spherical_map: str = "isometric", readout: str = "identity"):
-        if view not in VIEWS + ("none",):
-            raise ValueError(f"view must be one of {', '.join(VIEWS + ('none',))}; got {view!r}")
+        known = VIEWS + ("none",) + WHOLE_FRAME_VIEWS
+        if view not in known:
+            raise ValueError(f"view must be one of {', '.join(known)}; got {view!r}")
         if spherical_map not in SPHERICAL_MAPS:
             raise ValueError(f"spherical_map must be one of {', '.join(SPHERICAL_MAPS)}; got {spherical_map!r}")
         if box_input not in BOX_INPUTS:
@@ -104,8 +184,10 @@ class ViewDistanceModule(DistanceModule):
         integer("width", width, low=4, high=1024)
         if view == "spherical" and crop_size % 8:
             raise ValueError(f"crop_size must be a multiple of 8 for the spherical view, got {crop_size}")
-        make_branch = (lambda: SphericalBranch(width, crop_size // 2, readout=readout)) if view == "spherical" else \
-            (lambda: planar_branch(width))
+        make_branch = {"spherical": lambda: SphericalBranch(width, crop_size // 2, readout=readout),
+                       "whole_frame": lambda: WholeFrameSpherical(width, crop_size, margin=margin),
+                       "whole_frame_planar": lambda: WholeFramePlanar(width, margin=margin)}.get(
+            view, lambda: planar_branch(width))
         # the parent's layers and head, this view's pixel branch (unused by "none", as D_d^no-pixel's)
         super().__init__(view != "none", image_size, crop_size, width, box_inputs=4 if box_input == "pixels" else 18,
                          pixel_branch=make_branch)
@@ -132,6 +214,8 @@ class ViewDistanceModule(DistanceModule):
         features = self.d_bbox(self.box_features(image_index, boxes, cameras))
         if not self.use_pixels:
             return torch.cat([features, features.new_zeros(len(boxes), self.width)], dim=1)
+        if self.view in WHOLE_FRAME_VIEWS:  # the frame once, each box pooled from it
+            return torch.cat([features, self.d_pixels(images, image_index, boxes, cameras)], dim=1)
         views = box_views(self.view, images, image_index, boxes, cameras, size=self.crop_size, margin=self.margin,
                           spherical_map=self.spherical_map)
         return torch.cat([features, self.d_pixels(views - 0.5)], dim=1)
@@ -182,6 +266,7 @@ def view_datasets(params: dict) -> dict:
 # the arms every run trains (the primary comparison's and its control) and the arms of fewer runs
 PRIMARY_ARMS = ("rays_only", "planar", "spherical")
 SECONDARY_ARMS = ("normalised", "planar_pixel_coords")
+WHOLE_FRAME_ARMS = ("whole_frame", "whole_frame_planar")  # exploratory: whole_frame_runs runs (none at book)
 PILOT_SEED = 1000  # the learning rates are chosen on a run of seed + PILOT_SEED, never one of the reported runs
 
 
@@ -224,28 +309,39 @@ def _spec(params: dict, arm: str, seed: int, lr: float, train: tuple, validation
             "device": params["device"]}
 
 
+def trained_arms(params: dict) -> tuple[str, ...]:
+    """The arms this run of notebook 07 trains (the whole-frame ones only with ``whole_frame_runs``)."""
+    return PRIMARY_ARMS + SECONDARY_ARMS + (WHOLE_FRAME_ARMS if params["whole_frame_runs"] else ())
+
+
 def pilot_runs(params: dict, arms, pools: dict, validation: dict) -> list:
     """The learning-rate pilot: every arm of ``arms`` at every rate of ``lr_grid``, on the seen pool
-    with seed ``seed + PILOT_SEED``, for ``pilot_epochs`` epochs (none when the grid has one rate)."""
+    with seeds ``seed + PILOT_SEED + i`` for ``i < pilot_seeds``, for ``pilot_epochs`` epochs (none
+    when the grid has one rate)."""
     from ..jobs import Job
 
     grid = learning_rates(params["lr_grid"])
     if len(grid) == 1:
         return []
-    return [Job(view_run, _spec(params, arm, params["seed"] + PILOT_SEED, lr, pools["seen"], validation["seen"],
-                                params["pilot_epochs"])) for arm in arms for lr in grid]
+    return [Job(view_run, _spec(params, arm, params["seed"] + PILOT_SEED + i, lr, pools["seen"], validation["seen"],
+                                params["pilot_epochs"]))
+            for arm in arms for lr in grid for i in range(params["pilot_seeds"])]
 
 
 def chosen_rates(params: dict, arms, pilots: list, results: list) -> dict:
-    """Each arm's learning rate: the grid's one, or the pilot's with the lowest best validation error
-    (ties to the smaller rate); with the pilot's errors: ``{arm: {"lr", "val_mae_m": {lr: error}}}``."""
+    """Each arm's learning rate: the grid's one, or the pilot's with the lowest best validation error,
+    averaged over the pilot's seeds (ties to the smaller rate); with the pilot's mean errors:
+    ``{arm: {"lr", "val_mae_m": {lr: error}}}``."""
     grid = learning_rates(params["lr_grid"])
     if len(grid) == 1:
         return {arm: {"lr": grid[0], "val_mae_m": {}} for arm in arms}
     chosen = {}
     for arm in arms:
-        errors = {job.spec["config"]["lr"]: r["history"]["best_val_mae_m"] for job, r in zip(pilots, results)
-                  if (job.spec["view"], job.spec["box_input"]) == ARMS[arm]}
+        by_rate = {}
+        for job, r in zip(pilots, results):
+            if (job.spec["view"], job.spec["box_input"]) == ARMS[arm]:
+                by_rate.setdefault(job.spec["config"]["lr"], []).append(r["history"]["best_val_mae_m"])
+        errors = {lr: float(np.mean(v)) for lr, v in by_rate.items()}
         chosen[arm] = {"lr": min(sorted(errors), key=lambda lr: errors[lr]), "val_mae_m": errors}
     return chosen
 
@@ -253,17 +349,20 @@ def chosen_rates(params: dict, arms, pilots: list, results: list) -> dict:
 def planned_view_runs(params: dict, rates: dict, pools: dict, validation: dict) -> list:
     """Notebook 07's runs as jobs, with the labels ``(arm, poses trained on, run)``: for each run k
     (seed ``seed + k``), every arm of :data:`PRIMARY_ARMS` on the seen pool, the reference arms
-    (``reference_arms``) on the all-poses pool, and for the first ``secondary_runs`` runs the arms
-    of :data:`SECONDARY_ARMS`; ``pools`` and ``validation`` map ``"seen"`` and ``"all"`` to
-    ``(folder, n_frames)``, ``rates`` each arm to its learning rate."""
+    (``reference_arms``) on the all-poses pool, for the first ``secondary_runs`` runs the arms of
+    :data:`SECONDARY_ARMS` and for the first ``whole_frame_runs`` those of :data:`WHOLE_FRAME_ARMS`
+    (a reference arm runs on all poses only where it also runs on seen ones); ``pools`` and ``validation`` map ``"seen"`` and ``"all"`` to ``(folder, n_frames)``, ``rates``
+    each arm to its learning rate."""
     from ..jobs import Job
 
     reference = [a for a in params["reference_arms"].split(",") if a]
     planned = []
     for k in range(params["runs"]):
         seed = params["seed"] + k
-        todo = [(a, "seen") for a in PRIMARY_ARMS] + [(a, "all") for a in reference]
-        todo += [(a, "seen") for a in SECONDARY_ARMS] if k < params["secondary_runs"] else []
+        seen = list(PRIMARY_ARMS) + (list(SECONDARY_ARMS) if k < params["secondary_runs"] else []) + \
+            (list(WHOLE_FRAME_ARMS) if k < params["whole_frame_runs"] else [])
+        # a reference run only where its arm has a seen run to pair with (a gap needs both)
+        todo = [(a, "seen") for a in seen] + [(a, "all") for a in reference if a in seen]
         for arm, poses in todo:
             job = Job(view_run, _spec(params, arm, seed, rates[arm], pools[poses], validation[poses]))
             planned.append(((arm, poses, k), job))

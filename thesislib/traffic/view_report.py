@@ -20,14 +20,15 @@ import numpy as np
 
 from ..stats import Comparison, compare, family_confidence
 from ..style import span
+from .chapters import VIEW_LABELS, view_comparison_label
 from .distance import evaluate, frame_errors
 
 TEST_SETS = ("seen", "unseen", "extrapolated")
 GAP_SETS = ("unseen", "extrapolated")  # where a gap can show: the poses that seen-trained arms never saw
 PRIMARY = "gap_spherical_vs_planar_extrapolated"
 LATE = 0.9  # a best epoch past this share of the most epochs: the run may not have converged
-LABELS = {"rays_only": "rays only (no pixels)", "planar": "planar", "normalised": "normalised",
-          "spherical": "spherical", "planar_pixel_coords": "planar (pixel coordinates)"}
+LABELS = VIEW_LABELS
+COMPARATOR = {"whole_frame": "whole_frame_planar"}  # a gap's planar comparator (else planar crops)
 
 
 def score_runs(planned, results, make_model, tests: dict, k_noise: float, seed: int) -> dict:
@@ -71,16 +72,25 @@ def errors_by_arm(scored: dict, poses: str, key: str = "mae_m") -> dict:
             for arm in arms}
 
 
+IMPROVING = 0.01  # a late best epoch that beat the best before it by more than this share: still improving
+
+
 def convergence(scored: dict, epochs: int) -> dict:
-    """Per arm and poses trained on, each run's best validation error, best epoch, epochs run and
-    whether its best epoch fell in the last 10 % of the most epochs (``late``: it may still have
-    been improving)."""
+    """Per arm and poses trained on, each run's best validation error, best epoch, epochs run,
+    whether its best epoch fell in the last 10 % of the most epochs (``late``) and whether it was
+    then still improving (``improving``: its best in those epochs lower than its best before them
+    by more than 1 %). With one cosine period the learning rate ends near zero, so a late best
+    epoch alone is expected even of a converged run; ``improving`` is the sign that it was not."""
     out = {}
     for (arm, poses, k), entry in sorted(scored.items()):
         h = entry["history"]
+        curve = np.asarray(h["val"]["err_d"], dtype=float)
+        cut = int(np.floor(LATE * epochs))
+        improving = bool(len(curve) > cut > 0 and curve[cut:].min() < (1 - IMPROVING) * curve[:cut].min())
         out.setdefault(f"{arm}/{poses}", []).append(
             {"run": k, "val_mae_m": float(h["best_val_mae_m"]), "best_epoch": int(h["best_epoch"]),
-             "epochs_run": int(h.get("epochs_run", h["total_epochs"])), "late": bool(h["best_epoch"] > LATE * epochs)})
+             "epochs_run": int(h.get("epochs_run", h["total_epochs"])), "late": bool(h["best_epoch"] > LATE * epochs),
+             "improving": improving})
     return out
 
 
@@ -89,6 +99,11 @@ def _paired(scored, a: tuple, b: tuple, test: str):
     runs = sorted(set(_runs(scored, *a)) & set(_runs(scored, *b)))
     grab = lambda arm: np.array([scored[arm + (k,)]["per_frame"][test] for k in runs])
     return grab(a), grab(b)
+
+
+def _gap_runs(scored, arm: str, base: str) -> list[int]:
+    """The runs where both arms have a seen and an all-poses run."""
+    return sorted(set.intersection(*(set(_runs(scored, a, p)) for a in (arm, base) for p in ("seen", "all"))))
 
 
 def _gaps(scored, arm: str, test: str, runs: list[int]) -> np.ndarray:
@@ -104,20 +119,22 @@ def view_comparisons(scored: dict, weights: dict, effects: dict) -> dict[str, Co
     test set to its frames' pair counts, ``effects`` is the claim's δ and Δ."""
     reference = sorted({a for a, p, _ in scored if p == "all"})
     todo = {}
-    if "planar" in reference:
-        for arm in (a for a in reference if a != "planar"):
-            runs = sorted(set(_runs(scored, arm, "all")) & set(_runs(scored, "planar", "all")))
-            for test in GAP_SETS:
-                todo[f"gap_{arm}_vs_planar_{test}"] = (_gaps(scored, arm, test, runs), _gaps(scored, "planar", test, runs),
-                                                       test)
+    for arm in reference:
+        base = COMPARATOR.get(arm, "planar")
+        if arm in ("planar", "whole_frame_planar") or base not in reference:
+            continue
+        runs = _gap_runs(scored, arm, base)
+        for test in GAP_SETS:
+            todo[f"gap_{arm}_vs_{base}_{test}"] = (_gaps(scored, arm, test, runs), _gaps(scored, base, test, runs), test)
     seen_arms = {a for a, p, _ in scored if p == "seen"}
-    pairs = [(v, "rays_only") for v in ("planar", "normalised", "spherical")] + \
-        [(v, "planar") for v in ("normalised", "spherical")] + [("planar", "planar_pixel_coords")]
+    pairs = [(v, "rays_only") for v in ("planar", "normalised", "spherical", "whole_frame")] + \
+        [(v, "planar") for v in ("normalised", "spherical")] + [("whole_frame", "whole_frame_planar"),
+                                                                ("planar", "planar_pixel_coords")]
     for a, b in pairs:
         if a in seen_arms and b in seen_arms:
             for test in TEST_SETS:
                 todo[f"{a}_vs_{b}_{test}"] = _paired(scored, (a, "seen"), (b, "seen"), test) + (test,)
-    family = family_confidence(max(len(todo) - 1, 1))
+    family = family_confidence(max(len(todo) - (PRIMARY in todo), 1))
     return {name: compare(better, worse, lower_is_better=True, weights=weights[test], **effects,
                           confidence=0.95 if name == PRIMARY else family)
             for name, (better, worse, test) in todo.items()}
@@ -125,18 +142,9 @@ def view_comparisons(scored: dict, weights: dict, effects: dict) -> dict[str, Co
 
 def comparison_rows(comparisons: dict) -> list[list]:
     """The comparisons' table rows: what, test poses, effect, interval, runs, verdict."""
-    rows = []
-    for name, c in comparisons.items():
-        what, test = name.rsplit("_", 1)
-        if what.startswith("gap_"):
-            arm = what[len("gap_"):].split("_vs_")[0]
-            label = f"planar's gap − {LABELS[arm]}'s gap"
-        else:
-            a, b = what.split("_vs_")
-            label = f"{LABELS[a]} against {LABELS[b]}"
-        rows.append([label + (" (primary)" if name == PRIMARY else ""), test, f"{c.effect:+.3f}",
-                     f"[{c.low:+.3f}, {c.high:+.3f}]", c.n, c.verdict])
-    return rows
+    return [[view_comparison_label(name).rsplit(", ", 1)[0] + (" (primary)" if name == PRIMARY else ""),
+             name.rsplit("_", 1)[1], f"{c.effect:+.3f}", f"[{c.low:+.3f}, {c.high:+.3f}]", c.n, c.verdict]
+            for name, c in comparisons.items()]
 
 
 def mean_span(values) -> str:
@@ -199,11 +207,11 @@ def errors_table(metrics: dict) -> tuple[list, list]:
 
 
 def convergence_table(convergence: dict) -> tuple[list, list]:
-    """Header and rows of each arm's best epochs, epochs run and late runs."""
-    late = lambda runs: ", ".join(f"run {r['run']}" for r in runs if r["late"]) or "none"
-    return (["arm / poses", "best epochs", "epochs run", "best in the last 10 %"],
+    """Header and rows of each arm's best epochs, epochs run, late runs and runs still improving."""
+    which = lambda runs, key: ", ".join(f"run {r['run']}" for r in runs if r.get(key)) or "none"
+    return (["arm / poses", "best epochs", "epochs run", "best in the last 10 %", "still improving there (> 1 %)"],
             [[arm, ", ".join(str(r["best_epoch"]) for r in runs), ", ".join(str(r["epochs_run"]) for r in runs),
-              late(runs)] for arm, runs in convergence.items()])
+              which(runs, "late"), which(runs, "improving")] for arm, runs in convergence.items()])
 
 
 def cost_table(metrics: dict, rates: dict) -> tuple[list, list]:

@@ -18,9 +18,10 @@ how the 2D box itself moves. The normalised view's field of view is the angle fr
 to the farthest corner ray, times ``margin`` (at most 80°).
 
 **One sampler for every view**: each output cell is the mean of ``taps`` × ``taps`` bilinear samples
-spread evenly over the cell (as ``roi_align(sampling_ratio=2)`` does for ``taps=2``), and a sample
-that falls outside the image, or behind the camera, is zero, whatever the view
-(:func:`sample_cells`).
+spread evenly over the cell (as ``roi_align(sampling_ratio=2)`` does for ``taps=2``), each read from
+the level of the frame's pyramid that the taps' spacing asks for (so that a coarse cell, as the
+sphere's polar cells are, averages its area instead of aliasing), and a sample that falls outside
+the image, or behind the camera, is zero, whatever the view (:func:`sample_cells`).
 """
 
 from __future__ import annotations
@@ -123,22 +124,50 @@ def direction_pixels(cameras, directions) -> np.ndarray:
     return np.stack([u, v], axis=-1)
 
 
+LEVELS = 5  # the frame and four halvings of it: the area a tap averages grows with the taps' spacing
+
+
+def tap_levels(pixels) -> np.ndarray:
+    """Each tap's level ``(K, H, W)`` of the frame's pyramid: ``floor(log2(spacing))`` of its
+    spacing in pixels from its neighbouring taps (the larger of rows and columns), in ``[0, LEVELS)``,
+    so that a tap reads the frame averaged over about the area between taps (level 0 where the taps
+    lie at most 2 pixels apart, or behind the camera)."""
+    p = np.asarray(pixels, dtype=np.float64)
+    rows = np.linalg.norm(np.diff(p, axis=1), axis=-1)
+    cols = np.linalg.norm(np.diff(p, axis=2), axis=-1)
+    rows = np.concatenate([rows, rows[:, -1:]], axis=1)
+    cols = np.concatenate([cols, cols[:, :, -1:]], axis=2)
+    spacing = np.nan_to_num(np.fmax(rows, cols), nan=1.0)
+    return np.clip(np.floor(np.log2(np.maximum(spacing, 1.0))), 0, LEVELS - 1).astype(np.int64)
+
+
 def sample_cells(images: torch.Tensor, image_index, pixels, taps: int) -> torch.Tensor:
     """``(K, 3, H, W)``: the mean of each cell's ``taps`` × ``taps`` bilinear samples of
     ``images[image_index[k]]`` at ``pixels`` ``(K, H * taps, W * taps, 2)`` (u, v: pixel centres at
-    half-integers); a sample outside the image or NaN (behind the camera) is zero."""
+    half-integers), each tap read from the level of the frame's pyramid that its spacing asks for
+    (:func:`tap_levels`: 2 x 2 means of the level below; the same rule for every view); a sample
+    outside the image or NaN (behind the camera) is zero."""
     h, w = images.shape[-2:]
     p = np.asarray(pixels, dtype=np.float64)
-    grid = np.stack([p[..., 0] / w * 2 - 1, p[..., 1] / h * 2 - 1], axis=-1)
+    grid = np.stack([p[..., 0] / w * 2 - 1, p[..., 1] / h * 2 - 1], axis=-1)  # the same at every level
     grid = torch.from_numpy(np.nan_to_num(grid, nan=-2.0).astype(np.float32)).to(images.device, images.dtype)
+    levels = torch.as_tensor(tap_levels(p), device=images.device)
     index = np.asarray(image_index, dtype=np.int64)
     k, rows, cols = grid.shape[:3]
-    samples = images.new_empty((k, images.shape[1], rows, cols))
-    for i in np.unique(index):  # one call per frame, its boxes' grids stacked (no copy of the frame per box)
+    samples = images.new_zeros((k, images.shape[1], rows, cols))
+    for i in np.unique(index):  # one call per frame and level, its boxes' grids stacked (no copy per box)
         mine = torch.as_tensor(np.flatnonzero(index == i), device=images.device)
-        stacked = F.grid_sample(images[int(i)][None], grid[mine].reshape(1, -1, cols, 2), mode="bilinear",
-                                padding_mode="zeros", align_corners=False)  # (1, C, n * rows, cols)
-        samples[mine] = stacked[0].reshape(images.shape[1], len(mine), rows, cols).transpose(0, 1)
+        level_image = images[int(i)][None]
+        for level in range(int(levels[mine].max()) + 1):
+            if level:
+                level_image = F.avg_pool2d(level_image, 2, ceil_mode=True)
+            used = levels[mine] == level
+            if not bool(used.any()):
+                continue
+            stacked = F.grid_sample(level_image, grid[mine].reshape(1, -1, cols, 2), mode="bilinear",
+                                    padding_mode="zeros", align_corners=False)  # (1, C, n * rows, cols)
+            read = stacked[0].reshape(images.shape[1], len(mine), rows, cols).transpose(0, 1)
+            samples[mine] = torch.where(used[:, None], read, samples[mine])
     return F.avg_pool2d(samples, taps) if taps > 1 else samples
 
 
