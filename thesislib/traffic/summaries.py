@@ -22,6 +22,17 @@ def _by_verdict(comparisons: dict[str, Comparison], label: str = "") -> str:
                      for v in VERDICTS if any(c.verdict == v for c in comparisons.values()))
 
 
+def _counted(comparisons: dict[str, Comparison], label) -> str:
+    """``"12 inconclusive; agrees: <labels>"``: how many got each verdict, naming the comparisons
+    of every verdict but ``inconclusive``."""
+    parts = []
+    for v in VERDICTS:
+        names = [label(k) for k, c in comparisons.items() if c.verdict == v]
+        if names:
+            parts.append(f"{len(names)} inconclusive" if v == "inconclusive" else f"{v}: {'; '.join(names)}")
+    return "; ".join(parts)
+
+
 def vehicle_distances(metrics: dict, params: dict) -> list[str]:
     """Notebook 06: D_d against its control arm and the no-pixel runs, the noise sweep, the extras."""
     test = {arm: mean(v) for arm, v in metrics["test_mae_m"].items()}
@@ -75,10 +86,10 @@ def spherical_distances(metrics: dict, params: dict, primary: str = "gap_spheric
                      "training frames, so the interval covers the draw of poses only in part.")
     control = {k: c for k, c in cmp.items() if "_vs_rays_only_" in k}
     if control:
-        lines.append("- Against the rays-only control (does a pixel branch help at all?): " + _by_verdict(
-            {view_comparison_label(k): c for k, c in control.items()}) + ".")
+        lines.append("- Against the rays-only control (does a pixel branch help at all?): "
+                     + _counted(control, view_comparison_label) + ".")
     lines.append(f"- The {len(secondary)} secondary comparisons (one family, Bonferroni): "
-                 + _by_verdict({view_comparison_label(k): c for k, c in secondary.items()}) + ".")
+                 + _counted(secondary, view_comparison_label) + ".")
     runs = [(arm, r) for arm, by in metrics["convergence"].items() for r in by]
     improving = [f"{arm} run {r['run']}" for arm, r in runs if r.get("improving")]
     lines.append(f"- Convergence: {sum(r['late'] for _, r in runs)} of {len(runs)} runs had their best epoch in the "
