@@ -327,7 +327,7 @@ SPHERICAL_DISTANCES = Chapter(
                       "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=50),
         "secondary_runs": Param("int", 2, 3, 10, "seeds of the normalised and pixel-coordinate arms (the first runs)",
                                 low=1, high=50),
-        "whole_frame_runs": Param("int", 2, 0, 10, "seeds of the whole-frame arms (the frame on the sphere once, and "
+        "whole_frame_runs": Param("int", 1, 0, 10, "seeds of the whole-frame arms (the frame on the sphere once, and "
                                   "its planar comparator; 0: not run)", low=0, high=50),
         "reference_arms": Param("str", "rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
                                 "rays_only,planar,spherical",
@@ -338,7 +338,7 @@ SPHERICAL_DISTANCES = Chapter(
                           low=0, high=10_000),
         "lr_grid": Param("str", "0.002,0.004", "0.004,0.008", "0.002,0.004,0.008", "learning rates each arm's pilot "
                          "tries (seed + 1000, seen poses); the one with the lowest validation error is then fixed"),
-        "pilot_epochs": Param("int", 2, 12, 60, "epochs of each pilot run (its own cosine period)", low=1, high=10_000),
+        "pilot_epochs": Param("int", 1, 12, 60, "epochs of each pilot run (its own cosine period)", low=1, high=10_000),
         "pilot_seeds": Param("int", 1, 1, 3, "seeds of the pilot at each rate (their mean validation error decides)",
                              low=1, high=10),
         "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training, validation and test (the thesis: 0.2)",
