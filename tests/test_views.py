@@ -295,12 +295,17 @@ def test_the_runs_pair_their_arms_and_draw_their_own_frames():
                               n_train_frames=10, reference_arms="planar,spherical", whole_frame_runs=1)
     pools = {"seen": ("/tmp/pool_seen", 40), "all": ("/tmp/pool_all", 40)}
     validation = {"seen": ("/tmp/val_seen", 8), "all": ("/tmp/val_all", 8)}
+    params = {**params, "n_val_frames": 5}
     planned = planned_view_runs(params, {arm: 0.004 for arm in ARMS}, pools, validation)
     labels = [label for label, _ in planned]
     assert labels.count(("planar", "all", 2)) == 1 and ("normalised", "seen", 2) not in labels  # fewer runs
     assert {a for a, p, k in labels if p == "seen" and k == 0} == set(ARMS)
     assert {a for a, p, k in labels if p == "seen" and k == 1} == set(PRIMARY_ARMS + SECONDARY_ARMS)
     frames = {label: job.spec["train_frames"] for label, job in planned}
+    checks = {label: job.spec["validation_frames"] for label, job in planned}
+    assert len({tuple(f) for (a, p, k), f in checks.items() if k == 0}) == 1  # one validation draw per run
+    assert checks[("planar", "seen", 0)] != checks[("planar", "seen", 1)]
+    assert all(len(f) == params["n_val_frames"] and max(f) < 8 for f in checks.values())
     for k in range(3):
         drawn = {tuple(f) for (a, p, run), f in frames.items() if run == k}
         assert len(drawn) == 1  # every arm of run k, and its references, take the same frame indices

@@ -319,8 +319,10 @@ SPHERICAL_DISTANCES = Chapter(
                                 low=1, high=99_999),
         "pool_frames": Param("int", 12, 160, 6000, "frames of each training pool (seen poses; all poses), from "
                              "which run k draws its n_train_frames with seed + k", low=1, high=99_999),
-        "n_val_frames": Param("int", 8, 24, 120, "validation frames of each pool's poses (another seed): each run's "
-                              "best epoch and the learning-rate pilot", low=1, high=99_999),
+        "n_val_frames": Param("int", 8, 24, 120, "validation frames of each run, drawn from its poses' validation "
+                              "pool with seed + k: its best epoch (and the learning-rate pilot's)", low=1, high=99_999),
+        "val_pool_frames": Param("int", 12, 40, 1200, "frames of each validation pool (seen poses; all poses, another "
+                                 "seed)", low=1, high=99_999),
         "n_test_frames": Param("int", 8, 32, 200, "test frames of each pose set (seen, unseen, extrapolated: the "
                                "same scenes, other cameras): every reported error", low=1, high=99_999),
         "runs": Param("int", 2, 5, 10, "seeds of the primary arms (rays only, planar, spherical) and of the all-poses "
@@ -361,6 +363,8 @@ SPHERICAL_DISTANCES = Chapter(
                                             "twice, stays an integer)", ('crop_size',)),
         Constraint(lambda p: p["pool_frames"] >= p["n_train_frames"], "pool_frames must be at least n_train_frames "
                    "(each run draws its training frames from the pool)", ("pool_frames", "n_train_frames")),
+        Constraint(lambda p: p["val_pool_frames"] >= p["n_val_frames"], "val_pool_frames must be at least "
+                   "n_val_frames (each run draws its validation frames from the pool)", ("val_pool_frames", "n_val_frames")),
         Constraint(lambda p: p["secondary_runs"] <= p["runs"], "secondary_runs must be at most runs",
                    ("secondary_runs", "runs")),
         Constraint(lambda p: p["whole_frame_runs"] <= p["runs"], "whole_frame_runs must be at most runs",

@@ -232,7 +232,8 @@ def view_run(spec: dict) -> dict:
     ``readout``), its outputs fitted to its training frames, trained by
     :func:`thesislib.traffic.distance.train` with the :class:`~thesislib.traffic.distance.TrainConfig`
     fields ``spec["config"]`` and ``spec["seed"]`` on the frames ``spec["train_frames"]`` of the pool
-    ``spec["train"]``, its best epoch chosen on ``spec["validation"]`` (``[folder, n_frames]`` of
+    ``spec["train"]``, its best epoch chosen on the frames ``spec["validation_frames"]`` of the pool
+    ``spec["validation"]`` (each ``[folder, n_frames]`` of
     :func:`~thesislib.traffic.dataset.generate_dataset`, relative to the repository root or
     absolute), on ``spec["device"]``, chosen where the job runs. Returns the module's ``state`` and
     its training ``history``."""
@@ -241,8 +242,8 @@ def view_run(spec: dict) -> dict:
     from .dataset import VehiclePairs
     from .distance import TrainConfig, train
 
-    pool, val_data = (VehiclePairs(repo_root() / spec[k][0], n_frames=spec[k][1]) for k in ("train", "validation"))
-    train_data = pool.subset(spec["train_frames"])
+    pool, val_pool = (VehiclePairs(repo_root() / spec[k][0], n_frames=spec[k][1]) for k in ("train", "validation"))
+    train_data, val_data = pool.subset(spec["train_frames"]), val_pool.subset(spec["validation_frames"])
     torch.manual_seed(spec["seed"])
     model = ViewDistanceModule(spec["view"], spec["box_input"], image_size=train_data.image_size,
                                crop_size=spec["crop_size"], margin=spec["margin"], spherical_map=spec["spherical_map"],
@@ -255,11 +256,12 @@ def view_run(spec: dict) -> dict:
 def view_datasets(params: dict) -> dict:
     """Notebook 07's data sets: ``{name: (pose set, frames, data seed)}``. The two training pools
     (seen poses; all pose bands) share their scenes (seed ``4 * seed``) and differ in their cameras,
-    as do the two validation sets (``4 * seed + 1``) and the three test sets (``4 * seed + 2``: the
+    as do the two validation pools (``4 * seed + 1``) and the three test sets (``4 * seed + 2``: the
     same scenes from seen, unseen and extrapolated poses)."""
     base = 4 * params["seed"]
+    val = params["val_pool_frames"]
     return {"pool_seen": ("seen", params["pool_frames"], base), "pool_all": ("all", params["pool_frames"], base),
-            "val_seen": ("seen", params["n_val_frames"], base + 1), "val_all": ("all", params["n_val_frames"], base + 1),
+            "val_seen": ("seen", val, base + 1), "val_all": ("all", val, base + 1),
             **{f"test_{t}": (t, params["n_test_frames"], base + 2) for t in ("seen", "unseen", "extrapolated")}}
 
 
@@ -287,12 +289,13 @@ def view_config(params: dict, lr: float, epochs: int | None = None):
                        restart_epochs=epochs, eval_seed=params["seed"], patience=params["patience"])
 
 
-def training_frames(params: dict, run_seed: int, pool_frames: int) -> list[int]:
-    """The ``n_train_frames`` frames that the run of seed ``run_seed`` draws from a pool of
-    ``pool_frames`` (the same for every arm of that run, and for its all-poses reference in its own
-    pool), sorted."""
-    rng = np.random.default_rng([int(run_seed), 11])
-    return sorted(int(f) for f in rng.choice(pool_frames, size=params["n_train_frames"], replace=False))
+def training_frames(params: dict, run_seed: int, pool_frames: int, part: str = "train") -> list[int]:
+    """The ``n_train_frames`` (``part="train"``) or ``n_val_frames`` (``"validation"``) frames that
+    the run of seed ``run_seed`` draws from a pool of ``pool_frames`` (the same for every arm of that
+    run, and for its all-poses reference in its own pool), sorted."""
+    n, tag = (params["n_train_frames"], 11) if part == "train" else (params["n_val_frames"], 13)
+    rng = np.random.default_rng([int(run_seed), tag])
+    return sorted(int(f) for f in rng.choice(pool_frames, size=n, replace=False))
 
 
 def _spec(params: dict, arm: str, seed: int, lr: float, train: tuple, validation: tuple, epochs=None) -> dict:
@@ -304,6 +307,7 @@ def _spec(params: dict, arm: str, seed: int, lr: float, train: tuple, validation
     return {"view": view, "box_input": box_input, "seed": int(seed), "train": [relative(train[0]), int(train[1])],
             "train_frames": training_frames(params, seed, int(train[1])),
             "validation": [relative(validation[0]), int(validation[1])],
+            "validation_frames": training_frames(params, seed, int(validation[1]), "validation"),
             "config": asdict(view_config(params, lr, epochs)), "crop_size": params["crop_size"], "margin": params["margin"],
             "spherical_map": params["spherical_map"], "readout": params["spherical_readout"],
             "device": params["device"]}
