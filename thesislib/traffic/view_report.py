@@ -54,6 +54,20 @@ def score_runs(planned, results, make_model, tests: dict, k_noise: float, seed: 
     return scored
 
 
+def box_half_angles_deg(data) -> np.ndarray:
+    """Each vehicle's angle, in degrees, from its box's centre ray to its farthest corner ray (the
+    clean boxes of ``data``, seen by each frame's camera): what a spherical view about the ray must
+    resolve."""
+    from .views import box_rays
+
+    out = []
+    for f, members in enumerate(data.frame_vehicles):
+        if len(members):
+            rays = box_rays(data.cameras[f], data.vehicles["box_corners"][members])
+            out.append(np.degrees(np.arccos(np.clip((rays[:, 1:] * rays[:, :1]).sum(-1), -1, 1)).max(1)))
+    return np.concatenate(out) if out else np.zeros(0)
+
+
 def frame_weights(data) -> np.ndarray:
     """Each frame's number of pairs, over the frames that hold one: the weights of
     :func:`~thesislib.traffic.distance.frame_errors`' items."""
