@@ -3,6 +3,10 @@ and the F1 route against summed counts."""
 
 import functools
 
+from dataclasses import replace
+
+from scipy.stats import t as stats_t
+
 import numpy as np
 import pytest
 
@@ -291,6 +295,48 @@ def test_runs_to_decide_from_the_observed_spread():
     assert runs_to_decide(c, smallest_effect=20.0) == 2
     assert runs_to_decide(compare(np.ones((1, 4)), np.zeros((1, 4)), single_run="judged")) is None  # one run
     assert runs_to_decide(c.judged(None, None)) is None  # no δ
+
+
+def test_power_matches_a_simulation_of_the_same_t_interval():
+    """power() against the fraction of simulated reruns whose interval excludes 0, for normal run
+    differences of the spread that the given interval implies."""
+    from scipy import stats
+
+    from thesislib.stats import Comparison, power
+
+    sd, delta = 2.0, 1.5
+    half = stats.t.ppf(0.975, 4) * sd / np.sqrt(5)
+    c = Comparison(0.3, 0.3 - half, 0.3 + half, 5, 1, "inconclusive", "jackknife", 0.95, smallest_effect=delta)
+    rng = np.random.default_rng(0)
+    for runs in (3, 10, 20):
+        d = rng.normal(delta, sd, size=(20_000, runs))
+        low = d.mean(1) - stats.t.ppf(0.975, runs - 1) * d.std(1, ddof=1) / np.sqrt(runs)
+        assert abs(power(c, runs) - (low > 0).mean()) < 0.015, runs
+    assert power(c, 10) < power(c, 20) and power(c, 10, effect=3.0) > power(c, 10)
+    assert power(c.judged(None, None), 10) is None  # no effect to detect
+    assert power(replace(c, n=1), 10) is None
+    with pytest.raises(ValueError, match="runs"):
+        power(c, 1)
+
+
+def test_power_and_runs_to_decide_project_the_run_and_item_parts_separately():
+    """compare() records the jackknife's two parts; more runs shrink only the run part, more items
+    only the item part, so a spread that lies in the test items is not cured by runs."""
+    from thesislib.stats import power
+
+    rng = np.random.default_rng(1)
+    item_effects = rng.normal(0, 1.0, size=40)  # the items differ a lot, the runs hardly
+    better = 0.3 + item_effects + rng.normal(0, 0.01, size=(5, 40))
+    worse = np.zeros((5, 40)) + rng.normal(0, 0.01, size=(5, 40))
+    c = compare(better, worse, smallest_effect=0.2)
+    assert c.item_variance > 100 * c.run_variance > 0
+    assert np.isclose(c.run_variance + c.item_variance,
+                      ((c.high - c.low) / 2 / stats_t.ppf(0.975, 4)) ** 2)
+    assert Comparison.from_dict(c.as_dict()) == c
+    assert runs_to_decide(c) == 10_000  # the items' part alone keeps the interval wider than δ
+    assert runs_to_decide(c, items=4000) < 50  # a hundred times the items decides it
+    assert power(c, 10, items=400) > power(c, 10) > 0
+    assert abs(power(c, 50) - power(c, 10)) < 0.05  # runs hardly help here
 
 
 # --------------------------------------------------------------------------- 0/1 outcomes

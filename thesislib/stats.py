@@ -103,7 +103,9 @@ class Comparison:
     ``verdict``: one of :data:`VERDICTS` (or ``"exploratory"``, set by a caller for a descriptive
     row); ``method`` and ``confidence`` as asked; ``smallest_effect`` (δ) and ``thesis_effect`` (Δ)
     as the verdict used them (``None`` when not given); ``dof``: the t quantile's degrees of freedom
-    (``None`` for an unbounded interval or an exact test)."""
+    (``None`` for an unbounded interval or an exact test); ``run_variance`` and ``item_variance``:
+    the jackknife's two parts of the effect's variance (the runs', the items'), which
+    :func:`power` projects to other numbers of runs and items (``None`` where not computed)."""
 
     effect: float
     low: float
@@ -116,11 +118,14 @@ class Comparison:
     smallest_effect: float | None = None
     thesis_effect: float | None = None
     dof: float | None = None
+    run_variance: float | None = None
+    item_variance: float | None = None
 
     def as_dict(self) -> dict:
         return {"effect": self.effect, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
                 "verdict": self.verdict, "method": self.method, "confidence": self.confidence,
-                "smallest_effect": self.smallest_effect, "thesis_effect": self.thesis_effect, "dof": self.dof}
+                "smallest_effect": self.smallest_effect, "thesis_effect": self.thesis_effect, "dof": self.dof,
+                "run_variance": self.run_variance, "item_variance": self.item_variance}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Comparison":
@@ -132,7 +137,8 @@ class Comparison:
         high = np.inf if d["high"] is None else float(d["high"])
         optional = lambda key: None if d.get(key) is None else float(d[key])
         return cls(float(d["effect"]), low, high, n, int(d["items"]), d["verdict"], d["method"], float(d["confidence"]),
-                   optional("smallest_effect"), optional("thesis_effect"), optional("dof"))
+                   optional("smallest_effect"), optional("thesis_effect"), optional("dof"), optional("run_variance"),
+                   optional("item_variance"))
 
     def judged(self, smallest_effect: float | None, thesis_effect: float | None) -> "Comparison":
         """The same interval judged with these δ and Δ (an exploratory row stays exploratory)."""
@@ -146,25 +152,60 @@ class Comparison:
                 f"{runs} runs per arm): {self.verdict}")
 
 
-def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None) -> int | None:
+def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None, items: int | None = None) -> int | None:
     """Runs per arm at which the interval's half-width would fall below δ / 2 (δ: ``smallest_effect``,
     else the comparison's own), the width at which every outcome gets a verdict other than
     inconclusive (an effect within δ / 2 of 0 is then negligible, one beyond it excludes 0), if the
-    spread seen here held and the variance shrank as 1 / runs (the item part does not shrink with
-    runs, so this is a lower bound when items dominate). ``None`` when it cannot be said (one run,
-    an unbounded interval, no δ); at most 10 000."""
+    spread seen here held: the run part of the variance shrinks as 1 / runs, the item part as
+    1 / items (``items``: the comparison's unless given), so the items can keep the half-width above
+    δ / 2 however many runs there are (then 10 000, the most this returns). ``None`` when it cannot
+    be said (one run, an unbounded interval, no δ)."""
     delta = _effect_size("smallest_effect", smallest_effect if smallest_effect is not None
                          else comparison.smallest_effect)
-    n = comparison.n if isinstance(comparison.n, int) else min(comparison.n)
-    if delta is None or n < 2 or not (np.isfinite(comparison.low) and np.isfinite(comparison.high)):
+    if delta is None or _projected_sd(comparison, 2, items) is None:
         return None
-    half = (comparison.high - comparison.low) / 2
     quantile = lambda runs: _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, runs - 1)
-    sd = half / quantile(n) * np.sqrt(n)  # the spread of one run's difference
     for runs in range(2, 10_001):
-        if quantile(runs) * sd / np.sqrt(runs) < delta / 2:
+        if quantile(runs) * _projected_sd(comparison, runs, items) < delta / 2:
             return runs
     return 10_000
+
+
+def _projected_sd(comparison: Comparison, runs: int, items: int | None):
+    """The effect's standard error at ``runs`` runs per arm and ``items`` items (default: the
+    comparison's): each jackknife part scaled by the runs or the items it is estimated from (the
+    whole variance as if of the runs, when the parts were not recorded). ``None`` when it cannot be
+    said (one run, an unbounded interval)."""
+    n = comparison.n if isinstance(comparison.n, int) else min(comparison.n)
+    if n < 2 or not (np.isfinite(comparison.low) and np.isfinite(comparison.high)):
+        return None
+    items = comparison.items if items is None else items
+    if comparison.run_variance is not None and comparison.item_variance is not None:
+        variance = comparison.run_variance * n / runs + comparison.item_variance * comparison.items / items
+    else:
+        half = (comparison.high - comparison.low) / 2
+        variance = (half / _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, n - 1)) ** 2 * n / runs
+    return float(np.sqrt(max(variance, 0.0)))
+
+
+def power(comparison: Comparison, runs: int, effect: float | None = None, items: int | None = None) -> float | None:
+    """The chance that the same comparison at ``runs`` runs per arm and ``items`` test items (default:
+    the comparison's) finds its interval above 0 if the true effect were ``effect`` (δ, the
+    comparison's smallest effect that matters, unless given) and the spread were what it was here:
+    Student's noncentral t with ``runs - 1`` degrees of freedom, noncentrality ``effect / se`` with
+    the standard error projected from the comparison's run and item parts (each scaled by its own
+    count), at the comparison's confidence. ``None`` when it cannot be said (one run, an unbounded
+    interval, no effect)."""
+    integer("runs", runs, low=2, high=100_000)
+    integer("items", items, low=1, optional=True)
+    effect = _effect_size("effect", effect if effect is not None else comparison.smallest_effect)
+    se = _projected_sd(comparison, runs, items)
+    if effect is None or se is None:
+        return None
+    if se == 0:
+        return 1.0
+    quantile = _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, runs - 1)
+    return float(_scipy_stats.nct.sf(quantile, runs - 1, effect / se))
 
 
 # --------------------------------------------------------------------------- per-run scores
@@ -259,7 +300,7 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
     fewest = min(a.shape[0], b.shape[0])
     # one run of one arm against several of the other, unpaired: that arm's run spread is unknown
     unknown_spread = fewest < 2 and max(a.shape[0], b.shape[0]) > 1
-    dof = None
+    dof = run_part = item_part = None
 
     if method == "jackknife":
         parts, dofs = [], []
@@ -269,6 +310,7 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
             loo_b = sums_b[None] - b.transpose(1, 0, 2)
             parts.append(_jackknife_var(full(loo_a, loo_b, items - 1)))
             dofs.append(items - 1)
+        item_part = parts[0] if parts else 0.0
         ra, rb = score(sums_a, items), score(sums_b, items)  # per-run scores
         runs_dof = None
         if fewest >= 2 and paired:
@@ -282,6 +324,7 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
                 dofs.append(len(arm) - 1)
             runs_dof = fewest - 1
         variance = float(sum(parts))
+        run_part = None if unknown_spread else float(variance - item_part)
         dof = None if unknown_spread else _degrees_of_freedom(parts, dofs, runs_dof, dof_rule)
         if dof is None or variance <= 0:  # no spread at all (identical differences): no basis for an interval
             low, high, dof = -np.inf, np.inf, None
@@ -304,7 +347,8 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
     said = verdict(low, high, delta, thesis)
     if max(a.shape[0], b.shape[0]) == 1 and single_run == EXPLORATORY:
         said = EXPLORATORY
-    return Comparison(effect, float(low), float(high), runs, items, said, method, float(confidence), delta, thesis, dof)
+    return Comparison(effect, float(low), float(high), runs, items, said, method, float(confidence), delta, thesis, dof,
+                      run_part, None if run_part is None else float(item_part))
 
 
 def compare(expected_better, expected_worse, *, lower_is_better: bool = False, paired: bool = True,
