@@ -58,6 +58,16 @@ def test_same_seed_same_frame(frame):
     assert not np.array_equal(frame.rgb, simulate_frame(4).rgb)
 
 
+def test_skipping_the_visible_fraction_changes_nothing_else(frame):
+    """Without the renders of each vehicle alone, the frame is the same and the fraction is NaN."""
+    quick = simulate_frame(3, visible_fraction=False)
+    assert np.array_equal(frame.rgb, quick.rgb) and np.array_equal(frame.segmentation, quick.segmentation)
+    for a, b in zip(frame.vehicles, quick.vehicles):
+        assert np.isnan(b["visible_fraction"]) and a["visible_pixels"] == b["visible_pixels"]
+        assert a["detected"] == b["detected"] and np.array_equal(a["corners3d"], b["corners3d"])
+        assert (a["box_corners"] is None and b["box_corners"] is None) or np.array_equal(a["box_corners"], b["box_corners"])
+
+
 def test_ground_truth_fields(frame):
     assert frame.rgb.shape == (360, 640, 3) and frame.rgb.dtype == np.uint8
     assert frame.detected, "a default frame has vehicles within 30 m"

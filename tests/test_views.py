@@ -211,6 +211,9 @@ def test_a_module_trains_on_frames_with_poses(tmp_path):
     keys = {dataset_folder(tmp_path, 5, intersection_camera(), 30.0, p).name for p in
             (None, (ranges, "seen"), (ranges, "unseen"), (PoseRanges(pole_offset_m=1.0), "unseen"))}
     assert len(keys) == 4 and folder.name in keys
+    assert dataset_folder(tmp_path, 5, intersection_camera(), 30.0, (ranges, "unseen"), visible_fraction=False) != folder
+    with pytest.raises(ValueError, match="visible_fraction must be True or False"):
+        generate_dataset(tmp_path, n_frames=8, seed=5, visible_fraction="no")
     data = VehiclePairs(folder)
     assert len(data.cameras) == 8 and all(ranges.contains(c, "unseen") for c in data.cameras)
     assert len({round(c.yaw_deg, 6) for c in data.cameras}) == 8
@@ -229,6 +232,8 @@ def test_a_module_trains_on_frames_with_poses(tmp_path):
         assert history["total_epochs"] == 2 and np.isfinite(history["best_val_mae_m"])
         again = evaluate(model, data, 0.2, seed=3)
         assert np.array_equal(again["err_d"], evaluate(model, data, 0.2, seed=3)["err_d"])
+        fresh = data.subset(range(8))  # a new data set of the same frames: its pyramids computed anew
+        assert np.array_equal(again["err_d"], evaluate(model, fresh, 0.2, seed=3)["err_d"])
 
 
 def test_the_view_modules_are_distance_modules_built_by_their_parent():
@@ -373,3 +378,32 @@ def test_coarse_cells_average_their_area_instead_of_aliasing():
     cells = sample_cells(checker, [0], pixels, 2)
     assert float((cells - 0.5).abs().max()) < 0.02
     assert tap_levels(planar_pixels(box, 64, margin=1.0, taps=2)).max() == 0  # fine taps read the frame itself
+
+
+def test_a_cached_pyramid_gives_the_cells_of_one_computed_per_call():
+    """sample_cells reads the same levels from cached_pyramids as it computes itself, bit for bit,
+    for every view, and the cache computes each frame's pyramid once."""
+    from thesislib.traffic import views
+
+    class Frames:  # the part of VehiclePairs that the cache reads
+        calls = 0
+
+        def __init__(self, images):
+            self.images = images
+
+        def float_frame(self, frame):
+            Frames.calls += 1
+            return self.images[frame]
+
+    torch.manual_seed(0)
+    images = torch.rand(3, 3, 90, 160)
+    cameras = [WideAngleCamera(width=160, height=90, hfov_deg=150.0, pitch_deg=30.0, yaw_deg=yaw)
+               for yaw in (0.0, 40.0, 80.0)]
+    boxes = torch.tensor([[10.0, 20.0, 60.0, 50.0], [70.0, 30.0, 150.0, 85.0], [40.0, 10.0, 44.0, 14.0]])
+    data = Frames(images)
+    pyramids = views.cached_pyramids(data, [0, 1, 2])
+    assert views.cached_pyramids(data, [2, 0, 1])[0] is pyramids[2] and Frames.calls == 3
+    for view in views.VIEWS:
+        plain = box_views(view, images, [0, 1, 2], boxes, cameras, size=8)
+        cached = box_views(view, None, [0, 1, 2], boxes, cameras, size=8, pyramids=pyramids)
+        assert torch.equal(plain, cached), view

@@ -19,6 +19,7 @@ Two images of the same rays are offered:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -50,14 +51,17 @@ class WideAngleCamera:
         object.__setattr__(self, "position", pos)
 
     # ------------------------------------------------------------------ frames
-    @property
+    @cached_property
     def rotation(self) -> np.ndarray:
-        """Rows are the camera axes (î forward, ĵ right, k̂ up) in world coordinates."""
+        """Rows are the camera axes (î forward, ĵ right, k̂ up) in world coordinates (computed once:
+        the camera is frozen; do not write to the array)."""
         p, y = np.radians(self.pitch_deg), np.radians(self.yaw_deg)
         forward = np.array([np.sin(y) * np.cos(p), np.cos(y) * np.cos(p), -np.sin(p)])
         right = np.array([np.cos(y), -np.sin(y), 0.0])
         up = np.cross(right, forward)
-        return np.stack([forward, right, up])
+        rotation = np.stack([forward, right, up])
+        rotation.setflags(write=False)
+        return rotation
 
     def to_camera(self, points_world) -> np.ndarray:
         """World points ``(..., 3)`` in camera coordinates (î, ĵ, k̂)."""

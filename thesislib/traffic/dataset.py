@@ -43,26 +43,29 @@ def _poses_dict(poses: tuple[PoseRanges, str] | None):
 
 
 def dataset_folder(root, seed: int, camera: WideAngleCamera, max_distance_m: float,
-                   poses: tuple[PoseRanges, str] | None = None) -> Path:
+                   poses: tuple[PoseRanges, str] | None = None, visible_fraction: bool = True) -> Path:
     cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
     settings = {"seed": seed, "camera": cam, "max_distance_m": max_distance_m, "per_shard": FRAMES_PER_SHARD,
                 "pybullet": metadata.version("pybullet")}
     if poses is not None:  # frames of moving cameras: the pose ranges and the set are part of the key
         settings["poses"] = _poses_dict(poses)
+    if not visible_fraction:  # frames without it are another data set
+        settings["visible_fraction"] = False
     digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode())
     digest.update(source_digest(__name__).encode())  # every thesislib module the generator runs
     return Path(root) / f"frames-{digest.hexdigest()[:12]}"
 
 
 def _make_shard(job) -> str:
-    folder, index, seed, camera_dict, max_distance_m, poses = job
+    folder, index, seed, camera_dict, max_distance_m, poses, visible_fraction = job
     seeds = [seed * SEED_STRIDE + index * FRAMES_PER_SHARD + k for k in range(FRAMES_PER_SHARD)]
     if poses is None:
         cameras = [WideAngleCamera(**camera_dict)] * len(seeds)
     else:
         ranges = PoseRanges(**{k: tuple(v) if isinstance(v, list) else v for k, v in poses["ranges"].items()})
         cameras = [ranges.camera(s, poses["set"]) for s in seeds]
-    frames = [simulate_frame(s, camera=c, max_distance_m=max_distance_m) for s, c in zip(seeds, cameras)]
+    frames = [simulate_frame(s, camera=c, max_distance_m=max_distance_m, visible_fraction=visible_fraction)
+              for s, c in zip(seeds, cameras)]
     rows = [(f, v) for f, frame in enumerate(frames) for v in frame.detected
             if v["box_corners"] is not None and v["box_mask"] is not None]
     arrays = {
@@ -86,11 +89,14 @@ def _make_shard(job) -> str:
 
 def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int = 2,
                      camera: WideAngleCamera | None = None, max_distance_m: float = 30.0,
-                     progress: bool = True, poses: tuple[PoseRanges, str] | None = None) -> Path:
+                     progress: bool = True, poses: tuple[PoseRanges, str] | None = None,
+                     visible_fraction: bool = True) -> Path:
     """Make (or reuse) at least ``n_frames`` frames; returns the data set's folder.
 
     ``poses = (PoseRanges(...), "seen" | "unseen")`` gives every frame its own camera from that set
-    (:mod:`thesislib.traffic.poses`, notebook 07) instead of ``camera``; each shard stores the poses."""
+    (:mod:`thesislib.traffic.poses`, notebook 07) instead of ``camera``; each shard stores the poses.
+    ``visible_fraction=False`` skips the render of each vehicle alone that its visible fraction needs
+    (stored as NaN; about a quarter of a frame's time), for notebooks that do not read it."""
     camera = camera or intersection_camera()
     if poses is not None:
         if not (isinstance(poses, tuple) and len(poses) == 2 and isinstance(poses[0], PoseRanges)):
@@ -102,14 +108,18 @@ def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int 
         raise ValueError(f"n_frames must be below {SEED_STRIDE}, got {n_frames}")
     if not (isinstance(max_distance_m, (int, float)) and max_distance_m > 0):
         raise ValueError(f"max_distance_m must be a positive number, got {max_distance_m!r}")
-    folder = dataset_folder(root or default_root(), int(seed), camera, float(max_distance_m), poses)
+    if not isinstance(visible_fraction, bool):
+        raise ValueError(f"visible_fraction must be True or False, got {visible_fraction!r}")
+    folder = dataset_folder(root or default_root(), int(seed), camera, float(max_distance_m), poses, visible_fraction)
     cam = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(camera).items()}
     with shards.locked(folder):  # another process making the same frames finishes first
         todo = shards.prepare(folder, n_frames, FRAMES_PER_SHARD)
         atomic_write_text(folder / "config.json", json.dumps({"seed": int(seed), "camera": cam,
                                                               "max_distance_m": float(max_distance_m),
-                                                              "poses": _poses_dict(poses)}, indent=2) + "\n")
-        jobs = [(str(folder), k, int(seed), cam, float(max_distance_m), _poses_dict(poses)) for k in todo]
+                                                              "poses": _poses_dict(poses),
+                                                              "visible_fraction": visible_fraction}, indent=2) + "\n")
+        jobs = [(str(folder), k, int(seed), cam, float(max_distance_m), _poses_dict(poses), visible_fraction)
+                for k in todo]
         shards.run(_make_shard, jobs, FRAMES_PER_SHARD, workers, "simulating intersections", "frame", progress,
                    folder=folder)
     return folder
@@ -226,11 +236,29 @@ class VehiclePairs:
     def __len__(self) -> int:
         return len(self.pairs)
 
-    def float_images(self, frames):
-        """Frames ``frames`` as ``(len(frames), 3, H, W)`` float32 in [0, 1]."""
+    def float_frame(self, frame: int):
+        """Frame ``frame`` as ``(3, H, W)`` float32 in [0, 1], converted once and kept (4 bytes a
+        value where ``rgb`` holds 1: a training run reads the same frames every epoch, and this set's
+        frames never change). The tensor is shared: read it, never write to it."""
         if self.rgb is None:
             raise ValueError("these pairs have no images (VehiclePairs.from_arrays): use a no-pixel module")
-        return self.rgb[np.asarray(frames, dtype=np.int64)].float().div_(255.0)
+        kept = self.__dict__.setdefault("_float_frames", {})
+        frame = int(frame)
+        if frame not in kept:
+            kept[frame] = self.rgb[frame].float().div_(255.0)
+        return kept[frame]
+
+    def float_images(self, frames):
+        """Frames ``frames`` as ``(len(frames), 3, H, W)`` float32 in [0, 1], a new tensor (of
+        :meth:`float_frame`'s)."""
+        import torch
+
+        if self.rgb is None:
+            raise ValueError("these pairs have no images (VehiclePairs.from_arrays): use a no-pixel module")
+        frames = np.asarray(frames, dtype=np.int64).reshape(-1)
+        if not len(frames):
+            return self.rgb[:0].float()
+        return torch.stack([self.float_frame(f) for f in frames])
 
     def __getitem__(self, index: int) -> dict:
         a, b = self.pairs[index]

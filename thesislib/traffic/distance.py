@@ -92,6 +92,12 @@ class DistanceModule(nn.Module):
         self.register_buffer("position_mean", torch.zeros(3))
         self.register_buffer("metres", torch.tensor(10.0))
 
+    @property
+    def image_batch(self) -> bool:
+        """Whether ``forward`` reads the batch's frames as one tensor (D_d's crops do; a module that
+        reads each frame from :meth:`frame_inputs` gets ``None`` instead, and no batch is copied)."""
+        return self.use_pixels
+
     def frame_inputs(self, data: VehiclePairs, frames) -> dict:
         """What ``forward`` needs beyond the images and boxes of ``frames`` (nothing here; the
         modules of notebook 07 take each frame's camera)."""
@@ -219,7 +225,7 @@ def evaluate(model: DistanceModule, data: VehiclePairs, k_noise: float = 0.2, se
     for start in range(0, data.n_frames, frames_per_batch):
         frames = np.arange(start, min(start + frames_per_batch, data.n_frames))
         images, index, boxes, pairs, targets = frame_batch(data, frames, k_noise, rng, box_kind, target, same_offset,
-                                                           images=model.use_pixels)
+                                                           images=model.image_batch)
         if not len(pairs):
             continue
         parts["boxes"].append(boxes[pairs].numpy())
@@ -279,7 +285,7 @@ def train(model: DistanceModule, train_data: VehiclePairs, val_data: VehiclePair
             frames = order[b * config.frames_per_batch:(b + 1) * config.frames_per_batch]
             images, index, boxes, pairs, targets = _on(_device(model), *frame_batch(
                 train_data, frames, config.k_noise, rng, config.box_kind, config.target, config.same_offset, swap=True,
-                images=model.use_pixels))
+                images=model.image_batch))
             if len(pairs):
                 errors = _errors(model(images, index, boxes, pairs, **model.frame_inputs(train_data, frames)), targets)
                 loss = sum(e.mean() for e in errors)

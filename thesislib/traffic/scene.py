@@ -224,8 +224,11 @@ def _tight_box(mask):
 
 def simulate_sequence(seed: int, n_frames: int = 1, dt_s: float = 0.5, n_vehicles: int | None = None,
                       camera: WideAngleCamera | None = None, max_distance_m: float = 30.0, distractors: bool = True,
-                      close_pair_rate: float = 0.25) -> list[Frame]:
-    """Frames of one intersection: vehicles keep their lanes and speeds, ``dt_s`` apart."""
+                      close_pair_rate: float = 0.25, visible_fraction: bool = True) -> list[Frame]:
+    """Frames of one intersection: vehicles keep their lanes and speeds, ``dt_s`` apart.
+
+    ``visible_fraction``: each seen vehicle's visible pixels over its pixels when rendered alone (one
+    more render per vehicle, about two thirds of a frame's time); ``False`` records NaN instead."""
     camera = camera or intersection_camera()
     for name, value, low in (("n_frames", n_frames, 1), ("seed", seed, 0)):
         integer(name, value, low=low)
@@ -259,13 +262,35 @@ def simulate_sequence(seed: int, n_frames: int = 1, dt_s: float = 0.5, n_vehicle
                 v["now"] = np.array([centre[0], centre[1], v["size"][2] / 2 + 0.01])
                 pb.resetBasePositionAndOrientation(v["body"], v["now"].tolist(), pb.getQuaternionFromEuler([0, 0, v["yaw"]]),
                                                    physicsClientId=client)
-            frames.append(_label_frame(client, camera, light, vehicles, int(seed), f * dt_s, max_distance_m))
+            frames.append(_label_frame(client, camera, light, vehicles, int(seed), f * dt_s, max_distance_m,
+                                       visible_fraction))
         return frames
     finally:
         pb.disconnect(physicsClientId=client)
 
 
-def _label_frame(client, camera, light, vehicles, seed, time_s, max_distance_m) -> Frame:
+def _visible_fractions(client, camera, vehicles, out) -> list[float]:
+    """Each vehicle's visible pixels over its pixels when rendered alone (everything else moved away)."""
+    everything = [pb.getBodyUniqueId(i, physicsClientId=client) for i in range(pb.getNumBodies(physicsClientId=client))]
+    poses = {b: pb.getBasePositionAndOrientation(b, physicsClientId=client) for b in everything}
+    for b in everything:
+        pb.resetBasePositionAndOrientation(b, [0, 0, -500], [0, 0, 0, 1], physicsClientId=client)
+    fractions = []
+    for v, item in zip(vehicles, out):
+        if item["visible_pixels"] == 0:  # nothing seen: the fraction is 0 without rendering it alone
+            fractions.append(0.0)
+            continue
+        pb.resetBasePositionAndOrientation(v["body"], *poses[v["body"]], physicsClientId=client)
+        _, alone = _render(client, camera, lit=False)
+        pb.resetBasePositionAndOrientation(v["body"], [0, 0, -500], [0, 0, 0, 1], physicsClientId=client)
+        total = int((alone == v["body"]).sum())
+        fractions.append(item["visible_pixels"] / total if total else 0.0)
+    for b, (pos, orn) in poses.items():
+        pb.resetBasePositionAndOrientation(b, pos, orn, physicsClientId=client)
+    return fractions
+
+
+def _label_frame(client, camera, light, vehicles, seed, time_s, max_distance_m, visible_fraction=True) -> Frame:
     rgb, seg = _render(client, camera, light)
     out, segmentation = [], np.full(seg.shape, -1, dtype=np.int64)
     for k, v in enumerate(vehicles):
@@ -279,22 +304,9 @@ def _label_frame(client, camera, light, vehicles, seed, time_s, max_distance_m) 
                     "distance_m": float(np.linalg.norm(corners.mean(axis=0) - camera.position)),
                     "box_corners": corner_box(pixels) if in_front else None, "box_mask": _tight_box(mask),
                     "mask": mask, "visible_pixels": int(mask.sum())})
-    # each vehicle alone (everything else moved away) for its visible fraction
-    everything = [pb.getBodyUniqueId(i, physicsClientId=client) for i in range(pb.getNumBodies(physicsClientId=client))]
-    poses = {b: pb.getBasePositionAndOrientation(b, physicsClientId=client) for b in everything}
-    for b in everything:
-        pb.resetBasePositionAndOrientation(b, [0, 0, -500], [0, 0, 0, 1], physicsClientId=client)
-    for v, item in zip(vehicles, out):
-        if item["visible_pixels"] == 0:  # nothing seen: the fraction is 0 without rendering it alone
-            item["visible_fraction"] = 0.0
-            continue
-        pb.resetBasePositionAndOrientation(v["body"], *poses[v["body"]], physicsClientId=client)
-        _, alone = _render(client, camera, lit=False)
-        pb.resetBasePositionAndOrientation(v["body"], [0, 0, -500], [0, 0, 0, 1], physicsClientId=client)
-        total = int((alone == v["body"]).sum())
-        item["visible_fraction"] = item["visible_pixels"] / total if total else 0.0
-    for b, (pos, orn) in poses.items():
-        pb.resetBasePositionAndOrientation(b, pos, orn, physicsClientId=client)
+    for item, fraction in zip(out, _visible_fractions(client, camera, vehicles, out) if visible_fraction
+                              else [float("nan")] * len(out)):
+        item["visible_fraction"] = fraction
     for item in out:
         item["detected"] = bool(item["distance_m"] <= max_distance_m and item["visible_pixels"] > 0)
     return Frame(seed=seed, rgb=rgb, segmentation=segmentation, vehicles=out, camera=camera, time_s=time_s)

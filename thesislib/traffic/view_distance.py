@@ -29,7 +29,8 @@ from ..checks import integer, number_list
 from ..spherical.layers import S2Conv, SO3Conv
 from ..spherical.transforms import so3_integrate
 from .distance import DistanceModule
-from .views import SPHERICAL_MAPS, TAPS, VIEWS, box_rays, box_views, cap_directions, direction_pixels, sample_cells
+from .views import (SPHERICAL_MAPS, TAPS, VIEWS, box_rays, box_views, cached_pyramids, cap_directions, direction_pixels,
+                    sample_cells)
 
 BOX_INPUTS = ("pixels", "rays")
 READOUTS = ("identity", "roll", "integral")
@@ -108,11 +109,11 @@ class WholeFrameSpherical(nn.Module):
         self.so3 = SO3Conv(c1, c2, b // 2, b // 2)
         self.out = nn.Sequential(nn.Linear(c2, width), nn.ReLU())
 
-    def sphere(self, images, cameras) -> torch.Tensor:
+    def sphere(self, images, cameras, pyramids=None) -> torch.Tensor:
         """Each frame on the grid: ``(F, 3, 2b, 2b)``."""
         frames = np.stack([c.rotation for c in cameras])
         pixels = direction_pixels(cameras, cap_directions(frames, self.b, TAPS))
-        return sample_cells(images, np.arange(len(cameras)), pixels, TAPS)
+        return sample_cells(images, np.arange(len(cameras)), pixels, TAPS, pyramids, device=self.s2.weight.device)
 
     def pooling(self, image_index, boxes, cameras) -> torch.Tensor:
         """Weights ``(K, 2b', 2b')`` of each box over the output grid's poles (``b' = b / 2``), rows summing to 1."""
@@ -133,8 +134,8 @@ class WholeFrameSpherical(nn.Module):
             weights[rows] = inside / inside.sum((1, 2), keepdims=True)
         return torch.as_tensor(weights, dtype=torch.float32)
 
-    def forward(self, images, image_index, boxes, cameras):
-        x = torch.relu(self.so3(torch.relu(self.s2(self.sphere(images, cameras) - 0.5))))  # (F, C, 2n, 2n, 2n)
+    def forward(self, images, image_index, boxes, cameras, pyramids=None):
+        x = torch.relu(self.so3(torch.relu(self.s2(self.sphere(images, cameras, pyramids) - 0.5))))  # (F, C, 2n, 2n, 2n)
         index = torch.as_tensor(np.asarray(image_index, dtype=np.int64), device=x.device)
         weights = self.pooling(image_index, boxes.detach().cpu().numpy(), cameras).to(x.device, x.dtype)
         pooled = torch.einsum("kcjag,kja->kc", x[index], weights) / x.shape[-1]  # every turn about the ray
@@ -155,7 +156,7 @@ class WholeFramePlanar(nn.Module):
                                    nn.ReLU(), nn.Conv2d(c2, c3, 3, stride=2, padding=1), nn.ReLU())
         self.out = nn.Sequential(nn.Linear(c3, width), nn.ReLU())
 
-    def forward(self, images, image_index, boxes, cameras):
+    def forward(self, images, image_index, boxes, cameras, pyramids=None):
         from torchvision.ops import roi_align
 
         features = self.convs(torch.nn.functional.avg_pool2d(images, 2) - 0.5)  # (F, C, H / 8, W / 8)
@@ -193,10 +194,21 @@ class ViewDistanceModule(DistanceModule):
                          pixel_branch=make_branch)
         self.view, self.box_input, self.margin, self.spherical_map = view, box_input, margin, spherical_map
 
+    @property
+    def image_batch(self) -> bool:
+        """Only the whole-frame planar comparator reads the frames as one batch; every other view
+        samples each frame's cached pyramid (:meth:`frame_inputs`)."""
+        return self.view == "whole_frame_planar"
+
     def frame_inputs(self, data, frames) -> dict:
+        """Each frame's camera and, for the views that sample the frame through its pyramid, each
+        frame's pyramid (:func:`~thesislib.traffic.views.cached_pyramids`: computed once per frame)."""
         if getattr(data, "cameras", None) is None:
             raise ValueError("these pairs carry no cameras: ViewDistanceModule needs a data set with poses")
-        return {"cameras": [data.cameras[f] for f in np.asarray(frames)]}
+        inputs = {"cameras": [data.cameras[f] for f in np.asarray(frames)]}
+        if self.use_pixels and not self.image_batch:
+            inputs["pyramids"] = cached_pyramids(data, frames)
+        return inputs
 
     def box_features(self, image_index, boxes, cameras) -> torch.Tensor:
         if self.box_input == "pixels":
@@ -210,14 +222,14 @@ class ViewDistanceModule(DistanceModule):
             rows[k, 15:] = cameras[i].position / 10.0
         return torch.from_numpy(rows).to(boxes.device)
 
-    def branch(self, images, image_index, boxes, cameras):
+    def branch(self, images, image_index, boxes, cameras, pyramids=None):
         features = self.d_bbox(self.box_features(image_index, boxes, cameras))
         if not self.use_pixels:
             return torch.cat([features, features.new_zeros(len(boxes), self.width)], dim=1)
         if self.view in WHOLE_FRAME_VIEWS:  # the frame once, each box pooled from it
-            return torch.cat([features, self.d_pixels(images, image_index, boxes, cameras)], dim=1)
+            return torch.cat([features, self.d_pixels(images, image_index, boxes, cameras, pyramids)], dim=1)
         views = box_views(self.view, images, image_index, boxes, cameras, size=self.crop_size, margin=self.margin,
-                          spherical_map=self.spherical_map)
+                          spherical_map=self.spherical_map, pyramids=pyramids, device=boxes.device)
         return torch.cat([features, self.d_pixels(views - 0.5)], dim=1)
 
 

@@ -26,6 +26,8 @@ the image, or behind the camera, is zero, whatever the view (:func:`sample_cells
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -91,7 +93,14 @@ def normalised_directions(frames, radius, size: int, taps: int = 1) -> np.ndarra
     y = -t[:, :, None]  # up, rows go down
     local = np.stack(np.broadcast_arrays(np.ones_like(x + y), x + 0 * y, y + 0 * x), axis=-1)
     local /= np.linalg.norm(local, axis=-1, keepdims=True)
-    return np.einsum("khwi,kij->khwj", local, frames)
+    return _turned(local, frames)
+
+
+def _turned(local, frames) -> np.ndarray:
+    """Directions ``local`` ``(K, H, W, 3)`` in each box's frame ``frames`` ``(K, 3, 3)`` (rows
+    forward, right, up) as world directions: ``local @ frames`` per box."""
+    k = len(frames)
+    return (np.ascontiguousarray(local).reshape(k, -1, 3) @ frames).reshape(local.shape)
 
 
 def cap_directions(frames, b: int, taps: int = 1, radius=None) -> np.ndarray:
@@ -106,17 +115,19 @@ def cap_directions(frames, b: int, taps: int = 1, radius=None) -> np.ndarray:
     theta = beta[None, :, None] if radius is None else np.asarray(radius, float)[:, None, None] * (beta / np.pi)[None, :, None]
     a = alpha[None, None, :]
     local = np.stack(np.broadcast_arrays(np.cos(theta), np.sin(theta) * np.sin(a), np.sin(theta) * np.cos(a)), axis=-1)
-    local = np.broadcast_to(local, (len(frames),) + local.shape[1:])
-    return np.einsum("khwi,kij->khwj", local, frames)
+    return _turned(np.broadcast_to(local, (len(frames),) + local.shape[1:]), np.asarray(frames, float))
 
 
 def direction_pixels(cameras, directions) -> np.ndarray:
     """Rectilinear pixels ``(K, ..., 2)`` of world ``directions`` ``(K, ..., 3)`` seen from
     ``cameras[k]``'s centre; NaN behind the camera."""
-    rotation = np.stack([c.rotation for c in cameras])  # (K, 3, 3): rows forward, right, up
+    rotations = {id(c): c.rotation for c in {id(c): c for c in cameras}.values()}  # once per camera, not per box
+    rotation = np.stack([rotations[id(c)] for c in cameras])  # (K, 3, 3): rows forward, right, up
     focal = np.array([c.focal_px for c in cameras])
     centre = np.array([c.centre for c in cameras], float)
-    local = np.einsum("k...j,kij->k...i", directions, rotation)
+    k = len(cameras)
+    local = np.ascontiguousarray(directions).reshape(k, -1, 3) @ rotation.transpose(0, 2, 1)
+    local = local.reshape(directions.shape)
     depth = np.where(local[..., 0] > 1e-9, local[..., 0], np.nan)
     shape = (-1,) + (1,) * (directions.ndim - 2)
     u = centre[:, 0].reshape(shape) + focal.reshape(shape) * local[..., 1] / depth
@@ -141,41 +152,75 @@ def tap_levels(pixels) -> np.ndarray:
     return np.clip(np.floor(np.log2(np.maximum(spacing, 1.0))), 0, LEVELS - 1).astype(np.int64)
 
 
-def sample_cells(images: torch.Tensor, image_index, pixels, taps: int) -> torch.Tensor:
+def frame_pyramid(images: torch.Tensor) -> list[torch.Tensor]:
+    """Levels ``1 .. LEVELS - 1`` of the frames' pyramid ``(F, 3, H, W)``: each the 2 x 2 means of
+    the level below (a last odd row or column averaged alone)."""
+    levels, level = [], images
+    for _ in range(LEVELS - 1):
+        level = F.avg_pool2d(level, 2, ceil_mode=True)
+        levels.append(level)
+    return levels
+
+
+_PYRAMIDS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def cached_pyramids(data, frames) -> list[list[torch.Tensor]]:
+    """Each frame's pyramid, ``[frame, *frame_pyramid(frame)]`` (levels ``(3, h, w)``, the frame
+    itself first), of the frames ``frames`` of the data set ``data`` (its
+    :meth:`~thesislib.traffic.dataset.VehiclePairs.float_frame`), computed once per data set and
+    frame and kept while ``data`` lives: a data set's frames never change, and a training run asks
+    for the same frames every epoch. The tensors are shared: read them, never write to them."""
+    store = _PYRAMIDS.setdefault(data, {})
+    frames = [int(f) for f in np.asarray(frames).reshape(-1)]
+    for f in frames:
+        if f not in store:
+            frame = data.float_frame(f)
+            store[f] = [frame, *(level[0] for level in frame_pyramid(frame[None]))]
+    return [store[f] for f in frames]
+
+
+def sample_cells(images, image_index, pixels, taps: int, pyramids=None, device=None) -> torch.Tensor:
     """``(K, 3, H, W)``: the mean of each cell's ``taps`` × ``taps`` bilinear samples of
     ``images[image_index[k]]`` at ``pixels`` ``(K, H * taps, W * taps, 2)`` (u, v: pixel centres at
     half-integers), each tap read from the level of the frame's pyramid that its spacing asks for
     (:func:`tap_levels`: 2 x 2 means of the level below; the same rule for every view); a sample
-    outside the image or NaN (behind the camera) is zero."""
-    h, w = images.shape[-2:]
+    outside the image or NaN (behind the camera) is zero. ``pyramids[i]``, when given, is image
+    ``i``'s pyramid, the image first (:func:`cached_pyramids`): then ``images`` may be ``None``,
+    and nothing is computed again. The cells are on ``device`` (default: the images')."""
+    first = images[0] if pyramids is None else pyramids[0][0]
+    channels, (h, w) = first.shape[0], first.shape[-2:]
+    device = first.device if device is None else torch.device(device)
     p = np.asarray(pixels, dtype=np.float64)
     grid = np.stack([p[..., 0] / w * 2 - 1, p[..., 1] / h * 2 - 1], axis=-1)  # the same at every level
-    grid = torch.from_numpy(np.nan_to_num(grid, nan=-2.0).astype(np.float32)).to(images.device, images.dtype)
-    levels = torch.as_tensor(tap_levels(p), device=images.device)
-    index = np.asarray(image_index, dtype=np.int64)
+    grid = torch.from_numpy(np.nan_to_num(grid, nan=-2.0).astype(np.float32)).to(device, first.dtype)
     k, rows, cols = grid.shape[:3]
-    samples = images.new_zeros((k, images.shape[1], rows, cols))
-    for i in np.unique(index):  # one call per frame and level, its boxes' grids stacked (no copy per box)
-        mine = torch.as_tensor(np.flatnonzero(index == i), device=images.device)
-        level_image = images[int(i)][None]
+    levels = tap_levels(p).reshape(k, rows * cols)  # each box's taps
+    index = np.asarray(image_index, dtype=np.int64)
+    grid = grid.reshape(-1, 2)
+    samples = torch.zeros((channels, k * rows * cols), device=device, dtype=first.dtype)
+    taps_of = np.arange(k * rows * cols).reshape(k, rows * cols)
+    for i in np.unique(index):  # one call per frame and level, with just the taps that read that level
+        mine = np.flatnonzero(index == i)
+        level_image = (images[int(i)] if pyramids is None else pyramids[int(i)][0]).to(device)[None]
         for level in range(int(levels[mine].max()) + 1):
             if level:
-                level_image = F.avg_pool2d(level_image, 2, ceil_mode=True)
-            used = levels[mine] == level
-            if not bool(used.any()):
-                continue
-            stacked = F.grid_sample(level_image, grid[mine].reshape(1, -1, cols, 2), mode="bilinear",
-                                    padding_mode="zeros", align_corners=False)  # (1, C, n * rows, cols)
-            read = stacked[0].reshape(images.shape[1], len(mine), rows, cols).transpose(0, 1)
-            samples[mine] = torch.where(used[:, None], read, samples[mine])
+                level_image = (F.avg_pool2d(level_image, 2, ceil_mode=True) if pyramids is None
+                               else pyramids[int(i)][level].to(device)[None])
+            at = torch.as_tensor(taps_of[mine][levels[mine] == level], device=device)
+            if len(at):
+                samples[:, at] = F.grid_sample(level_image, grid[at].reshape(1, 1, -1, 2), mode="bilinear",
+                                               padding_mode="zeros", align_corners=False)[0, :, 0]
+    samples = samples.reshape(channels, k, rows, cols).transpose(0, 1)
     return F.avg_pool2d(samples, taps) if taps > 1 else samples
 
 
 def box_views(view: str, images: torch.Tensor, image_index, boxes, cameras, size: int = 16, margin: float = 1.25,
-              taps: int = TAPS, spherical_map: str = "isometric") -> torch.Tensor:
+              taps: int = TAPS, spherical_map: str = "isometric", pyramids=None, device=None) -> torch.Tensor:
     """Each box's pixels as ``view`` sees them: ``(K, 3, size, size)`` for every view (the spherical
     grid has bandwidth ``size // 2``). ``cameras[i]`` is the camera of ``images[i]``; ``image_index``
-    ``(K,)`` and ``boxes`` ``(K, 4)`` (pixels). Every view goes through :func:`sample_cells`."""
+    ``(K,)`` and ``boxes`` ``(K, 4)`` (pixels); ``pyramids`` and ``device`` as :func:`sample_cells`'
+    (with cached pyramids, ``images`` may be ``None``). Every view goes through :func:`sample_cells`."""
     if view not in VIEWS:
         raise ValueError(f"view must be one of {', '.join(VIEWS)}; got {view!r}")
     if spherical_map not in SPHERICAL_MAPS:
@@ -184,7 +229,7 @@ def box_views(view: str, images: torch.Tensor, image_index, boxes, cameras, size
     index = np.asarray(torch.as_tensor(image_index).cpu(), dtype=np.int64)
     boxes_np = np.asarray(torch.as_tensor(boxes).detach().cpu(), dtype=float).reshape(-1, 4)
     if view == "planar":
-        return sample_cells(images, index, planar_pixels(boxes_np, size, margin, taps), taps)
+        return sample_cells(images, index, planar_pixels(boxes_np, size, margin, taps), taps, pyramids, device)
     frames, radius = np.empty((len(boxes_np), 3, 3)), np.empty(len(boxes_np))
     for i in np.unique(index):
         rows = np.flatnonzero(index == i)
@@ -193,4 +238,5 @@ def box_views(view: str, images: torch.Tensor, image_index, boxes, cameras, size
         directions = normalised_directions(frames, radius, size, taps)
     else:
         directions = cap_directions(frames, size // 2, taps, radius if spherical_map == "stretched" else None)
-    return sample_cells(images, index, direction_pixels([cameras[i] for i in index], directions), taps)
+    pixels = direction_pixels([cameras[i] for i in index], directions)
+    return sample_cells(images, index, pixels, taps, pyramids, device)
