@@ -1,6 +1,7 @@
 """What a notebook's ``full`` run would submit, what is done, and what the rest would cost.
 
     python tools/plan_full.py 06_vehicle_distances      # make plan-full NB=06_vehicle_distances (or 03, 05, 07, 08, 09)
+    python tools/plan_full.py 07 /tmp/other-data        # the jobs done under another data_dir
 
 Lists the notebook's jobs at the ``full`` profile (:mod:`thesislib.jobs`; the same functions the
 notebook calls build them), marks those whose folder under ``<data_dir>/jobs`` is complete, and
@@ -26,7 +27,8 @@ def _jobs_06(params, data):
     from thesislib.traffic.dataset import dataset_folder
     from thesislib.traffic.distance import planned_runs, run_work
 
-    folder = lambda k: dataset_folder(data / "traffic", 3 * params["seed"] + k, intersection_camera(), 30.0)
+    folder = lambda k: dataset_folder(data / "traffic", 3 * params["seed"] + k, intersection_camera(), 30.0,
+                                      visible_fraction=False)
     one, two = planned_runs(params, (folder(0), params["n_train_frames"]), (folder(1), params["n_val_frames"]),
                             data / "jobs")
     return one + two, run_work
@@ -66,7 +68,8 @@ def _jobs_07(params, data):
     from thesislib.traffic.view_distance import (learning_rates, pilot_runs, planned_view_runs, run_work,
                                                  trained_arms, view_datasets)
 
-    sets = {name: (dataset_folder(data / "traffic", seed, intersection_camera(), 30.0, (PoseRanges(), poses)), n)
+    sets = {name: (dataset_folder(data / "traffic", seed, intersection_camera(), 30.0, (PoseRanges(), poses),
+                                  visible_fraction=False), n)
             for name, (poses, n, seed) in view_datasets(params).items()}
     pools = {"seen": sets["pool_seen"], "all": sets["pool_all"]}
     validation = {"seen": sets["val_seen"], "all": sets["val_all"]}
@@ -130,7 +133,7 @@ PLANNERS = {"03_relationship_models": _jobs_03, "09_picking_order": _jobs_09, "0
             "08_close_calls": _jobs_08}
 
 
-def plan(notebook: str) -> dict:
+def plan(notebook: str, data_dir: str | None = None) -> dict:
     from thesislib.jobs import DONE, complete
     from thesislib.profiles import chapter
     from thesislib.results import resolve_results_dir
@@ -138,7 +141,8 @@ def plan(notebook: str) -> dict:
     notebook = next((n for n in PLANNERS if n.startswith(notebook)), notebook) if notebook else notebook  # NB=09
     if notebook not in PLANNERS:
         raise SystemExit(f"NB must be one of {', '.join(PLANNERS)} (the notebooks whose runs are jobs); got {notebook!r}")
-    params = chapter(notebook).resolve_scope({"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"})
+    scope = {"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"}
+    params = chapter(notebook).resolve_scope(scope | ({"data_dir": data_dir} if data_dir else {}))
     data = resolve_results_dir(params["data_dir"])
     jobs, work = PLANNERS[notebook](params, data)
     kind = lambda spec: _kind(spec)
@@ -152,23 +156,26 @@ def plan(notebook: str) -> dict:
             rate[kind(record["spec"])][1] += work(record["spec"])
     todo = [job for job in jobs if not complete(job.folder(data / "jobs"))]
     unmeasured = sorted({kind(job.spec) for job in todo if not rate[kind(job.spec)][1]})
-    left = None if unmeasured else sum(work(job.spec) * rate[kind(job.spec)][0] / rate[kind(job.spec)][1]
-                                       for job in todo)
+    measured_todo = [job for job in todo if rate[kind(job.spec)][1]]
+    left = sum(work(job.spec) * rate[kind(job.spec)][0] / rate[kind(job.spec)][1] for job in measured_todo)
     print(f"{notebook} at full: {len(jobs)} jobs of {', '.join(sorted(names))}, {len(jobs) - len(todo)} done")
     for job in jobs:
         state = "done" if complete(job.folder(data / "jobs")) else "to run"
         print(f"  {job.folder(data / 'jobs').name}  {kind(job.spec):<9} seed {_seed(job.spec):<4} "
               f"{work(job.spec):>9.0f} units  {state}")
-    if left is None:
-        print(f"no job of the kind {', '.join(unmeasured)} is done here yet, so no rate to estimate from: run the "
-              "notebook at book first")
-    else:
+    if measured_todo:
         measured = "; ".join(f"{k} {s / u * 1e3:.2f} ms per unit over {u:.0f}" for k, (s, u) in sorted(rate.items())
                              if u)
-        print(f"the {len(todo)} to run: about {left / 3600:.1f} CPU-hours on this machine's kind, one thread per job "
-              f"(measured: {measured}); on a cluster, divide by the jobs that run at once")
-    return {"jobs": len(jobs), "todo": len(todo), "hours": None if left is None else left / 3600}
+        print(f"{len(measured_todo)} of the {len(todo)} to run: about {left / 3600:.1f} CPU-hours on this machine's "
+              f"kind, one thread per job (measured: {measured}; a unit costs what it cost in the jobs measured, "
+              "whatever their sizes); on a cluster, divide by the jobs that run at once")
+    if unmeasured:
+        rest = sum(1 for job in todo if not rate[kind(job.spec)][1])
+        print(f"the other {rest}, of the kind {', '.join(unmeasured)}: no job of that kind is done here yet, so no "
+              "rate to estimate from (run the notebook at book, or at smoke, first)")
+    return {"jobs": len(jobs), "todo": len(todo), "hours": None if unmeasured else left / 3600,
+            "measured_hours": left / 3600, "unmeasured": unmeasured}
 
 
 if __name__ == "__main__":
-    plan(sys.argv[1] if len(sys.argv) > 1 else "")
+    plan(sys.argv[1] if len(sys.argv) > 1 else "", sys.argv[2] if len(sys.argv) > 2 else None)

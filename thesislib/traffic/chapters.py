@@ -317,16 +317,18 @@ SPHERICAL_DISTANCES = Chapter(
     params={
         "n_train_frames": Param("int", 8, 96, 600, "training frames of each run, drawn from its pose set's pool",
                                 low=1, high=99_999),
-        "pool_frames": Param("int", 12, 160, 6000, "frames of each training pool (seen poses; all poses), from "
+        "pool_frames": Param("int", 12, 128, 6000, "frames of each training pool (seen poses; all poses), from "
                              "which run k draws its n_train_frames with seed + k", low=1, high=99_999),
         "n_val_frames": Param("int", 8, 24, 120, "validation frames of each run, drawn from its poses' validation "
                               "pool with seed + k: its best epoch (and the learning-rate pilot's)", low=1, high=99_999),
-        "val_pool_frames": Param("int", 12, 40, 1200, "frames of each validation pool (seen poses; all poses, another "
+        "val_pool_frames": Param("int", 12, 32, 1200, "frames of each validation pool (seen poses; all poses, another "
                                  "seed)", low=1, high=99_999),
-        "n_test_frames": Param("int", 8, 32, 200, "test frames of each pose set (seen, unseen, extrapolated: the "
+        "n_test_frames": Param("int", 8, 32, 1000, "test frames of each pose set (seen, unseen, extrapolated: the "
                                "same scenes, other cameras): every reported error", low=1, high=99_999),
-        "runs": Param("int", 2, 5, 10, "seeds of the primary arms (rays only, planar, spherical) and of the all-poses "
-                      "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=50),
+        # full: 60 runs on 1,000 test frames, a power of about 0.8 at δ for the primary comparison if the
+        # spread of the book's runs held (the notebook's sizing cell; full also trains on more frames)
+        "runs": Param("int", 2, 5, 60, "seeds of the primary arms (rays only, planar, spherical) and of the all-poses "
+                      "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=500),
         "secondary_runs": Param("int", 2, 3, 10, "seeds of the normalised and pixel-coordinate arms (the first runs)",
                                 low=1, high=50),
         "whole_frame_runs": Param("int", 1, 0, 10, "seeds of the whole-frame arms (the frame on the sphere once, and "
@@ -391,6 +393,8 @@ SPHERICAL_DISTANCES = Chapter(
         "comparisons": Field(dict, "the gaps, the views against rays only and against planar (thesislib.stats): "
                              "effect, interval, verdict"),
         "cost": Field(dict, "per arm: seconds per training epoch and milliseconds of prediction per pair"),
+        "full_sizing": Field(dict, "what the full profile's runs would give the primary comparison if this build's "
+                             "spread held: runs, power at the smallest effect that matters, runs to decide"),
         "summary": SUMMARY,
     },
     claims=(

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from ..stats import Comparison, compare, family_confidence
+from ..stats import Comparison, compare, family_confidence, power, runs_to_decide
 from ..style import span
 from .chapters import VIEW_LABELS, view_comparison_label
 from .distance import evaluate, frame_errors
@@ -193,6 +193,32 @@ def cost(scored: dict) -> dict:
                         "epochs_run", e["history"]["total_epochs"]) for e in entries])),
                     "predict_ms_per_pair": float(np.mean([e["predict_ms"] for e in entries]))}
     return out
+
+
+def full_sizing(comparison: Comparison, runs: int, items: int) -> dict:
+    """What ``runs`` runs per arm and ``items`` test items (the ``full`` profile's) would give
+    ``comparison`` if the spread seen here held, its run part shrinking with the runs and its item
+    part with the items (:func:`thesislib.stats.power`, :func:`thesislib.stats.runs_to_decide`):
+    the chance of an interval above 0 if the true effect were δ, the runs at which every outcome
+    would be decided at those items, and the runs for a power of 0.8."""
+    at = lambda r: power(comparison, r, items=items)
+    enough = next((r for r in range(2, 10_001) if (at(r) or 0) >= 0.8), None) if at(2) is not None else None
+    return {"runs": int(runs), "items": int(items), "runs_here": comparison.n, "items_here": comparison.items,
+            "smallest_effect": comparison.smallest_effect, "power_at_delta": at(runs),
+            "runs_to_decide": runs_to_decide(comparison, items=items), "runs_for_power_0_8": enough}
+
+
+def sizing_text(sizing: dict, unit: str = "m") -> str:
+    """Two sentences of :func:`full_sizing`'s figures."""
+    if sizing["power_at_delta"] is None:
+        return "This build's primary comparison cannot size the `full` profile (fewer than two runs or no δ)."
+    count = lambda r: "more than 10,000" if r is None or r >= 10_000 else f"{r:,}"
+    return (f"If the spread of this build ({sizing['runs_here']} runs, {sizing['items_here']} test frames) held, "
+            f"the `full` profile's {sizing['runs']} runs per arm on {sizing['items']} test frames would put the "
+            f"interval above 0 with probability {sizing['power_at_delta']:.2f} if the true effect were "
+            f"δ = {sizing['smallest_effect']:g} {unit}. A power of 0.8 would take "
+            f"{count(sizing['runs_for_power_0_8'])} runs per arm there, and deciding every outcome "
+            f"{count(sizing['runs_to_decide'])}.")
 
 
 def _bands(intervals) -> str:
