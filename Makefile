@@ -30,7 +30,7 @@ help:
 	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill re-run of one notebook"
 	@echo "             (other parameters than the profile's go to results/custom/<hash>/, full runs to results/unpublished/)"
 	@echo "make publish-full NB=01_graph_metrics   run one notebook at full and write results/full/ (clean tree only)"
-	@echo "make plan-full NB=06_vehicle_distances   the notebook's full jobs: which are done, the hours of the rest"
+	@echo "make plan-full NB=06_vehicle_distances   the notebook's full jobs: which are done, the hours of the rest (DATA=<data_dir>)"
 	@echo "make test-cluster  the notebooks' results on the local and the submitit-local executors, compared (slow)"
 	@echo "make bench   install the benchmark extras and run the benchmarks/bench_*.py scripts"
 	@echo "make strip   remove outputs from the notebooks before committing (nbstripout)"
@@ -77,7 +77,7 @@ unit: setup
 # What a notebook's full run would submit, what is done and the hours of the rest (thesislib.jobs)
 plan-full: setup
 	@test -n "$(NB)" || { echo "usage: make plan-full NB=06_vehicle_distances"; exit 1; }
-	$(BIN)/python tools/plan_full.py $(NB)
+	$(BIN)/python tools/plan_full.py $(NB) $(DATA)
 
 # The executors of thesislib.jobs on whole notebooks (slow: each notebook runs once per executor)
 test-cluster: setup

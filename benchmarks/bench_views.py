@@ -68,6 +68,18 @@ def every_level_per_call(images, image_index, pixels, taps):
     return F.avg_pool2d(samples, taps) if taps > 1 else samples
 
 
+def box_views_replaced(view, images, index, boxes, cameras, size=16):
+    """``box_views`` through the replaced sampler (:func:`every_level_per_call`)."""
+    import thesislib.traffic.views as views
+
+    real = views.sample_cells
+    views.sample_cells = lambda images, index, pixels, taps, *rest: every_level_per_call(images, index, pixels, taps)
+    try:
+        return views.box_views(view, images, index, boxes, cameras, size=size)
+    finally:
+        views.sample_cells = real
+
+
 def medians(functions: dict, repeats: int) -> dict:
     times = {name: [] for name in functions}
     for rep in range(repeats + 2):
@@ -109,16 +121,7 @@ def main(repeats: int = 10):
     pyramids = [[images[i]] + [level[i] for level in levels] for i in range(4)]
     print("each view of the 40 boxes, 16 x 16 cells of 2 x 2 taps (the same cells, bit for bit):")
     for view in VIEWS:
-        def old(view=view):
-            import thesislib.traffic.views as views
-            real = views.sample_cells
-            views.sample_cells = lambda images, index, pixels, taps, *rest: every_level_per_call(images, index,
-                                                                                                pixels, taps)
-            try:
-                return box_views(view, images, index, boxes_t, cameras, size=16)
-            finally:
-                views.sample_cells = real
-
+        old = lambda view=view: box_views_replaced(view, images, index, boxes_t, cameras, size=16)
         new = lambda view=view: box_views(view, None, index, boxes_t, cameras, size=16, pyramids=pyramids)
         assert torch.equal(old(), new()), view
         t = medians({"old": old, "new": new}, repeats)

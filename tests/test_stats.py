@@ -5,7 +5,7 @@ import functools
 
 from dataclasses import replace
 
-from scipy.stats import t as stats_t
+from scipy import stats
 
 import numpy as np
 import pytest
@@ -331,12 +331,23 @@ def test_power_and_runs_to_decide_project_the_run_and_item_parts_separately():
     c = compare(better, worse, smallest_effect=0.2)
     assert c.item_variance > 100 * c.run_variance > 0
     assert np.isclose(c.run_variance + c.item_variance,
-                      ((c.high - c.low) / 2 / stats_t.ppf(0.975, 4)) ** 2)
+                      ((c.high - c.low) / 2 / stats.t.ppf(0.975, 4)) ** 2)
     assert Comparison.from_dict(c.as_dict()) == c
     assert runs_to_decide(c) == 10_000  # the items' part alone keeps the interval wider than δ
     assert runs_to_decide(c, items=4000) < 50  # a hundred times the items decides it
     assert power(c, 10, items=400) > power(c, 10) > 0
     assert abs(power(c, 50) - power(c, 10)) < 0.05  # runs hardly help here
+
+
+def test_run_spread_bounds_are_the_chi_square_interval():
+    from thesislib.stats import power, run_spread_bounds
+
+    c = compare(np.array([1.0, 2.0, 3.0, 2.5, 1.5]), np.zeros(5), smallest_effect=0.5)
+    low, high = run_spread_bounds(c)
+    assert np.isclose(low, 4 / stats.chi2.ppf(0.9, 4)) and np.isclose(high, 4 / stats.chi2.ppf(0.1, 4))
+    assert 0.5 < low < 1 < 3.5 < high < 4
+    assert power(c, 6, run_scale=high) < power(c, 6) < power(c, 6, run_scale=low)
+    assert run_spread_bounds(compare(np.ones((1, 4)), np.zeros((1, 4)), single_run="judged")) is None
 
 
 # --------------------------------------------------------------------------- 0/1 outcomes

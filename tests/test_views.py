@@ -234,6 +234,18 @@ def test_a_module_trains_on_frames_with_poses(tmp_path):
         assert np.array_equal(again["err_d"], evaluate(model, data, 0.2, seed=3)["err_d"])
         fresh = data.subset(range(8))  # a new data set of the same frames: its pyramids computed anew
         assert np.array_equal(again["err_d"], evaluate(model, fresh, 0.2, seed=3)["err_d"])
+    import thesislib.traffic.dataset as dataset_module
+
+    tight = data.subset(range(8))  # a budget of two more frames: the rest converted anew, the same values
+    frame_bytes = 3 * data.image_size[0] * data.image_size[1] * 4
+    dataset_module.FLOAT_FRAMES_BUDGET, budget = dataset_module._float_bytes + 2 * frame_bytes, \
+        dataset_module.FLOAT_FRAMES_BUDGET
+    try:
+        images = [tight.float_frame(f) for f in range(4)]
+        assert tight.float_frame(0) is images[0] and tight.float_frame(3) is not images[3]
+        assert all(torch.equal(a, b) for a, b in zip(images, data.float_images(range(4))))
+    finally:
+        dataset_module.FLOAT_FRAMES_BUDGET = budget
 
 
 def test_the_view_modules_are_distance_modules_built_by_their_parent():
@@ -389,11 +401,13 @@ def test_a_cached_pyramid_gives_the_cells_of_one_computed_per_call():
         calls = 0
 
         def __init__(self, images):
-            self.images = images
+            self.images, self.kept = images, {}
 
         def float_frame(self, frame):
-            Frames.calls += 1
-            return self.images[frame]
+            if frame not in self.kept:
+                Frames.calls += 1
+                self.kept[frame] = self.images[frame]
+            return self.kept[frame]
 
     torch.manual_seed(0)
     images = torch.rand(3, 3, 90, 160)
@@ -407,3 +421,27 @@ def test_a_cached_pyramid_gives_the_cells_of_one_computed_per_call():
         plain = box_views(view, images, [0, 1, 2], boxes, cameras, size=8)
         cached = box_views(view, None, [0, 1, 2], boxes, cameras, size=8, pyramids=pyramids)
         assert torch.equal(plain, cached), view
+
+
+def test_the_sampler_gives_the_cells_of_the_path_it_replaced():
+    """Bit for bit, every view: each tap at its own level from a cached pyramid against the replaced
+    path (pyramid per call, every tap at every level, kept by torch.where; in bench_views.py)."""
+    import importlib.util
+    from pathlib import Path
+
+    from thesislib.traffic.views import VIEWS, frame_pyramid
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_views.py"
+    spec = importlib.util.spec_from_file_location("bench_views", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    torch.manual_seed(1)
+    images = torch.rand(2, 3, 120, 200)
+    cameras = [WideAngleCamera(width=200, height=120, hfov_deg=150.0, pitch_deg=20.0, yaw_deg=y) for y in (0.0, 60.0)]
+    boxes = torch.tensor([[5.0, 5.0, 150.0, 100.0], [90.0, 50.0, 98.0, 56.0], [0.0, 60.0, 60.0, 120.0]])
+    index = [0, 1, 1]
+    pyramids = [[images[i]] + [level[i] for level in frame_pyramid(images)] for i in range(2)]
+    for view in VIEWS:
+        new = box_views(view, None, index, boxes, cameras, size=8, pyramids=pyramids)
+        old = bench.box_views_replaced(view, images, index, boxes, cameras, size=8)
+        assert torch.equal(new, old), view

@@ -152,6 +152,18 @@ class Comparison:
                 f"{runs} runs per arm): {self.verdict}")
 
 
+def run_spread_bounds(comparison: Comparison, coverage: float = 0.8) -> tuple[float, float] | None:
+    """Factors ``(low, high)`` by which the true run variance may differ from the one estimated from
+    the comparison's runs, at ``coverage`` (the chi-square interval with ``runs - 1`` degrees of
+    freedom: at 5 runs and 80 %, about 0.5 to 3.7). ``None`` with fewer than two runs."""
+    number("coverage", coverage, low=0, high=1, open_low=True, open_high=True)
+    n = comparison.n if isinstance(comparison.n, int) else min(comparison.n)
+    if n < 2:
+        return None
+    tail = (1 - coverage) / 2
+    return float((n - 1) / _scipy_stats.chi2.ppf(1 - tail, n - 1)), float((n - 1) / _scipy_stats.chi2.ppf(tail, n - 1))
+
+
 def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None, items: int | None = None) -> int | None:
     """Runs per arm at which the interval's half-width would fall below δ / 2 (δ: ``smallest_effect``,
     else the comparison's own), the width at which every outcome gets a verdict other than
@@ -171,35 +183,38 @@ def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None,
     return 10_000
 
 
-def _projected_sd(comparison: Comparison, runs: int, items: int | None):
+def _projected_sd(comparison: Comparison, runs: int, items: int | None, run_scale: float = 1.0):
     """The effect's standard error at ``runs`` runs per arm and ``items`` items (default: the
     comparison's): each jackknife part scaled by the runs or the items it is estimated from (the
-    whole variance as if of the runs, when the parts were not recorded). ``None`` when it cannot be
-    said (one run, an unbounded interval)."""
+    whole variance as if of the runs, when the parts were not recorded), the run part also by
+    ``run_scale``. ``None`` when it cannot be said (one run, an unbounded interval)."""
     n = comparison.n if isinstance(comparison.n, int) else min(comparison.n)
     if n < 2 or not (np.isfinite(comparison.low) and np.isfinite(comparison.high)):
         return None
     items = comparison.items if items is None else items
     if comparison.run_variance is not None and comparison.item_variance is not None:
-        variance = comparison.run_variance * n / runs + comparison.item_variance * comparison.items / items
+        variance = run_scale * comparison.run_variance * n / runs + comparison.item_variance * comparison.items / items
     else:
         half = (comparison.high - comparison.low) / 2
-        variance = (half / _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, n - 1)) ** 2 * n / runs
+        variance = run_scale * (half / _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, n - 1)) ** 2 * n / runs
     return float(np.sqrt(max(variance, 0.0)))
 
 
-def power(comparison: Comparison, runs: int, effect: float | None = None, items: int | None = None) -> float | None:
+def power(comparison: Comparison, runs: int, effect: float | None = None, items: int | None = None,
+          run_scale: float = 1.0) -> float | None:
     """The chance that the same comparison at ``runs`` runs per arm and ``items`` test items (default:
     the comparison's) finds its interval above 0 if the true effect were ``effect`` (δ, the
     comparison's smallest effect that matters, unless given) and the spread were what it was here:
     Student's noncentral t with ``runs - 1`` degrees of freedom, noncentrality ``effect / se`` with
     the standard error projected from the comparison's run and item parts (each scaled by its own
-    count), at the comparison's confidence. ``None`` when it cannot be said (one run, an unbounded
-    interval, no effect)."""
+    count), at the comparison's confidence. ``run_scale`` multiplies the run part, for the power at a
+    bound of the run spread (:func:`run_spread_bounds`). ``None`` when it cannot be said (one run, an
+    unbounded interval, no effect)."""
     integer("runs", runs, low=2, high=100_000)
     integer("items", items, low=1, optional=True)
+    number("run_scale", run_scale, low=0, open_low=True)
     effect = _effect_size("effect", effect if effect is not None else comparison.smallest_effect)
-    se = _projected_sd(comparison, runs, items)
+    se = _projected_sd(comparison, runs, items, run_scale)
     if effect is None or se is None:
         return None
     if se == 0:

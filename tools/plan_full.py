@@ -122,7 +122,9 @@ def _kind(spec) -> str:
         return "detector"
     if "scenes" in spec:  # notebook 09's episodes
         return "episodes"
-    return spec.get("arm", spec.get("kind", spec.get("view", "seed")))
+    if "view" in spec:  # notebook 07: a crop (or a sphere) of another size costs another amount per frame
+        return f"{spec['view']}/{spec['crop_size']}"
+    return spec.get("arm", spec.get("kind", "seed"))
 
 
 def _seed(spec) -> int:

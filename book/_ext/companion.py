@@ -565,8 +565,9 @@ class ScaleToDecide(Directive):
             f"full run's, marked, where there is one; else this build's at the {profile} profile): the runs "
             "per arm, the half-width of its primary interval, δ, and the runs per arm at which the half-width would "
             "fall below δ/2 (where every outcome gets a verdict) if the spread seen here held and the interval narrowed as t/√n "
-            "(thesislib.stats.runs_to_decide; a lower bound when the test items dominate the spread, "
-            "which more runs do not shrink)."))
+            "(thesislib.stats.runs_to_decide: the run part of the variance shrinks with the runs, the test items' part "
+            "does not, so where the items' part alone keeps the half-width above δ/2 it says 10 000, and only more "
+            "test items would decide)."))
         header = ["claim", "runs per arm", "half-width", "δ", "runs per arm to bring it below δ/2"]
         return [note, _table(header, lines, [34, 12, 16, 14, 24], given=True)]
 

@@ -325,8 +325,7 @@ SPHERICAL_DISTANCES = Chapter(
                                  "seed)", low=1, high=99_999),
         "n_test_frames": Param("int", 8, 32, 1000, "test frames of each pose set (seen, unseen, extrapolated: the "
                                "same scenes, other cameras): every reported error", low=1, high=99_999),
-        # full: 60 runs on 1,000 test frames, a power of about 0.8 at δ for the primary comparison if the
-        # spread of the book's runs held (the notebook's sizing cell; full also trains on more frames)
+        # full's runs and test frames: chosen from the sizing cell of notebook 07 at book (metrics["full_sizing"])
         "runs": Param("int", 2, 5, 60, "seeds of the primary arms (rays only, planar, spherical) and of the all-poses "
                       "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=500),
         "secondary_runs": Param("int", 2, 3, 10, "seeds of the normalised and pixel-coordinate arms (the first runs)",

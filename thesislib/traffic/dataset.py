@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import weakref
 from dataclasses import asdict
 from importlib import metadata
 from itertools import combinations
@@ -32,6 +33,15 @@ from .scene import VEHICLE_KINDS, intersection_camera, simulate_frame
 FRAMES_PER_SHARD = 8
 SEED_STRIDE = 1_000_000
 KINDS = tuple(VEHICLE_KINDS)
+
+
+FLOAT_FRAMES_BUDGET = 3 * 2 ** 30  # bytes of float frames that VehiclePairs.float_frame keeps in one process
+_float_bytes = 0  # kept now, over every data set of the process
+
+
+def _release(nbytes: int) -> None:
+    global _float_bytes
+    _float_bytes -= nbytes
 
 
 def default_root() -> Path:
@@ -237,16 +247,23 @@ class VehiclePairs:
         return len(self.pairs)
 
     def float_frame(self, frame: int):
-        """Frame ``frame`` as ``(3, H, W)`` float32 in [0, 1], converted once and kept (4 bytes a
-        value where ``rgb`` holds 1: a training run reads the same frames every epoch, and this set's
-        frames never change). The tensor is shared: read it, never write to it."""
+        """Frame ``frame`` as ``(3, H, W)`` float32 in [0, 1], converted once and kept while the
+        process's frames kept stay within :data:`FLOAT_FRAMES_BUDGET` bytes (a training run reads the
+        same frames every epoch, and this set's frames never change; past the budget a frame is
+        converted anew each time). The tensor may be shared: read it, never write to it."""
+        global _float_bytes
         if self.rgb is None:
             raise ValueError("these pairs have no images (VehiclePairs.from_arrays): use a no-pixel module")
         kept = self.__dict__.setdefault("_float_frames", {})
         frame = int(frame)
-        if frame not in kept:
-            kept[frame] = self.rgb[frame].float().div_(255.0)
-        return kept[frame]
+        if frame in kept:
+            return kept[frame]
+        image = self.rgb[frame].float().div_(255.0)
+        if _float_bytes + image.nbytes <= FLOAT_FRAMES_BUDGET:
+            kept[frame] = image
+            _float_bytes += image.nbytes
+            weakref.finalize(self, _release, image.nbytes)
+        return image
 
     def float_images(self, frames):
         """Frames ``frames`` as ``(len(frames), 3, H, W)`` float32 in [0, 1], a new tensor (of

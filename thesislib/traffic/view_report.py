@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from ..stats import Comparison, compare, family_confidence, power, runs_to_decide
+from ..stats import Comparison, compare, family_confidence, power, run_spread_bounds, runs_to_decide
 from ..style import span
 from .chapters import VIEW_LABELS, view_comparison_label
 from .distance import evaluate, frame_errors
@@ -195,30 +195,45 @@ def cost(scored: dict) -> dict:
     return out
 
 
-def full_sizing(comparison: Comparison, runs: int, items: int) -> dict:
-    """What ``runs`` runs per arm and ``items`` test items (the ``full`` profile's) would give
-    ``comparison`` if the spread seen here held, its run part shrinking with the runs and its item
-    part with the items (:func:`thesislib.stats.power`, :func:`thesislib.stats.runs_to_decide`):
-    the chance of an interval above 0 if the true effect were δ, the runs at which every outcome
-    would be decided at those items, and the runs for a power of 0.8."""
-    at = lambda r: power(comparison, r, items=items)
-    enough = next((r for r in range(2, 10_001) if (at(r) or 0) >= 0.8), None) if at(2) is not None else None
-    return {"runs": int(runs), "items": int(items), "runs_here": comparison.n, "items_here": comparison.items,
+def full_sizing(comparison: Comparison | None, runs: int, test_frames: int, test_frames_here: int) -> dict:
+    """What ``runs`` runs per arm and ``test_frames`` test frames per pose set (the ``full``
+    profile's; this build has ``test_frames_here``) would give ``comparison`` if the spread seen here
+    held, its run part shrinking with the runs and its item part with the items (the frames that
+    hold a pair, scaled with the frames; :func:`thesislib.stats.power`,
+    :func:`thesislib.stats.runs_to_decide`): the chance of an interval above 0 if the true effect
+    were δ, its range (``power_range``) if the run variance were at either end of its 80 % interval
+    (:func:`thesislib.stats.run_spread_bounds`: five runs estimate it poorly), the runs for a power of
+    0.8 and the runs at which every outcome would be decided. Without a comparison (the primary one
+    is not run when the spherical arm is not a reference arm) the figures are ``None``."""
+    none = {"runs": int(runs), "items": None, "runs_here": None, "items_here": None, "smallest_effect": None,
+            "power_at_delta": None, "power_range": None, "runs_to_decide": None, "runs_for_power_0_8": None}
+    if comparison is None:
+        return none
+    items = max(1, round(comparison.items * test_frames / test_frames_here))
+    at = lambda r, scale=1.0: power(comparison, r, items=items, run_scale=scale)
+    if at(2) is None:
+        return none
+    bounds = run_spread_bounds(comparison)
+    return {"runs": int(runs), "items": items, "runs_here": comparison.n, "items_here": comparison.items,
             "smallest_effect": comparison.smallest_effect, "power_at_delta": at(runs),
-            "runs_to_decide": runs_to_decide(comparison, items=items), "runs_for_power_0_8": enough}
+            "power_range": [at(runs, bounds[1]), at(runs, bounds[0])],
+            "runs_to_decide": runs_to_decide(comparison, items=items),
+            "runs_for_power_0_8": next((r for r in range(2, 10_001) if at(r) >= 0.8), None)}
 
 
 def sizing_text(sizing: dict, unit: str = "m") -> str:
     """Two sentences of :func:`full_sizing`'s figures."""
     if sizing["power_at_delta"] is None:
-        return "This build's primary comparison cannot size the `full` profile (fewer than two runs or no δ)."
+        return ("This build cannot size the `full` profile: its primary comparison is missing, or has fewer "
+                "than two runs or no δ.")
     count = lambda r: "more than 10,000" if r is None or r >= 10_000 else f"{r:,}"
+    low, high = sizing["power_range"]
     return (f"If the spread of this build ({sizing['runs_here']} runs, {sizing['items_here']} test frames) held, "
             f"the `full` profile's {sizing['runs']} runs per arm on {sizing['items']} test frames would put the "
             f"interval above 0 with probability {sizing['power_at_delta']:.2f} if the true effect were "
-            f"δ = {sizing['smallest_effect']:g} {unit}. A power of 0.8 would take "
-            f"{count(sizing['runs_for_power_0_8'])} runs per arm there, and deciding every outcome "
-            f"{count(sizing['runs_to_decide'])}.")
+            f"δ = {sizing['smallest_effect']:g} {unit} ({low:.2f} to {high:.2f} if the run spread were at either "
+            f"end of its 80 % interval). A power of 0.8 would take {count(sizing['runs_for_power_0_8'])} runs per "
+            f"arm there, and deciding every outcome {count(sizing['runs_to_decide'])}.")
 
 
 def _bands(intervals) -> str:

@@ -169,15 +169,23 @@ def cached_pyramids(data, frames) -> list[list[torch.Tensor]]:
     """Each frame's pyramid, ``[frame, *frame_pyramid(frame)]`` (levels ``(3, h, w)``, the frame
     itself first), of the frames ``frames`` of the data set ``data`` (its
     :meth:`~thesislib.traffic.dataset.VehiclePairs.float_frame`), computed once per data set and
-    frame and kept while ``data`` lives: a data set's frames never change, and a training run asks
-    for the same frames every epoch. The tensors are shared: read them, never write to them."""
+    frame and kept while ``data`` lives and keeps the frame itself (within
+    :data:`~thesislib.traffic.dataset.FLOAT_FRAMES_BUDGET`; else built anew each time): a data set's
+    frames never change, and a training run asks for the same frames every epoch. The tensors may be
+    shared: read them, never write to them."""
     store = _PYRAMIDS.setdefault(data, {})
     frames = [int(f) for f in np.asarray(frames).reshape(-1)]
+    out = []
     for f in frames:
-        if f not in store:
-            frame = data.float_frame(f)
-            store[f] = [frame, *(level[0] for level in frame_pyramid(frame[None]))]
-    return [store[f] for f in frames]
+        if f in store:
+            out.append(store[f])
+            continue
+        frame = data.float_frame(f)
+        pyramid = [frame, *(level[0] for level in frame_pyramid(frame[None]))]
+        if data.float_frame(f) is frame:  # kept by the data set (within its budget): keep the levels too
+            store[f] = pyramid
+        out.append(pyramid)
+    return out
 
 
 def sample_cells(images, image_index, pixels, taps: int, pyramids=None, device=None) -> torch.Tensor:
