@@ -65,7 +65,8 @@ def test_skipping_the_visible_fraction_changes_nothing_else(frame):
     for a, b in zip(frame.vehicles, quick.vehicles):
         assert np.isnan(b["visible_fraction"]) and a["visible_pixels"] == b["visible_pixels"]
         assert a["detected"] == b["detected"] and np.array_equal(a["corners3d"], b["corners3d"])
-        assert (a["box_corners"] is None and b["box_corners"] is None) or np.array_equal(a["box_corners"], b["box_corners"])
+        same_box = a["box_corners"] is None and b["box_corners"] is None
+        assert same_box or np.array_equal(a["box_corners"], b["box_corners"])
 
 
 def test_ground_truth_fields(frame):

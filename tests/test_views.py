@@ -211,7 +211,8 @@ def test_a_module_trains_on_frames_with_poses(tmp_path):
     keys = {dataset_folder(tmp_path, 5, intersection_camera(), 30.0, p).name for p in
             (None, (ranges, "seen"), (ranges, "unseen"), (PoseRanges(pole_offset_m=1.0), "unseen"))}
     assert len(keys) == 4 and folder.name in keys
-    assert dataset_folder(tmp_path, 5, intersection_camera(), 30.0, (ranges, "unseen"), visible_fraction=False) != folder
+    quick = dataset_folder(tmp_path, 5, intersection_camera(), 30.0, (ranges, "unseen"), visible_fraction=False)
+    assert quick != folder
     with pytest.raises(ValueError, match="visible_fraction must be True or False"):
         generate_dataset(tmp_path, n_frames=8, seed=5, visible_fraction="no")
     data = VehiclePairs(folder)

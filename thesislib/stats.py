@@ -164,7 +164,8 @@ def run_spread_bounds(comparison: Comparison, coverage: float = 0.8) -> tuple[fl
     return float((n - 1) / _scipy_stats.chi2.ppf(1 - tail, n - 1)), float((n - 1) / _scipy_stats.chi2.ppf(tail, n - 1))
 
 
-def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None, items: int | None = None) -> int | None:
+def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None,
+                   items: int | None = None) -> int | None:
     """Runs per arm at which the interval's half-width would fall below δ / 2 (δ: ``smallest_effect``,
     else the comparison's own), the width at which every outcome gets a verdict other than
     inconclusive (an effect within δ / 2 of 0 is then negligible, one beyond it excludes 0), if the

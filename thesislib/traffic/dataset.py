@@ -106,7 +106,7 @@ def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int 
     ``poses = (PoseRanges(...), "seen" | "unseen")`` gives every frame its own camera from that set
     (:mod:`thesislib.traffic.poses`, notebook 07) instead of ``camera``; each shard stores the poses.
     ``visible_fraction=False`` skips the render of each vehicle alone that its visible fraction needs
-    (stored as NaN; about a quarter of a frame's time), for notebooks that do not read it."""
+    (stored as NaN; a sixth to a quarter of a frame's time), for notebooks that do not read it."""
     camera = camera or intersection_camera()
     if poses is not None:
         if not (isinstance(poses, tuple) and len(poses) == 2 and isinstance(poses[0], PoseRanges)):

@@ -228,7 +228,7 @@ def simulate_sequence(seed: int, n_frames: int = 1, dt_s: float = 0.5, n_vehicle
     """Frames of one intersection: vehicles keep their lanes and speeds, ``dt_s`` apart.
 
     ``visible_fraction``: each seen vehicle's visible pixels over its pixels when rendered alone (one
-    more render per vehicle, about two thirds of a frame's time); ``False`` records NaN instead."""
+    more render per vehicle, a sixth to a quarter of a frame's time); ``False`` records NaN instead."""
     camera = camera or intersection_camera()
     for name, value, low in (("n_frames", n_frames, 1), ("seed", seed, 0)):
         integer(name, value, low=low)

@@ -135,7 +135,8 @@ class WholeFrameSpherical(nn.Module):
         return torch.as_tensor(weights, dtype=torch.float32)
 
     def forward(self, images, image_index, boxes, cameras, pyramids=None):
-        x = torch.relu(self.so3(torch.relu(self.s2(self.sphere(images, cameras, pyramids) - 0.5))))  # (F, C, 2n, 2n, 2n)
+        sphere = self.sphere(images, cameras, pyramids) - 0.5
+        x = torch.relu(self.so3(torch.relu(self.s2(sphere))))  # (F, C, 2n, 2n, 2n)
         index = torch.as_tensor(np.asarray(image_index, dtype=np.int64), device=x.device)
         weights = self.pooling(image_index, boxes.detach().cpu().numpy(), cameras).to(x.device, x.dtype)
         pooled = torch.einsum("kcjag,kja->kc", x[index], weights) / x.shape[-1]  # every turn about the ray
@@ -169,8 +170,9 @@ class WholeFramePlanar(nn.Module):
 
 class ViewDistanceModule(DistanceModule):
     """D_d with pixel branch ``view`` and box input ``box_input``; ``forward(images, image_index,
-    boxes, pairs, cameras)`` as :class:`~thesislib.traffic.distance.DistanceModule`'s, with
-    ``cameras[i]`` the camera of ``images[i]``."""
+    boxes, pairs, cameras, pyramids=None)`` as :class:`~thesislib.traffic.distance.DistanceModule`'s,
+    with ``cameras[i]`` the camera of ``images[i]`` and ``pyramids[i]`` its cached pyramid
+    (:meth:`frame_inputs`; given them, ``images`` may be ``None``, as in training and evaluation)."""
 
     def __init__(self, view: str, box_input: str = "rays", image_size=(640, 360), crop_size: int = 16,
                  width: int = 32, margin: float = 1.25, spherical_map: str = "isometric", readout: str = "identity"):
