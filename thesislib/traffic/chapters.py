@@ -330,7 +330,7 @@ SPHERICAL_DISTANCES = Chapter(
                       "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=500),
         "secondary_runs": Param("int", 2, 3, 10, "seeds of the normalised and pixel-coordinate arms (the first runs)",
                                 low=1, high=50),
-        "whole_frame_runs": Param("int", 1, 0, 10, "seeds of the whole-frame arms (the frame on the sphere once, and "
+        "whole_frame_runs": Param("int", 1, 1, 10, "seeds of the whole-frame arms (the frame on the sphere once, and "
                                   "its planar comparator; 0: not run)", low=0, high=50),
         "reference_arms": Param("str", "rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
                                 "rays_only,planar,spherical",

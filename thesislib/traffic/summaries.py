@@ -73,7 +73,9 @@ def spherical_distances(metrics: dict, params: dict, primary: str = "gap_spheric
     secondary = {k: c for k, c in cmp.items() if k != primary}
     shown = lambda arm, by: ", ".join(f"{t} {v:.2f} m" for t, v in by[arm].items())
     lines = ["- Test distance error trained on seen poses: " + "; ".join(f"{arm}: {shown(arm, mae)}" for arm in mae)
-             + f" ({params['runs']} runs of the primary arms, {params['secondary_runs']} of the others); trained on "
+             + f" ({params['runs']} runs of the primary arms, {params['secondary_runs']} of the normalised and "
+             "pixel-coordinate arms" + (f", {params['whole_frame_runs']} of the whole-frame arms"
+                                        if params.get("whole_frame_runs") else "") + "); trained on "
              "every pose band (a third of the frames from each set): "
              + "; ".join(f"{arm}: {shown(arm, every)}" for arm in every) + "."]
     if primary in cmp:
@@ -88,8 +90,11 @@ def spherical_distances(metrics: dict, params: dict, primary: str = "gap_spheric
     if control:
         lines.append("- Against the rays-only control (does a pixel branch help at all?): "
                      + _counted(control, view_comparison_label) + ".")
-    lines.append(f"- The {len(secondary)} secondary comparisons (one family, Bonferroni): "
-                 + _counted(secondary, view_comparison_label) + ".")
+    tested = {k: c for k, c in secondary.items() if c.verdict != "exploratory"}
+    lines.append(f"- The {len(tested)} secondary comparisons (one family, Bonferroni): "
+                 + _counted(tested, view_comparison_label) + "."
+                 + (f" {len(secondary) - len(tested)} rows of a single run are exploratory (no verdict)."
+                    if len(tested) < len(secondary) else ""))
     runs = [(arm, r) for arm, by in metrics["convergence"].items() for r in by]
     improving = [f"{arm} run {r['run']}" for arm, r in runs if r.get("improving")]
     lines.append(f"- Convergence: {sum(r['late'] for _, r in runs)} of {len(runs)} runs had their best epoch in the "

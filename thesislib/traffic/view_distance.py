@@ -282,7 +282,7 @@ def view_datasets(params: dict) -> dict:
 # the arms every run trains (the primary comparison's and its control) and the arms of fewer runs
 PRIMARY_ARMS = ("rays_only", "planar", "spherical")
 SECONDARY_ARMS = ("normalised", "planar_pixel_coords")
-WHOLE_FRAME_ARMS = ("whole_frame", "whole_frame_planar")  # exploratory: whole_frame_runs runs (none at book)
+WHOLE_FRAME_ARMS = ("whole_frame", "whole_frame_planar")  # exploratory at book: whole_frame_runs runs (one)
 PILOT_SEED = 1000  # the learning rates are chosen on a run of seed + PILOT_SEED, never one of the reported runs
 
 

@@ -148,7 +148,8 @@ def view_comparisons(scored: dict, weights: dict, effects: dict) -> dict[str, Co
         if a in seen_arms and b in seen_arms:
             for test in TEST_SETS:
                 todo[f"{a}_vs_{b}_{test}"] = _paired(scored, (a, "seen"), (b, "seen"), test) + (test,)
-    family = family_confidence(max(len(todo) - (PRIMARY in todo), 1))
+    # the family: the secondary comparisons with two or more runs (a single run's row is exploratory)
+    family = family_confidence(max(sum(len(b) >= 2 for n, (b, _, _) in todo.items() if n != PRIMARY), 1))
     return {name: compare(better, worse, lower_is_better=True, weights=weights[test], **effects,
                           confidence=0.95 if name == PRIMARY else family)
             for name, (better, worse, test) in todo.items()}
