@@ -1,6 +1,6 @@
 """What one training run of notebook 03 costs, before and after the three cuts of issue 18.
 
-1. **RoI align by grid_sample** (``thesislib.binpicking.roi_align``) against torchvision's
+1. **RoI align by grid_sample** (``thesislib.binpicking.detection.roi_align``) against torchvision's
    ``roi_align`` (same numbers, see ``tests/test_roi_align.py``): one training step of the
    detector and of both relationship modules, each with either crop, timed in turns.
 2. **bfloat16 autocast** of the detector's forward pass (``detector_precision``): one step in
@@ -21,7 +21,7 @@ import numpy as np
 import torch
 from torchvision.ops import MultiScaleRoIAlign, roi_align
 
-import thesislib.binpicking.relation_models as relation_models
+import thesislib.binpicking.relations.models as relation_models
 from bench_training_steps import detector_step, relation_step, timed_in_turns
 
 ORIGINAL_CROP = relation_models.roi_align_single

@@ -9,7 +9,7 @@ checked for the same numbers before it is timed:
 - **events**: the event rule sample by sample for each series (old) against segments of all series
   at once (``thesislib.traffic.safety.grouped_events``), at the 16 thresholds of the validation grid;
 - **pooled AP jackknife**: each subset a mask of one sorted order (old) against sums of per-sequence
-  counts (``thesislib.traffic.anticipation.pooled``), for the leave-one-out subsets of a jackknife;
+  counts (``thesislib.traffic.close_calls.anticipation.pooled``), for the leave-one-out subsets of a jackknife;
 - **path positions**: ``Path.at`` vehicle by vehicle (old) against ``PathTable.at`` for all at once, the
   inner step of ``simulate_traffic``;
 - **frame pairs**: a loop over frames (old) against ``frame_pairs``' ragged ranges.
@@ -25,11 +25,11 @@ import time
 import numpy as np
 
 from thesislib.traffic import intersection_camera
-from thesislib.traffic.anticipation import onset_candidates, pooled
-from thesislib.traffic.close_calls import average_precision, estimated_series, frame_pairs, observed
-from thesislib.traffic.movements import PathTable, make_paths, simulate_traffic
+from thesislib.traffic.close_calls.anticipation import onset_candidates, pooled
+from thesislib.traffic.close_calls.pipeline import average_precision, estimated_series, frame_pairs, observed
+from thesislib.traffic.sim.movements import PathTable, make_paths, simulate_traffic
 from thesislib.traffic.safety import EVENT_RULE, causal_line, ground_homography
-from thesislib.traffic.sequences import observe, pair_truth, true_events
+from thesislib.traffic.sim.sequences import observe, pair_truth, true_events
 
 
 def old_causal_line(values, times, window_s):

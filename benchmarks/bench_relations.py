@@ -17,8 +17,8 @@ import time
 import torch
 from torchvision.ops import roi_align
 
-from thesislib.binpicking.relation_models import GraphNetwork, VmrnBaseline, _crop_1x1, _rois
-from thesislib.binpicking.relation_training import SceneRecord, batch_loss
+from thesislib.binpicking.relations.models import GraphNetwork, VmrnBaseline, _crop_1x1, _rois
+from thesislib.binpicking.relations.training import SceneRecord, batch_loss
 
 TARGET_RATIO = 2.0
 

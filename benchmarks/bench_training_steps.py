@@ -23,9 +23,9 @@ import time
 import numpy as np
 import torch
 
-from thesislib.binpicking.detector import make_detector
-from thesislib.binpicking.relation_experiment import make_model
-from thesislib.binpicking.relation_training import SceneRecord, batch_loss
+from thesislib.binpicking.detection.detector import make_detector
+from thesislib.binpicking.relations.experiment import make_model
+from thesislib.binpicking.relations.training import SceneRecord, batch_loss
 from thesislib.spherical.caps import random_caps
 from thesislib.spherical.rpn import CircleRPN, loss_fn, targets
 from thesislib.traffic.distance import DistanceModule

@@ -1,6 +1,6 @@
 """Notebook 07's views and frames, each faster path against the one it replaced, side by side.
 
-1. ``thesislib.traffic.views.sample_cells`` calls ``grid_sample`` once per frame with that frame's
+1. ``thesislib.traffic.views.sampling.sample_cells`` calls ``grid_sample`` once per frame with that frame's
    boxes stacked; the first path it replaced indexed ``images[index]``, a copy of the whole 640 x 360
    frame for every box, before one ``grid_sample`` (compared where the taps lie at most two pixels
    apart, so that the pyramid reads the frame itself and the old path is comparable).
@@ -25,11 +25,11 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from thesislib.traffic.poses import PoseRanges
-from thesislib.traffic.view_distance import ViewDistanceModule
-from thesislib.traffic.scene import simulate_frame
-from thesislib.traffic.views import (VIEWS, box_views, direction_pixels, frame_pyramid, normalised_directions,
-                                     sample_cells, tap_levels, view_frames)
+from thesislib.traffic.sim.poses import PoseRanges
+from thesislib.traffic.views.modules import ViewDistanceModule
+from thesislib.traffic.sim.scene import simulate_frame
+from thesislib.traffic.views.sampling import (VIEWS, box_views, direction_pixels, frame_pyramid, normalised_directions,
+                                              sample_cells, tap_levels, view_frames)
 
 
 def per_box_copy(images, index, pixels):
@@ -70,7 +70,7 @@ def every_level_per_call(images, image_index, pixels, taps):
 
 def box_views_replaced(view, images, index, boxes, cameras, size=16):
     """``box_views`` through the replaced sampler (:func:`every_level_per_call`)."""
-    import thesislib.traffic.views as views
+    import thesislib.traffic.views.sampling as views
 
     real = views.sample_cells
     views.sample_cells = lambda images, index, pixels, taps, *rest: every_level_per_call(images, index, pixels, taps)

@@ -2,7 +2,7 @@
 
 This is the sweep behind notebook 03's ``detector_lr`` and the book's remark that the linear
 scaling rule's rate (0.02 per 16 images, 0.005 at the book's batch of 4) learns too slowly for a
-backbone trained from scratch. It trains the detector of :mod:`thesislib.binpicking.detector` on
+backbone trained from scratch. It trains the detector of :mod:`thesislib.binpicking.detection.detector` on
 the book profile's training scenes of both families (the first 160 of 240 per family, notebook
 02's data sets, simulated if missing), one setting after another on an otherwise idle machine,
 and prints the AP of each on the validation scenes (the 40 after them; the test scenes are never
@@ -20,9 +20,9 @@ import numpy as np
 import torch
 from torchvision.ops import box_iou
 
-from thesislib.binpicking.dataset import BinSceneDataset, default_root, generate_dataset
-from thesislib.binpicking.detector import anchor_sizes_for, average_precision, detect, make_detector, train_detector
-from thesislib.binpicking.scenes import SceneConfig
+from thesislib.binpicking.sim.dataset import BinSceneDataset, default_root, generate_dataset
+from thesislib.binpicking.detection.detector import anchor_sizes_for, average_precision, detect, make_detector, train_detector
+from thesislib.binpicking.sim.scenes import SceneConfig
 
 SETTINGS = ("lr=0.005,width=32", "lr=0.02,width=32", "lr=0.04,width=32,anchors=data", "lr=0.04,width=48,anchors=data")
 VISIBLE_EDGES = (30, 100, 250, 500, 1000, 10 ** 9)

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from thesislib.stats import Comparison
-from thesislib.traffic.anticipation import (FEATURES, compare_pooled, fit_logistic, logistic_scores, onset_candidates,
-                                            pooled, ttc_then_distance)
-from thesislib.traffic.close_calls import average_precision, match_events, series_events
-from thesislib.traffic.location import agreement_over_exposure, error_at_closest_approach
+from thesislib.traffic.close_calls.anticipation import (FEATURES, compare_pooled, fit_logistic, logistic_scores, onset_candidates,
+                                                        pooled, ttc_then_distance)
+from thesislib.traffic.close_calls.pipeline import average_precision, match_events, series_events
+from thesislib.traffic.close_calls.location import agreement_over_exposure, error_at_closest_approach
 from thesislib.traffic.safety import EVENT_RULE, EventRule, extract_events
 
 T = np.round(np.arange(0, 10.0, 0.1), 10)  # 10 frames a second
@@ -130,7 +130,7 @@ def test_location_error_is_taken_at_the_true_closest_approach():
 def test_pooled_scores_from_one_sort_equal_those_of_each_subset():
     """The jackknife's subsets are masks of one sorted order: the same AP and AUC, ties included,
     as sorting each subset (close_calls.average_precision and roc_auc)."""
-    from thesislib.traffic.close_calls import roc_auc
+    from thesislib.traffic.close_calls.pipeline import roc_auc
 
     rng = np.random.default_rng(3)
     runs = [[{"scores": rng.integers(0, 6, n).astype(float), "labels": rng.random(n) < 0.2} for n in (40,) * 6 + (0,)]
@@ -166,7 +166,7 @@ def test_candidates_of_several_series_are_those_of_each_series_stacked():
 
 
 def test_pair_series_of_a_sequence_are_those_of_each_track_pair_alone():
-    from thesislib.traffic.close_calls import frame_pairs, pair_series
+    from thesislib.traffic.close_calls.pipeline import frame_pairs, pair_series
 
     rng = np.random.default_rng(6)
     times = T[:40]

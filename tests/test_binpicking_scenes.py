@@ -8,9 +8,9 @@ import pybullet as pb
 import pytest
 
 from thesislib.binpicking import BinSceneDataset, SceneConfig, generate_dataset, simulate_scene
-from thesislib.binpicking import dataset as dataset_module
-from thesislib.binpicking.objects import box_body
-from thesislib.binpicking.scenes import lift_label, new_client, render_and_label
+from thesislib.binpicking.sim import dataset as dataset_module
+from thesislib.binpicking.sim.objects import box_body
+from thesislib.binpicking.sim.scenes import lift_label, new_client, render_and_label
 
 TOP_DOWN = {"eye": [0.0, 0.0, 0.9], "target": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0], "fov_deg": 40.0,
             "light_direction": [0.3, 0.2, 1.0], "light_color": [1, 1, 1], "ambient": 0.6, "diffuse": 0.5,

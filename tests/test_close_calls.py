@@ -7,13 +7,13 @@ from hypothesis import strategies as st
 from scipy import stats as scipy_stats
 
 from thesislib.stats import estimate
-from thesislib.traffic.close_calls import average_precision, frame_pairs, match_events, roc_auc
-from thesislib.traffic.movements import PathTable, conflict_matrix, make_paths, simulate_traffic
+from thesislib.traffic.close_calls.pipeline import average_precision, frame_pairs, match_events, roc_auc
+from thesislib.traffic.sim.movements import PathTable, conflict_matrix, make_paths, simulate_traffic
 from thesislib.traffic.safety import (causal_line, extract_events, ground_gaps, grouped_events, ground_homography, pixels_to_ground,
                                       post_encroachment_time, time_to_collision, ttc_from_distance, vehicle_ttc)
-from thesislib.traffic.scene import intersection_camera
-from thesislib.traffic.separation import closest_distances
-from thesislib.traffic.tracking import track_boxes
+from thesislib.traffic.sim.scene import intersection_camera
+from thesislib.traffic.sim.separation import closest_distances
+from thesislib.traffic.close_calls.tracking import track_boxes
 
 
 def test_ttc_head_on_crossing_following_diverging():
@@ -292,7 +292,7 @@ def test_notebook_parameters_are_checked():
 
 
 def test_count_ratio_pools_items_averages_runs_and_leaves_no_prediction_undefined():
-    from thesislib.traffic.close_calls import count_ratio
+    from thesislib.traffic.close_calls.pipeline import count_ratio
 
     counts = np.array([[[1, 1, 0], [1, 0, 2]], [[0, 0, 1], [0, 0, 3]]], float)  # (runs, items, [tp, fp, fn])
     precision = count_ratio(counts, 0, [0, 1])
@@ -302,8 +302,8 @@ def test_count_ratio_pools_items_averages_runs_and_leaves_no_prediction_undefine
 
 
 def test_noisy_series_draws_each_noise_once_and_run_counts_sum_the_draws():
-    from thesislib.traffic.close_calls import estimated_series, noisy_series, observed, run_counts
-    from thesislib.traffic.sequences import observe, pair_truth, true_events
+    from thesislib.traffic.close_calls.pipeline import estimated_series, noisy_series, observed, run_counts
+    from thesislib.traffic.sim.sequences import observe, pair_truth, true_events
 
     traffic = simulate_traffic(3, seconds=8.0, warm_up_s=20.0)
     camera = intersection_camera()

@@ -8,7 +8,7 @@ import pytest
 from thesislib.codehash import source_digest, source_files
 
 ROOT = Path(__file__).resolve().parents[1]
-BIN, TRAFFIC = "thesislib.binpicking.dataset", "thesislib.traffic.dataset"
+BIN, TRAFFIC = "thesislib.binpicking.sim.dataset", "thesislib.traffic.sim.frames"
 
 
 @pytest.fixture()
@@ -20,10 +20,13 @@ def tree(tmp_path):
 def test_the_generators_sources_follow_their_imports():
     names = lambda module: {p.relative_to(ROOT).as_posix() for p in source_files(module, ROOT)}
     traffic, bins = names(TRAFFIC), names(BIN)
-    assert {"thesislib/camera.py", "thesislib/traffic/scene.py", "thesislib/traffic/boxes.py"} <= traffic
-    assert {"thesislib/binpicking/scenes.py", "thesislib/binpicking/objects.py", "thesislib/graphs/__init__.py"} <= bins
+    assert {"thesislib/camera.py", "thesislib/traffic/sim/scene.py", "thesislib/traffic/sim/boxes.py"} <= traffic
+    assert {"thesislib/binpicking/sim/scenes.py", "thesislib/binpicking/sim/objects.py",
+            "thesislib/graphs/__init__.py"} <= bins
     assert not any(p.startswith("thesislib/spherical/") for p in traffic | bins)
     assert "thesislib/traffic/distance.py" not in traffic  # the models do not make the frames
+    # nor do the pairs' reader and notebook 07's pose sets (which key only the frames of moving cameras)
+    assert not {"thesislib/traffic/dataset.py", "thesislib/traffic/sim/poses.py"} & traffic
     assert "thesislib/profiles.py" not in bins  # imported only inside a function of the results writer
 
 
@@ -48,9 +51,23 @@ def test_touching_the_spherical_layers_changes_neither(tree):
     with open(tree / "thesislib" / "spherical" / "layers.py", "a") as f:
         f.write("\n# faster\n")
     assert {m: source_digest(m, tree) for m in (BIN, TRAFFIC)} == before
-    with open(tree / "thesislib" / "binpicking" / "objects.py", "a") as f:
+    with open(tree / "thesislib" / "binpicking" / "sim" / "objects.py", "a") as f:
         f.write("\n# another shape\n")
     assert source_digest(BIN, tree) != before[BIN] and source_digest(TRAFFIC, tree) == before[TRAFFIC]
+
+
+def test_only_the_frames_of_moving_cameras_are_keyed_on_the_pose_sets(tmp_path, monkeypatch):
+    """Notebook 06's frames (one fixed camera) do not follow notebook 07's pose module; 07's do."""
+    from thesislib.traffic import intersection_camera
+    from thesislib.traffic.sim import frames
+    from thesislib.traffic.sim.poses import PoseRanges
+
+    asked, real = [], frames.source_digest
+    monkeypatch.setattr(frames, "source_digest", lambda module, *a, **k: asked.append(module) or real(module, *a, **k))
+    fixed = frames.dataset_folder(tmp_path, 0, intersection_camera(), 30.0)
+    assert asked == [TRAFFIC]
+    moving = frames.dataset_folder(tmp_path, 0, intersection_camera(), 30.0, poses=(PoseRanges(), "seen"))
+    assert asked[1:] == [TRAFFIC, "thesislib.traffic.sim.poses"] and moving != fixed
 
 
 def test_unknown_modules_are_refused():

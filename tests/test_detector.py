@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import torch
 
-from thesislib.binpicking.detector import (_ranked_hits, anchor_sizes_for, as_float, choose_score_threshold, depth_channel,
-                                           detect, drop_ignored, feature_maps, make_detector, train_detector)
-from thesislib.binpicking.detector_cache import DetectorSettings, cached_detector, detector_key
-from thesislib.binpicking.relation_models import GraphNetwork
-from thesislib.binpicking.relation_training import SceneRecord, edge_probabilities, fragment_free_counts, train_relations
+from thesislib.binpicking.detection.detector import (_ranked_hits, anchor_sizes_for, as_float, choose_score_threshold, depth_channel,
+                                                     detect, drop_ignored, feature_maps, make_detector, train_detector)
+from thesislib.binpicking.detection.detector_cache import DetectorSettings, cached_detector, detector_key
+from thesislib.binpicking.relations.models import GraphNetwork
+from thesislib.binpicking.relations.training import SceneRecord, edge_probabilities, fragment_free_counts, train_relations
 from thesislib.binpicking.sources import LabelledImage, to_tensors
 
 DEVICES = ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device"))]
@@ -201,7 +201,7 @@ def _tiny_data():
 
 
 def test_the_detector_cache_trains_once_reads_after_and_retrains_a_corrupt_checkpoint(tmp_path, monkeypatch):
-    import thesislib.binpicking.detector_cache as cache
+    import thesislib.binpicking.detection.detector_cache as cache
 
     monkeypatch.setattr(DetectorSettings, "make", lambda self: make_detector(self.image_size, channels=8, width=8,
                                                                              in_channels=self.in_channels))
@@ -254,7 +254,7 @@ def test_detector_and_relations_train_and_predict_on_the_given_device(device):
 
 
 def test_the_perfect_module_keeps_the_true_edges_between_found_objects():
-    from thesislib.binpicking.relation_training import oracle_edges, trivial_scores
+    from thesislib.binpicking.relations.training import oracle_edges, trivial_scores
 
     boxes = torch.tensor([[0, 0, 10, 10], [20, 20, 30, 30], [40, 40, 50, 50]], dtype=torch.float32)
     pred = np.array([[40, 40, 50, 51], [70, 70, 80, 80], [0, 0, 10, 10]], np.float32)  # objects 2, none, 0

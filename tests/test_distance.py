@@ -15,7 +15,7 @@ from thesislib.traffic.dataset import FRAMES_PER_SHARD
 from thesislib.traffic.distance import (DistanceModule, TrainConfig, count_parameters, evaluate, frame_batch,
                                         frame_errors, noise_sweep, off_axis_angle_deg, thesis_schedule, train_control,
                                         train_no_pixel, train_with_pixels)
-from thesislib.traffic.separation import closest_distances
+from thesislib.traffic.sim.separation import closest_distances
 
 W, H = 96, 64
 

@@ -1,9 +1,9 @@
-"""Notebook 09's episodes as jobs (``thesislib.binpicking.episodes``): the jobs cover each family's
+"""Notebook 09's episodes as jobs (``thesislib.binpicking.picking.episodes``): the jobs cover each family's
 picking scenes once, in order, with the family's own model runs, and their episodes come back in
 scene order, a list per model run."""
 
-from thesislib.binpicking.episodes import episode_jobs, gather
-from thesislib.binpicking.picking import Episode, PickingConfig
+from thesislib.binpicking.picking.episodes import episode_jobs, gather
+from thesislib.binpicking.picking.simulation import Episode, PickingConfig
 from thesislib.jobs import Job, probe
 
 

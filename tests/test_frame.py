@@ -366,6 +366,6 @@ def test_simulating_modules_print_no_banner():
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-c", "import thesislib.binpicking.scenes, thesislib.traffic.scene"],
+    out = subprocess.run([sys.executable, "-c", "import thesislib.binpicking.sim.scenes, thesislib.traffic.sim.scene"],
                          capture_output=True, text=True, check=True)
     assert "pybullet build time" not in out.stdout + out.stderr

@@ -127,11 +127,11 @@ def test_a_jobs_key_covers_the_modules_its_functions_import_when_they_run():
 
     # notebook 08's module runs import the distance module's training inside the job function, and
     # the pairs' closest distances come from a module that VehiclePairs imports inside its __init__
-    for helper in ("thesislib/traffic/distance.py", "thesislib/traffic/separation.py"):
-        assert helper in names("thesislib.traffic.close_calls", True)
-    assert "thesislib/traffic/separation.py" not in names("thesislib.traffic.close_calls", False)
+    for helper in ("thesislib/traffic/distance.py", "thesislib/traffic/sim/separation.py"):
+        assert helper in names("thesislib.traffic.close_calls.pipeline", True)
+    assert "thesislib/traffic/sim/separation.py" not in names("thesislib.traffic.close_calls.pipeline", False)
     # notebook 03's jobs read the simulated scenes through a loader that imports the simulator when called
-    assert "thesislib/binpicking/scenes.py" in names("thesislib.binpicking.pipeline", True)
+    assert "thesislib/binpicking/sim/scenes.py" in names("thesislib.binpicking.pipeline", True)
 
 
 @pytest.mark.parametrize("executor", ["submitit-debug", "local"])

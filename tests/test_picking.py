@@ -7,9 +7,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from thesislib.binpicking.picking import (PickingConfig, PickingScene, choose_target, compare_policies, mean_interval,
-                                          removal_order, run_episode, summarise)
-from thesislib.binpicking.scenes import SceneConfig, _camera, new_client
+from thesislib.binpicking.picking.simulation import (PickingConfig, PickingScene, choose_target, compare_policies, mean_interval,
+                                                     removal_order, run_episode, summarise)
+from thesislib.binpicking.sim.scenes import SceneConfig, _camera, new_client
 from thesislib.graphs import ObstructionGraph
 
 CONFIG = SceneConfig(family="table", image_size=96)
@@ -106,9 +106,9 @@ def tiny_perception(image_size):
     """A real detector and graph network, untrained (the plumbing, not the skill)."""
     import torch
 
-    from thesislib.binpicking.detector import make_detector
-    from thesislib.binpicking.picking import Perception
-    from thesislib.binpicking.relation_experiment import make_model
+    from thesislib.binpicking.detection.detector import make_detector
+    from thesislib.binpicking.picking.simulation import Perception
+    from thesislib.binpicking.relations.experiment import make_model
 
     torch.manual_seed(0)
     return Perception(make_detector(image_size, channels=8, width=4), make_model("gn", 4, 2.0, in_channels=8),

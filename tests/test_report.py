@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from thesislib.binpicking import report
-from thesislib.binpicking.relation_training import SceneRecord
+from thesislib.binpicking.relations.training import SceneRecord
 from thesislib.stats import family_confidence
 
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from torchvision.ops import MultiScaleRoIAlign, roi_align
 
-from thesislib.binpicking.roi_align import SingleScaleRoIAlign, roi_align_single
+from thesislib.binpicking.detection.roi_align import SingleScaleRoIAlign, roi_align_single
 
 
 def _rois(generator, images, count, size, spread=0.0):

@@ -129,7 +129,7 @@ def test_bad_parameters(kwargs, match):
 
 def test_pair_dataset_is_deterministic_atomic_and_resumable(tmp_path, monkeypatch):
     from thesislib.traffic import VehiclePairs, crop_boxes, generate_dataset
-    from thesislib.traffic import dataset as dataset_module
+    from thesislib.traffic.sim import frames as dataset_module
 
     folder = generate_dataset(tmp_path, n_frames=16, seed=2, workers=2, progress=False)
     pairs = VehiclePairs(folder)

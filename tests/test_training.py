@@ -63,7 +63,7 @@ def test_a_job_names_its_resume_file_beside_its_folder_and_deletes_it_once_writt
 
 
 def _relation_records():
-    from thesislib.binpicking.relation_training import SceneRecord
+    from thesislib.binpicking.relations.training import SceneRecord
 
     gen = torch.Generator().manual_seed(0)
     boxes = torch.tensor([[4, 4, 30, 30], [20, 20, 50, 50], [40, 8, 60, 28]], dtype=torch.float32)
@@ -71,14 +71,14 @@ def _relation_records():
 
 
 def _gn():
-    from thesislib.binpicking.relation_experiment import make_model
+    from thesislib.binpicking.relations.experiment import make_model
 
     torch.manual_seed(0)
     return make_model("gn", 4, 2.0, in_channels=8)
 
 
 def test_relationship_training_killed_midway_continues_to_the_same_weights(tmp_path):
-    from thesislib.binpicking.relation_training import train_relations
+    from thesislib.binpicking.relations.training import train_relations
 
     records = _relation_records()
     whole = _gn()
@@ -108,7 +108,7 @@ def test_relationship_training_killed_midway_continues_to_the_same_weights(tmp_p
 
 
 def test_detector_training_killed_midway_continues_to_the_same_weights(tmp_path):
-    from thesislib.binpicking.detector import make_detector, train_detector
+    from thesislib.binpicking.detection.detector import make_detector, train_detector
 
     gen = torch.Generator().manual_seed(1)
     images = (torch.rand(4, 3, 64, 64, generator=gen) * 255).to(torch.uint8)

@@ -5,10 +5,10 @@ import pytest
 import torch
 
 from thesislib.camera import WideAngleCamera
-from thesislib.traffic.poses import PoseRanges, camera_from_vector, pose_vector
-from thesislib.traffic.view_distance import ViewDistanceModule, pixel_branch_parameters
-from thesislib.traffic.views import (box_rays, box_views, cap_directions, direction_pixels, normalised_directions,
-                                    planar_pixels, sample_cells, view_frames)
+from thesislib.traffic.sim.poses import PoseRanges, camera_from_vector, pose_vector
+from thesislib.traffic.views.modules import ViewDistanceModule, pixel_branch_parameters
+from thesislib.traffic.views.sampling import (box_rays, box_views, cap_directions, direction_pixels, normalised_directions,
+                                              planar_pixels, sample_cells, view_frames)
 
 
 def _render(camera, environment):
@@ -202,9 +202,9 @@ def test_pixel_branches_have_about_the_same_parameters():
 
 def test_a_module_trains_on_frames_with_poses(tmp_path):
     from thesislib.traffic import VehiclePairs, generate_dataset
-    from thesislib.traffic.dataset import dataset_folder
+    from thesislib.traffic.sim.frames import dataset_folder
     from thesislib.traffic.distance import TrainConfig, evaluate, train
-    from thesislib.traffic.scene import intersection_camera
+    from thesislib.traffic.sim.scene import intersection_camera
 
     ranges = PoseRanges()
     folder = generate_dataset(tmp_path, n_frames=8, seed=5, workers=1, poses=(ranges, "unseen"), progress=False)
@@ -257,7 +257,7 @@ def test_the_view_modules_are_distance_modules_built_by_their_parent():
     from torch import nn
 
     from thesislib.traffic.distance import DistanceModule
-    from thesislib.traffic.view_distance import SphericalBranch, ViewDistanceModule
+    from thesislib.traffic.views.modules import SphericalBranch, ViewDistanceModule
 
     torch.manual_seed(0)
     model = ViewDistanceModule("spherical", "rays", crop_size=16, width=8)
@@ -279,7 +279,7 @@ def test_the_view_modules_are_distance_modules_built_by_their_parent():
 
 
 def test_the_spherical_readouts_keep_or_pool_the_turn_about_the_ray():
-    from thesislib.traffic.view_distance import so3_readout
+    from thesislib.traffic.views.modules import so3_readout
 
     n = 8
     alpha = 2 * np.pi * np.arange(n) / n
@@ -306,7 +306,7 @@ def test_early_stopping_stops_once_patience_runs_out(tmp_path):
 
 def test_the_runs_pair_their_arms_and_draw_their_own_frames():
     from thesislib.profiles import resolve_notebook
-    from thesislib.traffic.view_distance import (ARMS, PRIMARY_ARMS, SECONDARY_ARMS, chosen_rates, pilot_runs,
+    from thesislib.traffic.views.modules import (ARMS, PRIMARY_ARMS, SECONDARY_ARMS, chosen_rates, pilot_runs,
                                                  planned_view_runs, view_datasets)
 
     params = resolve_notebook("07_spherical_distances", "smoke", runs=3, secondary_runs=2, pool_frames=40,
@@ -346,7 +346,7 @@ def test_the_whole_frame_sphere_agrees_with_the_lens_model():
     """Each grid cell of the whole-frame sphere reads the frame where the lens model puts its
     direction: a bright dot rendered along a cell's direction peaks in that cell, and the cells'
     pixels go back to their directions through the camera's rays."""
-    from thesislib.traffic.view_distance import WholeFrameSpherical
+    from thesislib.traffic.views.modules import WholeFrameSpherical
 
     camera = WideAngleCamera(pitch_deg=42.0, yaw_deg=75.0)
     branch = WholeFrameSpherical(8, 16)
@@ -366,7 +366,7 @@ def test_the_whole_frame_sphere_agrees_with_the_lens_model():
 
 
 def test_whole_frame_pooling_covers_the_box_and_sums_to_one():
-    from thesislib.traffic.view_distance import WholeFrameSpherical
+    from thesislib.traffic.views.modules import WholeFrameSpherical
 
     camera = WideAngleCamera(pitch_deg=35.0)
     branch = WholeFrameSpherical(8, 16)
@@ -382,7 +382,7 @@ def test_whole_frame_pooling_covers_the_box_and_sums_to_one():
 def test_coarse_cells_average_their_area_instead_of_aliasing():
     """A checkerboard of one-pixel squares seen through cells 12 pixels wide: every cell reads about
     its mean, 0.5, where point samples would read 0 or 1 (the pyramid of sample_cells)."""
-    from thesislib.traffic.views import tap_levels
+    from thesislib.traffic.views.sampling import tap_levels
 
     checker = torch.as_tensor((np.indices((64, 96)).sum(0) % 2)[None, None].repeat(3, 1), dtype=torch.float32)
     box = np.array([[0.0, 0.0, 96.0, 64.0]])
@@ -396,7 +396,7 @@ def test_coarse_cells_average_their_area_instead_of_aliasing():
 def test_a_cached_pyramid_gives_the_cells_of_one_computed_per_call():
     """sample_cells reads the same levels from cached_pyramids as it computes itself, bit for bit,
     for every view, and the cache computes each frame's pyramid once."""
-    from thesislib.traffic import views
+    from thesislib.traffic.views import sampling as views
 
     class Frames:  # the part of VehiclePairs that the cache reads
         calls = 0
@@ -430,7 +430,7 @@ def test_the_sampler_gives_the_cells_of_the_path_it_replaced():
     import importlib.util
     from pathlib import Path
 
-    from thesislib.traffic.views import VIEWS, frame_pyramid
+    from thesislib.traffic.views.sampling import VIEWS, frame_pyramid
 
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_views.py"
     spec = importlib.util.spec_from_file_location("bench_views", path)

@@ -10,7 +10,7 @@ each does not. The price: a lone job (one detector, ``workers=1``) also trains o
 
 - :func:`single_thread` -- a context in which torch computes on one thread. Every cached run
   trains and is scored in it (:func:`~thesislib.binpicking.pipeline.relation_job`,
-  :func:`~thesislib.binpicking.detector_cache.cached_detector`), in a worker or not, so a run's
+  :func:`~thesislib.binpicking.detection.detector_cache.cached_detector`), in a worker or not, so a run's
   numbers do not depend on how many ran beside it; :func:`threads` sets another fixed count.
 - :func:`run_jobs` -- call each job, ``workers`` at a time, in forked processes (the jobs are
   closures over data already in memory, which the processes share until they write to it), and

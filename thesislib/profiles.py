@@ -276,8 +276,9 @@ class Chapter:
     def resolve_lines(self) -> str:
         """The opening lines of the notebook's second code cell, as :mod:`tools.parameters_cell`
         writes them: the parameters resolved from the cell above."""
-        return (f"from thesislib.profiles import resolve_scope\n\n"
-                f'params = resolve_scope("{self.notebook}", globals())  # checked against its chapter, before any work\n')
+        return ("from thesislib.profiles import resolve_scope\n\n"
+                "# checked against the chapter's parameters, before any work\n"
+                f'params = resolve_scope("{self.notebook}", globals())\n')
 
     def view(self, metrics: Mapping[str, Any]) -> MetricsView:
         return MetricsView(self, metrics)

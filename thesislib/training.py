@@ -24,12 +24,18 @@ A resumed loop gives the same numbers as one that was never stopped (``tests/tes
 
 from __future__ import annotations
 
+import io
 import math
-import os
 import time
 from pathlib import Path
 
 import torch
+
+from .results import atomic_write_bytes
+
+# the thresholds a loop's caller chooses among on validation data (detection scores, edge
+# probabilities): 0.05, 0.10, ..., 0.95
+VALIDATION_THRESHOLDS = tuple(round(0.05 * k, 2) for k in range(1, 20))
 
 __all__ = ["Resume", "device_of", "parameter_count", "random_state", "resume_for", "set_random_state", "synchronise",
            "warm_up_cosine"]
@@ -99,10 +105,9 @@ class Resume:
         return time.monotonic() - self._last >= self.every_s
 
     def save(self, state: dict, device=None) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        temporary = self.path.with_name(f"{self.path.name}.{os.getpid()}.tmp")
-        torch.save({**state, "kept": {k: list(v) for k, v in self._kept.items()}, "where": _where(device)}, temporary)
-        os.replace(temporary, self.path)
+        buffer = io.BytesIO()
+        torch.save({**state, "kept": {k: list(v) for k, v in self._kept.items()}, "where": _where(device)}, buffer)
+        atomic_write_bytes(self.path, buffer.getvalue())
         self._last = time.monotonic()
 
     def load(self, device=None) -> dict | None:

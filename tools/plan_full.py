@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 def _jobs_06(params, data):
     from thesislib.traffic import intersection_camera
-    from thesislib.traffic.dataset import dataset_folder
+    from thesislib.traffic.sim.frames import dataset_folder
     from thesislib.traffic.distance import planned_runs, run_work
 
     folder = lambda k: dataset_folder(data / "traffic", 3 * params["seed"] + k, intersection_camera(), 30.0,
@@ -36,8 +36,8 @@ def _jobs_06(params, data):
 
 def _jobs_08(params, data):
     from thesislib.traffic import intersection_camera
-    from thesislib.traffic.close_calls import planned_seeds, seed_work
-    from thesislib.traffic.sequences import sequence_settings, sequences_folder
+    from thesislib.traffic.close_calls.pipeline import planned_seeds, seed_work
+    from thesislib.traffic.sim.sequences import sequence_settings, sequences_folder
 
     camera = intersection_camera()
     traffic = {"flow_per_lane_h": params["flow_per_lane_h"], "risky_rate": params["risky_rate"]}
@@ -63,9 +63,9 @@ def _jobs_05(params, data):
 
 def _jobs_07(params, data):
     from thesislib.traffic import intersection_camera
-    from thesislib.traffic.dataset import dataset_folder
-    from thesislib.traffic.poses import PoseRanges
-    from thesislib.traffic.view_distance import (learning_rates, pilot_runs, planned_view_runs, run_work,
+    from thesislib.traffic.sim.frames import dataset_folder
+    from thesislib.traffic.sim.poses import PoseRanges
+    from thesislib.traffic.views.modules import (learning_rates, pilot_runs, planned_view_runs, run_work,
                                                  trained_arms, view_datasets)
 
     sets = {name: (dataset_folder(data / "traffic", seed, intersection_camera(), 30.0, (PoseRanges(), poses),
@@ -97,8 +97,8 @@ def _jobs_03(params, data):
 
 def _jobs_09(params, data):
     from thesislib.binpicking import pipeline
-    from thesislib.binpicking.episodes import episode_jobs
-    from thesislib.binpicking.picking import PickingConfig
+    from thesislib.binpicking.picking.episodes import episode_jobs
+    from thesislib.binpicking.picking.simulation import PickingConfig
     from thesislib.jobs import Job
     from thesislib.profiles import resolve_notebook
 

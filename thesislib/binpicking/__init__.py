@@ -6,50 +6,38 @@ torch.
 - :mod:`thesislib.binpicking.chapters` -- The chapter objects of notebooks 02 (simulated bins), 03
   (relationship models) and 09 (picking order): their parameters, metrics, claims;
 - :mod:`thesislib.binpicking.checkpoints` -- Trained weights kept on disk beside what they were
-  trained from, written atomically and checked when read (the detector cache and the
-  relationship-model cache of notebooks 03 and 09);
-- :mod:`thesislib.binpicking.dataset` -- Data sets of simulated scenes: written in shards,
-  atomically and resumably, read by a torch ``Dataset``;
-- :mod:`thesislib.binpicking.detector` -- The object detector ``D_V`` of Chapter 3: a class-agnostic
-  torchvision Faster R-CNN;
-- :mod:`thesislib.binpicking.detector_cache` -- The detector of notebook 03, trained once and kept;
-- :mod:`thesislib.binpicking.label_stats` -- Statistics of a data set of simulated scenes, and
-  re-thresholding of its labels;
-- :mod:`thesislib.binpicking.objects` -- The objects dropped into the simulated bins;
-- :mod:`thesislib.binpicking.pair_boxes` -- Boxes of object pairs and the crop of one box's map onto
-  another box (thesis Sections 3.3-3.4);
-- :mod:`thesislib.binpicking.picking` -- Does a predicted obstruction graph help a robot pick?
-  Episodes in the physics simulator (notebook 09, beyond the thesis);
-- :mod:`thesislib.binpicking.pipeline` -- Notebook 03's detector and relationship runs, as one
-  function each, so that notebook 09 (the picking episodes) uses the very models notebook 03 trained
-  and reports on, read from their caches;
-- :mod:`thesislib.binpicking.plot` -- Figures of simulated scenes: graphs over images, overlaps,
-  enlarged crops;
-- :mod:`thesislib.binpicking.policies` -- The names of notebook 09's picking policies, without the
-  simulator: the chapter object and the summaries read them without importing pybullet or torch;
-- :mod:`thesislib.binpicking.relation_experiment` -- The pieces of notebook 03's experiment: models
-  by name, the 2^3 ablation, training with curves, and the data as tensors (so the notebook holds
-  calls and plots only);
-- :mod:`thesislib.binpicking.relation_models` -- The two relationship-prediction modules of the
-  thesis's Chapter 3, on a shared feature map;
-- :mod:`thesislib.binpicking.relation_training` -- Training and evaluating the relationship modules
-  on cached feature maps (notebook 03);
-- :mod:`thesislib.binpicking.roi_align` -- RoI align with one sample per output cell, computed by
-  ``grid_sample``, for training on the CPU;
-- :mod:`thesislib.binpicking.scenes` -- Simulated cluttered scenes with directed obstruction labels
-  (thesis Section 3.2);
+  trained from, written atomically and checked when read (the detector cache and the relationship-
+  model cache of notebooks 03 and 09);
+- :mod:`thesislib.binpicking.detection` -- The object detector of Chapter 3 (notebook 03): the
+  class-agnostic Faster R-CNN, its RoI pooling for the CPU, and the detector trained once and kept;
+- :mod:`thesislib.binpicking.picking` -- Picking in the simulator (notebook 09, beyond the thesis):
+  the policies' names, an episode of lifting objects until the target comes free, and the episodes
+  as jobs;
+- :mod:`thesislib.binpicking.pipeline` -- Notebook 03's experiment as jobs (:mod:`thesislib.jobs`),
+  shared with notebook 09, which picks with the very models notebook 03 trained and reports on;
+- :mod:`thesislib.binpicking.relations` -- The relationship modules of Chapter 3 (notebook 03,
+  thesis Sections 3.3-3.5): the edge boxes, the VMRN-like baseline and the graph network, their
+  training and scoring, and the ablation's pieces;
+- :mod:`thesislib.binpicking.report` -- What notebook 03 reports, computed from its jobs' outputs
+  (:mod:`thesislib.binpicking.pipeline`): the data and the detector's scores, each run's metrics,
+  the comparisons through :mod:`thesislib.stats`, the ablation, the hard cases, the lift label and
+  the prediction times. The notebook holds the narrative, the calls, the tables and the plots;
+- :mod:`thesislib.binpicking.sim` -- The simulated bins of notebook 02 (thesis Section 3.2): the
+  objects, the scenes and their obstruction labels, the data sets written in shards, their label
+  statistics and figures;
 - :mod:`thesislib.binpicking.sources` -- Where notebook 03's scenes come from: our simulated bins,
   VMRD, or a COCO-style file;
-- :mod:`thesislib.binpicking.summaries` -- The closing summary of notebook 09, computed from its
-  metrics alone, worded from the verdicts (:func:`thesislib.claims.in_words`): no line ranks
-  policies or models by their means; ``tests/test_summaries.py`` feeds it inconclusive comparisons.
+- :mod:`thesislib.binpicking.summaries` -- The closing summaries of notebooks 03 and 09, computed
+  from their metrics alone, worded from the verdicts (:func:`thesislib.claims.in_words`): no line
+  ranks policies or models by their means; ``tests/test_summaries.py`` feeds them inconclusive
+  comparisons.
 """
 
 from ..lazy import exports
 
 _LAZY = {  # each public name and the module that defines it
-    "BinSceneDataset": ".dataset", "generate_dataset": ".dataset", "FAMILIES": ".scenes", "Scene": ".scenes",
-    "SceneConfig": ".scenes", "simulate_scene": ".scenes"
+    "BinSceneDataset": ".sim.dataset", "generate_dataset": ".sim.dataset", "FAMILIES": ".sim.scenes",
+    "Scene": ".sim.scenes", "SceneConfig": ".sim.scenes", "simulate_scene": ".sim.scenes"
 }
 __all__ = ["BinSceneDataset", "generate_dataset", "FAMILIES", "Scene", "SceneConfig", "simulate_scene"]
 

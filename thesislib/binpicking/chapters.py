@@ -9,7 +9,7 @@ from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
 from ..stats import Comparison
 from ..style import span
-from .policies import POLICIES
+from .picking.policies import POLICIES
 
 FAMILY_NAMES = ("bin", "table")
 DATA_DIR = Option("data/binpicking", "where data sets and trained models are cached (relative: from the repository root)",

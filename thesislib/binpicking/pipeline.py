@@ -20,7 +20,7 @@ finished job instead of running it again):
 
 Readers: :func:`trained_detector` (the weights a detector job trained, by the key it recorded),
 :func:`detector_of` (the detector a spec names, trained if missing), :func:`records_of` (a family's
-:class:`~thesislib.binpicking.relation_training.SceneRecord` lists and detections, from a detector
+:class:`~thesislib.binpicking.relations.training.SceneRecord` lists and detections, from a detector
 job's folder), :func:`model_of` (a relationship run's weights in its model), :func:`run_scores`
 (its held-out scores, counts as arrays). Every job trains on a fixed number of threads (one here,
 the CPUs of its allocation on SLURM), so its numbers do not depend on what runs beside it; they
@@ -38,14 +38,15 @@ import torch
 from torch.utils.data import ConcatDataset, Subset
 
 from ..checks import integer
+from ..results import resolve_results_dir
 from ..training import resume_for
-from .detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
-                       native_bf16)
-from .detector_cache import DetectorSettings, cached_detector, load_cached
-from .relation_experiment import (MODEL_KINDS, fragment_free_scores, held_out_scores, load_scenes, make_model,
-                                  train_with_curves)
-from .relation_models import EDGE_BOXES, PAIR_SETS
-from .relation_training import IMBALANCE, make_records, train_relations
+from .detection.detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
+                                 native_bf16)
+from .detection.detector_cache import DetectorSettings, cached_detector, load_cached
+from .relations.experiment import (MODEL_KINDS, fragment_free_scores, held_out_scores, load_scenes, make_model,
+                                   train_with_curves)
+from .relations.models import EDGE_BOXES, PAIR_SETS
+from .relations.training import IMBALANCE, make_records, train_relations
 from .sources import real_splits, to_tensors
 
 def split_family(images: torch.Tensor, labels: list[dict], n_train: int, n_val: int) -> dict:
@@ -73,7 +74,7 @@ def detector_slices(data: dict[str, dict], holdout: int) -> tuple[dict[str, rang
 
 def detector_precision(choice: str, device) -> str:
     """``"bf16"`` or ``"fp32"`` as notebook 03's ``detector_precision`` asks; ``"auto"``: bfloat16
-    where ``device`` computes it natively (:func:`~thesislib.binpicking.detector.native_bf16`), else float32."""
+    where ``device`` computes it natively (:func:`~thesislib.binpicking.detection.detector.native_bf16`), else float32."""
     if choice == "auto":
         return "bf16" if native_bf16(device) else "fp32"
     if choice not in PRECISIONS:
@@ -123,12 +124,6 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
                       "training_objects": int(sum(len(b) for b in boxes))}
 
 
-def _path(relative_or_absolute: str) -> Path:
-    from ..results import repo_root
-
-    return repo_root() / relative_or_absolute  # an absolute path stays as it is
-
-
 def family_spec(params: dict, family: str, data_dir) -> dict:
     """What names one family's data set in a job's spec: the source (``simulated``, ``vmrd``,
     ``coco`` and its root), the cache folder, the scene counts and splits, the image size, the seed."""
@@ -145,7 +140,7 @@ def load_family(spec: dict, depth: bool = False, workers: int = 1) -> dict:
     simulator's cache, made there with ``workers`` processes if missing)."""
     n_train = spec["n_scenes"] - spec["n_val"] - spec["n_test"]
     if spec["source"] == "simulated":
-        images, labels = load_scenes(_path(spec["data_dir"]), spec["family"], spec["n_scenes"], spec["image_size"],
+        images, labels = load_scenes(resolve_results_dir(spec["data_dir"]), spec["family"], spec["n_scenes"], spec["image_size"],
                                      spec["seed"], workers, depth=depth)
         n_val, skipped = spec["n_val"], []
     else:
@@ -177,7 +172,7 @@ def detector_of(spec: dict, device, data: dict | None = None, curve: bool = Fals
     (:func:`chapter_detector`): read from its cache, trained there first if missing."""
     data = data if data is not None else _data_of(spec)
     fragments = fragment_masks(data, spec["fragment_pixels"], spec["image_size"])
-    return chapter_detector(_path(spec["families"][0]["data_dir"]), data, spec, spec["channels"], fragments, device,
+    return chapter_detector(resolve_results_dir(spec["families"][0]["data_dir"]), data, spec, spec["channels"], fragments, device,
                             curve=curve)
 
 
@@ -186,7 +181,7 @@ def trained_detector(spec: dict, info: dict, device) -> torch.nn.Module:
     the job recorded in ``info`` (its output's ``info``): the very weights whose maps and boxes the
     relationship modules learned from, whatever device reads them (a detector trained on a GPU is
     not trained again on a CPU). ``FileNotFoundError`` when the cache folder is gone."""
-    folder = _path(spec["families"][0]["data_dir"]) / "detectors" / info["key"]
+    folder = resolve_results_dir(spec["families"][0]["data_dir"]) / "detectors" / info["key"]
     model, why = load_cached(folder, _detector_settings(spec, spec["channels"], info["anchor_sizes"], info["precision"]))
     if model is None:
         raise FileNotFoundError(f"{folder}: {why}; delete the detector job's folder and run notebook 03 again")
@@ -210,7 +205,7 @@ def detector_job(spec: dict) -> dict:
     data = _data_of(spec)
     detector, info = detector_of(spec, device, data, curve=True)
     channels, out = spec["channels"], {"info": info, "labels": {}, "splits": {}}
-    folder = _path(spec["families"][0]["data_dir"])
+    folder = resolve_results_dir(spec["families"][0]["data_dir"])
     for family, d in data.items():
         maps = feature_maps(detector, d["images"][:, :channels], dtype=torch.float16, spill_bytes=2e9, folder=folder)
         found = detect(detector, d["images"][d["val"].start:, :channels])
@@ -238,7 +233,7 @@ def _labels(values: list[dict]) -> list[dict]:
 
 def records_of(output: dict, family: str) -> dict[str, Any]:
     """A family's records from a :func:`detector_job`'s output: ``{"train", "val", "test"}`` lists of
-    :class:`~thesislib.binpicking.relation_training.SceneRecord` (the held-out ones with the
+    :class:`~thesislib.binpicking.relations.training.SceneRecord` (the held-out ones with the
     detector's boxes kept from its score threshold), ``"detections"`` (``{"val", "test"}``: the
     ``(boxes, scores)`` of each scene), ``"labels"`` and the slices ``"slices"``."""
     n_train, n_val, n = output["splits"][family]
@@ -322,7 +317,7 @@ def relation_job(spec: dict) -> dict:
     from ..reproducibility import choose_device
 
     settings, device = RelationSettings(**spec["settings"]), choose_device(spec["device"])
-    records = records_of(read_output(_path(spec["records"])), spec["family"])
+    records = records_of(read_output(resolve_results_dir(spec["records"])), spec["family"])
     size = spec["image_size"]
     torch.manual_seed(settings.seed)
     model = settings.make(records["train"][0].features.shape[0])

@@ -12,12 +12,12 @@ import torch
 from torchvision.ops import box_iou
 
 from ..stats import compare, compare_f1, family_confidence
-from .detector import average_precision, drop_ignored, feature_maps
-from .relation_experiment import ABLATION, CURVE_SETS, FACTORS, MODEL_KINDS, ablation_key, main_effects
-from .relation_models import ordered_pairs
+from .detection.detector import average_precision, drop_ignored, feature_maps
+from .relations.experiment import ABLATION, CURVE_SETS, FACTORS, MODEL_KINDS, ablation_key, main_effects
+from .relations.models import ordered_pairs
 from .summaries import ALL_PAIRS
-from .relation_training import (ceiling_counts, difficulty_scores, fit_power_law, make_records, predict_edges, score,
-                                time_prediction)
+from .relations.training import (ceiling_counts, difficulty_scores, fit_power_law, make_records, predict_edges, score,
+                                 time_prediction)
 
 BOX_KINDS = ("pred", "gt")
 MODEL_NAMES = {"gn": "GN", "baseline": "baseline"}

@@ -346,8 +346,8 @@ def write_coco(records: Sequence[LabelledImage], path: str | Path) -> Path:
 def load_simulated(root, family: str, n_scenes: int, image_size: int, seed: int, workers: int,
                    physical: bool = False) -> list[LabelledImage]:
     """Our simulated scenes of ``family`` (notebook 02's data set, made if missing)."""
-    from .dataset import BinSceneDataset, generate_dataset
-    from .scenes import SceneConfig
+    from .sim.dataset import BinSceneDataset, generate_dataset
+    from .sim.scenes import SceneConfig
 
     config = SceneConfig(family=family, image_size=image_size, physical=physical)
     folder = generate_dataset(root, n_scenes, seed=seed, config=config, workers=workers)
@@ -445,14 +445,14 @@ def letterbox(image: np.ndarray, boxes: np.ndarray, size: int, nearest: bool = F
 
 def to_tensors(records: Sequence[LabelledImage], image_size: int, depth: bool = False):
     """Images ``(N, C, S, S)`` as uint8 (letterboxed to ``image_size``; ``C`` is 3, or 4 with
-    ``depth``: the depth map as :func:`~thesislib.binpicking.detector.depth_channel` makes it,
+    ``depth``: the depth map as :func:`~thesislib.binpicking.detection.detector.depth_channel` makes it,
     quantised to 0-255) and one label dict per image (``boxes``, ``edges``, ``tags``,
     ``physical_edges``, ``names``, ``image_id``, ``visible_pixels`` scaled to the new size or
     ``None``), as notebook 03 consumes them. uint8 keeps a quarter of float32's memory; the
     detector converts each batch."""
     import torch
 
-    from .detector import depth_channel
+    from .detection.detector import depth_channel
 
     images = torch.empty(len(records), 4 if depth else 3, image_size, image_size, dtype=torch.uint8)
     labels = []

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..claims import in_words
 from ..stats import Comparison
-from .policies import LEARNED, POLICY_NAMES
+from .picking.policies import LEARNED, POLICY_NAMES
 
 PRIMARY = "gn_vs_baseline_success"
 ALL_PAIRS = "union on all pairs vs on the B∩m pairs"  # notebook 03's ablation row beside its main effects  # the claim's primary comparison; the others are one family

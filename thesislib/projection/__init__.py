@@ -52,7 +52,7 @@ def rotation_vector(R) -> np.ndarray:
     return Rotation.from_matrix(np.asarray(R, dtype=float)).as_rotvec()
 
 
-def _check_rigid(R, t):
+def check_rigid(R, t):
     R = np.asarray(R, dtype=float)
     t = np.asarray(t, dtype=float)
     if R.shape != (3, 3) or t.shape != (3,):
@@ -82,7 +82,7 @@ def decompose(R, t):
     rotation taking ``î`` to ``R î``; for ``R î = -î``, the half-turn about ``ĵ``); ``c3`` translates along ``î``; ``c4`` translates orthogonally
     to ``î``.
     """
-    R, t = _check_rigid(R, t)
+    R, t = check_rigid(R, t)
     target = R @ I_HAT
     axis = np.cross(I_HAT, target)
     s, c = np.linalg.norm(axis), float(I_HAT @ target)
@@ -100,7 +100,7 @@ def decompose(R, t):
 
 def preserves_projected_distances(R, t, atol: float = 1e-9) -> bool:
     """Proposition 4.1's characterisation: no translation and ``R î = ±î``."""
-    R, t = _check_rigid(R, t)
+    R, t = check_rigid(R, t)
     return bool(np.linalg.norm(t) <= atol and abs(abs(R[0, 0]) - 1.0) <= atol)
 
 

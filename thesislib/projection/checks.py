@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import integer, number
-from . import (I_HAT, _check_rigid, angular_distance, apply, compose, decompose, prop43_counterexample,
+from . import (I_HAT, check_rigid, angular_distance, apply, compose, decompose, prop43_counterexample,
                preserves_projected_distances, projected_distance, rotation_matrix, rotation_vector)
 
 RTOL = 1e-9  # relative change of d_P regarded as "no change" (float64 round-off is about 1e-15)
@@ -267,7 +267,7 @@ def composite_witness(motion, D: float = 1.0, atol: float = 1e-9):
     """
     D = number("D", D, low=0, open_low=True)
     atol = number("atol", atol, low=0)
-    R, t = _check_rigid(*motion)
+    R, t = check_rigid(*motion)
     if preserves_projected_distances(R, t, atol):
         return None
     kind = "translation" if np.linalg.norm(t) > atol else "tilt"
@@ -282,7 +282,7 @@ def proof_witness_change(motion) -> float:
     """The largest change that the proof's own witnesses see on the whole motion: both gaps of the
     Prop. 4.3 triplet (unit radius) of its factor ``c2`` (relative change), and ``d_P`` of the images
     of two points on the optical axis, ``î`` and ``2î`` (0 before)."""
-    R, t = _check_rigid(*motion)
+    R, t = check_rigid(*motion)
     changes = [float(projected_distance(apply((R, t), I_HAT), apply((R, t), 2 * I_HAT)))]
     n = rotation_vector(decompose(R, t)[2][0])
     if 1e-9 < np.linalg.norm(n) < np.pi - 1e-9:

@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from .layers import S2Conv, SO3Conv
-from .transforms import _table
+from .transforms import transform_table
 
 
 def _exponentials(L: int, K: int, sign: float, like: torch.Tensor) -> torch.Tensor:
@@ -29,9 +29,9 @@ class DenseS2Conv(S2Conv):
     def forward(self, x):
         b, L = self.b_in, self.b_out
         X = torch.einsum("...jk,km->...jm", x.to(_exponentials(L, 2 * b, -1, x).dtype), _exponentials(L, 2 * b, -1, x))
-        f = torch.einsum("...jm,ljm->...lm", X, _table("s2_analysis", b, L, x))
+        f = torch.einsum("...jm,ljm->...lm", X, transform_table("s2_analysis", b, L, x))
         h = torch.einsum("bilm,ioln->bolmn", f, self.kernel_spectrum(f.dtype))
-        G = torch.einsum("...lmn,ljmn->...jmn", h, _table("d", L, L, h))
+        G = torch.einsum("...lmn,ljmn->...jmn", h, transform_table("d", L, L, h))
         e = _exponentials(L, 2 * L, +1, x)
         out = torch.einsum("...jmn,km,in->...jki", G, e, e).real
         return out if self.bias is None else out + self.bias.view(1, -1, 1, 1, 1)
@@ -44,9 +44,9 @@ class DenseSO3Conv(SO3Conv):
         b, L = self.b_in, self.b_out
         e_in = _exponentials(L, 2 * b, +1, x)
         X = torch.einsum("...jki,km,in->...jmn", x.to(e_in.dtype), e_in, e_in)
-        f = torch.einsum("...jmn,ljmn->...lmn", X, _table("so3_analysis", b, L, x))
+        f = torch.einsum("...jmn,ljmn->...lmn", X, transform_table("so3_analysis", b, L, x))
         h = torch.einsum("bilmn,iolkn->bolmk", f, self.kernel_spectrum(f.dtype))
-        G = torch.einsum("...lmn,ljmn->...jmn", h, _table("so3_synthesis", L, L, h))
+        G = torch.einsum("...lmn,ljmn->...jmn", h, transform_table("so3_synthesis", L, L, h))
         e = _exponentials(L, 2 * L, -1, x)
         out = torch.einsum("...jmn,km,in->...jki", G, e, e).real
         return out if self.bias is None else out + self.bias.view(1, -1, 1, 1, 1)

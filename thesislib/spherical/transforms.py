@@ -61,7 +61,7 @@ def _tables(b: int, L: int) -> dict[str, np.ndarray]:
     }
 
 
-def _table(name: str, b: int, L: int, like: torch.Tensor, half: bool = False) -> torch.Tensor:
+def transform_table(name: str, b: int, L: int, like: torch.Tensor, half: bool = False) -> torch.Tensor:
     """Table ``name`` as a complex tensor of ``like``'s precision on its device (``half``: orders
     ``n >= 0`` of the last axis only), for the dense reference (:mod:`thesislib.spherical.dense`);
     cached, since every forward pass uses it."""

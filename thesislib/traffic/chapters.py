@@ -283,7 +283,7 @@ def _views_secondary(m) -> dict:
             for name, c in m.comparisons.items() if name != "gap_spherical_vs_planar_extrapolated"}
 
 
-# notebook 07's arms (view_distance.ARMS' names) and how the page names them
+# notebook 07's arms (views.modules.ARMS' names) and how the page names them
 VIEW_LABELS = {"rays_only": "rays only (no pixels)", "planar": "planar", "normalised": "normalised",
                "spherical": "spherical", "planar_pixel_coords": "planar (pixel coordinates)",
                "whole_frame": "whole frame on the sphere", "whole_frame_planar": "whole frame, planar"}

@@ -30,7 +30,7 @@ from torchvision.models.resnet import BasicBlock
 
 from ..checks import integer, number
 from ..training import random_state, resume_for, set_random_state
-from .boxes import noisy_boxes
+from .sim.boxes import noisy_boxes
 from .dataset import VehiclePairs, crop_boxes
 
 BOX_KINDS = ("corners", "mask")
@@ -456,7 +456,7 @@ def distance_run(spec: dict) -> dict:
     :data:`RUN_ARMS` (``no_pixel`` by :func:`train_no_pixel`; ``pixels`` and ``control`` by
     :func:`train_with_pixels` and :func:`train_control`, started from the no-pixel run whose job
     folder is ``spec["start_from"]``), on the data sets ``spec["train"]`` and ``spec["validation"]``
-    (``[folder, n_frames]`` of :func:`~thesislib.traffic.dataset.generate_dataset`, relative to the
+    (``[folder, n_frames]`` of :func:`~thesislib.traffic.sim.frames.generate_dataset`, relative to the
     repository root or absolute), with the :class:`TrainConfig` fields ``spec["config"]``,
     ``spec["seed"]``, ``spec["crop_size"]`` and ``spec["device"]`` (chosen where the job runs).
     Returns the module's ``state`` and its training ``history``."""

@@ -112,7 +112,7 @@ def _point_segment(p, a, b) -> np.ndarray:
 def ground_gaps(xy_a, size_a, yaw_a, xy_b, size_b, yaw_b) -> np.ndarray:
     """Closest distance ``(...)`` in metres between the ground rectangles of two vehicles, 0 where
     they touch or overlap. For boxes that stand on the road this is the closest distance between
-    their 3D boxes (:func:`thesislib.traffic.separation.closest_distances`), vectorised."""
+    their 3D boxes (:func:`thesislib.traffic.sim.separation.closest_distances`), vectorised."""
     ra, rb = rectangle_corners(xy_a, size_a, yaw_a), rectangle_corners(xy_b, size_b, yaw_b)
     ra, rb = np.broadcast_arrays(ra, rb)
     edges = lambda r: (r, np.roll(r, -1, axis=-2))

@@ -1,0 +1,14 @@
+"""Picking in the simulator (notebook 09, beyond the thesis): the policies' names, an episode of
+lifting objects until the target comes free, and the episodes as jobs.
+
+Its modules:
+
+- :mod:`thesislib.binpicking.picking.episodes` -- Notebook 09's picking episodes as jobs
+  (:mod:`thesislib.jobs`): a job plays every policy on a few of notebook 03's test scenes, so that
+  the episodes run side by side here, or on a cluster;
+- :mod:`thesislib.binpicking.picking.policies` -- The names of notebook 09's picking policies,
+  without the simulator: the chapter object and the summaries read them without importing pybullet
+  or torch;
+- :mod:`thesislib.binpicking.picking.simulation` -- Does a predicted obstruction graph help a robot
+  pick? Episodes in the physics simulator (notebook 09, beyond the thesis).
+"""

@@ -1,0 +1,14 @@
+"""Notebook 08 (beyond the thesis): from boxes to close calls, their anticipation, where they are,
+and tracks of boxes across frames.
+
+Its modules:
+
+- :mod:`thesislib.traffic.close_calls.anticipation` -- Anticipating close calls on their onsets, and
+  a learned predictor (notebook 08, beyond the thesis);
+- :mod:`thesislib.traffic.close_calls.location` -- Where the close calls are, measured against a
+  reference (notebook 08, beyond the thesis);
+- :mod:`thesislib.traffic.close_calls.pipeline` -- From boxes to close calls: the pipeline of
+  notebook 08 (beyond the thesis);
+- :mod:`thesislib.traffic.close_calls.tracking` -- Tracks of boxes across frames (beyond the thesis,
+  notebook 08).
+"""
