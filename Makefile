@@ -17,6 +17,20 @@ NONET := tools/nonet
 export PATH := $(abspath $(BIN)):$(PATH)
 export PYTHONHASHSEED := 0
 
+# The instruction set of the CPU kernels (torch's, MKL's, oneDNN's). float32 sums in another order
+# under another set, so a book built with AVX-512 kernels has other numbers than one built where
+# only AVX2 exists (every trained number of notebook 03 changed, no verdict: the Reproduce page).
+# ISA=avx2 limits every kernel to AVX2, which every machine of this kind has; empty: the CPU's own.
+ISA ?=
+ifeq ($(ISA),avx2)
+export ATEN_CPU_CAPABILITY := avx2
+export MKL_ENABLE_INSTRUCTIONS := AVX2
+export MKL_CBWR := AVX2
+export ONEDNN_MAX_CPU_ISA := AVX2
+else ifneq ($(ISA),)
+$(error ISA must be avx2 or empty (the CPU's own kernels); got '$(ISA)')
+endif
+
 NB ?= 01_graph_metrics
 PROFILE ?= smoke
 ARGS ?=
@@ -25,6 +39,7 @@ ARGS ?=
 
 help:
 	@echo "make book    set up, execute every notebook at the book profile, build _build/html"
+	@echo "             (ISA=avx2: every CPU kernel limited to AVX2, the same kernels on every machine of this kind)"
 	@echo "make test    set up, run unit/property tests, nbmake at the smoke profile, smoke book build (-W)"
 	@echo "make lab     set up and open JupyterLab on notebooks/"
 	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill re-run of one notebook"

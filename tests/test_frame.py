@@ -9,7 +9,7 @@ import pytest
 from thesislib import __version__
 from thesislib.profiles import PROFILES, Param, chapters, resolve, resolve_notebook
 from thesislib.reproducibility import choose_device, seed_everything
-from thesislib.results import Run, atomic_write_text, jsonable, load_results, repo_root
+from thesislib.results import ISA_LIMITS, Run, atomic_write_text, jsonable, load_results, repo_root
 
 
 def test_version_is_exposed():
@@ -179,7 +179,8 @@ def test_results_file_has_the_conventions_fields(tmp_path):
     assert record["params"]["n_scenes"] == params["n_scenes"]
     assert record["metrics"] == {"f1": 0.25, "curve": [1.0, 2.0]}
     prov = record["provenance"]
-    assert set(prov) >= {"git_rev", "git_dirty", "thesislib_version", "packages", "device", "started", "elapsed_s"}
+    assert set(prov) >= {"git_rev", "git_dirty", "thesislib_version", "packages", "device", "cpu", "started", "elapsed_s"}
+    assert prov["cpu"]["cores"] >= 1 and set(prov["cpu"]["limits"]) <= set(ISA_LIMITS)
     assert prov["thesislib_version"] == __version__ and prov["device"] == "cpu"
     assert "torch" in prov["packages"] and "numpy" in prov["packages"]
     assert load_results(tmp_path, "smoke")["01_graph_metrics"]["metrics"]["f1"] == 0.25

@@ -53,7 +53,7 @@ import numpy as np
 from .checks import integer
 from .codehash import call_digest
 from .profiles import EXECUTORS, check_executor
-from .results import jsonable
+from .results import cpu_record, jsonable
 
 __all__ = ["EXECUTORS", "Executor", "Job", "complete", "current_folder", "default_root", "execute", "probe", "read_output",
            "relative", "run", "slurm_submit", "write_output"]
@@ -223,6 +223,7 @@ def execute(job: Job, folder: str) -> str:
     write_output(folder, result, {"function": job.name, "spec": dict(job.spec), "key": job.key(),
                                   "seconds": time.perf_counter() - start, "host": socket.gethostname(),
                                   "threads": used,  # the job's; a detector trains on its own detector_threads
+                                  "cpu": cpu_record(),  # float32 sums in another order on another instruction set
                                   "cuda": torch.cuda.get_device_name() if torch.cuda.is_initialized() else None})
     for state in Path(folder).parent.glob(f".{Path(folder).name}.*.resume.pt*"):  # its training is in the folder now
         state.unlink(missing_ok=True)

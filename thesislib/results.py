@@ -217,9 +217,31 @@ def params_key(params: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
+# environment variables that limit the instruction sets of torch's, MKL's and oneDNN's CPU kernels;
+# float32 sums in another order under another set, so a run records the ones it had
+ISA_LIMITS = ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "MKL_ENABLE_INSTRUCTIONS", "ONEDNN_MAX_CPU_ISA")
+
+
+def cpu_record() -> dict[str, Any]:
+    """The CPU that computed a result: its model, its cores, the instruction set torch's kernels
+    use (when torch is loaded) and any limits set on it (:data:`ISA_LIMITS`)."""
+    model = None
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            model = next((line.split(":", 1)[1].strip() for line in handle if line.startswith("model name")), None)
+    except OSError:
+        pass
+    record = {"model": model, "cores": os.cpu_count(),
+              "limits": {name: os.environ[name] for name in ISA_LIMITS if name in os.environ}}
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        record["kernels"] = torch.backends.cpu.get_cpu_capability()
+    return record
+
+
 def provenance(device: str, started: float) -> dict[str, Any]:
-    """Where a result came from: git revision and dirty flag, versions, device, timings and the
-    content hashes of the thesislib modules in use."""
+    """Where a result came from: git revision and dirty flag, versions, device, the CPU and its
+    kernels' instruction set, timings and the content hashes of the thesislib modules in use."""
     packages = {}
     for name in PACKAGES:
         try:
@@ -234,6 +256,7 @@ def provenance(device: str, started: float) -> dict[str, Any]:
         "thesislib_version": __version__,
         "packages": packages,
         "device": device,
+        "cpu": cpu_record(),
         "started": datetime.fromtimestamp(started, timezone.utc).isoformat(timespec="seconds"),
         "elapsed_s": round(time.time() - started, 3),
         "code": code_hashes(),

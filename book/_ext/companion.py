@@ -597,7 +597,9 @@ def _run_cell(record) -> str:
     if record is None:
         return "not in this build"
     prov = record["provenance"]
-    return f"{_duration(prov['elapsed_s'])} ({prov['device']}, {prov['started'][:10]})"
+    kernels = (prov.get("cpu") or {}).get("kernels")  # the instruction set of torch's CPU kernels, when recorded
+    where = prov["device"] + (f", {kernels} kernels" if kernels and prov["device"] == "cpu" else "")
+    return f"{_duration(prov['elapsed_s'])} ({where}, {prov['started'][:10]})"
 
 
 class RunTimes(Directive):
