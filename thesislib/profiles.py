@@ -277,8 +277,7 @@ class Chapter:
         """The opening lines of the notebook's second code cell, as :mod:`tools.parameters_cell`
         writes them: the parameters resolved from the cell above."""
         return ("from thesislib.profiles import resolve_scope\n\n"
-                "# checked against the chapter's parameters, before any work\n"
-                f'params = resolve_scope("{self.notebook}", globals())\n')
+                f'params = resolve_scope("{self.notebook}", globals())  # checked before any work\n')
 
     def view(self, metrics: Mapping[str, Any]) -> MetricsView:
         return MetricsView(self, metrics)
