@@ -112,6 +112,25 @@ def _ceiling_secondary(m) -> dict:
             if family != "bin"}
 
 
+def _detections_ours(m) -> str:
+    def arm(family: str, name: str) -> str:
+        return f"{_mean(m.detection_trained[family]['arms'][name]['test_pred_boxes']):.3f}"
+    return "; ".join(f"`{family}`: GN {arm(family, 'gn/detections')} trained on detections vs "
+                     f"{arm(family, 'gn/gt')} on ground truth, both with the detector's boxes"
+                     for family in m.detection_trained)
+
+
+def _detections(family: str) -> Callable:
+    return lambda m: Comparison.from_dict(m.detection_trained[family]["comparisons"]["gn_detections_vs_gt"])
+
+
+def _detections_secondary(m) -> dict:
+    return {f"`{family}`" + ("" if name.startswith("gn_detections") else f", {name.split('_')[0]}, "
+                             f"{name.split('_')[1]}"): Comparison.from_dict(c)
+            for family, t in m.detection_trained.items() for name, c in t["comparisons"].items()
+            if (family, name) != ("bin", "gn_detections_vs_gt") and c["verdict"] != "exploratory"}
+
+
 # δ of every F1 claim of notebook 03, declared before any run
 F1_DELTA = 0.03
 F1_DELTA_REASON = ("3 F1 points: about one edge decision in thirty, the smallest gain that would change the "
@@ -151,6 +170,20 @@ RELATIONSHIP_MODELS = Chapter(
                                   low=1, high=64),
         "detector_holdout": Param("int", 2, 16, 200, "training scenes per family held out from the detector: its "
                                   "learning curve and its score threshold", low=1, high=999_999),
+        "detector_nms": Param("float", None, None, None, "IoU of the detector's non-maximum suppression of boxes (None: "
+                              "the best mean AP on the held-out training scenes among 0.5, 0.6, 0.7; torchvision's "
+                              "default is 0.5, which suppresses obstructed objects behind their obstructors)",
+                              low=0.1, high=0.95, optional=True),
+        "detector_folds": Param("int", 2, 2, 2, "cross-fitting folds: a detector per fold trains on the detector's "
+                                "training scenes outside it and finds the boxes that the detection-trained "
+                                "relationship modules learn from on the fold's scenes", low=2, high=10),
+        "fold_iterations": Param("int", 4, 750, 10000, "training batches of each fold detector (half the "
+                                 "headline's: the same epochs over half the scenes with two folds)", low=1),
+        "detection_runs": Param("int", 1, 5, 5, "seeds of each relationship model trained on the cross-fitted "
+                                "detections, per family (0: none; run k pairs with the ground-truth-trained run k)",
+                                low=0, high=50),
+        "mix_runs": Param("int", 1, 1, 5, "seeds of the GN trained on ground-truth and detected boxes together, per "
+                          "family (exploratory below detection_runs' count)", low=0, high=50),
         "fragment_pixels": Param("int", 100, 100, 100, "objects with fewer visible pixels (at 256 x 256) are ignored "
                                  "regions of the detector's loss (0: none)", low=0, high=65_536),
         "iterations": Param("int", 6, 400, 100000, "training batches (4 scenes) of each relationship model (the "
@@ -188,6 +221,9 @@ RELATIONSHIP_MODELS = Chapter(
         Constraint(lambda p: p["detector_threads"] * (1 + (p["rgbd_runs"] > 0)) <= p["workers"],
          "detector_threads times the detectors trained (2 with rgbd_runs > 0, else 1) may not exceed workers: two "
          "torch processes that share cores slow each other many times over", ('detector_threads', 'rgbd_runs', 'workers')),
+        Constraint(lambda p: max(p["detection_runs"], p["mix_runs"]) <= p["runs"], "detection_runs and mix_runs must be "
+                   "at most runs (each is paired with the ground-truth-trained run of its seed)",
+                   ('detection_runs', 'mix_runs', 'runs')),
         Constraint(lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)", ('rgbd_runs', 'runs')),
     ),
     options={
@@ -217,6 +253,14 @@ RELATIONSHIP_MODELS = Chapter(
         "by_difficulty": Field(dict, "F1 on the edges of each difficulty tag, per family and model"),
         "physical": Field(dict, "per family: the models' scores against the lift label"),
         "inference_time_vs_n": Field(dict, "prediction time against the object count, and its power-law fit"),
+        "fold_detectors": Field(dict, "the cross-fitting detectors: training scenes, iterations, seconds, held-out AP, "
+                                "NMS and score threshold"),
+        "detection_trained": Field(dict, "per family and arm (model/training boxes): test F1 of every run with both "
+                                   "box kinds, and the comparisons against the ground-truth-trained runs"),
+        "error_types": Field(dict, "per family and arm: the test scenes' true positives and false positives and "
+                             "negatives of each type (which endpoints the detector found), first run"),
+        "end_to_end": Field(dict, "per family: the best arm (chosen on validation), its test F1 with the detector's "
+                            "boxes, the GT-box F1, the ceiling, the detector's obstructed recall and AP"),
     },
     claims=(
         Claim("pred_boxes_lower_f1", "§3.6, Figs 3.9–3.10", "F1 with predicted boxes lies far below F1 with "
@@ -233,6 +277,15 @@ RELATIONSHIP_MODELS = Chapter(
               short="perfect module − GN, detector's boxes", primary=_ceiling("bin"),
               primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
               unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
+        Claim("detections_close_gap", "§3.6, the gap's causes", "Training the relationship modules on the boxes "
+              "the detector finds on the training scenes (cross-fitted: by a detector that never saw them) instead of "
+              "ground-truth boxes raises the GN's F1 with the detector's boxes on the test scenes, since the thesis "
+              "names the mismatch between training and test boxes as one cause of the gap (ours: `bin` primary; "
+              "`table` and the baseline secondary).", "named as a cause, not tested", "03_relationship_models",
+              _detections_ours, kind="beyond", short="GN, detection- − GT-trained, detector's boxes",
+              primary=_detections("bin"), primary_label="GN trained on detections − on ground truth, `bin`",
+              secondary=_detections_secondary, unit="F1", smallest_effect=F1_DELTA,
+              smallest_effect_reason=F1_DELTA_REASON),
         Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
               "F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on validation).",
               "GN above baseline over 10^5 iterations", "03_relationship_models", _gn_ours("bin"),

@@ -46,7 +46,7 @@ from .detection.detector_cache import DetectorSettings, cached_detector, load_ca
 from .relations.experiment import (MODEL_KINDS, fragment_free_scores, held_out_scores, load_scenes, make_model,
                                    train_with_curves)
 from .relations.models import EDGE_BOXES, PAIR_SETS
-from .relations.training import IMBALANCE, make_records, train_relations
+from .relations.training import IMBALANCE, detection_records, make_records, train_relations
 from .sources import real_splits, to_tensors
 
 def split_family(images: torch.Tensor, labels: list[dict], n_train: int, n_val: int) -> dict:
@@ -72,6 +72,23 @@ def detector_slices(data: dict[str, dict], holdout: int) -> tuple[dict[str, rang
             {f: slice(d["train"].stop - hold[f], d["train"].stop) for f, d in data.items()})
 
 
+def fold_scenes(fit: range, fold: int, folds: int) -> list[int]:
+    """The detector's training scenes of cross-fitting fold ``fold`` of ``folds``: every
+    ``folds``-th scene of ``fit``, from the ``fold``-th (interleaved, so that each fold spans the
+    data set's seeds)."""
+    return [i for i in fit if i % folds == fold]
+
+
+NMS_CHOICES = (0.5, 0.6, 0.7)  # the box head's NMS IoU thresholds chosen among on held-out scenes
+
+
+def set_nms(detector: torch.nn.Module, nms: float) -> torch.nn.Module:
+    """The detector with its box head's non-maximum suppression at IoU ``nms`` (torchvision's
+    default is 0.5): a prediction-time setting, so one set of trained weights serves every choice."""
+    detector.roi_heads.nms_thresh = float(nms)
+    return detector
+
+
 def detector_precision(choice: str, device) -> str:
     """``"bf16"`` or ``"fp32"`` as notebook 03's ``detector_precision`` asks; ``"auto"``: bfloat16
     where ``device`` computes it natively (:func:`~thesislib.binpicking.detection.detector.native_bf16`), else float32."""
@@ -82,45 +99,66 @@ def detector_precision(choice: str, device) -> str:
     return choice
 
 
-def _detector_settings(params: dict, channels: int, anchor_sizes, precision: str) -> DetectorSettings:
-    return DetectorSettings(image_size=params["image_size"], iterations=params["detector_iterations"],
+def _detector_settings(params: dict, channels: int, anchor_sizes, precision: str,
+                       iterations: int | None = None) -> DetectorSettings:
+    return DetectorSettings(image_size=params["image_size"], iterations=iterations or params["detector_iterations"],
                             in_channels=channels, width=params["detector_width"], lr=params["detector_lr"],
                             anchor_sizes=tuple(anchor_sizes), seed=params["seed"], precision=precision,
                             threads=params.get("detector_threads", 1))
 
 
 def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, fragments: dict | None,
-                     device, curve: bool = True) -> tuple[torch.nn.Module, dict]:
+                     device, curve: bool = True, fold: tuple[int, int] | None = None) -> tuple[torch.nn.Module, dict]:
     """Notebook 03's detector for ``channels`` 3 (RGB) or 4 (RGB-D): trained on the training scenes
     of every family, except those held out from it (``params["detector_holdout"]``), read from its
     cache when it is there. ``params`` holds notebook 03's ``image_size``, ``detector_iterations``,
-    ``detector_width``, ``detector_lr``, ``detector_holdout``, ``score_threshold`` and ``seed``.
-    With ``curve``, the AP on the held-out scenes is measured at six points of training.
+    ``detector_width``, ``detector_lr``, ``detector_holdout``, ``detector_nms``,
+    ``score_threshold`` and ``seed``. With ``curve``, the AP on the held-out scenes is measured at
+    six points of training. With ``fold`` = ``(k, folds)``, a cross-fitting detector: trained for
+    ``params["fold_iterations"]`` on the detector's training scenes outside fold ``k``
+    (:func:`fold_scenes`), whose boxes it then gives the relationship modules to learn from.
 
     Returns the detector on ``device`` and its summary: training seconds, cache key, curve,
-    anchors, the ``score_threshold`` (given, or the best box F1 on the held-out scenes, or 0.5
+    anchors, the box head's ``nms`` (given, or the best mean AP over the families on the held-out
+    scenes among :data:`NMS_CHOICES`, with ``nms_ap``, the AP of each choice), the held-out
+    ``held_out_ap``, the ``score_threshold`` (given, or the best box F1 on the held-out scenes, or 0.5
     when none holds an object) and the box F1 that chose it."""
     fit, held = detector_slices(data, params["detector_holdout"])
+    if fold is not None:
+        fit = {f: [i for i in r if i not in set(fold_scenes(r, *fold))] for f, r in fit.items()}
     images = ConcatDataset([Subset(d["images"][:, :channels], fit[f]) for f, d in data.items()])  # views, no copy
     boxes = [d["labels"][k]["boxes"] for f, d in data.items() for k in fit[f]]
     ignore = [fragments[f][k] for f, d in data.items() for k in fit[f]] if fragments else None
     objects = boxes if ignore is None else [b[~i] for b, i in zip(boxes, ignore)]  # anchors for what it must find
     settings = _detector_settings(params, channels, anchor_sizes_for(objects),
-                                  detector_precision(params["detector_precision"], device))
-    held_ap = lambda model: {f: average_precision([l["boxes"] for l in d["labels"][held[f]]],
-                                                  detect(model, d["images"][held[f], :channels]))["ap"] for f, d in data.items()}
-    marks = np.linspace(0, params["detector_iterations"], 7).round().astype(int)[1:].tolist() if curve else []
+                                  detector_precision(params["detector_precision"], device),
+                                  params["fold_iterations"] if fold is not None else None)
+    truth = {f: [l["boxes"] for l in d["labels"][held[f]]] for f, d in data.items()}
+    held_ap = lambda model: {f: average_precision(truth[f], detect(model, d["images"][held[f], :channels]))["ap"]
+                             for f, d in data.items()}
+    marks = np.linspace(0, settings.iterations, 7).round().astype(int)[1:].tolist() if curve else []
     detector, info = cached_detector(root, images, boxes, settings, ignore, device=device, checkpoints=marks,
                                      evaluate=held_ap if curve else None)
-    held_gt = [l["boxes"] for f, d in data.items() for l in d["labels"][held[f]]]
+    nms_ap = {}
+    for nms in NMS_CHOICES if params["detector_nms"] is None else ():
+        nms_ap[nms] = held_ap(set_nms(detector, nms))
+    scored = {nms: np.nanmean(list(ap.values())) for nms, ap in nms_ap.items()}
+    nms = params["detector_nms"] if params["detector_nms"] is not None else max(scored, key=lambda n: (scored[n], -n))
+    set_nms(detector, nms)
     held_det = [x for f, d in data.items() for x in detect(detector, d["images"][held[f], :channels])]
+    held_gt = [b for f in data for b in truth[f]]
     chosen = choose_score_threshold(held_gt, held_det) if sum(map(len, held_gt)) else None
     given = params["score_threshold"]
     threshold = given if given is not None else chosen["threshold"] if chosen else 0.5
     return detector, {"seconds": info["seconds"], "cached": info["cached"], "key": info["key"], "curve": info["curve"],
-                      "device": info["device"], "precision": settings.precision, "anchor_sizes": list(settings.anchor_sizes), "score_threshold": threshold,
+                      "device": info["device"], "precision": settings.precision, "iterations": settings.iterations,
+                      "anchor_sizes": list(settings.anchor_sizes), "nms": float(nms),
+                      "nms_ap": {str(n): ap for n, ap in nms_ap.items()},
+                      "held_out_ap": average_precision(held_gt, held_det)["ap"] if held_gt else None,
+                      "score_threshold": threshold,
                       "held_out_box_f1": chosen, "held_out_scenes": int(sum(s.stop - s.start for s in held.values())),
                       "ignored_objects": int(sum(m.sum() for m in ignore)) if ignore else 0,
+                      "training_scenes": int(sum(len(r) for r in fit.values())),
                       "training_objects": int(sum(len(b) for b in boxes))}
 
 
@@ -152,7 +190,8 @@ def load_family(spec: dict, depth: bool = False, workers: int = 1) -> dict:
 
 
 DETECTOR_PARAMS = ("image_size", "detector_iterations", "detector_width", "detector_lr", "detector_precision",
-                   "detector_threads", "detector_holdout", "fragment_pixels", "score_threshold", "seed", "device")
+                   "detector_threads", "detector_holdout", "detector_nms", "fragment_pixels", "score_threshold", "seed",
+                   "device")
 
 
 def detector_spec(params: dict, channels: int, data_dir) -> dict:
@@ -163,17 +202,26 @@ def detector_spec(params: dict, channels: int, data_dir) -> dict:
             "channels": channels, **{k: params[k] for k in DETECTOR_PARAMS}}
 
 
+def fold_detector_specs(params: dict, data_dir) -> list[dict]:
+    """The specs of :func:`fold_detector_job`, one per fold of ``params["detector_folds"]`` (RGB)."""
+    base = detector_spec(params, 3, data_dir) | {"detector_threads": 1}  # side by side, one thread each
+    return [base | {"fold": k, "folds": int(params["detector_folds"]), "fold_iterations": int(params["fold_iterations"])}
+            for k in range(params["detector_folds"])]
+
+
 def _data_of(spec: dict, workers: int = 1) -> dict[str, dict]:
     return {s["family"]: load_family(s, depth=spec["channels"] == 4, workers=workers) for s in spec["families"]}
 
 
 def detector_of(spec: dict, device, data: dict | None = None, curve: bool = False) -> tuple[torch.nn.Module, dict]:
-    """The detector a :func:`detector_spec` names, on ``device``, and its summary
-    (:func:`chapter_detector`): read from its cache, trained there first if missing."""
+    """The detector a :func:`detector_spec` (or a :func:`fold_detector_specs` spec) names, on
+    ``device``, and its summary (:func:`chapter_detector`): read from its cache, trained there first
+    if missing."""
     data = data if data is not None else _data_of(spec)
     fragments = fragment_masks(data, spec["fragment_pixels"], spec["image_size"])
+    fold = (spec["fold"], spec["folds"]) if "fold" in spec else None
     return chapter_detector(resolve_results_dir(spec["families"][0]["data_dir"]), data, spec, spec["channels"], fragments, device,
-                            curve=curve)
+                            curve=curve, fold=fold)
 
 
 def trained_detector(spec: dict, info: dict, device) -> torch.nn.Module:
@@ -182,10 +230,11 @@ def trained_detector(spec: dict, info: dict, device) -> torch.nn.Module:
     relationship modules learned from, whatever device reads them (a detector trained on a GPU is
     not trained again on a CPU). ``FileNotFoundError`` when the cache folder is gone."""
     folder = resolve_results_dir(spec["families"][0]["data_dir"]) / "detectors" / info["key"]
-    model, why = load_cached(folder, _detector_settings(spec, spec["channels"], info["anchor_sizes"], info["precision"]))
+    settings = _detector_settings(spec, spec["channels"], info["anchor_sizes"], info["precision"], info.get("iterations"))
+    model, why = load_cached(folder, settings)
     if model is None:
         raise FileNotFoundError(f"{folder}: {why}; delete the detector job's folder and run notebook 03 again")
-    return model.to(device).eval()
+    return set_nms(model, info.get("nms", 0.5)).to(device).eval()
 
 
 def _label_values(label: dict) -> dict:
@@ -193,12 +242,28 @@ def _label_values(label: dict) -> dict:
     return {k: label.get(k) for k in keep}
 
 
+def _found_arrays(prefix: str, found: list) -> dict:
+    """``(boxes, scores)`` of several scenes as three flat arrays: ``<prefix>boxes``,
+    ``<prefix>scores`` (concatenated) and ``<prefix>counts`` (detections per scene)."""
+    return {f"{prefix}boxes": np.concatenate([b for b, _ in found] or [np.zeros((0, 4), np.float32)]),
+            f"{prefix}scores": np.concatenate([s for _, s in found] or [np.zeros(0, np.float32)]),
+            f"{prefix}counts": np.array([len(b) for b, _ in found], np.int64)}
+
+
+def _found_of(output: dict, prefix: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The per-scene ``(boxes, scores)`` that :func:`_found_arrays` flattened."""
+    ends = np.cumsum(output[f"{prefix}counts"])
+    return list(zip(np.split(np.asarray(output[f"{prefix}boxes"]), ends[:-1]),
+                    np.split(np.asarray(output[f"{prefix}scores"]), ends[:-1])))
+
+
 def detector_job(spec: dict) -> dict:
     """One detector (module doc) and its records of every family: ``maps_<family>`` (float16,
-    every scene), ``boxes_<family>``, ``scores_<family>``, ``counts_<family>`` (the detections
-    of the validation then the test scenes, concatenated, with the number per scene), and the
-    values ``info`` (:func:`chapter_detector`'s summary) and ``labels`` (per family, the labels
-    the relationship modules and their scores read)."""
+    every scene), ``<family>_boxes``, ``<family>_scores``, ``<family>_counts`` (the detections
+    of the validation then the test scenes, concatenated, with the number per scene), the same
+    with ``held_`` in front for the training scenes held out from the detector, and the values
+    ``info`` (:func:`chapter_detector`'s summary) and ``labels`` (per family, the labels the
+    relationship modules and their scores read)."""
     from ..reproducibility import choose_device
 
     device = choose_device(spec["device"])
@@ -206,15 +271,34 @@ def detector_job(spec: dict) -> dict:
     detector, info = detector_of(spec, device, data, curve=True)
     channels, out = spec["channels"], {"info": info, "labels": {}, "splits": {}}
     folder = resolve_results_dir(spec["families"][0]["data_dir"])
+    _, held = detector_slices(data, spec["detector_holdout"])
     for family, d in data.items():
         maps = feature_maps(detector, d["images"][:, :channels], dtype=torch.float16, spill_bytes=2e9, folder=folder)
-        found = detect(detector, d["images"][d["val"].start:, :channels])
         out[f"maps_{family}"] = maps.cpu().numpy()
-        out[f"boxes_{family}"] = np.concatenate([b for b, _ in found] or [np.zeros((0, 4), np.float32)])
-        out[f"scores_{family}"] = np.concatenate([s for _, s in found] or [np.zeros(0, np.float32)])
-        out[f"counts_{family}"] = np.array([len(b) for b, _ in found], np.int64)
+        out |= _found_arrays(f"{family}_", detect(detector, d["images"][d["val"].start:, :channels]))
+        out |= _found_arrays(f"held_{family}_", detect(detector, d["images"][held[family], :channels]))
         out["labels"][family] = [_label_values(l) for l in d["labels"]]
         out["splits"][family] = [d["train"].stop, d["val"].stop, len(d["labels"])]
+    return out
+
+
+def fold_detector_job(spec: dict) -> dict:
+    """One cross-fitting detector (a spec of :func:`fold_detector_specs`): trained on the
+    detector's training scenes outside its fold, with its own NMS and score threshold chosen on the
+    held-out training scenes as the headline detector's are, and its detections on the scenes of
+    its fold, which it never saw: ``scenes_<family>`` (their indices) and ``<family>_boxes``,
+    ``<family>_scores``, ``<family>_counts``; the value ``info`` (:func:`chapter_detector`'s summary)."""
+    from ..reproducibility import choose_device
+
+    device = choose_device(spec["device"])
+    data = _data_of(spec)
+    detector, info = detector_of(spec, device, data, curve=False)
+    fit, _ = detector_slices(data, spec["detector_holdout"])
+    out = {"info": info}
+    for family, d in data.items():
+        scenes = fold_scenes(fit[family], spec["fold"], spec["folds"])
+        out[f"scenes_{family}"] = np.array(scenes, np.int64)
+        out |= _found_arrays(f"{family}_", detect(detector, d["images"][scenes, :spec["channels"]]))
     return out
 
 
@@ -239,15 +323,37 @@ def records_of(output: dict, family: str) -> dict[str, Any]:
     n_train, n_val, n = output["splits"][family]
     labels, threshold = _labels(output["labels"][family]), output["info"]["score_threshold"]
     maps = torch.from_numpy(np.asarray(output[f"maps_{family}"]))
-    ends = np.cumsum(output[f"counts_{family}"])
-    found = [(b, s) for b, s in zip(np.split(output[f"boxes_{family}"], ends[:-1]),
-                                    np.split(output[f"scores_{family}"], ends[:-1]))]
+    found = _found_of(output, f"{family}_")
     slices = {"train": slice(0, n_train), "val": slice(n_train, n_val), "test": slice(n_val, n)}
     detections = {"val": found[:n_val - n_train], "test": found[n_val - n_train:]}
     out = {"train": make_records(maps[slices["train"]], labels[slices["train"]])}
     for split in ("val", "test"):
         out[split] = make_records(maps[slices[split]], labels[slices[split]], detections[split], threshold)
     return out | {"detections": detections, "labels": labels, "slices": slices}
+
+
+def detected_training_records(output: dict, folds: list[dict], family: str) -> list:
+    """The training scenes of ``family`` as the detector sees them (cross-fitted): each scene's
+    boxes are those of a detector that never trained on it -- a :func:`fold_detector_job` of
+    ``folds`` for the detector's training scenes, the headline detector (``output``, a
+    :func:`detector_job`'s) for the scenes held out from it -- kept from that detector's own score
+    threshold, on the headline detector's maps (the ones the modules crop at test time), and
+    labelled by :func:`~thesislib.binpicking.relations.training.detection_records`."""
+    n_train = output["splits"][family][0]
+    labels = _labels(output["labels"][family])[:n_train]
+    maps = torch.from_numpy(np.asarray(output[f"maps_{family}"]))
+    found, kept = [None] * n_train, [None] * n_train
+    held = _found_of(output, f"held_{family}_")
+    for k, f in zip(range(n_train - len(held), n_train), held):
+        found[k], kept[k] = f, output["info"]["score_threshold"]
+    for fold in folds:
+        for k, f in zip(fold[f"scenes_{family}"].tolist(), _found_of(fold, f"{family}_")):
+            found[k], kept[k] = f, fold["info"]["score_threshold"]
+    missing = [k for k, f in enumerate(found) if f is None]
+    if missing:
+        raise ValueError(f"{len(missing)} training scenes of {family} have no cross-fitted detections (first {missing[0]})")
+    records = [make_records(maps[k:k + 1], labels[k:k + 1], [found[k]], kept[k])[0] for k in range(n_train)]
+    return detection_records(records)
 
 
 def fragments_in_test(records: dict, fragment_pixels: float, image_size: int) -> list | None:
@@ -258,12 +364,18 @@ def fragments_in_test(records: dict, fragment_pixels: float, image_size: int) ->
     return None if masks is None else masks["test"]
 
 
+# what a relationship module learns from: the training scenes' ground-truth boxes (the thesis), the
+# boxes a detector that never saw them finds there (cross-fitted, :func:`detected_training_records`),
+# or both
+TRAINING_BOXES = ("gt", "detections", "mix")
+
+
 @dataclass(frozen=True)
 class RelationSettings:
     """One relationship run besides its data: the model (``kind``, ``width``, ``margin`` and, for the
     GN, the ablation's ``edge_box``, ``embeddings``, ``message_passing`` and scored ``pairs``), its
-    training (``iterations``, ``imbalance``, ``seed``) and ``checkpoints`` along its learning curve
-    (0: no curve)."""
+    training (``iterations``, ``imbalance``, ``seed``, and the boxes it learns from, ``training``:
+    :data:`TRAINING_BOXES`) and ``checkpoints`` along its learning curve (0: no curve)."""
 
     kind: str
     width: int
@@ -276,6 +388,7 @@ class RelationSettings:
     embeddings: bool = True
     message_passing: bool = True
     pairs: str = "intersection"
+    training: str = "gt"
 
     def __post_init__(self):
         if self.kind not in MODEL_KINDS:
@@ -290,6 +403,8 @@ class RelationSettings:
             raise ValueError(f"edge_box must be one of {', '.join(EDGE_BOXES)}; got {self.edge_box!r}")
         if self.pairs not in PAIR_SETS:
             raise ValueError(f"pairs must be one of {', '.join(PAIR_SETS)}; got {self.pairs!r}")
+        if self.training not in TRAINING_BOXES:
+            raise ValueError(f"training must be one of {', '.join(TRAINING_BOXES)}; got {self.training!r}")
         if self.kind == "baseline" and (self.edge_box, self.embeddings, self.message_passing, self.pairs) != \
                 ("intersection", True, True, "intersection"):
             raise ValueError("edge_box, embeddings, message_passing and pairs are the GN's switches: leave them at "
@@ -306,7 +421,8 @@ class RelationSettings:
 def relation_job(spec: dict) -> dict:
     """One relationship run (module doc): ``spec["records"]`` the folder of a :func:`detector_job`
     (relative to the repository root, or absolute), ``spec["family"]``, ``spec["settings"]`` (the
-    fields of :class:`RelationSettings`), ``spec["fragment_pixels"]`` and ``spec["device"]``.
+    fields of :class:`RelationSettings`), ``spec["fragment_pixels"]``, ``spec["device"]`` and, for a
+    run that learns from detections, ``spec["folds"]``, the folders of the :func:`fold_detector_job`\ s.
 
     Returns the weights ``model``; the values ``seconds``, ``pos_weight``, ``loss``, ``curves``
     and ``final`` (with a curve) and ``held_out`` (for ``"pred"`` and ``"gt"`` boxes, and
@@ -317,7 +433,12 @@ def relation_job(spec: dict) -> dict:
     from ..reproducibility import choose_device
 
     settings, device = RelationSettings(**spec["settings"]), choose_device(spec["device"])
-    records = records_of(read_output(resolve_results_dir(spec["records"])), spec["family"])
+    output = read_output(resolve_results_dir(spec["records"]))
+    records = records_of(output, spec["family"])
+    if settings.training != "gt":
+        detected = detected_training_records(output, [read_output(resolve_results_dir(f)) for f in spec["folds"]],
+                                             spec["family"])
+        records["train"] = detected + (records["train"] if settings.training == "mix" else [])
     size = spec["image_size"]
     torch.manual_seed(settings.seed)
     model = settings.make(records["train"][0].features.shape[0])
@@ -352,33 +473,52 @@ def run_scores(output: dict) -> dict:
     return {b: {**h, "counts": output[f"counts_{b}"]} for b, h in output["held_out"].items()}
 
 
-def relation_spec(params: dict, records_folder, family: str, settings: RelationSettings) -> dict:
+def relation_spec(params: dict, records_folder, family: str, settings: RelationSettings, folds=()) -> dict:
     from ..jobs import relative
 
+    if (settings.training != "gt") != bool(folds):
+        raise ValueError("a run that learns from detections needs the fold detectors' folders (folds), and only it")
     return {"records": relative(records_folder), "family": family, "settings": asdict(settings),
             "image_size": int(params["image_size"]), "fragment_pixels": params["fragment_pixels"],
-            "device": params["device"]}
+            "device": params["device"]} | ({"folds": [relative(f) for f in folds]} if folds else {})
 
 
-def main_settings(params: dict, kind: str, k: int, curves: bool = True) -> RelationSettings:
+def main_settings(params: dict, kind: str, k: int, curves: bool = True, training: str = "gt") -> RelationSettings:
     """Run ``k`` of model ``kind`` as notebook 03's main runs train it: seed ``seed + k``, with the
-    learning curve's ``checkpoints`` (or none)."""
+    learning curve's ``checkpoints`` (or none), on the boxes ``training`` names."""
     return RelationSettings(kind, params["width"], params["margin"], params["iterations"], params["imbalance"],
-                            params["seed"] + k, checkpoints=params["checkpoints"] if curves else 0)
+                            params["seed"] + k, checkpoints=params["checkpoints"] if curves else 0, training=training)
 
 
-def main_runs(params: dict, records_folder, runs: int | None = None, curves: bool = True) -> dict:
+def main_runs(params: dict, records_folder, runs: int | None = None, curves: bool = True, training: str = "gt",
+              folds=(), kinds=MODEL_KINDS) -> dict:
     """Notebook 03's main runs as jobs, ``{(family, kind, k): Job}``, the GN's first (they are longer):
-    ``runs`` seeds (default ``params["runs"]``) of each model on each family, from the detector job
-    whose folder is ``records_folder`` (the RGB-D runs: the RGB-D detector's, without ``curves``).
-    Notebook 09 reads the same jobs."""
+    ``runs`` seeds (default ``params["runs"]``) of each model of ``kinds`` on each family, from the
+    detector job whose folder is ``records_folder`` (the RGB-D runs: the RGB-D detector's, without
+    ``curves``), learning from the boxes ``training`` names (with the fold detectors' job ``folds``
+    where those are detections). Notebook 09 reads the same jobs."""
     from ..jobs import Job
 
     runs = params["runs"] if runs is None else runs
-    kinds = sorted(MODEL_KINDS, key=lambda m: m != "gn")
+    kinds = sorted(kinds, key=lambda m: m != "gn")
     return {(f, kind, k): Job(relation_job, relation_spec(params, records_folder, f,
-                                                          main_settings(params, kind, k, curves)))
+                                                          main_settings(params, kind, k, curves, training), folds))
             for f in params["families"].split(",") for kind in kinds for k in range(runs)}
+
+
+def detection_runs(params: dict, records_folder, fold_folders) -> dict:
+    """The runs that learn from the cross-fitted detections (no curves), ``{(family, arm, k): Job}``
+    (:func:`~thesislib.binpicking.report.arm_name`): ``detection_runs`` seeds of both models on the
+    detections, ``mix_runs`` seeds of the GN on ground truth and detections together; run k has seed
+    ``seed + k``, as main run k, with which it is paired."""
+    from .report import arm_name
+
+    out = {}
+    for training, kinds, runs in (("detections", MODEL_KINDS, params["detection_runs"]),
+                                  ("mix", ("gn",), params["mix_runs"])):
+        jobs = main_runs(params, records_folder, runs, curves=False, training=training, folds=fold_folders, kinds=kinds)
+        out |= {(f, arm_name(kind, training), k): job for (f, kind, k), job in jobs.items()}
+    return out
 
 
 def ablation_runs(params: dict, records_folder, variants, runs: dict) -> dict:
@@ -410,4 +550,4 @@ def job_work(spec: dict) -> float:
     batches times 4 (one detector batch costs about three GN batches, ``benchmarks/bench_training_steps.py``)."""
     if "settings" in spec:
         return float(spec["settings"]["iterations"])
-    return float(spec["detector_iterations"] * 4)
+    return float(spec.get("fold_iterations", spec["detector_iterations"]) * 4)

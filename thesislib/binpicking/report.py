@@ -11,13 +11,14 @@ import numpy as np
 import torch
 from torchvision.ops import box_iou
 
+from ..graphs.metrics import assign_vertices
 from ..stats import compare, compare_f1, family_confidence
 from .detection.detector import average_precision, drop_ignored, feature_maps
 from .relations.experiment import ABLATION, CURVE_SETS, FACTORS, MODEL_KINDS, ablation_key, main_effects
 from .relations.models import ordered_pairs
 from .summaries import ALL_PAIRS
-from .relations.training import (ceiling_counts, difficulty_scores, fit_power_law, make_records, predict_edges, score,
-                                 time_prediction)
+from .relations.training import (ceiling_counts, difficulty_scores, fit_power_law, make_records, oracle_edges,
+                                 predict_edges, score, time_prediction)
 
 BOX_KINDS = ("pred", "gt")
 MODEL_NAMES = {"gn": "GN", "baseline": "baseline"}
@@ -46,12 +47,28 @@ def detector_scores(records: dict, threshold: float, fragments: Sequence[np.ndar
     kept = [(b[s >= threshold], s[s >= threshold]) for b, s in found]
     out = {"ap50": ap["ap"], "recall_all": ap["recall"], "recall_kept": average_precision(truth, kept)["recall"],
            "kept_per_image": float(np.mean([len(b) for b, _ in kept])),
-           "objects_per_image": float(np.mean([len(b) for b in truth]))}
+           "objects_per_image": float(np.mean([len(b) for b in truth])),
+           **obstructed_recall(labels, [b for b, _ in kept])}
     if fragments is not None:  # the same detections scored without the fragments (neither found nor missed)
         out["ap50_without_fragments"] = average_precision(
             [b[~f] for b, f in zip(truth, fragments)],
             [drop_ignored(b, s, t, f) for (b, s), t, f in zip(found, truth, fragments)])["ap"]
     return out
+
+
+def obstructed_recall(labels: Sequence[dict], kept: Sequence[np.ndarray]) -> dict:
+    """``obstructed_recall``: the share of obstructed objects (the head of at least one true edge:
+    the objects a picking cell must clear something from first) that the thesis's metric assigns a
+    kept box (one-to-one, IoU >= 0.5); ``obstructed_objects``, their number; ``recall_assigned``,
+    the same share over all objects."""
+    found = obstructed = hit = everything = 0
+    for label, boxes in zip(labels, kept):
+        gt_to_pred, _ = assign_vertices(label["boxes"], boxes)
+        heads = np.unique(np.asarray(label["edges"], np.int64).reshape(-1, 2)[:, 1])
+        found, everything = found + int((gt_to_pred >= 0).sum()), everything + len(gt_to_pred)
+        obstructed, hit = obstructed + len(heads), hit + int((gt_to_pred[heads] >= 0).sum())
+    return {"obstructed_recall": hit / obstructed if obstructed else None, "obstructed_objects": obstructed,
+            "recall_assigned": found / everything if everything else None}
 
 
 def visibility_bins(image_size: int) -> np.ndarray:
@@ -124,6 +141,88 @@ def rgbd_metrics(scores: list[dict], outputs: list[dict], rgb_counts: dict) -> d
     return {"test_pred_boxes": [s["pred"]["test_f1"] for s in scores],
             "test_gt_boxes": [s["gt"]["test_f1"] for s in scores],
             "seconds": [round(o["seconds"], 1) for o in outputs], "rgbd_minus_rgb": effect}
+
+
+def arm_name(kind: str, training: str) -> str:
+    """An arm of the end-to-end comparison: ``"<model>/<training boxes>"``, e.g. ``"gn/detections"``."""
+    return f"{kind}/{training}"
+
+
+def arm_scores(scores: list[dict]) -> dict:
+    """One arm's runs (:func:`~.pipeline.run_scores` of each): validation and test F1 with the
+    detector's boxes, test F1 with ground-truth boxes, and the per-scene test counts with the
+    detector's boxes ``(runs, scenes, 3)``."""
+    return {"val_pred_boxes": [s["pred"]["val_f1"] for s in scores], "test_pred_boxes": [s["pred"]["test_f1"] for s in scores],
+            "test_gt_boxes": [s["gt"]["test_f1"] for s in scores],
+            "counts_pred": np.stack([s["pred"]["counts"] for s in scores]).tolist()}
+
+
+def family_arms(family: str, main_scores: dict, detection_scores: dict, runs: int) -> dict:
+    """A family's arms, ``{arm: arm_scores}``: the ground-truth-trained main runs (``main_scores``,
+    by ``(family, kind, k)``, ``runs`` of each) and the runs of
+    :func:`~.pipeline.detection_runs` (``detection_scores``, by ``(family, arm, k)``)."""
+    arms = {arm_name(kind, "gt"): arm_scores([main_scores[(family, kind, k)] for k in range(runs)])
+            for kind in MODEL_KINDS}
+    names = sorted({arm for f, arm, _ in detection_scores if f == family})
+    for arm in names:
+        arms[arm] = arm_scores([s for (f, a, _), s in sorted(detection_scores.items()) if (f, a) == (family, arm)])
+    return arms
+
+
+def exploratory_arms(params: dict) -> tuple[str, ...]:
+    """The arms with fewer runs than the ground-truth-trained ones' pairing allows a verdict on: the
+    mix below ``detection_runs`` seeds, any arm with a single run."""
+    out = [arm_name("gn", "mix")] if params["mix_runs"] < max(2, params["detection_runs"]) else []
+    return tuple(out + ([arm_name(k, "detections") for k in MODEL_KINDS] if params["detection_runs"] < 2 else []))
+
+
+def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] = ()) -> dict:
+    """Each arm that learned from detections against the ground-truth-trained arm of its model,
+    F1 with the detector's boxes on the test scenes, runs paired by seed and scenes paired
+    (``arms``: :func:`arm_scores` by :func:`arm_name`; ``effects``: the claim's δ and Δ); the arms
+    named in ``exploratory`` keep their numbers but get no verdict."""
+    out = {}
+    for arm, a in arms.items():
+        kind, training = arm.split("/")
+        if training == "gt":
+            continue
+        counts = np.array(a["counts_pred"])
+        c = compare_f1(counts, np.array(arms[arm_name(kind, "gt")]["counts_pred"])[:len(counts)], **effects).as_dict()
+        out[f"{kind}_{training}_vs_gt"] = c | ({"verdict": "exploratory"} if arm in exploratory else {})
+    return out
+
+
+def end_to_end(arms: dict, exploratory: Sequence[str], ceiling: float, detector: dict) -> dict:
+    """A family's headline (``metrics["end_to_end"][family]``): ``best_arm``, the arm with the highest
+    mean validation F1 with the detector's boxes among those with a verdict (never chosen on test),
+    its mean test F1 with the detector's boxes and per-run values, the ground-truth-trained GN's
+    mean test F1 with ground-truth boxes, the perfect module's ``ceiling`` on the same boxes, and the
+    detector's ``obstructed_recall`` and ``ap50`` on the test scenes; and the two ratios the
+    targets read (half the GT-box F1, 60 % of the ceiling)."""
+    eligible = {arm: a for arm, a in arms.items() if arm not in exploratory}
+    best = max(eligible, key=lambda arm: (np.mean(eligible[arm]["val_pred_boxes"]), arm))
+    pred = float(np.mean(arms[best]["test_pred_boxes"]))
+    gt = float(np.mean(arms[arm_name("gn", "gt")]["test_gt_boxes"]))
+    return {"best_arm": best, "pred_box_f1": pred, "pred_box_f1_runs": list(arms[best]["test_pred_boxes"]),
+            "gt_box_f1": gt, "ceiling": float(ceiling), "obstructed_recall": detector["obstructed_recall"],
+            "ap50": detector["ap50"], "share_of_gt_box_f1": pred / gt if gt else None,
+            "share_of_ceiling": pred / ceiling if ceiling else None}
+
+
+def error_types(models: dict, records, image_size: int) -> dict:
+    """Where the edges go wrong on the detector's boxes (``records``: test scenes), for each
+    ``{name: (model, threshold)}`` and for the perfect module: true positives, and the false
+    negatives and positives of each of the thesis's four types (1: both endpoints assigned, the edge
+    classifier erred; 2-4: an endpoint missed by the detector, or for a false positive a box
+    assigned to no object)."""
+    predicted = {name: predict_edges(model, records, image_size, "pred", t) for name, (model, t) in models.items()}
+    predicted["perfect module"] = [oracle_edges(r) for r in records]
+    out = {}
+    for name, edges in predicted.items():
+        c = score(records, edges, "pred")["thesis"]
+        out[name] = {"tp": c["tp"], "fn": {str(k): v for k, v in c["fn"].items()},
+                     "fp": {str(k): v for k, v in c["fp"].items()}}
+    return out
 
 
 ABLATION_VARIANTS = tuple((v, None) for v in ABLATION) + ((("union", True, True), "all"),)
@@ -233,11 +332,12 @@ def detector_table(detectors: dict, families: list[str], device) -> str:
     """Each detector's scores on each family's test scenes (``metrics["detector"]``)."""
     cell = lambda m, k: f"{m[k]:.3f}" if k in m else "—"
     return _md(["family", "input", f"training time ({device}, both families)", "AP at IoU 0.5 (test)",
-                "AP without fragments", "recall (all detections)", "recall (kept boxes)", "boxes kept per image",
-                "objects per image"],
+                "AP without fragments", "recall (all detections)", "recall (kept boxes)",
+                "recall of obstructed objects (kept boxes)", "boxes kept per image", "objects per image"],
                [[f, input_name(v), f"{info['seconds']:.0f} s", cell(m, "ap50"), cell(m, "ap50_without_fragments"),
-                 cell(m, "recall_all"), cell(m, "recall_kept"), f"{m['kept_per_image']:.1f}",
-                 f"{m['objects_per_image']:.1f}"] for f in families for v, info in detectors.items() for m in [info[f]]])
+                 cell(m, "recall_all"), cell(m, "recall_kept"), cell(m, "obstructed_recall"),
+                 f"{m['kept_per_image']:.1f}", f"{m['objects_per_image']:.1f}"]
+                for f in families for v, info in detectors.items() for m in [info[f]]])
 
 
 def detector_line(variant: str, info: dict, iterations: int, given: bool) -> str:
@@ -246,9 +346,21 @@ def detector_line(variant: str, info: dict, iterations: int, given: bool) -> str
     source = (" (given)" if given else
               f" (box F1 {chosen['f1']:.3f} on {info['held_out_scenes']} held-out training scenes)" if chosen
               else " (no held-out training scene holds an object: 0.5)")
+    nms = info.get("nms_ap") and ", ".join(f"{n}: {np.nanmean(list(ap.values())):.3f}" for n, ap in info["nms_ap"].items())
     return (f"{variant} detector: {iterations} iterations, {info['seconds']:.0f} s of training on {info['device']}"
-            + (" (read from its cache)" if info["cached"] else "") + f"; score threshold {info['score_threshold']:g}"
-            + source)
+            + (" (read from its cache)" if info["cached"] else "") + f"; NMS at IoU {info.get('nms', 0.5):g}"
+            + (f" (mean held-out AP by NMS IoU, {nms})" if nms else " (given)")
+            + f"; score threshold {info['score_threshold']:g}" + source)
+
+
+def fold_line(name: str, info: dict, headline: dict) -> str:
+    """A cross-fitting detector beside the headline one: its training scenes and iterations, and
+    both detectors' AP on the held-out training scenes (what tells the folds' boxes from the boxes
+    the modules meet at test time)."""
+    return (f"{name}: {info['training_scenes']} training scenes (the headline detector: {headline['training_scenes']}), "
+            f"{info['iterations']} iterations, {info['seconds']:.0f} s" + (" (read from its cache)" if info["cached"] else "")
+            + f"; held-out AP {info['held_out_ap']:.3f} (headline {headline['held_out_ap']:.3f}), NMS {info['nms']:g}, "
+            f"score threshold {info['score_threshold']:g}")
 
 
 def runs_table(metrics: dict, families: list[str], fragments: bool, rgbd_runs: int) -> str:
@@ -279,6 +391,34 @@ COMPARISON_NAMES = {"f1_pred_boxes": "GN − baseline: F1, detector's boxes",
                     "ap_gt_boxes": "GN − baseline: AP, ground-truth boxes (interval over seeds only)",
                     "gn_gt_vs_pred_boxes": "GN: F1 with ground-truth boxes − with the detector's",
                     "ceiling_vs_gn_pred_boxes": "perfect module − GN: F1, detector's boxes"}
+
+
+def detection_table(trained: dict, families: list[str]) -> str:
+    """Every arm's F1 (means over runs) and each detection-trained arm against its model's
+    ground-truth-trained arm (``metrics["detection_trained"]``)."""
+    rows = []
+    for family in families:
+        arms, comparisons = trained[family]["arms"], trained[family]["comparisons"]
+        for arm, a in arms.items():
+            kind, training = arm.split("/")
+            c = comparisons.get(f"{kind}_{training}_vs_gt")
+            rows.append([family, arm, len(a["test_pred_boxes"]), f"{np.mean(a['val_pred_boxes']):.3f}",
+                         f"{np.mean(a['test_pred_boxes']):.3f}", f"{np.mean(a['test_gt_boxes']):.3f}",
+                         "—" if c is None else f"{c['effect']:+.3f} [{c['low']:+.3f}, {c['high']:+.3f}]: {c['verdict']}"])
+    return _md(["family", "arm (model/training boxes)", "runs", "validation F1 (pred. boxes)", "test F1 (pred. boxes)",
+                "test F1 (GT boxes)", "− ground-truth-trained, test F1 (pred. boxes)"], rows)
+
+
+def error_table(errors: dict) -> str:
+    """The error types of :func:`error_types` per family and arm, with the perfect module's."""
+    rows = []
+    for family, arms in errors.items():
+        for arm, e in arms.items():
+            fn, fp = e["fn"], e["fp"]
+            rows.append([family, arm, e["tp"], fn["1"], sum(fn[k] for k in ("2", "3", "4")), fn["3"], fp["1"],
+                         sum(fp[k] for k in ("2", "3", "4"))])
+    return _md(["family", "predictor", "TP", "FN, both objects found", "FN, an object missed", "of which the "
+                "obstructed one", "FP, both boxes assigned", "FP, a box assigned to no object"], rows)
 
 
 def comparisons_table(comparisons: dict) -> str:

@@ -92,6 +92,16 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
             + (f"without the fragments it would be {np.mean(f1['gn']['test_pred_boxes_no_fragments']):.3f} instead of "
                f"{mean_of(family, 'gn', 'test_pred_boxes'):.3f}." if fragments else
                "fragments are not known for this source."))
+        if family in metrics.get("end_to_end", {}):
+            e, c = metrics["end_to_end"][family], metrics["detection_trained"][family]["comparisons"]
+            share = lambda x, target: "—" if x is None else f"{x:.0%} (target {target:.0%}: {'met' if x >= target else 'not met'})"
+            lines.append(
+                f"- `{family}`, end to end: the best arm on validation is `{e['best_arm']}`, test F1 "
+                f"{e['pred_box_f1']:.3f} with the detector's boxes: {share(e['share_of_gt_box_f1'], 0.5)} of the GN's "
+                f"{e['gt_box_f1']:.3f} with ground-truth boxes and {share(e['share_of_ceiling'], 0.6)} of the perfect "
+                f"module's {e['ceiling']:.3f}; the detector's kept boxes find {share(e['obstructed_recall'], 0.65)} of "
+                "the obstructed objects. Trained on the cross-fitted detections instead of ground truth, the GN "
+                + (_stated(c["gn_detections_vs_gt"]) if "gn_detections_vs_gt" in c else "was not trained") + ".")
         if metrics["rgbd"]:
             rgbd = metrics["rgbd"][family]["gn"]
             lines.append(

@@ -240,6 +240,17 @@ def oracle_edges(record: SceneRecord, iou_threshold: float = 0.5) -> np.ndarray:
     return edges[(edges >= 0).all(1)]
 
 
+def detection_records(records: Sequence[SceneRecord], iou_threshold: float = 0.5, min_boxes: int = 2) -> list[SceneRecord]:
+    """Training records on the detector's boxes instead of the ground truth's: each record's kept
+    detections become its boxes, and its edges are the true edges between the detections assigned
+    to their two objects (the thesis's one-to-one IoU assignment, :func:`oracle_edges`); a detection
+    assigned to no object has no edge. Scenes with fewer than ``min_boxes`` detections hold no pair
+    to learn from and are left out."""
+    return [SceneRecord(r.features, torch.as_tensor(np.asarray(r.pred_boxes, np.float32).reshape(-1, 4)),
+                        oracle_edges(r, iou_threshold), tags=r.tags)
+            for r in records if len(r.pred_boxes) >= min_boxes]
+
+
 def ceiling_counts(records: Sequence[SceneRecord]) -> np.ndarray:
     """Per-scene ``(tp, fp, fn)`` of the perfect relationship module on the detector's boxes
     (:func:`oracle_edges`), shape ``(scenes, 3)``: the items of :func:`thesislib.stats.compare_f1`."""
