@@ -130,8 +130,10 @@ def _relationship_metrics(gain, runs=3, family="bin", seed=0):
     f1 = lambda c: list(f1_from_counts(c))
     models = {"gn": gn, "baseline": base}
     comparison = compare_f1(gn, base).as_dict()
+    arms = {"gn/gt": {"test_pred_boxes": f1(base)}, "gn/detections": {"test_pred_boxes": f1(gn)}}
     return {"f1": {family: {k: {"test_pred_boxes": f1(c), "test_gt_boxes": f1(c), "test_ap_gt_boxes": f1(c)}
                             for k, c in models.items()}},
+            "detection_trained": {family: {"arms": arms, "comparisons": {"gn_detections_vs_gt": comparison}}},
             "trivial": {family: {"pred": {"oracle": {"f1": 0.9}}}},
             "comparisons": {family: {"f1_pred_boxes": comparison, "f1_gt_boxes": comparison,
                                      "gn_gt_vs_pred_boxes": comparison, "ceiling_vs_gn_pred_boxes": comparison}}}
@@ -140,6 +142,7 @@ def _relationship_metrics(gain, runs=3, family="bin", seed=0):
 def test_relationship_claims_follow_the_numbers():
     def verdict(metrics, where="§3.6, Fig 3.9"):
         metrics["f1"]["table"], metrics["comparisons"]["table"] = metrics["f1"]["bin"], metrics["comparisons"]["bin"]
+        metrics["detection_trained"]["table"] = metrics["detection_trained"]["bin"]
         return {r["where"]: r for r in comparison_rows({"03_relationship_models": _record(metrics)}, {})}[where]
 
     assert verdict(_relationship_metrics(3))["verdict"].startswith("predicted boxes: agrees (effect +")
@@ -151,6 +154,10 @@ def test_relationship_claims_follow_the_numbers():
     ceiling = verdict(_relationship_metrics(3), "§3.6, the gap's causes")  # a test that can fail, unlike the gap
     assert ceiling["verdict"].startswith("perfect module − GN, `bin`: agrees") and set(ceiling["secondary"]) == {"`table`"}
     assert verdict(_relationship_metrics(3), "§3.6, Figs 3.9–3.10")["kind"] == "design"
+    trained = verdict(_relationship_metrics(-3), "§3.6, the gap's causes: training boxes")
+    assert trained["verdict"].startswith("GN trained on detections − on ground truth, `bin`: differs")
+    assert "trained on detections vs" in trained["ours"] and trained["kind"] == "beyond"
+    assert set(trained["secondary"]) == {"`table`"}
     row = verdict(_relationship_metrics(3), "§3.6, Fig 3.10")
     assert "`table`" in row["ours"] and "AP (GT boxes)" in row["ours"] and "test F1 with predicted boxes" in row["ours"]
 

@@ -37,3 +37,18 @@ def test_gather_puts_the_episodes_back_in_scene_order_per_run():
     assert skipped == 1 and [s["seed"] for s in info] == [1, 2]
     assert len(runs_of["oracle"]) == 1 and len(runs_of["gn"]) == 2
     assert [[e.seed for e in run] for run in runs_of["gn"]] == [[1, 2], [1, 2]]
+
+
+def test_the_baselines_threshold_is_matched_to_the_gns_removals_run_by_run():
+    from thesislib.binpicking.picking.episodes import match_removals
+
+    grid = [0.25, 0.5, 0.75]
+    # two jobs of family bin (two scenes each), one run per model: the GN at its own 0.5 plans 2 and 1 removals
+    outputs = [{"family": "bin", "removals": {"gn": [[[3, 2, 0]]], "baseline": [[[4, 1, 0]]]}},
+               {"family": "bin", "removals": {"gn": [[[2, 1, 1]]], "baseline": [[[2, 0, 0]]]}}]
+    scores = {("bin", "gn", 0): {"pred": {"threshold": 0.5}}, ("bin", "baseline", 0): {"pred": {"threshold": 0.75}}}
+    matched, summary = match_removals(outputs, scores, grid, 1)
+    # the GN's mean at 0.5 is 1.5; the baseline's means are 3, 0.5 and 0: 0.5 is the nearest (by 1)
+    assert summary["bin"]["episodes"] == 2 and summary["bin"]["gn_removals"] == [1.5]
+    assert matched == {"bin": {"baseline": [0.5]}} and summary["bin"]["matched_removals"] == [0.5]
+    assert summary["bin"]["baseline_removals"] == [0.0] and summary["bin"]["baseline_threshold"] == [0.75]

@@ -7,8 +7,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from thesislib.binpicking.picking.simulation import (PickingConfig, PickingScene, choose_target, compare_policies, mean_interval,
-                                                     removal_order, run_episode, summarise)
+from thesislib.binpicking.picking.simulation import (PickingConfig, PickingScene, choose_target, compare_policies,
+                                                     matched_threshold, mean_interval, planned_removals, removal_order,
+                                                     run_episode, summarise)
 from thesislib.binpicking.sim.scenes import SceneConfig, _camera, new_client
 from thesislib.graphs import ObstructionGraph
 
@@ -211,3 +212,37 @@ def test_a_learned_policy_that_misses_the_target_lifts_at_once(two_box_stack):
     nothing = lambda rgb: (np.zeros((0, 4), np.float32), ObstructionGraph(0))
     episode = run_episode(two_box_stack, 0, "gn_closed", perception=nothing)
     assert episode.removed == [] and episode.target_missed == 1 and not episode.success
+
+
+def test_planned_removals_follow_the_edge_threshold_without_playing_the_episode():
+    """The open-loop plan of a perfect perception at each threshold: its edges score 0.9, every
+    other pair 0.2, so thresholds up to 0.2 plan on the complete graph, those up to 0.9 the
+    oracle's plan, and those above no removal at all."""
+    scene = PickingScene.make(4, SceneConfig(family="bin", image_size=128), n_objects=8)
+    target = choose_target(scene, np.random.default_rng(1))
+    perm = np.random.default_rng(2).permutation(scene.scene.n)
+    inverse = np.argsort(perm)
+
+    class Scored:
+        def scored(self, rgb):
+            n = scene.scene.n
+            pairs = np.array([(a, b) for a in range(n) for b in range(n) if a != b])
+            edges = {tuple(e) for e in scene.graph.relabel(inverse).edges.tolist()}
+            return scene.scene.boxes[perm], pairs, np.array([0.9 if tuple(q) in edges else 0.2 for q in pairs.tolist()])
+
+    oracle = run_episode(scene, target, "oracle")
+    counts = planned_removals(scene, target, Scored(), [0.1, 0.5, 0.9, 0.95])
+    assert counts == [scene.scene.n - 1, len(oracle.removed), len(oracle.removed), 0]
+    capped = planned_removals(scene, target, Scored(), [0.1], PickingConfig(max_picks=2))
+    assert capped == [min(2, scene.scene.n - 1)]
+
+
+def test_the_matched_threshold_removes_as_many_as_the_goal():
+    removals = np.array([[3, 2, 1, 0], [5, 2, 2, 0]])  # two episodes, four thresholds
+    grid = [0.2, 0.4, 0.6, 0.8]
+    assert matched_threshold(removals, grid, goal=2.0, default=0.5) == 0.4
+    assert matched_threshold(removals, grid, goal=1.4, default=0.5) == 0.6  # nearest mean: 1.5
+    assert matched_threshold(removals, grid, goal=3.5, default=0.5) == 0.2  # means 4, 2, 1.5, 0
+    assert matched_threshold(removals, grid, goal=3.0, default=0.5) == 0.4  # 4 and 2 tie: nearest the default
+    ties = np.array([[2, 2, 2, 2]])
+    assert matched_threshold(ties, grid, goal=2.0, default=0.75) == 0.8  # ties: nearest the default

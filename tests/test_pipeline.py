@@ -28,12 +28,68 @@ def _detector_output(tmp_path):
     labels = [_labels(k) for k in range(N)]
     found = [(l["boxes"][: 1 + k % 3] + 1.0, np.linspace(0.9, 0.3, 1 + k % 3).astype(np.float32))
              for k, l in enumerate(labels[N_TRAIN:])]
+    held = [(l["boxes"][[1, 0]] + 0.5, np.array([0.8, 0.7], np.float32)) for l in labels[HELD:N_TRAIN]]
     result = {"maps_bin": torch.randn(N, 8, S // 8, S // 8, generator=gen).half().numpy(),
-              "boxes_bin": np.concatenate([b for b, _ in found]), "scores_bin": np.concatenate([s for _, s in found]),
-              "counts_bin": np.array([len(b) for b, _ in found]),
+              **pipeline._found_arrays("bin_", found), **pipeline._found_arrays("held_bin_", held),
               "info": {"score_threshold": 0.5}, "labels": {"bin": labels},
               "splits": {"bin": [N_TRAIN, N_TRAIN + N_VAL, N]}}
     return jobs.write_output(tmp_path / "detector_job-fake", result, {}), found
+
+
+HELD = 4  # training scenes 4 and 5 are held out from the detector; 0-3 are its training scenes
+
+
+def _fold_outputs(tmp_path, folds=2):
+    """What :func:`pipeline.fold_detector_job` writes for each fold of the training scenes 0-3:
+    scene k's detections are its objects 0 and 2, shifted, and a stray box, at scores that the
+    fold's own threshold (0.6 + 0.1 fold) cuts differently."""
+    out = []
+    for fold in range(folds):
+        scenes = pipeline.fold_scenes(range(HELD), fold, folds)
+        found = [(np.concatenate([_labels(k)["boxes"][[0, 2]] + 0.5, [[0, 0, 3, 3]]]).astype(np.float32),
+                  np.array([0.9, 0.65, 0.95], np.float32)) for k in scenes]
+        result = {"scenes_bin": np.array(scenes), **pipeline._found_arrays("bin_", found),
+                  "info": {"score_threshold": 0.6 + 0.1 * fold}}
+        out.append(jobs.write_output(tmp_path / f"fold_job-{fold}", result, {}))
+    return out
+
+
+def test_folds_split_the_detectors_training_scenes():
+    fit = range(0, 7)
+    folds = [pipeline.fold_scenes(fit, k, 3) for k in range(3)]
+    assert folds == [[0, 3, 6], [1, 4], [2, 5]]
+    assert sorted(sum(folds, [])) == list(fit)
+
+
+def test_training_records_take_each_scenes_boxes_from_a_detector_that_never_saw_it(tmp_path):
+    folder, _ = _detector_output(tmp_path)
+    folds = [jobs.read_output(f) for f in _fold_outputs(tmp_path)]
+    output = jobs.read_output(folder)
+    records = pipeline.detected_training_records(output, folds, "bin")
+    # fold 0 (scenes 0, 2) keeps scores >= 0.6: three boxes; fold 1 (scenes 1, 3) keeps >= 0.7: two
+    assert [len(r.boxes) for r in records] == [3, 2, 3, 2, 2, 2]
+    for k in (0, 2):  # boxes: object 0, object 2, a stray box; the true edges 0->1, 1->0 lose object 1
+        assert np.array_equal(records[k].boxes.numpy()[:2], _labels(k)["boxes"][[0, 2]] + 0.5)
+        assert records[k].edges.tolist() == []
+    for k in (4, 5):  # held out from every detector: the headline's boxes (objects 1, 0) and labels
+        assert np.array_equal(records[k].boxes.numpy(), _labels(k)["boxes"][[1, 0]] + 0.5)
+        assert sorted(records[k].edges.tolist()) == [[0, 1], [1, 0]]  # 0->1 becomes box 1 -> box 0, and back
+    assert all(torch.equal(r.features, torch.from_numpy(output["maps_bin"][k])) for k, r in enumerate(records))
+    with pytest.raises(ValueError, match="no cross-fitted detections"):
+        pipeline.detected_training_records(output, folds[:1], "bin")
+
+
+def test_a_run_that_learns_from_detections_needs_the_folds_and_trains_on_them(tmp_path):
+    folder, _ = _detector_output(tmp_path)
+    settings = RelationSettings("gn", 4, 2.0, 3, "ratio", 0, training="detections")
+    with pytest.raises(ValueError, match="needs the fold detectors"):
+        pipeline.relation_spec(PARAMS, folder, "bin", settings)
+    spec = pipeline.relation_spec(PARAMS, folder, "bin", settings, _fold_outputs(tmp_path))
+    assert spec["settings"]["training"] == "detections" and len(spec["folds"]) == 2
+    gt, detected = jobs.run([_job(folder, checkpoints=0), jobs.Job(pipeline.relation_job, spec)], tmp_path / "jobs")
+    assert gt["pos_weight"] != detected["pos_weight"]  # other pairs, other labels
+    with pytest.raises(ValueError, match="training must be one of"):
+        RelationSettings("gn", 4, 2.0, 3, "ratio", 0, training="boxes")
 
 
 def test_records_read_back_as_the_scenes_and_detections_they_came_from(tmp_path):

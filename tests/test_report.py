@@ -13,7 +13,7 @@ from thesislib.stats import family_confidence
 
 def _records(detections, visible):
     boxes = np.array([[0, 0, 20, 20], [40, 40, 60, 60]], np.float32)
-    labels = [{"boxes": boxes, "visible_pixels": np.asarray(visible, float)}]
+    labels = [{"boxes": boxes, "visible_pixels": np.asarray(visible, float), "edges": np.array([[0, 1]])}]
     kept = [b[s >= 0.5] for b, s in detections]
     record = SceneRecord(torch.zeros(1, 1, 1), torch.as_tensor(boxes), np.zeros((0, 2), np.int64), kept[0])
     return {"labels": labels, "slices": {"val": slice(0, 1), "test": slice(0, 1)}, "val": [record],
@@ -28,6 +28,8 @@ def test_detector_scores_with_and_without_fragments():
     assert scores["ap50"] == pytest.approx(0.5) and scores["recall_all"] == pytest.approx(0.5)
     assert scores["ap50_without_fragments"] == pytest.approx(1.0)
     assert scores["kept_per_image"] == 1 and scores["objects_per_image"] == 2
+    # object 1, obstructed by object 0, has no kept box
+    assert scores["obstructed_recall"] == 0 and scores["obstructed_objects"] == 1 and scores["recall_assigned"] == 0.5
     assert "ap50_without_fragments" not in report.detector_scores(records, 0.5, None)
 
 
@@ -68,3 +70,39 @@ def test_the_comparison_table_leaves_out_undefined_comparisons():
     c = {"effect": 0.1, "low": 0.0, "high": 0.2, "n": 5, "verdict": "agrees"}
     table = report.comparisons_table({"bin": {"f1_pred_boxes": c, "ap_gt_boxes": None}})
     assert table.count("\n") == 2 and "detector's boxes" in table
+
+
+def test_obstructed_recall_counts_the_heads_of_true_edges_once():
+    boxes = np.array([[0, 0, 20, 20], [40, 40, 60, 60], [0, 40, 20, 60]], np.float32)
+    labels = [{"boxes": boxes, "edges": np.array([[0, 1], [2, 1], [1, 2]])}]  # heads: objects 1 and 2
+    found = report.obstructed_recall(labels, [boxes[[1, 0]] + 1.0])
+    assert found == {"obstructed_recall": 0.5, "obstructed_objects": 2, "recall_assigned": 2 / 3}
+    assert report.obstructed_recall(labels, [np.zeros((0, 4), np.float32)])["obstructed_recall"] == 0
+
+
+def _arm(val, test, counts):
+    return {"val_pred_boxes": val, "test_pred_boxes": test, "test_gt_boxes": [0.4] * len(test),
+            "counts_pred": counts}
+
+
+def test_the_end_to_end_arm_is_chosen_on_validation_and_compared_with_its_models_gt_arm():
+    rng = np.random.default_rng(0)
+    counts = lambda tp: np.stack([np.stack([rng.integers(tp, tp + 3, 20), rng.integers(3, 6, 20),
+                                            rng.integers(3, 6, 20)], 1) for _ in range(3)]).tolist()
+    arms = {"baseline/gt": _arm([0.1] * 3, [0.1] * 3, counts(1)), "gn/gt": _arm([0.2] * 3, [0.3] * 3, counts(2)),
+            "gn/detections": _arm([0.25] * 3, [0.2] * 3, counts(6)), "gn/mix": _arm([0.9], [0.9], counts(1)[:1])}
+    e = report.end_to_end(arms, ("gn/mix",), ceiling=0.5, detector={"obstructed_recall": 0.6, "ap50": 0.7})
+    # the mix's validation F1 is highest but it is exploratory; the test scores never choose
+    assert e["best_arm"] == "gn/detections" and e["pred_box_f1"] == pytest.approx(0.2)
+    assert e["gt_box_f1"] == pytest.approx(0.4) and e["share_of_ceiling"] == pytest.approx(0.4)
+    c = report.detection_comparisons(arms, {"smallest_effect": 0.03, "thesis_effect": None}, ("gn/mix",))
+    assert set(c) == {"gn_detections_vs_gt", "gn_mix_vs_gt"}
+    assert c["gn_mix_vs_gt"]["verdict"] == "exploratory" and c["gn_detections_vs_gt"]["effect"] > 0
+    assert c["gn_detections_vs_gt"]["n"] == 3
+
+
+def test_arms_without_enough_runs_are_exploratory():
+    assert report.exploratory_arms({"mix_runs": 1, "detection_runs": 5}) == ("gn/mix",)
+    assert report.exploratory_arms({"mix_runs": 5, "detection_runs": 5}) == ()
+    assert set(report.exploratory_arms({"mix_runs": 1, "detection_runs": 1})) == {"gn/mix", "baseline/detections",
+                                                                                  "gn/detections"}

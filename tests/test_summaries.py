@@ -135,7 +135,7 @@ def test_lower_at_budget_counts_intervals_not_means():
 
 
 def test_the_summary_module_names_every_policy():
-    from thesislib.binpicking.picking.simulation import LEARNED as PICKING_LEARNED, POLICIES
+    from thesislib.binpicking.picking.policies import LEARNED as PICKING_LEARNED, POLICIES
 
     assert LEARNED == PICKING_LEARNED and set(POLICY_NAMES) == set(POLICIES)
 

@@ -277,7 +277,7 @@ RELATIONSHIP_MODELS = Chapter(
               short="perfect module − GN, detector's boxes", primary=_ceiling("bin"),
               primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
               unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
-        Claim("detections_close_gap", "§3.6, the gap's causes", "Training the relationship modules on the boxes "
+        Claim("detections_close_gap", "§3.6, the gap's causes: training boxes", "Training the relationship modules on the boxes "
               "the detector finds on the training scenes (cross-fitted: by a detector that never saw them) instead of "
               "ground-truth boxes raises the GN's F1 with the detector's boxes on the test scenes, since the thesis "
               "names the mismatch between training and test boxes as one cause of the gap (ours: `bin` primary; "
@@ -318,12 +318,12 @@ def _picking_ours(m) -> str:
 
 
 def _picking_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["gn_vs_baseline_success"])
+    return Comparison.from_dict(m.comparisons["gn_vs_baseline_matched_success"])
 
 
 def _picking_secondary(m) -> dict:
     return {c.get("question", k): Comparison.from_dict(c) for k, c in m.comparisons.items()
-            if k != "gn_vs_baseline_success"}
+            if k != "gn_vs_baseline_matched_success"}
 
 
 def _notebook_03(profile: str, name: str):
@@ -334,12 +334,15 @@ PICKING_ORDER = Chapter(
     notebook="09_picking_order",
     title="Beyond the thesis: does a better graph pick better?",
     params={
-        "n_scenes": Param("int", 2, 12, 300, "picking scenes per family: the first of notebook 03's test scenes (one "
+        "n_scenes": Param("int", 2, 16, 300, "picking scenes per family: the first of notebook 03's test scenes (one "
                           "target each)", low=1, high=999_999),
         "model_runs": Param("int", 1, 5, 5, "seeds of each learned model (notebook 03's runs 0, 1, ...), each a run of "
                             "its policies", low=1, high=50),
-        "policies": Param("str", *(("oracle,gn,baseline,gn_closed,baseline_closed,depth,random,direct",) * 3),
+        "policies": Param("str", *(("oracle,gn,baseline,gn_closed,baseline_closed,baseline_matched,depth,random,direct",) * 3),
                           "policies compared, from " + ", ".join(POLICIES) + ", separated by commas"),
+        "calibration_scenes": Param("int", 2, 16, 200, "validation scenes per family (notebook 03's) on which the "
+                                    "baseline's edge threshold is matched to remove as many objects as the GN's",
+                                    low=1, high=999_999),
         "settle_steps": Param("int", 120, 240, 240, "simulation steps (240 a second) the scene settles after each removal",
                               low=0, high=10_000),
         "max_picks": Param("int", 30, 30, 30, "removals before the target is lifted, at most", low=0, high=1000),
@@ -348,6 +351,9 @@ PICKING_ORDER = Chapter(
     constraints=(
         Constraint(lambda p: p["n_scenes"] <= _notebook_03(p["profile"], "n_test"),
          "n_scenes must be at most notebook 03's n_test at this profile (the picking scenes are its test scenes)", ('n_scenes', 'profile')),
+        Constraint(lambda p: p["calibration_scenes"] <= _notebook_03(p["profile"], "n_val"),
+         "calibration_scenes must be at most notebook 03's n_val at this profile (they are its validation scenes)",
+         ('calibration_scenes', 'profile')),
         Constraint(lambda p: p["model_runs"] <= _notebook_03(p["profile"], "runs"),
          "model_runs must be at most notebook 03's runs at this profile (the learned policies use its trained models)", ('model_runs', 'profile')),
         Constraint(lambda p: names_ok(p["policies"], POLICIES),
@@ -372,10 +378,11 @@ PICKING_ORDER = Chapter(
     claims=(
         Claim("better_graph_picks_better", "§3.6, §5, beyond", "A relationship model with a better F1 should also "
               "pick better: the graph network's predicted graph, cleared before lifting the target, succeeds more "
-              "often than the baseline's (ours: open-loop, the same simulated episodes and seeds).",
+              "often than the baseline's when both remove as many objects (ours: open-loop, the same simulated "
+              "episodes and seeds, the baseline's edge threshold matched to the GN's removals on validation scenes).",
               "not tested (the thesis scores graphs, not picks)", "09_picking_order", _picking_ours,
               short="GN − baseline, picking success", primary=_picking_primary,
-              primary_label="GN − baseline, open-loop success", secondary=_picking_secondary,
+              primary_label="GN − baseline, open-loop success at matched removals", secondary=_picking_secondary,
               unit="success rate", smallest_effect=0.05, smallest_effect_reason="one episode in twenty picked or "
               "failed: the smallest change in success a bin-picking cell would notice over a shift", kind="beyond"),
     ),

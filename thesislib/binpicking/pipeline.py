@@ -43,8 +43,8 @@ from ..training import resume_for
 from .detection.detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
                                  native_bf16)
 from .detection.detector_cache import DetectorSettings, cached_detector, load_cached
-from .relations.experiment import (MODEL_KINDS, fragment_free_scores, held_out_scores, load_scenes, make_model,
-                                   train_with_curves)
+from .relations.experiment import (MODEL_KINDS, arm_name, fragment_free_scores, held_out_scores, load_scenes,
+                                   make_model, train_with_curves)
 from .relations.models import EDGE_BOXES, PAIR_SETS
 from .relations.training import IMBALANCE, detection_records, make_records, train_relations
 from .sources import real_splits, to_tensors
@@ -422,7 +422,8 @@ def relation_job(spec: dict) -> dict:
     """One relationship run (module doc): ``spec["records"]`` the folder of a :func:`detector_job`
     (relative to the repository root, or absolute), ``spec["family"]``, ``spec["settings"]`` (the
     fields of :class:`RelationSettings`), ``spec["fragment_pixels"]``, ``spec["device"]`` and, for a
-    run that learns from detections, ``spec["folds"]``, the folders of the :func:`fold_detector_job`\ s.
+    run that learns from detections, ``spec["folds"]``, the folders of the fold detectors' jobs
+    (:func:`fold_detector_job`).
 
     Returns the weights ``model``; the values ``seconds``, ``pos_weight``, ``loss``, ``curves``
     and ``final`` (with a curve) and ``held_out`` (for ``"pred"`` and ``"gt"`` boxes, and
@@ -508,11 +509,9 @@ def main_runs(params: dict, records_folder, runs: int | None = None, curves: boo
 
 def detection_runs(params: dict, records_folder, fold_folders) -> dict:
     """The runs that learn from the cross-fitted detections (no curves), ``{(family, arm, k): Job}``
-    (:func:`~thesislib.binpicking.report.arm_name`): ``detection_runs`` seeds of both models on the
+    (:func:`~thesislib.binpicking.relations.experiment.arm_name`): ``detection_runs`` seeds of both models on the
     detections, ``mix_runs`` seeds of the GN on ground truth and detections together; run k has seed
     ``seed + k``, as main run k, with which it is paired."""
-    from .report import arm_name
-
     out = {}
     for training, kinds, runs in (("detections", MODEL_KINDS, params["detection_runs"]),
                                   ("mix", ("gn",), params["mix_runs"])):

@@ -14,7 +14,7 @@ from torchvision.ops import box_iou
 from ..graphs.metrics import assign_vertices
 from ..stats import compare, compare_f1, family_confidence
 from .detection.detector import average_precision, drop_ignored, feature_maps
-from .relations.experiment import ABLATION, CURVE_SETS, FACTORS, MODEL_KINDS, ablation_key, main_effects
+from .relations.experiment import ABLATION, CURVE_SETS, FACTORS, MODEL_KINDS, ablation_key, arm_name, main_effects
 from .relations.models import ordered_pairs
 from .summaries import ALL_PAIRS
 from .relations.training import (ceiling_counts, difficulty_scores, fit_power_law, make_records, oracle_edges,
@@ -143,11 +143,6 @@ def rgbd_metrics(scores: list[dict], outputs: list[dict], rgb_counts: dict) -> d
             "seconds": [round(o["seconds"], 1) for o in outputs], "rgbd_minus_rgb": effect}
 
 
-def arm_name(kind: str, training: str) -> str:
-    """An arm of the end-to-end comparison: ``"<model>/<training boxes>"``, e.g. ``"gn/detections"``."""
-    return f"{kind}/{training}"
-
-
 def arm_scores(scores: list[dict]) -> dict:
     """One arm's runs (:func:`~.pipeline.run_scores` of each): validation and test F1 with the
     detector's boxes, test F1 with ground-truth boxes, and the per-scene test counts with the
@@ -207,6 +202,20 @@ def end_to_end(arms: dict, exploratory: Sequence[str], ceiling: float, detector:
             "gt_box_f1": gt, "ceiling": float(ceiling), "obstructed_recall": detector["obstructed_recall"],
             "ap50": detector["ap50"], "share_of_gt_box_f1": pred / gt if gt else None,
             "share_of_ceiling": pred / ceiling if ceiling else None}
+
+
+def end_to_end_metrics(families: list[str], main_scores: dict, detection_scores: dict, params: dict, effects: dict,
+                       metrics: dict) -> tuple[dict, dict]:
+    """Notebook 03's ``metrics["detection_trained"]`` (per family: :func:`family_arms` and
+    :func:`detection_comparisons`) and ``metrics["end_to_end"]`` (:func:`end_to_end`, from the
+    perfect module's F1 in ``metrics["trivial"]`` and the detector's scores in ``metrics["detector"]``)."""
+    exploratory, trained, headline = exploratory_arms(params), {}, {}
+    for family in families:
+        arms = family_arms(family, main_scores, detection_scores, params["runs"])
+        trained[family] = {"arms": arms, "comparisons": detection_comparisons(arms, effects, exploratory)}
+        headline[family] = end_to_end(arms, exploratory, metrics["trivial"][family]["pred"]["oracle"]["f1"],
+                                      metrics["detector"]["rgb"][family])
+    return trained, headline
 
 
 def error_types(models: dict, records, image_size: int) -> dict:

@@ -12,7 +12,7 @@ from ..claims import in_words
 from ..stats import Comparison
 from .picking.policies import LEARNED, POLICY_NAMES
 
-PRIMARY = "gn_vs_baseline_success"
+PRIMARY = "gn_vs_baseline_matched_success"
 ALL_PAIRS = "union on all pairs vs on the B∩m pairs"  # notebook 03's ablation row beside its main effects  # the claim's primary comparison; the others are one family
 
 

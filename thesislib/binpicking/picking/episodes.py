@@ -21,13 +21,46 @@ from ...results import resolve_results_dir
 from ..pipeline import model_of, run_scores, trained_detector
 from ..sim.dataset import SEED_STRIDE
 from ..sim.scenes import SceneConfig
-from .policies import LEARNED
-from .simulation import Episode, Perception, PickingConfig, PickingScene, choose_target, movers, run_episode
+from .policies import LEARNED, learned_model
+from .simulation import (Episode, Perception, PickingConfig, PickingScene, choose_target, matched_threshold, movers,
+                         planned_removals, run_episode)
+
+_learned = learned_model
 
 
-def _learned(policy: str) -> str | None:
-    kind = policy.removesuffix("_closed")
-    return kind if kind in LEARNED else None
+def _perceptions(spec: dict, device) -> tuple[dict, dict]:
+    """The detector job's records and one :class:`Perception` per learned model and run of
+    ``spec["runs"]``, at the edge threshold notebook 03 chose on its validation scenes, or at
+    ``spec["matched"][kind][k]`` for the matched policies."""
+    from ...jobs import read_output
+
+    records = read_output(resolve_results_dir(spec["records"]))
+    info = records["info"]
+    detector = trained_detector(spec["detector"], info, device)  # the weights notebook 03's models learned on
+    perceptions = {}
+    for kind, runs in spec["runs"].items():
+        for k, (folder, settings) in enumerate(runs):
+            out = read_output(resolve_results_dir(folder))
+            perceptions[(kind, k)] = Perception(detector, model_of(out, settings, device), info["score_threshold"],
+                                                run_scores(out)["pred"]["threshold"], spec["detector"]["image_size"])
+    for kind, thresholds in spec.get("matched", {}).items():
+        for k, t in enumerate(thresholds):
+            base = perceptions[(kind, k)]
+            perceptions[(f"{kind}_matched", k)] = Perception(base.detector, base.model, base.score_threshold, t,
+                                                             base.image_size)
+    return records, perceptions
+
+
+def _picking_scene(spec: dict, labels: dict, family: str, index: int) -> tuple[PickingScene, int | None]:
+    """Scene ``index`` of ``family`` built again from its seed, checked against notebook 03's label,
+    and its target (``None``: nothing in it is obstructed)."""
+    scene_seed = spec["seed"] * SEED_STRIDE + index
+    scene = PickingScene.make(scene_seed, SceneConfig(family=family, image_size=spec["detector"]["image_size"]))
+    label = labels[family][index]
+    if not (np.allclose(scene.scene.boxes, label["boxes"]) and np.array_equal(scene.scene.edges.reshape(-1, 2),
+                                                                             np.reshape(label["edges"], (-1, 2)))):
+        raise RuntimeError(f"scene {scene_seed} did not build again as notebook 03 scored it")
+    return scene, choose_target(scene, np.random.default_rng([spec["seed"], scene_seed]))
 
 
 def episodes_job(spec: dict) -> dict:
@@ -40,61 +73,108 @@ def episodes_job(spec: dict) -> dict:
     Returns ``episodes`` (one list per scene: ``[policy, run, episode fields]`` for every policy and
     run) and ``scenes`` (each scene's seed, target, objects, objects to clear and difficulty tags,
     or ``None`` when nothing in it is obstructed)."""
-    from ...jobs import read_output
     from ...reproducibility import choose_device
 
-    device = choose_device(spec["device"])
-    records = read_output(resolve_results_dir(spec["records"]))
-    info, labels = records["info"], records["labels"]
-    detector = trained_detector(spec["detector"], info, device)  # the weights notebook 03's models learned on
-    perceptions = {}
-    for kind, runs in spec["runs"].items():
-        for k, (folder, settings) in enumerate(runs):
-            out = read_output(resolve_results_dir(folder))
-            perceptions[(kind, k)] = Perception(detector, model_of(out, settings, device), info["score_threshold"],
-                                                run_scores(out)["pred"]["threshold"], spec["detector"]["image_size"])
+    records, perceptions = _perceptions(spec, choose_device(spec["device"]))
     picking, played, scenes = PickingConfig(**spec["picking"]), [], []
     for family, index in spec["scenes"]:
-        scene_seed = spec["seed"] * SEED_STRIDE + index
-        scene = PickingScene.make(scene_seed, SceneConfig(family=family, image_size=spec["detector"]["image_size"]))
-        label = labels[family][index]
-        if not (np.allclose(scene.scene.boxes, label["boxes"]) and np.array_equal(scene.scene.edges.reshape(-1, 2),
-                                                                                 np.reshape(label["edges"], (-1, 2)))):
-            raise RuntimeError(f"scene {scene_seed} did not build again as notebook 03 scored it")
-        target = choose_target(scene, np.random.default_rng([spec["seed"], scene_seed]))
+        scene, target = _picking_scene(spec, records["labels"], family, index)
         if target is None:
             played.append([])
             scenes.append(None)
             continue
         needed = movers(scene, target, picking)  # what moves when the target is lifted at once
-        scenes.append({"family": family, "seed": scene_seed, "target": target, "objects": scene.scene.n,
-                       "must_clear": len(scene.graph.must_clear_before(target)), "lift_movers": len(needed),
+        visual = scene.graph.must_clear_before(target)
+        scenes.append({"family": family, "seed": scene.seed, "target": target, "objects": scene.scene.n,
+                       "must_clear": len(visual), "lift_movers": len(needed),
+                       "movers_outside_graph": len(needed - visual), "graph_outside_movers": len(visual - needed),
                        **scene.difficulty(target)})
         played.append([[policy, k, run_episode(scene, target, policy, picking, perceptions.get((kind, k)),
                                                needed).as_dict()]
                        for policy in spec["policies"] for kind in [_learned(policy)]
-                       for k in range(len(spec["runs"][kind]) if kind else 1)])
+                       for k in range(len(spec["runs"][kind.removesuffix("_matched")]) if kind else 1)])
     return {"episodes": played, "scenes": scenes}
 
 
+def calibration_job(spec: dict) -> dict:
+    """The removals each learned model's open-loop plan would make at each edge threshold of
+    ``spec["thresholds"]`` on the scenes ``spec["scenes"]`` (notebook 03's validation scenes), as
+    :func:`episodes_job` takes its spec: ``removals`` ``{kind: (runs, scenes, thresholds)}``
+    over the scenes with a target (:func:`~thesislib.binpicking.picking.simulation.planned_removals`;
+    no physics after the render)."""
+    from ...reproducibility import choose_device
+
+    records, perceptions = _perceptions(spec, choose_device(spec["device"]))
+    picking = PickingConfig(**spec["picking"])
+    removals = {kind: [[] for _ in runs] for kind, runs in spec["runs"].items()}
+    for family, index in spec["scenes"]:
+        scene, target = _picking_scene(spec, records["labels"], family, index)
+        if target is None:
+            continue
+        for kind, runs in spec["runs"].items():
+            for k in range(len(runs)):
+                removals[kind][k].append(planned_removals(scene, target, perceptions[(kind, k)], spec["thresholds"],
+                                                          picking))
+    return {"family": spec["scenes"][0][0], "removals": removals}
+
+
+def match_removals(outputs: list[dict], scores: dict, thresholds, model_runs: int) -> tuple[dict, dict]:
+    """The baseline's edge threshold of each run and family that plans as many removals on the
+    validation scenes as the GN's run of the same seed at its own threshold (notebook 03's, chosen
+    for F1), from the outputs of the jobs of :func:`calibration_job` (``scores``: notebook 03's
+    :func:`~thesislib.binpicking.pipeline.run_scores` by ``(family, kind, k)``).
+
+    Returns ``{family: {"baseline": [threshold of run k]}}`` (``episode_jobs``'s ``matched``) and
+    the summary ``{family: {"episodes", "<kind>_threshold", "<kind>_removals", "matched_threshold",
+    "matched_removals"}}``, the removals being each run's mean planned removals on those scenes."""
+    grid = [float(t) for t in thresholds]
+    removals = {}
+    for out in outputs:
+        for kind, runs in out["removals"].items():
+            mine = removals.setdefault(out["family"], {}).setdefault(kind, [[] for _ in runs])
+            for k, r in enumerate(runs):
+                mine[k] += r
+    matched, summary = {}, {}
+    for family, by_kind in removals.items():
+        own = {kind: [scores[(family, kind, k)]["pred"]["threshold"] for k in range(model_runs)] for kind in by_kind}
+        mean_at = lambda kind, k, t: float(np.mean(np.asarray(by_kind[kind][k], float)[:, grid.index(t)]))
+        goal = [mean_at("gn", k, own["gn"][k]) for k in range(model_runs)]
+        chosen = [matched_threshold(by_kind["baseline"][k], grid, goal[k], own["baseline"][k]) for k in range(model_runs)]
+        matched[family] = {"baseline": chosen}
+        summary[family] = {"episodes": len(by_kind["gn"][0]),
+                           **{f"{kind}_threshold": own[kind] for kind in by_kind},
+                           **{f"{kind}_removals": [mean_at(kind, k, own[kind][k]) for k in range(model_runs)]
+                              for kind in by_kind},
+                           "matched_threshold": chosen,
+                           "matched_removals": [mean_at("baseline", k, chosen[k]) for k in range(model_runs)]}
+    return matched, summary
+
+
 def episode_jobs(upstream: dict, detector_job, runs: dict, scenes: int, policies: list[str], picking: PickingConfig,
-                 device: str, root, scenes_per_job: int = 6) -> list:
+                 device: str, root, scenes_per_job: int = 6, split: str = "test", matched: dict | None = None,
+                 thresholds=None) -> list:
     """Notebook 09's episodes as jobs: the first ``scenes`` test scenes of each family of notebook
-    03's resolved parameters ``upstream``, ``scenes_per_job`` to a job; ``runs``: notebook 03's main
-    runs ``{(family, kind, k): Job}`` whose models perceive (the family's own)."""
+    03's resolved parameters ``upstream`` (``split="val"``: its validation scenes, as
+    jobs of :func:`calibration_job` at the edge ``thresholds``), ``scenes_per_job`` to a job; ``runs``:
+    notebook 03's main runs ``{(family, kind, k): Job}`` whose models perceive (the family's own);
+    ``matched``: per family, ``{kind: [threshold of run k]}`` of the matched policies."""
     from ...jobs import Job, relative
 
-    first = upstream["n_scenes"] - upstream["n_test"]
+    first = upstream["n_scenes"] - upstream["n_test"] - (upstream["n_val"] if split == "val" else 0)
     jobs = []
     for family in upstream["families"].split(","):
         learned = {kind: [[relative(job.folder(root)), job.spec["settings"]] for (f, kd, _), job in runs.items()
                           if f == family and kd == kind] for kind in LEARNED}
         indices = list(range(first, first + scenes))
         for start in range(0, len(indices), scenes_per_job):
-            jobs.append(Job(episodes_job, {
-                "scenes": [[family, i] for i in indices[start:start + scenes_per_job]], "policies": list(policies),
-                "detector": detector_job.spec, "records": relative(detector_job.folder(root)), "runs": learned,
-                "seed": int(upstream["seed"]), "picking": asdict(picking), "device": device}))
+            spec = {"scenes": [[family, i] for i in indices[start:start + scenes_per_job]], "policies": list(policies),
+                    "detector": detector_job.spec, "records": relative(detector_job.folder(root)), "runs": learned,
+                    "seed": int(upstream["seed"]), "picking": asdict(picking), "device": device}
+            if split == "val":
+                spec = {k: v for k, v in spec.items() if k != "policies"} | {"thresholds": [float(t) for t in thresholds]}
+            elif matched:
+                spec["matched"] = matched[family]
+            jobs.append(Job(calibration_job if split == "val" else episodes_job, spec))
     return jobs
 
 

@@ -67,7 +67,7 @@ from ...graphs.metrics import assign_vertices
 from ...stats import EXPLORATORY, compare, compare_successes, estimate
 from ...training import device_of
 from ..detection.detector import detect, feature_maps
-from .policies import LEARNED, POLICIES
+from .policies import POLICIES, learned_model
 from ..sim.scenes import (Scene, SceneConfig, build_scene, mask_boxes, positions, raise_body, render_and_label,
                           render_view)
 
@@ -147,18 +147,23 @@ class Perception:
     image_size: int
 
     @torch.no_grad()
-    def __call__(self, rgb: np.ndarray) -> tuple[np.ndarray, ObstructionGraph]:
+    def scored(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The kept boxes of one render, the ordered pairs the model scores on them and their
+        probabilities: every edge threshold's graph from one forward pass."""
         image = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None]
         boxes, scores = detect(self.detector, image)[0]
         boxes = boxes[scores >= self.score_threshold]
         if len(boxes) < 2:
-            return boxes, ObstructionGraph(len(boxes))
+            return boxes, np.zeros((0, 2), np.int64), np.zeros(0)
         features = feature_maps(self.detector, image, dtype=torch.float16).float()  # as notebook 03 stores them
         device = device_of(self.model)
         self.model.eval()
         (pairs, logits), = self.model(features.to(device), [torch.as_tensor(boxes).to(device)], self.image_size)
-        pairs = pairs.cpu().numpy().reshape(-1, 2)
-        return boxes, ObstructionGraph(len(boxes), pairs[torch.sigmoid(logits).cpu().numpy() >= self.edge_threshold])
+        return boxes, pairs.cpu().numpy().reshape(-1, 2), torch.sigmoid(logits).cpu().numpy()
+
+    def __call__(self, rgb: np.ndarray) -> tuple[np.ndarray, ObstructionGraph]:
+        boxes, pairs, p = self.scored(rgb)
+        return boxes, ObstructionGraph(len(boxes), pairs[p >= self.edge_threshold])
 
 
 @dataclass
@@ -254,20 +259,54 @@ class PickingScene:
         return rgb, mask_boxes(np.stack([seg == self.bodies[v] for v in shown]) if shown else np.zeros((0, *seg.shape), bool)), shown
 
 
-def _learned_plan(scene: PickingScene, client: int, remaining: list[int], target: int,
-                  perception: Perception) -> tuple[list[int], bool]:
-    """The plan of a learned policy on a fresh render, as objects; ``False`` when the target is
-    not among the detections."""
-    rgb, truth, shown = scene.observe(client, remaining + [target])
-    boxes, graph = perception(rgb)
+def _objects(truth: np.ndarray, boxes: np.ndarray, shown: list[int]) -> np.ndarray:
+    """The object each detected box is (-1: none), by the one-to-one IoU >= 0.5 assignment to the
+    visible boxes ``truth`` of the objects ``shown``."""
     _, pred_to_obj = assign_vertices(truth, boxes, 0.5)
-    objects = np.array([shown[k] if k >= 0 else -1 for k in pred_to_obj], dtype=np.int64)
+    return np.array([shown[k] if k >= 0 else -1 for k in pred_to_obj], dtype=np.int64)
+
+
+def _plan_of(boxes: np.ndarray, graph: ObstructionGraph, objects: np.ndarray, target: int) -> tuple[list[int], bool]:
+    """The removals planned on a predicted graph, as objects; ``False`` when no box is the target."""
     hits = np.flatnonzero(objects == target)
     if not len(hits):
         return [], False
     area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
     plan = removal_order(graph, int(hits[0]), area)
     return [int(objects[d]) for d in plan if objects[d] >= 0], True
+
+
+def _learned_plan(scene: PickingScene, client: int, remaining: list[int], target: int,
+                  perception: Perception) -> tuple[list[int], bool]:
+    """The plan of a learned policy on a fresh render, as objects; ``False`` when the target is
+    not among the detections."""
+    rgb, truth, shown = scene.observe(client, remaining + [target])
+    boxes, graph = perception(rgb)
+    return _plan_of(boxes, graph, _objects(truth, boxes, shown), target)
+
+
+def planned_removals(scene: PickingScene, target: int, perception: Perception, thresholds,
+                     config: "PickingConfig" = None) -> list[int]:
+    """How many objects an open-loop learned policy would remove before lifting ``target`` at each
+    edge threshold of ``thresholds``: its plan on the start scene's render, capped at
+    ``max_picks``, without playing it (no physics after the render). Notebook 09 matches the
+    models' thresholds with it on validation scenes."""
+    config = config or PickingConfig()
+    others = [v for v in range(scene.scene.n) if v != target]
+    with scene.live() as (client, _):
+        rgb, truth, shown = scene.observe(client, others + [target])
+    boxes, pairs, p = perception.scored(rgb)
+    objects = _objects(truth, boxes, shown)
+    return [min(config.max_picks, len(_plan_of(boxes, ObstructionGraph(len(boxes), pairs[p >= t]), objects, target)[0]))
+            for t in thresholds]
+
+
+def matched_threshold(removals: np.ndarray, thresholds, goal: float, default: float) -> float:
+    """The threshold of ``thresholds`` whose mean planned removals over episodes (``removals``:
+    ``(episodes, thresholds)``) lie nearest ``goal``; ties go to the one nearest ``default``."""
+    means = np.asarray(removals, float).reshape(-1, len(thresholds)).mean(0)
+    best = min(range(len(thresholds)), key=lambda i: (round(abs(means[i] - goal), 9), abs(thresholds[i] - default)))
+    return float(thresholds[best])
 
 
 def movers(scene: PickingScene, target: int, config: PickingConfig = PickingConfig()) -> set[int]:
@@ -293,8 +332,7 @@ def run_episode(scene: PickingScene, target: int, policy: str, config: PickingCo
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     integer("target", target, low=0, high=scene.scene.n - 1, unit="(an object of the scene)")
-    learned = policy.removesuffix("_closed")
-    if learned in LEARNED and perception is None:
+    if learned_model(policy) and perception is None:
         raise ValueError(f"policy {policy!r} needs a perception (the detector and a relationship model)")
     needed = scene.graph.must_clear_before(target) if needed is None else needed
     others = [v for v in range(scene.scene.n) if v != target]

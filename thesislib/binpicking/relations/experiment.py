@@ -22,6 +22,11 @@ ABLATION = tuple(itertools.product(("intersection", "union"), (True, False), (Tr
 FACTORS = ("edge box B∩m (vs B∪)", "box embeddings", "message passing")
 
 
+def arm_name(kind: str, training: str) -> str:
+    """An arm of notebook 03's end-to-end comparison: ``"<model>/<training boxes>"``, e.g. ``"gn/detections"``."""
+    return f"{kind}/{training}"
+
+
 def ablation_key(edge_box: str, embeddings: bool, message_passing: bool) -> str:
     """``"B∩m+emb+mp"``-style names: the edge box, then ``emb`` / ``no-emb``, ``mp`` / ``no-mp``."""
     return "+".join(("B∩m" if edge_box == "intersection" else "B∪", "emb" if embeddings else "no-emb",
