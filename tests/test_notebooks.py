@@ -51,6 +51,21 @@ def test_parameters_cell(path):
             assert "#" in line, f"parameter without a comment: {line}"
 
 
+MAX_CELL_LINES, MAX_LINE = 25, 100  # the conventions: short cells, no line that scrolls sideways in the book
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_code_cells_are_short_and_narrow(path):
+    """Every code cell but the generated parameters cell has at most 25 lines of at most 100
+    characters; the generated resolve line is the one line allowed to be longer."""
+    code = [c for c in cells(path) if c["cell_type"] == "code"][1:]
+    for k, cell in enumerate(code, 1):
+        lines = "".join(cell["source"]).splitlines()
+        assert len(lines) <= MAX_CELL_LINES, f"{path.name}: code cell {k} has {len(lines)} lines"
+        long = [l for l in lines if len(l) > MAX_LINE and not l.startswith("params = resolve_scope(")]
+        assert not long, f"{path.name}: code cell {k} has lines over {MAX_LINE} characters: {long[0]!r}"
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_is_in_the_toc_and_writes_its_chapters_results(path):
     assert f"notebooks/{path.stem}" in (ROOT / "_toc.yml").read_text()

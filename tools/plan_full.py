@@ -91,7 +91,11 @@ def _jobs_03(params, data):
     runs = {None: params["ablation_runs"], "all": params["ablation_runs"]}
     ablation = pipeline.ablation_runs(params, folder("rgb"), ABLATION_VARIANTS, runs)
     rgbd = pipeline.main_runs(params, folder("rgbd"), params["rgbd_runs"], curves=False) if "rgbd" in detectors else {}
-    unique = {job.key(): job for job in [*detectors.values(), *main.values(), *ablation.values(), *rgbd.values()]}
+    learns = params["detection_runs"] + params["mix_runs"] > 0
+    folds = [Job(pipeline.fold_detector_job, s) for s in pipeline.fold_detector_specs(params, data)] if learns else []
+    trained = pipeline.detection_runs(params, folder("rgb"), [j.folder(data / "jobs") for j in folds]) if learns else {}
+    unique = {job.key(): job for job in [*detectors.values(), *folds, *main.values(), *trained.values(),
+                                         *ablation.values(), *rgbd.values()]}
     return list(unique.values()), pipeline.job_work
 
 
@@ -106,10 +110,17 @@ def _jobs_09(params, data):
     detector = Job(pipeline.detector_job, pipeline.detector_spec(upstream, 3, data))
     runs = pipeline.main_runs(upstream, detector.folder(data / "jobs"), runs=params["model_runs"])
     picking = PickingConfig(settle_steps=params["settle_steps"], max_picks=params["max_picks"])
+    from thesislib.binpicking.relations.training import THRESHOLDS
+
+    calibration = episode_jobs(upstream, detector, runs, params["calibration_scenes"], [], picking, params["device"],
+                               data / "jobs", split="val", thresholds=THRESHOLDS)
+    # the episodes' specs hold the matched thresholds, which the calibration decides: planned here without them,
+    # so their keys (and whether they are done) are only known after the calibration jobs ran
     episodes = episode_jobs(upstream, detector, runs, params["n_scenes"], params["policies"].split(","), picking,
                             params["device"], data / "jobs")
-    work = lambda spec: len(spec["scenes"]) * len(spec["policies"]) if "scenes" in spec else pipeline.job_work(spec)
-    return [detector, *runs.values(), *episodes], work
+    work = lambda spec: (len(spec["scenes"]) * len(spec.get("policies", ["calibration"])) if "scenes" in spec
+                         else pipeline.job_work(spec))
+    return [detector, *runs.values(), *calibration, *episodes], work
 
 
 def _kind(spec) -> str:

@@ -340,7 +340,7 @@ PICKING_ORDER = Chapter(
                             "its policies", low=1, high=50),
         "policies": Param("str", *(("oracle,gn,baseline,gn_closed,baseline_closed,baseline_matched,depth,random,direct",) * 3),
                           "policies compared, from " + ", ".join(POLICIES) + ", separated by commas"),
-        "calibration_scenes": Param("int", 2, 16, 200, "validation scenes per family (notebook 03's) on which the "
+        "calibration_scenes": Param("int", 2, 12, 200, "validation scenes per family (notebook 03's) on which the "
                                     "baseline's edge threshold is matched to remove as many objects as the GN's",
                                     low=1, high=999_999),
         "settle_steps": Param("int", 120, 240, 240, "simulation steps (240 a second) the scene settles after each removal",

@@ -79,6 +79,14 @@ def fold_scenes(fit: range, fold: int, folds: int) -> list[int]:
     return [i for i in fit if i % folds == fold]
 
 
+def cross_fits(data: dict[str, dict], params: dict) -> bool:
+    """Whether every family holds enough detector training scenes for ``params["detector_folds"]``
+    folds (at least one per fold, so that each fold detector trains on some scene); a small real
+    data set may not."""
+    fit, _ = detector_slices(data, params["detector_holdout"])
+    return all(len(r) >= params["detector_folds"] for r in fit.values())
+
+
 NMS_CHOICES = (0.5, 0.6, 0.7)  # the box head's NMS IoU thresholds chosen among on held-out scenes
 
 
@@ -116,7 +124,8 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     ``score_threshold`` and ``seed``. With ``curve``, the AP on the held-out scenes is measured at
     six points of training. With ``fold`` = ``(k, folds)``, a cross-fitting detector: trained for
     ``params["fold_iterations"]`` on the detector's training scenes outside fold ``k``
-    (:func:`fold_scenes`), whose boxes it then gives the relationship modules to learn from.
+    (:func:`fold_scenes`), with the headline's anchors, whose boxes it then gives the relationship
+    modules to learn from.
 
     Returns the detector on ``device`` and its summary: training seconds, cache key, curve,
     anchors, the box head's ``nms`` (given, or the best mean AP over the families on the held-out
@@ -124,12 +133,14 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     ``held_out_ap``, the ``score_threshold`` (given, or the best box F1 on the held-out scenes, or 0.5
     when none holds an object) and the box F1 that chose it."""
     fit, held = detector_slices(data, params["detector_holdout"])
+    # anchors for what it must find: sized on all the detector's training scenes, a fold detector's too
+    objects = [d["labels"][k]["boxes"][~fragments[f][k]] if fragments else d["labels"][k]["boxes"]
+               for f, d in data.items() for k in fit[f]]
     if fold is not None:
         fit = {f: [i for i in r if i not in set(fold_scenes(r, *fold))] for f, r in fit.items()}
     images = ConcatDataset([Subset(d["images"][:, :channels], fit[f]) for f, d in data.items()])  # views, no copy
     boxes = [d["labels"][k]["boxes"] for f, d in data.items() for k in fit[f]]
     ignore = [fragments[f][k] for f, d in data.items() for k in fit[f]] if fragments else None
-    objects = boxes if ignore is None else [b[~i] for b, i in zip(boxes, ignore)]  # anchors for what it must find
     settings = _detector_settings(params, channels, anchor_sizes_for(objects),
                                   detector_precision(params["detector_precision"], device),
                                   params["fold_iterations"] if fold is not None else None)
@@ -142,7 +153,8 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     nms_ap = {}
     for nms in NMS_CHOICES if params["detector_nms"] is None else ():
         nms_ap[nms] = held_ap(set_nms(detector, nms))
-    scored = {nms: np.nanmean(list(ap.values())) for nms, ap in nms_ap.items()}
+    # the mean over the families whose held-out scenes hold an object (AP is NaN elsewhere); all NaN: 0.5
+    scored = {nms: np.mean([v for v in ap.values() if np.isfinite(v)] or [-1.0]) for nms, ap in nms_ap.items()}
     nms = params["detector_nms"] if params["detector_nms"] is not None else max(scored, key=lambda n: (scored[n], -n))
     set_nms(detector, nms)
     held_det = [x for f, d in data.items() for x in detect(detector, d["images"][held[f], :channels])]

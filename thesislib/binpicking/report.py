@@ -339,7 +339,7 @@ def input_name(variant: str) -> str:
 
 def detector_table(detectors: dict, families: list[str], device) -> str:
     """Each detector's scores on each family's test scenes (``metrics["detector"]``)."""
-    cell = lambda m, k: f"{m[k]:.3f}" if k in m else "—"
+    cell = lambda m, k: f"{m[k]:.3f}" if m.get(k) is not None else "—"
     return _md(["family", "input", f"training time ({device}, both families)", "AP at IoU 0.5 (test)",
                 "AP without fragments", "recall (all detections)", "recall (kept boxes)",
                 "recall of obstructed objects (kept boxes)", "boxes kept per image", "objects per image"],
@@ -355,7 +355,8 @@ def detector_line(variant: str, info: dict, iterations: int, given: bool) -> str
     source = (" (given)" if given else
               f" (box F1 {chosen['f1']:.3f} on {info['held_out_scenes']} held-out training scenes)" if chosen
               else " (no held-out training scene holds an object: 0.5)")
-    nms = info.get("nms_ap") and ", ".join(f"{n}: {np.nanmean(list(ap.values())):.3f}" for n, ap in info["nms_ap"].items())
+    mean_ap = lambda ap: np.mean([v for v in ap.values() if v is not None and np.isfinite(v)] or [np.nan])
+    nms = info.get("nms_ap") and ", ".join(f"{n}: {mean_ap(ap):.3f}" for n, ap in info["nms_ap"].items())
     return (f"{variant} detector: {iterations} iterations, {info['seconds']:.0f} s of training on {info['device']}"
             + (" (read from its cache)" if info["cached"] else "") + f"; NMS at IoU {info.get('nms', 0.5):g}"
             + (f" (mean held-out AP by NMS IoU, {nms})" if nms else " (given)")

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..claims import in_words
 from ..stats import Comparison
-from .picking.policies import LEARNED, POLICY_NAMES
+from .picking.policies import LEARNED, POLICY_NAMES, learned_model
 
 PRIMARY = "gn_vs_baseline_matched_success"
 ALL_PAIRS = "union on all pairs vs on the B∩m pairs"  # notebook 03's ablation row beside its main effects  # the claim's primary comparison; the others are one family
@@ -25,7 +25,7 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
     learned policies against the oracle, the depth rule."""
     pol, cmp = metrics["policies"], metrics["comparisons"]
     families = sorted({e["family"] for e in metrics["episodes"]})
-    learned = [p for p in pol if p.removesuffix("_closed") in LEARNED]
+    learned = [p for p in pol if learned_model(p)]
     lines = [f"- {len(metrics['episodes'])} episodes per policy over {', '.join(families)} (the first "
              f"{params['n_scenes']} test scenes per family, one target each; {skipped} skipped without an obstructed "
              f"object), {params['model_runs']} trained model(s) per learned policy."]
@@ -39,17 +39,39 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
     if "gn" in pol and "baseline" in pol:
         f1 = {kind: mean(m["test_f1_pred_boxes"] for fam in metrics["models"].values() for m in fam[kind])
               for kind in LEARNED}
-        lines.append(f"- The claim's primary comparison, open-loop picking: {_said(cmp, PRIMARY, 'the GN', 'the baseline')} "
-                     f"(success {pol['gn']['success']:.0%} and {pol['baseline']['success']:.0%}; notebook 03's mean test "
-                     f"F1 of these runs with the detector's boxes {f1['gn']:.3f} and {f1['baseline']:.3f}, means only)."
-                     + (f" Closed-loop: {_said(cmp, 'gn_closed_vs_baseline_closed_success', 'the GN', 'the baseline')}."
-                        if "gn_closed" in pol and "baseline_closed" in pol else ""))
+        matching = metrics.get("matching", {})
+        removals = {kind: mean(x for m in matching.values() for x in m[f"{kind}_removals"])
+                    for kind in ("gn", "baseline", "matched")} if matching else None
+        other = "baseline_matched" if "baseline_matched" in pol else "baseline"
+        lines.append(
+            f"- The claim's primary comparison, open-loop picking at matched removals: "
+            f"{_said(cmp, PRIMARY, 'the GN', 'the baseline')} (success {pol['gn']['success']:.0%} and "
+            f"{pol[other]['success']:.0%}, {pol['gn']['removed']:.2f} and {pol[other]['removed']:.2f} objects removed "
+            f"per test episode"
+            + (f"; on the validation scenes the GN's plans remove {removals['gn']:.2f} objects, the baseline's "
+               f"{removals['baseline']:.2f} at its F1 threshold and {removals['matched']:.2f} at the matched one"
+               if removals else "")
+            + f"). At each model's F1 threshold: {_said(cmp, 'gn_vs_baseline_success', 'the GN', 'the baseline')} "
+            f"(baseline {pol['baseline']['success']:.0%}; notebook 03's mean test F1 of these runs with the "
+            f"detector's boxes {f1['gn']:.3f} and {f1['baseline']:.3f}, means only)."
+            + (f" Closed-loop: {_said(cmp, 'gn_closed_vs_baseline_closed_success', 'the GN', 'the baseline')}."
+               if "gn_closed" in pol and "baseline_closed" in pol else ""))
     for p in learned:
         if "oracle" in pol:
             lines.append(f"- {POLICY_NAMES[p]}: {pol[p]['success']:.0%} success against the oracle's "
                          f"{pol['oracle']['success']:.0%}, {pol[p]['removed']:.1f} objects removed per episode "
                          f"({pol[p]['unnecessary']:.1f} unnecessary) against {pol['oracle']['removed']:.1f}; no detection "
                          f"was the target in {pol[p]['target_missed']:.0%} of its episodes.")
+    groups = metrics.get("by_group", {})
+    outside, inside = groups.get("a mover outside the visual graph"), groups.get("every mover in the visual graph")
+    if outside and inside and outside["episodes"] and inside["episodes"] and "oracle" in pol:
+        rate = lambda g, p: f"{g[p]['success']['value']:.0%}" if p in g else "—"
+        lines.append(
+            f"- Why the true graph is not a ceiling: in {outside['episodes']} episode(s), lifting the target at once "
+            "moves an object that the visual graph does not put before it (it touches the target or rests on it "
+            f"without hiding any of it from the camera). There the oracle succeeds in {rate(outside, 'oracle')} and the depth rule in "
+            f"{rate(outside, 'depth')}; in the other {inside['episodes']}, {rate(inside, 'oracle')} and "
+            f"{rate(inside, 'depth')} (means, intervals in the table by group).")
     if "depth" in pol:
         lines.append(f"- The depth rule, with the simulator's exact geometry and no learning: {pol['depth']['success']:.0%}, "
                      f"{pol['depth']['removed']:.1f} objects removed ({pol['depth']['unnecessary']:.1f} unnecessary); "
