@@ -106,3 +106,25 @@ def test_arms_without_enough_runs_are_exploratory():
     assert report.exploratory_arms({"mix_runs": 5, "detection_runs": 5}) == ()
     assert set(report.exploratory_arms({"mix_runs": 1, "detection_runs": 1})) == {"gn/mix", "baseline/detections",
                                                                                   "gn/detections"}
+
+
+def test_only_the_first_familys_gn_is_primary_and_the_others_are_one_bonferroni_family():
+    rng = np.random.default_rng(1)
+    counts = lambda: np.stack([np.stack([rng.integers(1, 4, 20), rng.integers(3, 6, 20), rng.integers(3, 6, 20)], 1)
+                               for _ in range(3)]).tolist()
+    scores = lambda: {"val_pred_boxes": [0.1] * 3, "test_pred_boxes": [0.1] * 3, "test_gt_boxes": [0.3] * 3,
+                      "counts_pred": counts()}
+    run = lambda a: {"pred": {"val_f1": 0.1, "test_f1": 0.1, "counts": np.array(a["counts_pred"][0])},
+                     "gt": {"test_f1": 0.3}}
+    main = {(f, kind, k): run(scores()) for f in ("bin", "table") for kind in ("gn", "baseline") for k in range(3)}
+    detected = {(f, arm, k): run(scores()) for f in ("bin", "table") for arm in ("gn/detections", "baseline/detections")
+                for k in range(3)}
+    params = {"runs": 3, "detection_runs": 3, "mix_runs": 0}
+    metrics = {"trivial": {f: {"pred": {"oracle": {"f1": 0.5}}} for f in ("bin", "table")},
+               "detector": {"rgb": {f: {"obstructed_recall": 0.5, "ap50": 0.7} for f in ("bin", "table")}}}
+    trained, headline = report.end_to_end_metrics(["bin", "table"], main, detected, params,
+                                                  {"smallest_effect": 0.03, "thesis_effect": None}, metrics)
+    levels = {(f, name): c["confidence"] for f, t in trained.items() for name, c in t["comparisons"].items()}
+    assert levels.pop(("bin", "gn_detections_vs_gt")) == 0.95
+    assert all(v == pytest.approx(family_confidence(3)) for v in levels.values()) and len(levels) == 3  # secondary
+    assert headline["bin"]["best_arm"] in {"gn/gt", "baseline/gt", "gn/detections", "baseline/detections"}

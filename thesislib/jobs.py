@@ -282,8 +282,17 @@ def _submit(todo: list[tuple[Job, str]], root: Path, ex: Executor, device) -> No
     if ex.executor == "local":
         from .parallel import run_jobs
 
-        _raise_failures(run_jobs([lambda job=job, folder=folder: _attempt(job, folder) for job, folder in todo],
-                                 ex.workers, device))
+        try:
+            failures = run_jobs([lambda job=job, folder=folder: _attempt(job, folder) for job, folder in todo],
+                                ex.workers, device)
+        except BaseException:
+            # a process that died took the pool down with it, and with it any job half-way through writing
+            # its output: every process of the pool is gone, so their temporary folders go too
+            for _, folder in todo:
+                for partial in Path(folder).parent.glob(f".{Path(folder).name}.*"):
+                    shutil.rmtree(partial, ignore_errors=True)
+            raise
+        _raise_failures(failures)
         return
     import submitit
 

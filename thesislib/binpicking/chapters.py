@@ -172,13 +172,15 @@ RELATIONSHIP_MODELS = Chapter(
                                   "learning curve and its score threshold", low=1, high=999_999),
         "detector_nms": Param("float", None, None, None, "IoU of the detector's non-maximum suppression of boxes (None: "
                               "the best mean AP on the held-out training scenes among 0.5, 0.6, 0.7; torchvision's "
-                              "default is 0.5, which suppresses obstructed objects behind their obstructors)",
+                              "default is 0.5, which can suppress an obstructed object behind its obstructor: "
+                              "benchmarks/detector_operating_point.py)",
                               low=0.1, high=0.95, optional=True),
         "detector_folds": Param("int", 2, 2, 2, "cross-fitting folds: a detector per fold trains on the detector's "
                                 "training scenes outside it and finds the boxes that the detection-trained "
                                 "relationship modules learn from on the fold's scenes", low=2, high=10),
-        "fold_iterations": Param("int", 4, 750, 10000, "training batches of each fold detector (half the "
-                                 "headline's: the same epochs over half the scenes with two folds)", low=1),
+        "fold_iterations": Param("int", 4, 750, 20000, "training batches of each fold detector (book: half the "
+                                 "headline's, the same epochs over half the scenes with two folds; full: the "
+                                 "headline's)", low=1),
         "detection_runs": Param("int", 1, 5, 5, "seeds of each relationship model trained on the cross-fitted "
                                 "detections, per family (0: none; run k pairs with the ground-truth-trained run k)",
                                 low=0, high=50),

@@ -133,7 +133,8 @@ def chapter_detector(root, data: dict[str, dict], params: dict, channels: int, f
     ``held_out_ap``, the ``score_threshold`` (given, or the best box F1 on the held-out scenes, or 0.5
     when none holds an object) and the box F1 that chose it."""
     fit, held = detector_slices(data, params["detector_holdout"])
-    # anchors for what it must find: sized on all the detector's training scenes, a fold detector's too
+    # anchors for what it must find: sized on all the detector's training scenes, a fold detector's too (its
+    # settings are the headline's; four box sizes are the one thing it takes from its own fold's labels)
     objects = [d["labels"][k]["boxes"][~fragments[f][k]] if fragments else d["labels"][k]["boxes"]
                for f, d in data.items() for k in fit[f]]
     if fold is not None:

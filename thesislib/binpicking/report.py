@@ -171,19 +171,25 @@ def exploratory_arms(params: dict) -> tuple[str, ...]:
     return tuple(out + ([arm_name(k, "detections") for k in MODEL_KINDS] if params["detection_runs"] < 2 else []))
 
 
-def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] = ()) -> dict:
+def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] = (), primary: bool = True,
+                          confidence: float = 0.95) -> dict:
     """Each arm that learned from detections against the ground-truth-trained arm of its model,
     F1 with the detector's boxes on the test scenes, runs paired by seed and scenes paired
-    (``arms``: :func:`arm_scores` by :func:`arm_name`; ``effects``: the claim's δ and Δ); the arms
-    named in ``exploratory`` keep their numbers but get no verdict."""
+    (``arms``: :func:`arm_scores` by :func:`arm_name`; ``effects``: the claim's δ and Δ). With
+    ``primary``, the GN's comparison is the claim's primary one (95 %); every other comparison is
+    at ``confidence`` (the secondary family's Bonferroni level). The arms named in ``exploratory``
+    keep their numbers but get no verdict."""
     out = {}
     for arm, a in arms.items():
         kind, training = arm.split("/")
         if training == "gt":
             continue
+        name = f"{kind}_{training}_vs_gt"
         counts = np.array(a["counts_pred"])
-        c = compare_f1(counts, np.array(arms[arm_name(kind, "gt")]["counts_pred"])[:len(counts)], **effects).as_dict()
-        out[f"{kind}_{training}_vs_gt"] = c | ({"verdict": "exploratory"} if arm in exploratory else {})
+        level = 0.95 if primary and name == "gn_detections_vs_gt" else confidence
+        c = compare_f1(counts, np.array(arms[arm_name(kind, "gt")]["counts_pred"])[:len(counts)], confidence=level,
+                       **effects).as_dict()
+        out[name] = c | ({"verdict": "exploratory"} if arm in exploratory else {})
     return out
 
 
@@ -210,10 +216,15 @@ def end_to_end_metrics(families: list[str], main_scores: dict, detection_scores:
     :func:`detection_comparisons`) and ``metrics["end_to_end"]`` (:func:`end_to_end`, from the
     perfect module's F1 in ``metrics["trivial"]`` and the detector's scores in ``metrics["detector"]``)."""
     exploratory, trained, headline = exploratory_arms(params), {}, {}
-    for family in families:
-        arms = family_arms(family, main_scores, detection_scores, params["runs"])
-        trained[family] = {"arms": arms, "comparisons": detection_comparisons(arms, effects, exploratory)}
-        headline[family] = end_to_end(arms, exploratory, metrics["trivial"][family]["pred"]["oracle"]["f1"],
+    arms = {family: family_arms(family, main_scores, detection_scores, params["runs"]) for family in families}
+    # the first family's GN is the claim's primary comparison; the other arms with a verdict are one family
+    judged = sum(name.split("/")[1] != "gt" and name not in exploratory for a in arms.values() for name in a)
+    level = family_confidence(max(1, judged - 1))
+    for k, family in enumerate(families):
+        trained[family] = {"arms": arms[family], "comparisons": detection_comparisons(
+            arms[family], effects, exploratory, primary=k == 0, confidence=level)}
+        arms_of = arms[family]
+        headline[family] = end_to_end(arms_of, exploratory, metrics["trivial"][family]["pred"]["oracle"]["f1"],
                                       metrics["detector"]["rgb"][family])
     return trained, headline
 
@@ -425,10 +436,10 @@ def error_table(errors: dict) -> str:
     for family, arms in errors.items():
         for arm, e in arms.items():
             fn, fp = e["fn"], e["fp"]
-            rows.append([family, arm, e["tp"], fn["1"], sum(fn[k] for k in ("2", "3", "4")), fn["3"], fp["1"],
-                         sum(fp[k] for k in ("2", "3", "4"))])
+            rows.append([family, arm, e["tp"], fn["1"], sum(fn[k] for k in ("2", "3", "4")), fn["3"] + fn["4"],
+                         fp["1"], sum(fp[k] for k in ("2", "3", "4"))])
     return _md(["family", "predictor", "TP", "FN, both objects found", "FN, an object missed", "of which the "
-                "obstructed one", "FP, both boxes assigned", "FP, a box assigned to no object"], rows)
+                "obstructed one (types 3, 4)", "FP, both boxes assigned", "FP, a box assigned to no object"], rows)
 
 
 def comparisons_table(comparisons: dict) -> str:

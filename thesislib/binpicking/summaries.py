@@ -112,8 +112,10 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
             f"ground-truth boxes (target: at least half, {'met' if ratio >= 0.5 else 'not met'}), where a perfect "
             f"relationship module on the same boxes would reach {metrics['trivial'][family]['pred']['oracle']['f1']:.3f}; "
             + (f"without the fragments it would be {np.mean(f1['gn']['test_pred_boxes_no_fragments']):.3f} instead of "
-               f"{mean_of(family, 'gn', 'test_pred_boxes'):.3f}." if fragments else
-               "fragments are not known for this source."))
+               f"{mean_of(family, 'gn', 'test_pred_boxes'):.3f}." if fragments and
+               round(np.mean(f1['gn']['test_pred_boxes_no_fragments']), 3) != round(mean_of(family, 'gn', 'test_pred_boxes'), 3)
+               else "leaving the fragments out would not change it." if fragments
+               else "fragments are not known for this source."))
         if family in metrics.get("end_to_end", {}):
             e, c = metrics["end_to_end"][family], metrics["detection_trained"][family]["comparisons"]
             share = lambda x, target: "—" if x is None else f"{x:.0%} (target {target:.0%}: {'met' if x >= target else 'not met'})"
