@@ -370,6 +370,8 @@ PICKING_ORDER = Chapter(
         "models": Field(dict, "the relationship models read from (or trained into) notebook 03's cache"),
         "episodes": Field(list, "every episode's scene: family, seed, target, object count, objects to clear first, "
                                 "difficulty tags"),
+        "matching": Field(dict, "per family: each seed's edge thresholds and mean planned removals on the validation "
+                                "scenes, the GN's, the baseline's and the matched baseline's"),
         "policies": Field(dict, "per policy: success, removals, unnecessary removals, disturbance, with intervals"),
         "comparisons": Field(dict, "the policies' comparisons (thesislib.stats): effect, interval, verdict"),
         "by_group": Field(dict, "success per policy by difficulty tag and by family"),
