@@ -223,8 +223,7 @@ def end_to_end_metrics(families: list[str], main_scores: dict, detection_scores:
     for k, family in enumerate(families):
         trained[family] = {"arms": arms[family], "comparisons": detection_comparisons(
             arms[family], effects, exploratory, primary=k == 0, confidence=level)}
-        arms_of = arms[family]
-        headline[family] = end_to_end(arms_of, exploratory, metrics["trivial"][family]["pred"]["oracle"]["f1"],
+        headline[family] = end_to_end(arms[family], exploratory, metrics["trivial"][family]["pred"]["oracle"]["f1"],
                                       metrics["detector"]["rgb"][family])
     return trained, headline
 

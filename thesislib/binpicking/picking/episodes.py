@@ -25,7 +25,6 @@ from .policies import LEARNED, learned_model
 from .simulation import (Episode, Perception, PickingConfig, PickingScene, choose_target, matched_threshold, movers,
                          planned_removals, run_episode)
 
-_learned = learned_model
 
 
 def _perceptions(spec: dict, device) -> tuple[dict, dict]:
@@ -91,7 +90,7 @@ def episodes_job(spec: dict) -> dict:
                        **scene.difficulty(target)})
         played.append([[policy, k, run_episode(scene, target, policy, picking, perceptions.get((kind, k)),
                                                needed).as_dict()]
-                       for policy in spec["policies"] for kind in [_learned(policy)]
+                       for policy in spec["policies"] for kind in [learned_model(policy)]
                        for k in range(len(spec["runs"][kind.removesuffix("_matched")]) if kind else 1)])
     return {"episodes": played, "scenes": scenes}
 
@@ -181,7 +180,7 @@ def episode_jobs(upstream: dict, detector_job, runs: dict, scenes: int, policies
 def gather(outputs: list[dict], policies: list[str], model_runs: int) -> tuple[dict, list[dict], int]:
     """The episodes of all jobs in scene order: per policy, one list of episodes per model run (one
     list for a policy without a model); each played scene's information; the scenes skipped."""
-    runs_of = {p: [[] for _ in range(model_runs if _learned(p) else 1)] for p in policies}
+    runs_of = {p: [[] for _ in range(model_runs if learned_model(p) else 1)] for p in policies}
     info, skipped = [], 0
     for out in outputs:
         for scene, played in zip(out["scenes"], out["episodes"]):
