@@ -128,3 +128,62 @@ def test_only_the_first_familys_gn_is_primary_and_the_others_are_one_bonferroni_
     assert levels.pop(("bin", "gn_detections_vs_gt")) == 0.95
     assert all(v == pytest.approx(family_confidence(3)) for v in levels.values()) and len(levels) == 3  # secondary
     assert headline["bin"]["best_arm"] in {"gn/gt", "baseline/gt", "gn/detections", "baseline/detections"}
+
+
+class _LeftOfOverlapping(torch.nn.Module):
+    """A stand-in relationship module: a -> b exactly when box a starts left of box b and their
+    x-extents overlap (logits ±10), on any boxes it is given."""
+
+    def forward(self, features, boxes, image_size):
+        out = []
+        for b in boxes:
+            pairs = torch.tensor([(i, j) for i in range(len(b)) for j in range(len(b)) if i != j],
+                                 dtype=torch.int64).reshape(-1, 2)
+            left = b[pairs[:, 0], 0] < b[pairs[:, 1], 0]
+            overlap = torch.minimum(b[pairs[:, 0], 2], b[pairs[:, 1], 2]) > torch.maximum(b[pairs[:, 0], 0],
+                                                                                          b[pairs[:, 1], 0])
+            out.append((pairs, torch.where(left & overlap, 10.0, -10.0)))
+        return out
+
+
+def _gap_scene():
+    # objects A, B, C in a row; true edges A -> B -> C. The detector finds A exactly, C shifted by one
+    # pixel, misses B, and keeps a box D over B's upper part (IoU 0.48 with B: assigned to nothing)
+    gt = torch.tensor([[0, 0, 20, 20], [10, 0, 30, 20], [20, 0, 40, 20]], dtype=torch.float32)
+    pred = np.array([[0, 0, 20, 20], [21, 0, 41, 20], [14, 0, 30, 12]], np.float32)
+    return SceneRecord(torch.zeros(1, 4, 4), gt, np.array([[0, 1], [1, 2]]), pred)
+
+
+def test_each_gap_step_changes_one_thing_and_is_scored_against_every_true_edge():
+    r = _gap_scene()
+    assert np.array_equal(report.gap_records([r], "found_objects")[0].pred_boxes, r.boxes.numpy()[[0, 2]])
+    assert np.array_equal(report.gap_records([r], "found_detections")[0].pred_boxes, r.pred_boxes[:2])
+    assert report.gap_records([r], "detections")[0] is r
+    # both predicted edges touch B, which the detector missed; an edge between found objects stays, renumbered
+    assert report.misses_removed(r, np.array([[0, 1], [1, 2]])).shape == (0, 2)
+    assert report.misses_removed(r, np.array([[2, 0]])).tolist() == [[1, 0]]
+    model = _LeftOfOverlapping()
+    counts = {step: report._step_counts(model, [r], [r], 64, step).tolist() for step in report.GAP_STEPS}
+    # (tp, fp, fn): perfect with every box; both edges lost with B; D draws A -> D and D -> C
+    assert counts == {"gt": [[2, 0, 0]], "misses_removed": [[0, 0, 2]], "found_objects": [[0, 0, 2]],
+                      "found_detections": [[0, 0, 2]], "detections": [[0, 2, 2]]}
+    # the first and last steps are the run's own scores: a run's counts with both kinds of box, read as given
+    scores = {"gt": {"threshold": 0.5, "counts": np.array(counts["gt"])},
+              "pred": {"threshold": 0.5, "counts": np.array([[1, 1, 1]])}}  # not what predicting gives
+    gap = report.gap_steps([(model, scores), (model, scores)], [r], [r], 64, {"smallest_effect": 0.03})
+    assert gap["steps"]["detections"]["f1"] == pytest.approx(0.5)
+    assert gap["steps"]["gt"] == {"f1": 1.0, "f1_runs": [1.0, 1.0]}
+    assert report.gap_steps([(model, scores)], [r], [r], 64, {})["comparisons"]["detections"]["n"] == 1
+    assert list(gap["comparisons"]) == list(report.GAP_STEPS[1:])
+    assert gap["comparisons"]["misses_removed"]["effect"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="step must be one of"):
+        report.gap_records([r], "ground truth")
+
+
+def test_an_unassigned_box_is_placed_by_its_nearest_object():
+    u = report.unassigned_detections([_gap_scene()])
+    # D covers 192 of B's 400 pixels (IoU 0.48), and B has no other box
+    assert u["kept"] == 3 and u["unassigned"] == 1 and u["of_missed_object"] == 1
+    assert u["best_iou_counts"] == [0, 0, 0, 0, 1]
+    table = report.unassigned_table({"bin": u})
+    assert "| bin | 3 | 1 | 1 (IoU 0.4–0.5) | 1 |" in table

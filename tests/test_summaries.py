@@ -4,6 +4,7 @@ inconclusive, and must then name no winner; fed the same metrics with verdicts t
 
 import pytest
 
+from thesislib.binpicking.report import GAP_STEPS
 from thesislib.binpicking.summaries import ALL_PAIRS, LEARNED, POLICY_NAMES, picking_order, relationship_models
 from thesislib.claims import in_words
 from thesislib.spherical.summaries import lower_at_budget, spherical_disks
@@ -92,6 +93,8 @@ def _relationship_models(v):
                "f1": {f: {"gn": f1(0.6), "baseline": f1(0.1)} for f in families},
                "trivial": {f: {"pred": {"all_positive": {"f1": 0.05}, "oracle": {"f1": 0.7}}} for f in families},
                "detector": {"rgb": {f: {"ap50": 0.8} for f in families}}, "rgbd": {},
+               "gap_steps": {f: {"steps": {s: {"f1": 0.6 - 0.1 * k} for k, s in enumerate(GAP_STEPS)},
+                                 "comparisons": {s: _comparison(v) for s in GAP_STEPS[1:]}} for f in families},
                "ablation_effects": {k: _comparison(v) for k in ("edge box B∩m (vs B∪)", "box embeddings",
                                                                 "message passing", ALL_PAIRS)},
                "inference_time_vs_n": {"fit": {"gn": fit, "baseline": fit}, "pairs_fit": {"gn": fit, "baseline": fit},

@@ -263,6 +263,10 @@ RELATIONSHIP_MODELS = Chapter(
                              "negatives of each type (which endpoints the detector found), first run"),
         "end_to_end": Field(dict, "per family: the best arm (chosen on validation), its test F1 with the detector's "
                             "boxes, the GT-box F1, the ceiling, the detector's obstructed recall and AP"),
+        "gap_steps": Field(dict, "per family: the ground-truth-trained GN's test F1 on box sets from the ground "
+                           "truth's to the detector's, one change at a time, each against the one before"),
+        "unassigned_detections": Field(dict, "per family: the kept test boxes assigned to no object, and their "
+                                       "best IoU with an object"),
     },
     claims=(
         Claim("pred_boxes_lower_f1", "§3.6, Figs 3.9–3.10", "F1 with predicted boxes lies far below F1 with "

@@ -5,6 +5,7 @@ The notebook holds the narrative, the calls, the tables and the plots."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Sequence
 
 import numpy as np
@@ -12,13 +13,14 @@ import torch
 from torchvision.ops import box_iou
 
 from ..graphs.metrics import assign_vertices
-from ..stats import compare, compare_f1, family_confidence
+from ..stats import compare, compare_f1, f1_from_counts, family_confidence
 from .detection.detector import average_precision, drop_ignored, feature_maps
 from .relations.experiment import ABLATION, CURVE_SETS, FACTORS, MODEL_KINDS, ablation_key, arm_name, main_effects
 from .relations.models import ordered_pairs
 from .summaries import ALL_PAIRS
-from .relations.training import (ceiling_counts, difficulty_scores, fit_power_law, make_records, oracle_edges,
-                                 predict_edges, score, time_prediction)
+from .relations.training import (ceiling_counts, choose_threshold, difficulty_scores, edge_probabilities,
+                                 fit_power_law, make_records, oracle_edges, predict_edges, scene_counts, score,
+                                 threshold_edges, time_prediction)
 
 BOX_KINDS = ("pred", "gt")
 MODEL_NAMES = {"gn": "GN", "baseline": "baseline"}
@@ -244,6 +246,104 @@ def error_types(models: dict, records, image_size: int) -> dict:
     return out
 
 
+# where the GN's F1 goes between ground-truth boxes and the detector's, one change at a time
+GAP_STEPS = ("gt", "misses_removed", "found_objects", "found_detections", "detections")
+GAP_STEP_NAMES = {"gt": "ground-truth boxes (every object)",
+                  "misses_removed": "the same edges, those of objects the detector missed removed",
+                  "found_objects": "predicted again on the ground-truth boxes of the objects found",
+                  "found_detections": "predicted on the detector's boxes assigned to an object",
+                  "detections": "predicted on every kept detector box (the headline)"}
+
+
+def _assignment(record) -> tuple[np.ndarray, np.ndarray]:
+    return assign_vertices(record.boxes.numpy(), np.asarray(record.pred_boxes, np.float32).reshape(-1, 4))
+
+
+def gap_records(records, step: str) -> list:
+    """``records`` with their detector boxes replaced by the box set of a step of
+    :data:`GAP_STEPS` (the thesis's one-to-one IoU >= 0.5 assignment decides what is found):
+    ``found_objects``, the ground-truth boxes of the objects assigned a detection;
+    ``found_detections``, the detections assigned an object; ``detections`` (and the others),
+    unchanged. Every step is scored against all true edges, so an edge of a missed object stays a
+    false negative (types 2-4) throughout."""
+    if step not in GAP_STEPS:
+        raise ValueError(f"step must be one of {', '.join(GAP_STEPS)}; got {step!r}")
+    if step not in ("found_objects", "found_detections"):
+        return list(records)
+    out = []
+    for r in records:
+        gt_to_pred, pred_to_gt = _assignment(r)
+        boxes = r.boxes.numpy()[gt_to_pred >= 0] if step == "found_objects" else \
+            np.asarray(r.pred_boxes, np.float32).reshape(-1, 4)[pred_to_gt >= 0]
+        out.append(replace(r, pred_boxes=boxes))
+    return out
+
+
+def misses_removed(record, edges: np.ndarray) -> np.ndarray:
+    """Edges predicted on ``record``'s ground-truth boxes, renumbered as boxes of
+    ``gap_records([record], "found_objects")``: those with an endpoint the detector missed are
+    dropped, the rest kept as they were (what the detector's misses cost by themselves)."""
+    gt_to_pred, _ = _assignment(record)
+    found = np.flatnonzero(gt_to_pred >= 0)
+    index = np.full(len(gt_to_pred), -1, np.int64)
+    index[found] = np.arange(len(found))
+    edges = index[np.asarray(edges, np.int64).reshape(-1, 2)] if len(gt_to_pred) else np.zeros((0, 2), np.int64)
+    return edges[(edges >= 0).all(1)]
+
+
+def _step_counts(model, val, test, image_size: int, step: str, gt_threshold: float | None = None) -> np.ndarray:
+    """Per-scene test ``(tp, fp, fn)`` of one step, its edge threshold chosen on ``val`` by the
+    same rule as the runs' (the ``misses_removed`` step keeps the ground-truth boxes' threshold,
+    ``gt_threshold`` where the run's is known)."""
+    boxes = "gt" if step in ("gt", "misses_removed") else "pred"
+    val, test = gap_records(val, step), gap_records(test, step)
+    threshold = gt_threshold if step == "misses_removed" and gt_threshold is not None else \
+        choose_threshold(val, edge_probabilities(model, val, image_size, boxes), boxes)[0]
+    edges = threshold_edges(edge_probabilities(model, test, image_size, boxes), threshold)
+    if step == "misses_removed":
+        return scene_counts(gap_records(test, "found_objects"), [misses_removed(r, e) for r, e in zip(test, edges)],
+                            "pred")
+    return scene_counts(test, edges, boxes)
+
+
+def gap_steps(runs: Sequence, val, test, image_size: int, effects: dict) -> dict:
+    """The GN's test F1 at each of :data:`GAP_STEPS` for every run of ``runs`` (ground-truth
+    trained, one per seed: ``(model, scores)`` with the run's :func:`~.pipeline.run_scores`, whose
+    threshold and counts with both kinds of box are the first and last steps, so that only the
+    three between are predicted here), and each step against the one before it (``compare_f1``,
+    runs paired by seed and scenes paired; ``effects``: δ; the four comparisons are one Bonferroni
+    family): ``{"steps": {step: {"f1", "f1_runs"}}, "comparisons": {step: Comparison dict}}``."""
+    def counts(model, scores, step):
+        if step in ("gt", "detections"):
+            return np.asarray(scores["gt" if step == "gt" else "pred"]["counts"])
+        return _step_counts(model, val, test, image_size, step, scores["gt"]["threshold"])
+    counts = {step: np.stack([counts(m, s, step) for m, s in runs]) for step in GAP_STEPS}
+    f1 = {step: [float(v) for v in f1_from_counts(c)] for step, c in counts.items()}
+    level = family_confidence(len(GAP_STEPS) - 1)
+    return {"steps": {step: {"f1": float(np.mean(v)), "f1_runs": v} for step, v in f1.items()},
+            "comparisons": {step: compare_f1(counts[before], counts[step], confidence=level, **effects).as_dict()
+                            for before, step in zip(GAP_STEPS, GAP_STEPS[1:])}}
+
+
+def unassigned_detections(records, bins: Sequence[float] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)) -> dict:
+    """What the kept detections that the assignment leaves out are: how many of all kept boxes,
+    their best IoU with an object (histogram over ``bins``), and how many have as that object one
+    the detector missed (a box found, but placed too loosely to count) rather than one it found."""
+    best, of_missed, kept = [], 0, 0
+    for r in records:
+        gt_to_pred, pred_to_gt = _assignment(r)
+        kept += len(pred_to_gt)
+        if not len(gt_to_pred):
+            continue
+        iou = box_iou(r.boxes, torch.as_tensor(np.asarray(r.pred_boxes, np.float32).reshape(-1, 4))).numpy()
+        for j in np.flatnonzero(pred_to_gt < 0):
+            i = int(np.argmax(iou[:, j]))
+            best.append(float(iou[i, j]))
+            of_missed += int(gt_to_pred[i] < 0)
+    return {"kept": kept, "unassigned": len(best), "best_iou_bins": list(bins),
+            "best_iou_counts": np.histogram(best, bins)[0].tolist(), "of_missed_object": of_missed}
+
+
 ABLATION_VARIANTS = tuple((v, None) for v in ABLATION) + ((("union", True, True), "all"),)
 
 
@@ -439,6 +539,35 @@ def error_table(errors: dict) -> str:
                          fp["1"], sum(fp[k] for k in ("2", "3", "4"))])
     return _md(["family", "predictor", "TP", "FN, both objects found", "FN, an object missed", "of which the "
                 "obstructed one (types 3, 4)", "FP, both boxes assigned", "FP, a box assigned to no object"], rows)
+
+
+def gap_table(gap: dict, ceilings: dict) -> str:
+    """Each family's :func:`gap_steps`: the step, its mean test F1 (lowest and highest run), its
+    share of the ground-truth-box F1 and of the perfect module's ceiling (``ceilings``, by family),
+    and the F1 it loses from the step before, with the interval and verdict."""
+    rows = []
+    for family, g in gap.items():
+        gt, ceiling = g["steps"]["gt"]["f1"], ceilings[family]
+        for step, s in g["steps"].items():
+            c = g["comparisons"].get(step)
+            rows.append([family, GAP_STEP_NAMES[step], f"{s['f1']:.3f} ({min(s['f1_runs']):.3f}–{max(s['f1_runs']):.3f})",
+                         f"{s['f1'] / gt:.0%}" if gt else "—", f"{s['f1'] / ceiling:.0%}" if ceiling else "—",
+                         "—" if c is None else f"{c['effect']:+.3f} [{c['low']:+.3f}, {c['high']:+.3f}]: {c['verdict']}"])
+    return _md(["family", "GN (ground-truth trained), boxes", "test F1 (runs' range)", "of GT-box F1", "of ceiling",
+                "F1 lost from the row above (verdict: agrees = a loss)"], rows)
+
+
+def unassigned_table(unassigned: dict) -> str:
+    """:func:`unassigned_detections` per family: kept boxes, those assigned to no object, and how
+    close each of those came to an object."""
+    rows = []
+    for family, u in unassigned.items():
+        edges = u["best_iou_bins"]
+        near = u["best_iou_counts"][-1]
+        rows.append([family, u["kept"], u["unassigned"], f"{near} (IoU {edges[-2]:.1f}–{edges[-1]:.1f})",
+                     u["of_missed_object"]])
+    return _md(["family", "kept boxes (test)", "assigned to no object", "of which near an object",
+                "of which its nearest object is otherwise missed"], rows)
 
 
 def comparisons_table(comparisons: dict) -> str:

@@ -126,6 +126,18 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
                 f"module's {e['ceiling']:.3f}; the detector's kept boxes find {share(e['obstructed_recall'], 0.65)} of "
                 "the obstructed objects. Trained on the cross-fitted detections instead of ground truth, the GN "
                 + (_stated(c["gn_detections_vs_gt"]) if "gn_detections_vs_gt" in c else "was not trained") + ".")
+        if family in metrics.get("gap_steps", {}):
+            g, ceiling = metrics["gap_steps"][family], metrics["trivial"][family]["pred"]["oracle"]["f1"]
+            f1 = {step: s["f1"] for step, s in g["steps"].items()}
+            loss = lambda step: f"{f1[step]:.3f}, {_stated(g['comparisons'][step])}"
+            lines.append(
+                f"- `{family}`, where the GN's F1 goes (ground-truth-trained, {params['runs']} run(s)): "
+                f"{f1['gt']:.3f} with ground-truth boxes; the detector's misses alone take it to "
+                f"{loss('misses_removed')}, {f1['misses_removed'] / max(1e-9, f1['gt']):.0%} of it and "
+                f"{f1['misses_removed'] / max(1e-9, ceiling):.0%} of the ceiling (what a perfect transfer to the "
+                f"detector's boxes would keep); predicted again without the missed neighbours {loss('found_objects')}; "
+                f"on the detector's boxes of the found objects {loss('found_detections')}; with the boxes assigned "
+                f"to no object too {loss('detections')} (each: the F1 and the loss from the step before).")
         if metrics["rgbd"]:
             rgbd = metrics["rgbd"][family]["gn"]
             lines.append(
