@@ -197,10 +197,8 @@ def test_a_full_result_made_by_older_code_is_provisional(tmp_path):
     assert row["ours_full"].endswith("(made by code of unknown revision)") and row["verdict"].startswith("provisional: holds")
 
 
-def test_the_comparison_page_shows_both_tables():
+def test_the_comparison_page_shows_both_tables(repo):
     """The page once lost its directive in an edit and showed no table at all."""
-    from pathlib import Path
-
-    page = (Path(__file__).parents[1] / "book" / "thesis_vs_reproduction.md").read_text()
+    page = (repo / "book" / "thesis_vs_reproduction.md").read_text()
     for kind in ("reproduction", "design"):
         assert f"```{{thesis-comparison}}\n:kind: {kind}\n```" in page

@@ -424,15 +424,14 @@ def test_a_cached_pyramid_gives_the_cells_of_one_computed_per_call():
         assert torch.equal(plain, cached), view
 
 
-def test_the_sampler_gives_the_cells_of_the_path_it_replaced():
+def test_the_sampler_gives_the_cells_of_the_path_it_replaced(repo):
     """Bit for bit, every view: each tap at its own level from a cached pyramid against the replaced
     path (pyramid per call, every tap at every level, kept by torch.where; in bench_views.py)."""
     import importlib.util
-    from pathlib import Path
 
     from thesislib.traffic.views.sampling import VIEWS, frame_pyramid
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_views.py"
+    path = repo / "benchmarks" / "bench_views.py"
     spec = importlib.util.spec_from_file_location("bench_views", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)

@@ -1,0 +1,24 @@
+"""Fixtures shared by the test modules. Each ``test_<name>.py`` tests the module, package or tool
+whose path ends in ``<name>`` (underscores for the folders: ``test_close_calls_anticipation.py``
+tests ``thesislib/traffic/close_calls/anticipation.py``), or is one of :data:`ACROSS_MODULES`;
+``test_conftest.py`` holds that rule."""
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# the test modules that check several modules together, and what they check
+ACROSS_MODULES = {
+    "frame": "the frame every notebook runs in: profiles, the results file, seeds and devices",
+    "notebooks": "the committed notebooks: their parameters, their cells, the book's wiring",
+    "results_files": "the results files that notebooks write, against the claims that read them",
+    "executors_notebook": "notebooks run on each executor of thesislib.jobs",
+}
+
+
+@pytest.fixture
+def repo() -> Path:
+    """The repository's root folder."""
+    return ROOT
