@@ -9,6 +9,8 @@ Its modules:
 - :mod:`thesislib.binpicking.picking.policies` -- The names of notebook 09's picking policies,
   without the simulator: the chapter object and the summaries read them without importing pybullet
   or torch;
+- :mod:`thesislib.binpicking.picking.report` -- What notebook 09 reports from its episodes: the
+  policies' scores, their comparisons (the questions they answer), success by group, the tables;
 - :mod:`thesislib.binpicking.picking.simulation` -- Does a predicted obstruction graph help a robot
   pick? Episodes in the physics simulator (notebook 09, beyond the thesis).
 """

@@ -1,0 +1,106 @@
+"""What notebook 09 reports from its episodes: each policy's scores with their intervals, the
+comparisons between policies (the questions they answer, through ``compare_policies``), success by
+group of episodes, and the tables. The notebook holds the narrative, the calls and the plots.
+
+``per_episode(policy, key)`` is the ``(runs, episodes)`` array of one outcome of one policy
+(:func:`~.simulation.outcomes`), ``info`` the episodes' scenes (:func:`~.episodes.gather`)."""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ...stats import family_confidence
+from .policies import learned_model
+from .simulation import compare_policies, mean_interval
+
+# the outcomes whose mean and interval each policy reports
+INTERVALS = ("success", "removed", "unnecessary", "disturbance_m")
+# (first, second, outcome, the question): every comparison notebook 09 makes where both policies ran
+QUESTIONS = (
+    ("oracle", "direct", "success", "clearing what the ground truth says, against lifting at once"),
+    ("oracle", "random", "success", "the ground truth's choice of objects, against as many at random"),
+    ("gn", "baseline_matched", "success", "GN against the baseline at matched removals, open-loop"),
+    ("gn", "baseline", "success", "GN against the baseline, open-loop, each at its F1 threshold"),
+    ("gn_closed", "baseline_closed", "success", "GN against the baseline, closed-loop"),
+    ("gn_closed", "gn", "success", "replanning after each pick (GN)"),
+    ("baseline_closed", "baseline", "success", "replanning after each pick (baseline)"),
+    ("oracle", "gn", "success", "oracle − GN, both open-loop"),
+    ("oracle", "baseline", "success", "oracle − baseline, both open-loop"),
+    ("gn", "depth", "success", "GN against the depth rule, both open-loop"),
+    ("oracle", "depth", "success", "the ground truth's graph against the depth rule"),
+    ("gn", "random", "success", "GN, open-loop, against random removals"),
+    ("gn", "baseline", "disturbance_m", "disturbance: baseline − GN (positive: the GN disturbs less)"),
+    ("gn", "baseline", "unnecessary", "unnecessary removals: baseline − GN"),
+)
+LOWER_IS_BETTER = ("disturbance_m", "unnecessary")
+
+
+def is_learned(policy: str) -> bool:
+    """Whether ``policy`` acts on a learned relationship model's graph."""
+    return learned_model(policy) is not None
+
+
+def interval_text(i: dict, digits: int = 2, low: float = -np.inf, high: float = np.inf) -> str:
+    """``value [low, high]`` of a :func:`~.simulation.mean_interval`, clipped to ``[low, high]``
+    (a rate's interval to [0, 1]); ``(no spread)`` where it is unbounded."""
+    if not np.isfinite(i["low"]):
+        return f"{i['value']:.{digits}f} (no spread)"
+    return f"{i['value']:.{digits}f} [{max(low, i['low']):.{digits}f}, {min(high, i['high']):.{digits}f}]"
+
+
+def policy_rows(policies: dict, names: dict[str, str]) -> list[list]:
+    """The rows of the policies' table (``policies``: ``metrics["policies"]``)."""
+    return [[names[p], m["runs"], interval_text(m["success_interval"], 2, 0, 1),
+             interval_text(m["removed_interval"], 2, 0), interval_text(m["unnecessary_interval"], 2, 0),
+             interval_text(m["disturbance_m_interval"], 3, 0), f"{m['failed_picks']:.2f}",
+             f"{m['target_missed']:.0%}" if is_learned(p) else "—"] for p, m in policies.items()]
+
+
+def policy_comparisons(per_episode: Callable, policies: Sequence[str], primary: str,
+                       smallest_effect: float) -> tuple[dict, list[list], float]:
+    """Every comparison of :data:`QUESTIONS` whose two policies ran, keyed ``<a>_vs_<b>_<outcome>``
+    with its question: ``primary`` at 95 %, the others one Bonferroni family; ``smallest_effect``
+    (the claim's δ) for the success rates. Returns the comparisons, the table's rows and the
+    family's confidence."""
+    asked = [q for q in QUESTIONS if q[0] in policies and q[1] in policies]
+    family = family_confidence(max(1, sum(f"{a}_vs_{b}_{key}" != primary for a, b, key, _ in asked)))
+    comparisons, rows = {}, []
+    for a, b, key, question in asked:
+        name = f"{a}_vs_{b}_{key}"
+        c = compare_policies(per_episode(a, key), per_episode(b, key), lower_is_better=key in LOWER_IS_BETTER,
+                             learned=is_learned(a) or is_learned(b), confidence=0.95 if name == primary else family,
+                             smallest_effect=smallest_effect if key == "success" else None)
+        comparisons[name] = c | {"question": question}
+        shown = f"[{c['low']:+.3f}, {c['high']:+.3f}]" if np.isfinite(c["low"]) else "no spread"
+        rows.append([question, f"{c['effect']:+.3f}", shown, c["interval_over"], c["verdict"]])
+    return comparisons, rows, family
+
+
+def episode_groups(families: Sequence[str]) -> dict[str, Callable[[dict], bool]]:
+    """The groups of episodes that success is split by: each difficulty tag, none of them, whether
+    an object that moves when the target is lifted at once lies outside the visual graph, and
+    each family."""
+    groups = {"cycle": lambda e: e["cycle"], "occluded boundary": lambda e: e["occluded_boundary"],
+              "small overlap": lambda e: e["small_overlap"],
+              "none of these": lambda e: not (e["cycle"] or e["occluded_boundary"] or e["small_overlap"]),
+              "a mover outside the visual graph": lambda e: e["movers_outside_graph"] > 0,
+              "every mover in the visual graph": lambda e: e["movers_outside_graph"] == 0}
+    return groups | {f"family {f}": (lambda f: lambda e: e["family"] == f)(f) for f in families}
+
+
+def by_group(info: list[dict], per_episode: Callable, policies: Sequence[str], families: Sequence[str]
+             ) -> tuple[dict, list[list]]:
+    """Per group of :func:`episode_groups`: its episodes and each policy's success, removals and
+    disturbance with intervals (``None`` for an empty group); and the table's rows (success)."""
+    out, rows = {}, []
+    for name, member in episode_groups(families).items():
+        chosen = [k for k, e in enumerate(info) if member(e)]
+        out[name] = {"episodes": len(chosen)}
+        for p in policies:
+            out[name][p] = {k: mean_interval(per_episode(p, k)[:, chosen]) if chosen else None
+                            for k in ("success", "removed", "disturbance_m")}
+        rows.append([name, len(chosen)] + [interval_text(out[name][p]["success"], 2, 0, 1) if chosen else "—"
+                                           for p in policies])
+    return out, rows
