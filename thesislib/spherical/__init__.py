@@ -20,6 +20,9 @@ names load on first use.
 - :mod:`thesislib.spherical.rpn` -- The region-proposal network with bounding circles of the
   thesis's Figure 4.7, in a planar and a spherical version that differ only in their two
   convolutions;
+- :mod:`thesislib.spherical.report` -- What notebook 05 reports from its runs: the error curves, the
+  errors at the budget, the c chosen on validation, spherical against planar through
+  :mod:`thesislib.stats`;
 - :mod:`thesislib.spherical.summaries` -- The closing summary of notebook 05, computed from its
   metrics alone, worded from the verdicts (:func:`thesislib.claims.in_words`);
   ``tests/test_summaries.py`` feeds it inconclusive comparisons;

@@ -1,0 +1,38 @@
+"""What notebook 05 reports (``thesislib.spherical.report``), on hand-made run histories."""
+
+import numpy as np
+import pytest
+
+from thesislib.spherical import report
+from thesislib.stats import family_confidence
+
+
+def _history(level: float, seed: int) -> dict:
+    # three evaluations 0, 10 and 20 s in; the error falls to `level` (per cap, four caps)
+    rng = np.random.default_rng(seed)
+    errors = [level * f + rng.random(4) for f in (3.0, 2.0, 1.0)]
+    return {"time_s": [0.0, 10.0, 20.0], "epoch": [0, 1, 2], "epochs": 2, "val_errors": errors, "test_errors": errors}
+
+
+def _histories() -> dict:
+    return {"spherical": {"3": [_history(5.0, r) for r in range(3)], "5": [_history(1.0, r) for r in range(3)]},
+            "planar": {"3": [_history(4.0, r) for r in range(3)], "5": [_history(6.0, r) for r in range(3)]}}
+
+
+def test_curve_metrics_read_the_budget_and_ten_seconds_and_choose_c_on_validation():
+    m = report.curve_metrics(_histories(), 15.0)
+    assert m["epochs_within_budget"]["planar"]["3"] == [1, 1, 1] and m["epochs"]["spherical"]["5"] == [2, 2, 2]
+    assert m["p20_error_at_10s"]["spherical"]["5"] < m["p20_error_at_10s"]["spherical"]["3"]
+    assert report.best_c(m["val_mean_error_at_budget"], "spherical") == "5"
+    assert report.best_c(m["val_mean_error_at_budget"], "planar") == "3"
+    assert report.errors_of_runs(_histories()["planar"]["3"], seconds=30.0) is None  # stopped at 20 s
+
+
+def test_the_chosen_cs_are_the_primary_at_95_and_the_rest_one_family():
+    h = _histories()
+    val = report.curve_metrics(h, 15.0)["val_mean_error_at_budget"]
+    chosen, headline, by_c, family = report.spherical_comparisons(h, [3, 5], val, 15.0, 2, {"smallest_effect": 1.0})
+    assert chosen == {"spherical": "5", "planar": "3"} and family == pytest.approx(family_confidence(5))
+    assert headline["at_budget"].confidence == 0.95 and headline["at_epochs"].confidence == pytest.approx(family)
+    assert headline["at_budget"].effect > 0  # spherical c = 5 lower than planar c = 3
+    assert set(by_c["at_epochs"]) == {"3", "5"} and by_c["at_budget"]["3"].effect < 0

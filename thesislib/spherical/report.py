@@ -1,0 +1,86 @@
+"""What notebook 05 reports from its runs: the runs of a setting read back as histories, the error
+curves and the errors at the budget and after 10 s, the c chosen on validation, and the spherical
+against the planar network through :mod:`thesislib.stats`. The notebook holds the narrative, the
+calls, the tables and the plots.
+
+``histories[kind][c]`` is the list of one model's and c's runs (:func:`~.rpn.history_of`), ``c``
+a string (a JSON key)."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..stats import compare, family_confidence
+from .rpn import KINDS, errors_at, history_of, p20_at, p20_curve, planned_runs
+
+
+def train_all(params: dict, channels: Sequence[int], folder, executor, device, **cap_settings) -> dict:
+    """Every (model, c, run) of one setting as jobs (:func:`~.rpn.planned_runs`, in interleaved
+    order), run on ``executor`` with their folders under ``folder`` (a finished run is read back):
+    ``{kind: {c: [history, ...]}}``, run r (seed ``seed + 1000 r``) at index r."""
+    from .. import jobs
+
+    planned = planned_runs(params, channels, **cap_settings)
+    out = {kind: {str(c): [None] * params["runs"] for c in channels} for kind in KINDS}
+    for job, result in zip(planned, jobs.run(planned, folder, executor, device)):
+        out[job.spec["kind"]][str(job.spec["c"])][(job.spec["seed"] - params["seed"]) // 1000] = history_of(result)
+    return out
+
+
+def errors_of_runs(histories: list[dict], **when) -> np.ndarray | None:
+    """Per-cap test errors of every run at a time (``seconds``) or an ``epoch``, ``(runs, caps)``;
+    ``None`` if a run stopped before."""
+    rows = [errors_at(h, **when) for h in histories]
+    return None if any(r is None for r in rows) else np.stack(rows)
+
+
+def curve_metrics(histories: dict, budget_s: float) -> dict:
+    """The fields of notebook 05's metrics read off the histories: the 20th-percentile test error
+    along training, at the budget and after 10 s, the mean validation error at the budget (which
+    chooses c), the epochs each run trained and those it finished within the budget."""
+    by = lambda f: {kind: {c: f(h) for c, h in by_c.items()} for kind, by_c in histories.items()}
+    return {"p20_error_curves": by(lambda h: p20_curve(h, "test")),
+            "p20_error_at_budget": by(lambda h: p20_at(h, budget_s, "test")),
+            "p20_error_at_10s": by(lambda h: p20_at(h, 10.0, "test")),
+            "val_mean_error_at_budget": by(lambda h: float(np.mean([errors_at(x, seconds=budget_s, split="val").mean()
+                                                                   for x in h]))),
+            "epochs": by(lambda h: [x["epochs"] for x in h]),
+            "epochs_within_budget": by(lambda h: [max(e for t, e in zip(x["time_s"], x["epoch"]) if t <= budget_s)
+                                                  for x in h])}
+
+
+def best_c(val_at_budget: dict, kind: str) -> str:
+    """The c of ``kind`` with the lowest mean validation error at the budget (never a test score)."""
+    return min(val_at_budget[kind], key=lambda c: val_at_budget[kind][c])
+
+
+def spherical_comparisons(histories: dict, channels: Sequence[int], val_at_budget: dict, budget_s: float,
+                          epochs: int, effects: dict) -> tuple[dict, dict, dict, float]:
+    """Spherical against planar (per-cap test errors, lower is better, runs paired by seed and caps
+    paired): the c chosen on validation of each at the budget (the claim's primary, 95 %) and after
+    ``epochs`` epochs, and each c at both points; those 2 × len(channels) + 1 are one Bonferroni
+    family. Returns the chosen c's, the two headline comparisons and the by-c ones (by point, then
+    c) as :class:`~thesislib.stats.Comparison` objects, and the family's confidence."""
+    when = {"at_budget": {"seconds": budget_s}, "at_epochs": {"epoch": epochs}}
+    family = family_confidence(2 * len(channels) + 1)
+    pair = lambda s, p, w, level: compare(errors_of_runs(histories["spherical"][s], **w),
+                                          errors_of_runs(histories["planar"][p], **w),
+                                          lower_is_better=True, confidence=level, **effects)
+    by_c = {point: {str(c): pair(str(c), str(c), w, family) for c in channels} for point, w in when.items()}
+    chosen = {kind: best_c(val_at_budget, kind) for kind in KINDS}
+    headline = {point: pair(chosen["spherical"], chosen["planar"], w, 0.95 if point == "at_budget" else family)
+                for point, w in when.items()}
+    return chosen, headline, by_c, family
+
+
+def extra_metrics(result: dict, c: str, budget_s: float) -> dict:
+    """One setting beyond the thesis at one c: each model's 20th-percentile test error at the
+    budget, spherical against planar there (95 %, no claim's δ) and the error curves."""
+    h = {kind: result[kind][c] for kind in KINDS}
+    return {"p20_error_at_budget": {kind: p20_at(h[kind], budget_s, "test") for kind in KINDS},
+            "spherical_vs_planar_at_budget": compare(errors_of_runs(h["spherical"], seconds=budget_s),
+                                                     errors_of_runs(h["planar"], seconds=budget_s),
+                                                     lower_is_better=True).as_dict(),
+            "p20_error_curve": {kind: p20_curve(h[kind], "test") for kind in KINDS}}
