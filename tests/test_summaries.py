@@ -153,3 +153,16 @@ def test_the_maps_sentence_says_when_no_map_beats_exposure():
     mixed = {"oracle": {"excess": {"value": 0.2, "low": 0.1, "high": 0.3}}, **{"homography": below["homography"]}}
     said = _map_excess(mixed, lambda e: e)
     assert "above it for oracle" in said and "no map" not in said
+
+
+def test_the_graph_metrics_summary_says_a_score_moved_only_when_it_did():
+    from thesislib.graphs.summaries import graph_metrics
+
+    def sweep(falls: str, kinds: str, moved: bool) -> dict:
+        stays = "precision" if falls == "recall" else "recall"
+        return {"rates": [0.0, 0.4], "thesis": {falls: [0.9, 0.5], stays: [0.8, 0.7 if moved else 0.8], "f1": [0.85, 0.6]},
+                "vmrn": {"image_accuracy": [0.5, 0.2]}, kinds: {str(k): [0, k] for k in range(1, 5)}}
+    lines = graph_metrics(sweep("recall", "fn_types", False), sweep("precision", "fp_types", True), 0.05)
+    assert "(unchanged: missing objects lowers only the recall)" in lines[0]
+    assert "recall moves too" in lines[1] and "edge_error = 0.05" in lines[1]
+    assert "Types 2–4 are 90% of the false negatives" in lines[0]  # (2 + 3 + 4) / (1 + 2 + 3 + 4)
