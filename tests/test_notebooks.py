@@ -66,6 +66,26 @@ def test_code_cells_are_short_and_narrow(path):
         assert not long, f"{path.name}: code cell {k} has lines over {MAX_LINE} characters: {long[0]!r}"
 
 
+# code lines besides the parameters cell: notebook 03, once a program of 522 lines (issue 28)
+MAX_NOTEBOOK_LINES = {"03_relationship_models": 250}
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebooks_are_narrative_not_programs(path):
+    """No notebook defines a function or a class (its library code lives in thesislib; 06's helper
+    of its two learning-curve figures aside), and notebook 03 holds under 250 code lines besides
+    its parameters cell."""
+    code = ["".join(c["source"]) for c in cells(path) if c["cell_type"] == "code"][1:]
+    lines = [line for source in code for line in source.splitlines()]
+    limit = MAX_NOTEBOOK_LINES.get(path.stem)
+    assert limit is None or len(lines) < limit, f"{path.name} has {len(lines)} code lines"
+    defined = [line for line in lines if re.match(r"\s*(def|class) ", line)]
+    assert len(defined) <= ALLOWED_DEFINITIONS.get(path.stem, 0), f"{path.name} defines {defined}"
+
+
+ALLOWED_DEFINITIONS = {"06_vehicle_distances": 1}  # the helper of its two learning-curve figures
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_is_in_the_toc_and_writes_its_chapters_results(path):
     assert f"notebooks/{path.stem}" in (ROOT / "_toc.yml").read_text()
