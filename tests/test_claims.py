@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 
+from thesislib.binpicking.chapters import ArmScores, PredictorScores, RunScores
 from thesislib.claims import STALE, all_claims, comparison_rows
 from thesislib.results import jsonable
 from thesislib.stats import compare, compare_f1, f1_from_counts
@@ -27,7 +28,9 @@ def test_rows_for_every_claim_even_without_results():
 def test_measured_claims_read_the_metrics_and_prefer_the_full_run():
     lc = {"n": [2, 3, 4, 5], "log10_c4": [0.6, 1.8, 3.6, 6.0], "log10_c3": [0.5, 1.4, 2.9, 4.8],
           "enumeration_agrees": True}
-    sweep = lambda f1: {"rates": [0.0, 0.5], "thesis": {"f1": f1}}
+    sweep = lambda f1: {"rates": [0.0, 0.5], "thesis": {"precision": f1, "recall": f1, "f1": f1},
+                        "fp_types": {"1": [0, 1]}, "fn_types": {"1": [0, 1]},
+                        "vmrn": {"recall": f1, "precision": f1, "image_accuracy": f1}}
     book = {"01_graph_metrics": _record({"labelling_counts": lc, "sweep_miss": sweep([1.0, 0.4]),
                                          "sweep_hallucination": sweep([1.0, 0.5])})}
     full = {"01_graph_metrics": _record({"labelling_counts": {**lc, "enumeration_agrees": False},
@@ -127,14 +130,16 @@ def _relationship_metrics(gain, runs=3, family="bin", seed=0):
     gn = base.copy()
     gn[:, :, 0] += rng.poisson(max(gain, 0), (runs, 30))
     gn[:, :, 2] += rng.poisson(max(-gain, 0), (runs, 30))
-    f1 = lambda c: list(f1_from_counts(c))
+    f1 = lambda c: [float(x) for x in f1_from_counts(c)]
     models = {"gn": gn, "baseline": base}
     comparison = compare_f1(gn, base).as_dict()
-    arms = {"gn/gt": {"test_pred_boxes": f1(base)}, "gn/detections": {"test_pred_boxes": f1(gn)}}
-    return {"f1": {family: {k: {"test_pred_boxes": f1(c), "test_gt_boxes": f1(c), "test_ap_gt_boxes": f1(c)}
-                            for k, c in models.items()}},
-            "detection_trained": {family: {"arms": arms, "comparisons": {"gn_detections_vs_gt": comparison}}},
-            "trivial": {family: {"pred": {"oracle": {"f1": 0.9}}}},
+    scores = lambda c: RunScores(*[f1(c)] * 8, test_pred_boxes_no_fragments=None).as_dict()  # every field, typed
+    arm = lambda c: ArmScores(f1(c), f1(c), f1(c), c.tolist()).as_dict()
+    oracle = PredictorScores(10, {}, {}, {}, 30, 1.0, 0.8, 0.9).as_dict()
+    return {"f1": {family: {k: scores(c) for k, c in models.items()}},
+            "detection_trained": {family: {"arms": {"gn/gt": arm(base), "gn/detections": arm(gn)},
+                                           "comparisons": {"gn_detections_vs_gt": comparison}}},
+            "trivial": {family: {"pred": {"oracle": oracle}}},
             "comparisons": {family: {"f1_pred_boxes": comparison, "f1_gt_boxes": comparison,
                                      "gn_gt_vs_pred_boxes": comparison, "ceiling_vs_gn_pred_boxes": comparison}}}
 

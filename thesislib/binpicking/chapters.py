@@ -3,13 +3,139 @@ order): their parameters, metrics, claims."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
+from ..records import Record, comparisons, field, mapping, number, numbers
 from ..stats import Comparison
 from ..style import span
 from .picking.policies import POLICIES
+
+
+def _optional(parse: Callable) -> Callable:
+    return lambda value: None if value is None else parse(value)
+
+
+# --------------------------------------------------------------------------- the typed views of their metrics
+
+@dataclass(frozen=True)
+class SceneStatistics(Record):
+    """Notebook 02's label statistics of one family (``metrics["statistics"][family]``)."""
+
+    scenes: int
+    objects_per_scene: dict
+    edges_per_scene: dict
+    class_imbalance: dict
+    scenes_with_two_cycle: float
+    scenes_with_longer_cycle: float
+    edges_in_two_cycle: float
+    edges_with_occluded_boundary: float
+    edges_with_boundary_over_half_covered: float
+    edges_thesis_occluded_pattern: float
+    edges_small_overlap: float
+
+
+@dataclass(frozen=True)
+class RunScores(Record):
+    """One model's runs on one family (``metrics["f1"][family][kind]``): per run, the final curve
+    values, test F1 and thresholds with both kinds of box, test AP with ground-truth boxes, and test
+    F1 with the fragments left out (``None`` where fragments are not known)."""
+
+    train: list = field(numbers)
+    val_pred_boxes: list = field(numbers)
+    val_gt_boxes: list = field(numbers)
+    test_pred_boxes: list = field(numbers)
+    test_gt_boxes: list = field(numbers)
+    threshold_pred_boxes: list = field(numbers)
+    threshold_gt_boxes: list = field(numbers)
+    test_ap_gt_boxes: list = field(numbers)
+    test_pred_boxes_no_fragments: list | None = field(_optional(numbers))
+
+
+@dataclass(frozen=True)
+class PredictorScores(Record):
+    """A trivial or perfect predictor's typed counts and scores (``metrics["trivial"][family][boxes][name]``)."""
+
+    tp: int
+    fp: dict
+    fn: dict
+    tn: dict
+    images: int
+    precision: float = field(number)
+    recall: float = field(number)
+    f1: float = field(number)
+
+
+@dataclass(frozen=True)
+class ArmScores(Record):
+    """One arm's runs (model and training boxes): validation and test F1 with the detector's boxes,
+    test F1 with ground-truth boxes, the per-scene test counts ``(runs, scenes, 3)``."""
+
+    val_pred_boxes: list = field(numbers)
+    test_pred_boxes: list = field(numbers)
+    test_gt_boxes: list = field(numbers)
+    counts_pred: list
+
+
+@dataclass(frozen=True)
+class DetectionTrained(Record):
+    """A family's arms (``metrics["detection_trained"][family]``) and each detection-trained arm
+    against its model's ground-truth-trained one."""
+
+    arms: dict = field(mapping(ArmScores.from_dict))
+    comparisons: dict = field(comparisons)
+
+
+@dataclass(frozen=True)
+class EndToEnd(Record):
+    """A family's end-to-end headline (``metrics["end_to_end"][family]``, issue 31's keys)."""
+
+    best_arm: str
+    pred_box_f1: float = field(number)
+    pred_box_f1_runs: list = field(numbers)
+    gt_box_f1: float = field(number)
+    ceiling: float = field(number)
+    obstructed_recall: float = field(number)
+    ap50: float = field(number)
+    share_of_gt_box_f1: float | None = field(number)
+    share_of_ceiling: float | None = field(number)
+
+
+@dataclass(frozen=True)
+class StepScore(Record):
+    f1: float = field(number)
+    f1_runs: list = field(numbers)
+
+
+@dataclass(frozen=True)
+class GapSteps(Record):
+    """A family's ground-truth-trained GN from ground-truth to detector boxes
+    (``metrics["gap_steps"][family]``): each step's F1, each step against the one before."""
+
+    steps: dict = field(mapping(StepScore.from_dict))
+    comparisons: dict = field(comparisons)
+
+
+@dataclass(frozen=True)
+class PolicyScores(Record):
+    """One picking policy's episodes (``metrics["policies"][policy]``): means, and the intervals of
+    four of them."""
+
+    success: float = field(number)
+    removed: float = field(number)
+    unnecessary: float = field(number)
+    disturbance_m: float = field(number)
+    failed_picks: float = field(number)
+    episodes: int
+    runs: int
+    success_interval: dict
+    removed_interval: dict
+    unnecessary_interval: dict
+    disturbance_m_interval: dict
+    target_missed: float = field(number)
+    stopped_at_max_picks: int
 
 FAMILY_NAMES = ("bin", "table")
 DATA_DIR = Option("data/binpicking", "where data sets and trained models are cached (relative: from the repository root)",
@@ -20,12 +146,12 @@ DATA_DIR = Option("data/binpicking", "where data sets and trained models are cac
 
 def _two_cycles_ours(m) -> str:
     st = m.statistics
-    return "; ".join(f"{family}: {100 * st[family]['scenes_with_two_cycle']:.0f} % of {st[family]['scenes']} scenes "
-                     f"have a 2-cycle, {100 * st[family]['edges_in_two_cycle']:.0f} % of edges lie in one" for family in st)
+    return "; ".join(f"{family}: {100 * st[family].scenes_with_two_cycle:.0f} % of {st[family].scenes} scenes "
+                     f"have a 2-cycle, {100 * st[family].edges_in_two_cycle:.0f} % of edges lie in one" for family in st)
 
 
 def _two_cycles_verdict(m) -> str:
-    found = any(v["scenes_with_two_cycle"] > 0 for v in m.statistics.values())
+    found = any(v.scenes_with_two_cycle > 0 for v in m.statistics.values())
     return ("holds (2-cycles occur and our labels keep them: our interlocking shapes make them)" if found
             else "does not hold (no 2-cycle found)")
 
@@ -45,7 +171,8 @@ BIN_SCENES = Chapter(
         "datasets": Field(dict, "per family: the data set's cache folder, its scene count and the seconds it took"),
         "cycle_examples": Field(dict, "per family: a scene with 2-cycles, its 2-cycles and its longest cycle"),
         "smallest_overlap_pixels": Field(dict, "per family: the overlap threshold (pixels) of the occlusion label"),
-        "statistics": Field(dict, "per family: objects and edges per scene, class imbalance, cycle shares, difficulty tags"),
+        "statistics": Field(dict, "per family: objects and edges per scene, class imbalance, cycle shares, difficulty tags",
+                            parse=mapping(SceneStatistics.from_dict)),
         "threshold_sweep": Field(dict, "per family: edges and imbalance against the overlap threshold"),
         "physical_agreement": Field(dict, "per family: precision, recall, F1 of the occlusion label against the lift label"),
         "summary": SUMMARY,
@@ -69,66 +196,65 @@ def _mean(values) -> float:
 
 def _box_gap_ours(m) -> str:
     f = m.f1
-    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn']['test_gt_boxes']):.3f} with GT boxes vs "
-                     f"{_mean(f[family]['gn']['test_pred_boxes']):.3f} with predicted boxes" for family in f)
+    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn'].test_gt_boxes):.3f} with GT boxes vs "
+                     f"{_mean(f[family]['gn'].test_pred_boxes):.3f} with predicted boxes" for family in f)
 
 
 def _box_gap_verdict(m) -> str:
-    return "; ".join(f"`{family}`: " + stated(Comparison.from_dict(c["gn_gt_vs_pred_boxes"]), "F1")
+    return "; ".join(f"`{family}`: " + stated(c["gn_gt_vs_pred_boxes"], "F1")
                      for family, c in m.comparisons.items())
 
 
 def _gn_ours(family: str) -> Callable:
     def ours(m) -> str:
-        f, c = m.f1[family], m.comparisons[family]
-        return (f"`{family}`, test F1 with predicted boxes: GN {span(f['gn']['test_pred_boxes'])} vs baseline "
-                f"{span(f['baseline']['test_pred_boxes'])}; with GT boxes {span(f['gn']['test_gt_boxes'])} vs "
-                f"{span(f['baseline']['test_gt_boxes'])}, {stated(Comparison.from_dict(c['f1_gt_boxes']), 'F1')}; "
-                f"AP (GT boxes) {span(f['gn']['test_ap_gt_boxes'])} vs {span(f['baseline']['test_ap_gt_boxes'])}")
+        gn, baseline, c = m.f1[family]["gn"], m.f1[family]["baseline"], m.comparisons[family]
+        return (f"`{family}`, test F1 with predicted boxes: GN {span(gn.test_pred_boxes)} vs baseline "
+                f"{span(baseline.test_pred_boxes)}; with GT boxes {span(gn.test_gt_boxes)} vs "
+                f"{span(baseline.test_gt_boxes)}, {stated(c['f1_gt_boxes'], 'F1')}; "
+                f"AP (GT boxes) {span(gn.test_ap_gt_boxes)} vs {span(baseline.test_ap_gt_boxes)}")
     return ours
 
 
 def _gn_primary(family: str) -> Callable:
     # run k of both models shares seed k and the test scenes: paired by run and by scene
-    return lambda m: Comparison.from_dict(m.comparisons[family]["f1_pred_boxes"])
+    return lambda m: m.comparisons[family]["f1_pred_boxes"]
 
 
 def _gn_secondary(family: str) -> Callable:
-    return lambda m: {"GN − baseline, ground-truth boxes": Comparison.from_dict(m.comparisons[family]["f1_gt_boxes"])}
+    return lambda m: {"GN − baseline, ground-truth boxes": m.comparisons[family]["f1_gt_boxes"]}
 
 
 def _ceiling_ours(m) -> str:
     f = m.f1
-    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn']['test_pred_boxes']):.3f} against a perfect module's "
-                     f"{m.trivial[family]['pred']['oracle']['f1']:.3f} on the same detector boxes" for family in f)
+    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn'].test_pred_boxes):.3f} against a perfect module's "
+                     f"{m.trivial[family]['pred']['oracle'].f1:.3f} on the same detector boxes" for family in f)
 
 
 def _ceiling(family: str) -> Callable:
-    return lambda m: Comparison.from_dict(m.comparisons[family]["ceiling_vs_gn_pred_boxes"])
+    return lambda m: m.comparisons[family]["ceiling_vs_gn_pred_boxes"]
 
 
 def _ceiling_secondary(m) -> dict:
-    return {f"`{family}`": Comparison.from_dict(c["ceiling_vs_gn_pred_boxes"]) for family, c in m.comparisons.items()
-            if family != "bin"}
+    return {f"`{family}`": c["ceiling_vs_gn_pred_boxes"] for family, c in m.comparisons.items() if family != "bin"}
 
 
 def _detections_ours(m) -> str:
     def arm(family: str, name: str) -> str:
-        return f"{_mean(m.detection_trained[family]['arms'][name]['test_pred_boxes']):.3f}"
+        return f"{_mean(m.detection_trained[family].arms[name].test_pred_boxes):.3f}"
     return "; ".join(f"`{family}`: GN {arm(family, 'gn/detections')} trained on detections vs "
                      f"{arm(family, 'gn/gt')} on ground truth, both with the detector's boxes"
                      for family in m.detection_trained)
 
 
 def _detections(family: str) -> Callable:
-    return lambda m: Comparison.from_dict(m.detection_trained[family]["comparisons"]["gn_detections_vs_gt"])
+    return lambda m: m.detection_trained[family].comparisons["gn_detections_vs_gt"]
 
 
 def _detections_secondary(m) -> dict:
     return {f"`{family}`" + ("" if name.startswith("gn_detections") else f", {name.split('_')[0]}, "
-                             f"{name.split('_')[1]}"): Comparison.from_dict(c)
-            for family, t in m.detection_trained.items() for name, c in t["comparisons"].items()
-            if (family, name) != ("bin", "gn_detections_vs_gt") and c["verdict"] != "exploratory"}
+                             f"{name.split('_')[1]}"): c
+            for family, t in m.detection_trained.items() for name, c in t.comparisons.items()
+            if (family, name) != ("bin", "gn_detections_vs_gt") and c.verdict != "exploratory"}
 
 
 # δ of every F1 claim of notebook 03, declared before any run
@@ -238,15 +364,18 @@ RELATIONSHIP_MODELS = Chapter(
     metrics={
         "data": Field(dict, "per family: scenes in each split, objects and edges per scene, skipped images"),
         "detector": Field(dict, "the RGB (and RGB-D) detector: cache key, learning curve, AP on test, score threshold"),
-        "trivial": Field(dict, "per family: the scores of the all-negative and all-positive predictors"),
+        "trivial": Field(dict, "per family: the scores of the all-negative and all-positive predictors",
+                         parse=mapping(mapping(mapping(PredictorScores.from_dict)))),
         "edge_box_coverage": Field(dict, "per family: the share of true edges whose B∩m box is not empty"),
-        "f1": Field(dict, "per family and model: F1 (and AP) of every run on train, validation and test, both box kinds"),
+        "f1": Field(dict, "per family and model: F1 (and AP) of every run on train, validation and test, both box kinds",
+                    parse=mapping(mapping(RunScores.from_dict))),
         "curves": Field(dict, "per family and model: each run's F1 along training"),
         "seconds": Field(dict, "training seconds of the detectors and of every run"),
         "read_from_cache": Field(dict, "per family and model: which runs were read from the relationship cache"),
         "metric_comparison": Field(dict, "the thesis's typed counts against VMRN's triplet metric on the same predictions"),
         "test_counts": Field(dict, "per family, model and run: the (tp, fp, fn) of every test scene"),
-        "comparisons": Field(dict, "per family: GN against the baseline and GT against predicted boxes (thesislib.stats)"),
+        "comparisons": Field(dict, "per family: GN against the baseline and GT against predicted boxes (thesislib.stats)",
+                             parse=comparisons),
         "detector_recall_by_visible_pixels": Field(dict, "detector recall by the objects' visible pixel counts"),
         "rgbd": Field(dict, "the models on the RGB-D detector's maps, and their differences from RGB"),
         "parameters": Field(dict, "trainable parameters of each model"),
@@ -258,13 +387,13 @@ RELATIONSHIP_MODELS = Chapter(
         "fold_detectors": Field(dict, "the cross-fitting detectors: training scenes, iterations, seconds, held-out AP, "
                                 "NMS and score threshold"),
         "detection_trained": Field(dict, "per family and arm (model/training boxes): test F1 of every run with both "
-                                   "box kinds, and the comparisons against the ground-truth-trained runs"),
+                                   "box kinds, and the comparisons against the ground-truth-trained runs", parse=mapping(DetectionTrained.from_dict)),
         "error_types": Field(dict, "per family and arm: the test scenes' true positives and false positives and "
                              "negatives of each type (which endpoints the detector found), first run"),
         "end_to_end": Field(dict, "per family: the best arm (chosen on validation), its test F1 with the detector's "
-                            "boxes, the GT-box F1, the ceiling, the detector's obstructed recall and AP"),
+                            "boxes, the GT-box F1, the ceiling, the detector's obstructed recall and AP", parse=mapping(EndToEnd.from_dict)),
         "gap_steps": Field(dict, "per family: the ground-truth-trained GN's test F1 on box sets from the ground "
-                           "truth's to the detector's, one change at a time, each against the one before"),
+                           "truth's to the detector's, one change at a time, each against the one before", parse=mapping(GapSteps.from_dict)),
         "unassigned_detections": Field(dict, "per family: the kept test boxes assigned to no object, and their "
                                        "best IoU with an object"),
     },
@@ -320,15 +449,15 @@ RELATIONSHIP_MODELS = Chapter(
 
 def _picking_ours(m) -> str:
     pol = m.policies
-    return ", ".join(f"{p.replace('_', ' ')} {v['success']:.0%}" for p, v in pol.items()) + " success"
+    return ", ".join(f"{p.replace('_', ' ')} {v.success:.0%}" for p, v in pol.items()) + " success"
 
 
 def _picking_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["gn_vs_baseline_matched_success"])
+    return m.comparisons["gn_vs_baseline_matched_success"]
 
 
 def _picking_secondary(m) -> dict:
-    return {c.get("question", k): Comparison.from_dict(c) for k, c in m.comparisons.items()
+    return {m.comparisons.extra(k, "question", k): c for k, c in m.comparisons.items()
             if k != "gn_vs_baseline_matched_success"}
 
 
@@ -376,8 +505,10 @@ PICKING_ORDER = Chapter(
                                 "difficulty tags"),
         "matching": Field(dict, "per family: each seed's edge thresholds and mean planned removals on the validation "
                                 "scenes, the GN's, the baseline's and the matched baseline's"),
-        "policies": Field(dict, "per policy: success, removals, unnecessary removals, disturbance, with intervals"),
-        "comparisons": Field(dict, "the policies' comparisons (thesislib.stats): effect, interval, verdict"),
+        "policies": Field(dict, "per policy: success, removals, unnecessary removals, disturbance, with intervals",
+                          parse=mapping(PolicyScores.from_dict)),
+        "comparisons": Field(dict, "the policies' comparisons (thesislib.stats): effect, interval, verdict",
+                             parse=comparisons),
         "by_group": Field(dict, "success per policy by difficulty tag and by family"),
         "outcomes": Field(dict, "per policy: every episode's outcome"),
         "seconds": Field(dict, "seconds spent on the models (reading or training) and on the episodes"),

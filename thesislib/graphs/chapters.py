@@ -2,31 +2,70 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ..claims import Claim
 from ..profiles import SUMMARY, Chapter, Field, Param
+from ..records import Record, field, mapping, numbers
+
+
+@dataclass(frozen=True)
+class LabellingCounts(Record):
+    """``metrics["labelling_counts"]``: per object count n, log10 of the c4 and c3 labellings, and
+    whether brute-force enumeration agrees with them."""
+
+    n: list
+    log10_c4: list = field(numbers)
+    log10_c3: list = field(numbers)
+    enumeration_agrees: bool
+
+
+@dataclass(frozen=True)
+class Scores(Record):
+    precision: list = field(numbers)
+    recall: list = field(numbers)
+    f1: list = field(numbers)
+
+
+@dataclass(frozen=True)
+class VmrnScores(Record):
+    recall: list = field(numbers)
+    precision: list = field(numbers)
+    image_accuracy: list = field(numbers)
+
+
+@dataclass(frozen=True)
+class DetectorSweep(Record):
+    """A sweep of the simulated detector's error rate (``metrics["sweep_miss"]``): at each rate, the
+    thesis's scores, VMRN's, and the counts of each type of false positive and negative."""
+
+    rates: list = field(numbers)
+    thesis: Scores = field(Scores.from_dict)
+    fp_types: dict = field(mapping(numbers))
+    fn_types: dict = field(mapping(numbers))
+    vmrn: VmrnScores = field(VmrnScores.from_dict)
 
 
 def _counts_ours(m) -> str:
     lc = m.labelling_counts
-    n = lc["n"].index(5)
-    return (f"n = 5: 10^{lc['log10_c4'][n]:.2f} c4 vs 10^{lc['log10_c3'][n]:.2f} c3 labellings; "
-            f"enumeration for n ≤ 4 {'agrees' if lc['enumeration_agrees'] else 'DISAGREES'}")
+    n = lc.n.index(5)
+    return (f"n = 5: 10^{lc.log10_c4[n]:.2f} c4 vs 10^{lc.log10_c3[n]:.2f} c3 labellings; "
+            f"enumeration for n ≤ 4 {'agrees' if lc.enumeration_agrees else 'DISAGREES'}")
 
 
 def _counts_verdict(m) -> str:
-    lc = m.labelling_counts
-    return ("holds (the encodings' counts match brute-force enumeration for n ≤ 4)" if lc["enumeration_agrees"]
+    return ("holds (the encodings' counts match brute-force enumeration for n ≤ 4)" if m.labelling_counts.enumeration_agrees
             else "does not hold (enumeration disagrees with the encodings' counts)")
 
 
 def _detector_gap_ours(m) -> str:
     s, f = m.sweep_miss, m.sweep_hallucination
-    return (f"perfect classifier: F1 {s['thesis']['f1'][0]:.2f} → {s['thesis']['f1'][-1]:.2f} as the miss rate goes "
-            f"0 → {s['rates'][-1]:.2f}; → {f['thesis']['f1'][-1]:.2f} at hallucination rate {f['rates'][-1]:.2f}")
+    return (f"perfect classifier: F1 {s.thesis.f1[0]:.2f} → {s.thesis.f1[-1]:.2f} as the miss rate goes "
+            f"0 → {s.rates[-1]:.2f}; → {f.thesis.f1[-1]:.2f} at hallucination rate {f.rates[-1]:.2f}")
 
 
 def _detector_gap_verdict(m) -> str:
-    s, f = m.sweep_miss["thesis"]["f1"], m.sweep_hallucination["thesis"]["f1"]
+    s, f = m.sweep_miss.thesis.f1, m.sweep_hallucination.thesis.f1
     return ("holds (detector errors alone lower F1: a property of the metric)" if s[-1] < s[0] and f[-1] < f[0]
             else "does not hold")
 
@@ -44,10 +83,12 @@ GRAPH_METRICS = Chapter(
     },
     metrics={
         "labelling_counts": Field(dict, "log10 of the numbers of c2, c3 and c4 labellings by object count n, and "
-                                        "whether brute-force enumeration agrees for small n"),
+                                        "whether brute-force enumeration agrees for small n",
+                                  parse=LabellingCounts.from_dict),
         "worked_example": Field(dict, "the typed counts and P/R/F1 of the hand-made example of Section 3.5"),
-        "sweep_miss": Field(dict, "P/R/F1 of the thesis's and VMRN's metrics against the simulated detector's miss rate"),
-        "sweep_hallucination": Field(dict, "the same against the hallucination rate"),
+        "sweep_miss": Field(dict, "P/R/F1 of the thesis's and VMRN's metrics against the simulated detector's miss rate",
+                            parse=DetectorSweep.from_dict),
+        "sweep_hallucination": Field(dict, "the same against the hallucination rate", parse=DetectorSweep.from_dict),
         "summary": SUMMARY,
     },
     claims=(

@@ -2,22 +2,63 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ..claims import Claim
 from ..profiles import Chapter, Field, Param
+from ..records import Record, field, number
 
 PROPOSITIONS = ("prop_4_1", "prop_4_2", "prop_4_3")
 
 
+@dataclass(frozen=True)
+class Proposition41(Record):
+    """The check of Proposition 4.1 (``metrics["prop_4_1"]``): whether it holds on every random
+    motion, their number, the largest violation, per kind and per step of the decomposition, the
+    proof's remarks, and the whole-motion witness of combined motions."""
+
+    holds: bool
+    cases: int
+    largest_violation: float = field(number)
+    kinds: dict
+    steps: dict
+    proof_remarks: dict
+    combined: dict
+
+
+@dataclass(frozen=True)
+class Proposition42(Record):
+    """The check of Proposition 4.2 (``metrics["prop_4_2"]``)."""
+
+    holds: bool
+    cases: int
+    largest_violation: float = field(number)
+    smallest_relative_decrease: float = field(number)
+    median_relative_decrease: float = field(number)
+    symbolic: dict
+
+
+@dataclass(frozen=True)
+class Proposition43(Record):
+    """The check of Proposition 4.3 (``metrics["prop_4_3"]``)."""
+
+    holds: bool
+    cases: int
+    largest_violation: float = field(number)
+    smallest_relative_gap: float = field(number)
+    points_on_circle: bool
+    symbolic_conditions: bool
+
+
 def _props_ours(m) -> str:
-    parts = [f"{k[5:].replace('_', '.')}: {'holds' if getattr(m, k)['holds'] else 'FAILS'} ({getattr(m, k)['cases']} "
-             f"cases, worst {getattr(m, k)['largest_violation']:.0e})" for k in PROPOSITIONS]
+    parts = [f"{k[5:].replace('_', '.')}: {'holds' if getattr(m, k).holds else 'FAILS'} ({getattr(m, k).cases} "
+             f"cases, worst {getattr(m, k).largest_violation:.0e})" for k in PROPOSITIONS]
     return "; ".join(parts)
 
 
 def _props_verdict(m) -> str:
-    ok = all(getattr(m, k)["holds"] for k in PROPOSITIONS)
-    remark = m.prop_4_1.get("proof_remarks", {})
-    combined = m.prop_4_1.get("combined")
+    ok = all(getattr(m, k).holds for k in PROPOSITIONS)
+    remark, combined = m.prop_4_1.proof_remarks, m.prop_4_1.combined
     notes = (["two proof steps corrected"] if remark.get("half_turn_same_projections") is False else []) + \
         ([f"combined motions: the proof's factor-by-factor gap closed by a whole-motion witness "
           f"({combined['cases']} cases)"] if combined and combined.get("holds") else [])
@@ -38,9 +79,12 @@ PROJECTION_INVARIANCE = Chapter(
     metrics={
         "box_aspect_by_place": Field(dict, "aspect ratio of one vehicle's box at places of the narrow and wide images"),
         "shape_sweep": Field(dict, "the box's shape as the object moves or turns across the field of view"),
-        "prop_4_1": Field(dict, _PROPOSITION.format("Proposition 4.1") + ", per kind of motion, and the proof's remarks"),
-        "prop_4_2": Field(dict, _PROPOSITION.format("Proposition 4.2")),
-        "prop_4_3": Field(dict, _PROPOSITION.format("Proposition 4.3")),
+        "prop_4_1": Field(dict, _PROPOSITION.format("Proposition 4.1") + ", per kind of motion, and the proof's remarks",
+                         parse=Proposition41.from_dict),
+        "prop_4_2": Field(dict, _PROPOSITION.format("Proposition 4.2"),
+                         parse=Proposition42.from_dict),
+        "prop_4_3": Field(dict, _PROPOSITION.format("Proposition 4.3"),
+                         parse=Proposition43.from_dict),
         "spherical": Field(dict, "the same checks for the spherical projection (every rotation preserves its distances)"),
     },
     claims=(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
+from ..records import comparisons, mapping, number
 from ..stats import Comparison
 
 # The thesis's Table 4.1: trainable parameters (spherical, planar) of the two RPNs for each channel
@@ -75,19 +76,19 @@ def _spherical_ours(m) -> str:
     return (f"test, c chosen on validation (spherical {cmp['best_c']['spherical']}, planar {cmp['best_c']['planar']}): "
             f"p20 after 10 s ({'one CPU core' if m.get('device', 'cpu') == 'cpu' else m.device}) "
             f"{fmt(best['spherical'])} vs {fmt(best['planar'])}; mean error after "
-            f"{cmp['epochs']} epochs: {stated(Comparison.from_dict(cmp['best_at_epochs']), 'points')}; spherical lower "
+            f"{cmp['epochs']} epochs: {stated(cmp['best_at_epochs'], 'points')}; spherical lower "
             f"with an interval above 0 for {wins['wins']} of {wins['of']} values of c at the budget")
 
 
 def _spherical_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["best_at_budget"])
+    return m.comparisons["best_at_budget"]
 
 
 def _spherical_secondary(m) -> dict:
     cmp = m.comparisons
-    out = {f"best of each, after {cmp['epochs']} epochs": Comparison.from_dict(cmp["best_at_epochs"])}
+    out = {f"best of each, after {cmp['epochs']} epochs": cmp["best_at_epochs"]}
     for point, label in (("at_budget", f"at {cmp['budget_s']:g} s"), ("at_epochs", f"after {cmp['epochs']} epochs")):
-        out.update({f"c = {c}, {label}": Comparison.from_dict(x) for c, x in cmp[f"by_c_{point}"].items()})
+        out.update({f"c = {c}, {label}": x for c, x in cmp[f"by_c_{point}"].items()})
     return out
 
 
@@ -130,12 +131,12 @@ SPHERICAL_DISKS = Chapter(
                                           parse=_by_c),
         "epochs": Field(dict, _BY_KIND_C + "the epochs each run trained"),
         "epochs_within_budget": Field(dict, _BY_KIND_C + "the epochs each run finished within the budget"),
-        "best_p20_at_10s": Field(dict, "per kind: the 20th-percentile error after 10 s of the c chosen on validation"),
+        "best_p20_at_10s": Field(dict, "per kind: the 20th-percentile error after 10 s of the c chosen on validation", parse=mapping(number)),
         "comparisons": Field(dict, "the chosen c of each kind, and spherical against planar at the budget and at "
-                                   "equal epochs (thesislib.stats)"),
+                                   "equal epochs (thesislib.stats)", parse=comparisons),
         "extras": Field(dict, "the experiments beyond the thesis at c = extra_c"),
         "spherical_lower_at_budget": Field(dict, "for how many values of c the spherical network is lower, or higher, "
-                                                 "with an interval excluding 0"),
+                                                 "with an interval excluding 0", parse=mapping(int)),
         "summary": SUMMARY,
     },
     claims=(

@@ -5,11 +5,39 @@ from __future__ import annotations
 
 import math
 
+from dataclasses import dataclass
+
 from ..checks import number_list
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
+from ..records import Record, comparisons, field, mapping, number, numbers
 from ..stats import Comparison
 from ..style import span
+
+
+@dataclass(frozen=True)
+class EventScores(Record):
+    """One estimator's close calls on the test sequences (``metrics["events"][estimator]``):
+    precision, recall and count error per hour with their intervals (``Estimate`` dicts), the mean
+    event F1, the TTC threshold chosen on validation, and the runs that predicted nothing."""
+
+    precision: dict
+    recall: dict
+    count_error: dict
+    f1: float = field(number)
+    threshold_s: float = field(number)
+    runs_without_predictions: int
+
+
+@dataclass(frozen=True)
+class OnsetScores(Record):
+    """One predictor's onsets at one lead (``metrics["anticipation"][predictor][lead]``): AUC and
+    AP, and their intervals."""
+
+    auc: float | None = field(number)
+    ap: float | None = field(number)
+    auc_interval: list = field(numbers)
+    ap_interval: list = field(numbers)
 
 # The thesis's Table 4.2, quoted here once: per run, (validation distance error in metres, best epoch,
 # total epochs) of D_d^no-pixel and of D_d.
@@ -35,7 +63,7 @@ def _pixels_ours(m) -> str:
     t = m.test_mae_m
     return (f"test: D_d {span(t['pixels'])} m, control arm {span(t['control'])} m, no-pixel {span(t['no_pixel'])} m "
             f"({len(t['pixels'])}, {len(t['control'])} and {len(t['no_pixel'])} runs); D_d vs no-pixel, the thesis's "
-            f"comparison: {stated(Comparison.from_dict(m.comparisons['pixels_vs_no_pixel']), 'm')}")
+            f"comparison: {stated(m.comparisons['pixels_vs_no_pixel'], 'm')}")
 
 
 # δ of every distance claim, declared before any run
@@ -48,13 +76,13 @@ THESIS_PIXEL_GAIN = (sum(e for e, _, _ in TABLE_4_2["no_pixel"]) / len(TABLE_4_2
 
 
 def _pixels_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["pixels_vs_control"])
+    return m.comparisons["pixels_vs_control"]
 
 
 def _pixels_secondary(m) -> dict:
     c = m.comparisons
-    return {"D_d − no-pixel (the thesis's comparison)": Comparison.from_dict(c["pixels_vs_no_pixel"]),
-            "control − no-pixel (what more training adds)": Comparison.from_dict(c["control_vs_no_pixel"])}
+    return {"D_d − no-pixel (the thesis's comparison)": c["pixels_vs_no_pixel"],
+            "control − no-pixel (what more training adds)": c["control_vs_no_pixel"]}
 
 
 def _noise_ours(m) -> str:
@@ -65,11 +93,11 @@ def _noise_ours(m) -> str:
 
 
 def _noise_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["pixels_vs_control_over_noise"])
+    return m.comparisons["pixels_vs_control_over_noise"]
 
 
 def _noise_secondary(m) -> dict:
-    return {f"k = {k}": Comparison.from_dict(c) for k, c in m.comparisons["pixels_vs_control_by_noise"].items()}
+    return {f"k = {k}": c for k, c in m.comparisons["pixels_vs_control_by_noise"].items()}
 
 
 _ARMS = "per arm (no_pixel, pixels, control): "
@@ -112,12 +140,12 @@ VEHICLE_DISTANCES = Chapter(
         "data": Field(dict, "per split: frames, vehicles, pairs and pairs closer than 2 m"),
         "param_counts": Field(dict, "trainable parameters of D_d^no-pixel and D_d"),
         "curves": Field(dict, _ARMS + "each run's learning rate, training and validation errors by epoch"),
-        "test_mae_m": Field(dict, _ARMS + "each run's test distance error in metres at its best validation epoch"),
+        "test_mae_m": Field(dict, _ARMS + "each run's test distance error in metres at its best validation epoch", parse=mapping(numbers)),
         "best_val_mae_m": Field(dict, _ARMS + "each run's best validation error"),
         "runs": Field(dict, _ARMS + "each run's best epoch, total epochs and seconds"),
         "test_per_frame": Field(dict, "the pairs of every test frame, and every run's error on each frame"),
         "comparisons": Field(dict, "D_d against its control arm and against no-pixel, overall and at each noise level "
-                                   "(thesislib.stats)"),
+                                   "(thesislib.stats)", parse=comparisons),
         "noise_sweep": Field(dict, _ARMS + "the mean test error at each box-noise level", parse=_by_level),
         "noise_sweep_range": Field(dict, _ARMS + "the runs' lowest and highest test error at each level"),
         "extras": Field(dict, "beyond the thesis: the closest distance as target, mask boxes, error by off-axis angle"),
@@ -155,30 +183,30 @@ VEHICLE_DISTANCES = Chapter(
 
 def _events_ours(m) -> str:
     e = m.events
-    return ", ".join(f"{name.replace('_', ' ')} F1 {e[name]['f1']:.2f}" for name in e)
+    return ", ".join(f"{name.replace('_', ' ')} F1 {e[name].f1:.2f}" for name in e)
 
 
 def _events_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["module_vs_homography"])
+    return m.comparisons["module_vs_homography"]
 
 
 def _events_secondary(m) -> dict:
-    return {name.replace("_vs_", " − ").replace("_", " "): Comparison.from_dict(c)
+    return {name.replace("_vs_", " − ").replace("_", " "): c
             for name, c in m.comparisons.items() if name != "module_vs_homography"}
 
 
 def _ahead_ours(m) -> str:
     a = m.anticipation
-    return (", ".join(f"{p.replace('_', ' ')} AP {v['1']['ap']:.3f}" for p, v in a.items())
+    return (", ".join(f"{p.replace('_', ' ')} AP {v['1'].ap:.3f}" for p, v in a.items())
             + f" at 1 s; base rate {m.anticipation_base_rate['1']:.4f}")
 
 
 def _ahead_primary(m) -> Comparison:
-    return Comparison.from_dict(m.anticipation_comparisons["learned_vs_distance_module_1"])
+    return m.anticipation_comparisons["learned_vs_distance_module_1"]
 
 
 def _ahead_secondary(m) -> dict:
-    return {k.replace("_", " "): Comparison.from_dict(c) for k, c in m.anticipation_comparisons.items()
+    return {k.replace("_", " "): c for k, c in m.anticipation_comparisons.items()
             if k != "learned_vs_distance_module_1"}
 
 
@@ -218,15 +246,15 @@ CLOSE_CALLS = Chapter(
         "module": Field(dict, "the distance modules: training pairs, validation errors, best epochs, seconds"),
         "thresholds_s": Field(dict, "per estimator: the TTC threshold chosen on the validation sequences"),
         "thresholds_at_grid_end": Field(list, "the estimators whose threshold lies at an end of the grid"),
-        "events": Field(dict, "per estimator: precision and recall of the close calls on test, with intervals"),
-        "comparisons": Field(dict, "the estimators' comparisons (thesislib.stats)"),
+        "events": Field(dict, "per estimator: precision and recall of the close calls on test, with intervals", parse=mapping(EventScores.from_dict)),
+        "comparisons": Field(dict, "the estimators' comparisons (thesislib.stats)", parse=comparisons),
         "location": Field(dict, "per estimator: where the close calls are, against the simulator's"),
         "anticipation": Field(dict, "per predictor (the estimators' TTC rules and the learned one) and lead (s): AP and "
-                                    "AUC of the onsets within the lead, with intervals"),
-        "anticipation_base_rate": Field(dict, "per lead: the share of onsets among the candidates (AP's floor)"),
+                                    "AUC of the onsets within the lead, with intervals", parse=mapping(mapping(OnsetScores.from_dict))),
+        "anticipation_base_rate": Field(dict, "per lead: the share of onsets among the candidates (AP's floor)", parse=mapping(number)),
         "anticipation_no_ttc": Field(dict, "per estimator and lead: the share of candidates without a finite TTC"),
         "anticipation_comparisons": Field(dict, "the learned predictor against each TTC rule, ln of the AP ratio "
-                                                "(thesislib.stats)"),
+                                                "(thesislib.stats)", parse=comparisons),
         "anticipation_first_declared": Field(dict, "the primary comparison on the scale first declared (AP points, "
                                                    "δ = 0.05), before the δ was revised"),
         "summary": SUMMARY,
@@ -275,11 +303,11 @@ def _views_ours(m) -> str:
 
 
 def _views_primary(m) -> Comparison:
-    return Comparison.from_dict(m.comparisons["gap_spherical_vs_planar_extrapolated"])
+    return m.comparisons["gap_spherical_vs_planar_extrapolated"]
 
 
 def _views_secondary(m) -> dict:
-    return {view_comparison_label(name): Comparison.from_dict(c)
+    return {view_comparison_label(name): c
             for name, c in m.comparisons.items() if name != "gap_spherical_vs_planar_extrapolated"}
 
 
@@ -382,15 +410,15 @@ SPHERICAL_DISTANCES = Chapter(
         "param_counts": Field(dict, "per arm: trainable parameters of the whole module and of its pixel branch"),
         "learning_rates": Field(dict, "per arm: the chosen learning rate and the pilot's validation error at each rate"),
         "mae_m": Field(dict, "per arm trained on seen poses and test pose set (seen, unseen, extrapolated): each "
-                       "run's test distance error in metres"),
+                       "run's test distance error in metres", parse=mapping(mapping(numbers))),
         "mae_m_all_poses": Field(dict, "per reference arm trained on all pose bands and test pose set: each run's "
-                                 "test distance error in metres"),
+                                 "test distance error in metres", parse=mapping(mapping(numbers))),
         "position_mae_m": Field(dict, "per arm trained on seen poses and test pose set: each run's position error"),
         "convergence": Field(dict, "per arm and poses trained on: each run's best validation error, best epoch, epochs "
                              "run, and whether the best epoch fell in the last 10 % of the most epochs"),
         "off_axis": Field(dict, "per arm and pose set: bin edges in degrees and the distance error in each bin"),
         "comparisons": Field(dict, "the gaps, the views against rays only and against planar (thesislib.stats): "
-                             "effect, interval, verdict"),
+                             "effect, interval, verdict", parse=comparisons),
         "cost": Field(dict, "per arm: seconds per training epoch and milliseconds of prediction per pair"),
         "full_sizing": Field(dict, "what the full profile's runs would give the primary comparison if this build's "
                              "spread held: runs, power at the smallest effect that matters, runs to decide"),
