@@ -25,6 +25,8 @@ One module per idea; the topics are subpackages:
   thread per process;
 - :mod:`thesislib.profiles` -- Run profiles, the chapter objects' generic machinery, and parameter
   validation;
+- :mod:`thesislib.records` -- Typed views of a results file's metrics below their top level, for the
+  schemas of the chapter objects: what the claims read, checked when a results file is;
 - :mod:`thesislib.reproducibility` -- Seeding and device choice, shared by every notebook;
 - :mod:`thesislib.results` -- Results files of the notebooks, written atomically with their
   provenance;
