@@ -159,9 +159,9 @@ def test_each_gap_step_changes_one_thing_and_is_scored_against_every_true_edge()
     assert np.array_equal(report.gap_records([r], "found_objects")[0].pred_boxes, r.boxes.numpy()[[0, 2]])
     assert np.array_equal(report.gap_records([r], "found_detections")[0].pred_boxes, r.pred_boxes[:2])
     assert report.gap_records([r], "detections")[0] is r
-    # both predicted edges touch B, which the detector missed; an edge between found objects stays, renumbered
-    assert report.misses_removed(r, np.array([[0, 1], [1, 2]])).shape == (0, 2)
-    assert report.misses_removed(r, np.array([[2, 0]])).tolist() == [[1, 0]]
+    # both predicted edges touch B, which the detector missed; a pair of found objects stays, renumbered
+    kept, renumbered = report.misses_removed(r, np.array([[0, 1], [1, 2], [2, 0]]))
+    assert kept.tolist() == [False, False, True] and renumbered.tolist() == [[1, 0]]
     model = _LeftOfOverlapping()
     counts = {step: report._step_counts(model, [r], [r], 64, step).tolist() for step in report.GAP_STEPS}
     # (tp, fp, fn): perfect with every box; both edges lost with B; D draws A -> D and D -> C
@@ -170,20 +170,45 @@ def test_each_gap_step_changes_one_thing_and_is_scored_against_every_true_edge()
     # the first and last steps are the run's own scores: a run's counts with both kinds of box, read as given
     scores = {"gt": {"threshold": 0.5, "counts": np.array(counts["gt"])},
               "pred": {"threshold": 0.5, "counts": np.array([[1, 1, 1]])}}  # not what predicting gives
-    gap = report.gap_steps([(model, scores), (model, scores)], [r], [r], 64, {"smallest_effect": 0.03})
+    gap = report.gap_steps([(model, scores), (model, scores)], [r], [r], 64, {"smallest_effect": 0.03}, 0.0)
     assert gap["steps"]["detections"]["f1"] == pytest.approx(0.5)
     assert gap["steps"]["gt"] == {"f1": 1.0, "f1_runs": [1.0, 1.0]}
-    assert report.gap_steps([(model, scores)], [r], [r], 64, {})["comparisons"]["detections"]["n"] == 1
+    assert report.gap_steps([(model, scores)], [r], [r], 64, {}, 0.0)["comparisons"]["detections"]["n"] == 1
     assert list(gap["comparisons"]) == list(report.GAP_STEPS[1:])
     assert gap["comparisons"]["misses_removed"]["effect"] == pytest.approx(1.0)
     with pytest.raises(ValueError, match="step must be one of"):
         report.gap_records([r], "ground truth")
 
 
+def test_a_scene_where_the_detector_finds_nothing_loses_every_edge_at_every_step():
+    r = _gap_scene()
+    empty = SceneRecord(r.features, r.boxes, r.edges, np.zeros((0, 4), np.float32))
+    counts = {step: report._step_counts(_LeftOfOverlapping(), [empty], [empty], 64, step).tolist()
+              for step in report.GAP_STEPS[1:]}
+    assert all(c == [[0, 0, 2]] for c in counts.values())
+    assert report.unassigned_detections([empty]) == {"kept": 0, "unassigned": 0, "loose": 0, "stray_on_missed": 0,
+                                                     "duplicate": 0, "part_of_found": 0}
+
+
+def test_perfect_transfer_keeps_the_modules_f1_as_its_share_of_the_ceiling_when_p_equals_r():
+    # 40 true edges, 20 found, 20 false positives: P = R = 0.5
+    t = report.transfer_share(np.array([[[20, 20, 20]]]), found_share=0.3)
+    assert t["precision"] == t["recall"] == 0.5 and t["share_of_ceiling"] == pytest.approx(0.5)
+    # brute force: keep the share s of true and false positives, count every true edge
+    tp, fp, fn = 0.3 * 20, 0.3 * 20, 40 - 0.3 * 20
+    assert t["f1"] == pytest.approx(2 * tp / (2 * tp + fp + fn))
+    skewed = report.transfer_share(np.array([[[20, 60, 20]]]), found_share=0.3)  # P = 0.25, R = 0.5
+    tp, fp, fn = 0.3 * 20, 0.3 * 60, 40 - 0.3 * 20
+    assert skewed["f1"] == pytest.approx(2 * tp / (2 * tp + fp + fn))
+    assert skewed["share_of_ceiling"] == pytest.approx(skewed["f1"] / (2 * 0.3 / 1.3))
+
+
 def test_an_unassigned_box_is_placed_by_its_nearest_object():
     u = report.unassigned_detections([_gap_scene()])
-    # D covers 192 of B's 400 pixels (IoU 0.48), and B has no other box
-    assert u["kept"] == 3 and u["unassigned"] == 1 and u["of_missed_object"] == 1
-    assert u["best_iou_counts"] == [0, 0, 0, 0, 1]
+    # D covers 192 of B's 400 pixels (IoU 0.48), and B has no other box: a loose box of a missed object
+    assert u == {"kept": 3, "unassigned": 1, "loose": 1, "stray_on_missed": 0, "duplicate": 0, "part_of_found": 0}
+    r = _gap_scene()
+    twice = SceneRecord(r.features, r.boxes, r.edges, np.concatenate([r.pred_boxes, [[1, 0, 20, 20]]]))
+    assert report.unassigned_detections([twice])["duplicate"] == 1  # a second box on A, IoU 0.95
     table = report.unassigned_table({"bin": u})
-    assert "| bin | 3 | 1 | 1 (IoU 0.4–0.5) | 1 |" in table
+    assert "| bin | 3 | 1 | 1 | 0 | 0 | 0 |" in table

@@ -110,12 +110,26 @@ class StepScore(Record):
 
 
 @dataclass(frozen=True)
+class TransferShare(Record):
+    """What a module that transferred perfectly to the detector's boxes would keep
+    (``report.transfer_share``): its precision and recall with ground-truth boxes, the share of true
+    edges whose objects are both found, the F1 after the misses and its share of the ceiling."""
+
+    precision: float = field(number)
+    recall: float = field(number)
+    found_share: float = field(number)
+    f1: float = field(number)
+    share_of_ceiling: float = field(number)
+
+
+@dataclass(frozen=True)
 class GapSteps(Record):
-    """A family's ground-truth-trained GN from ground-truth to detector boxes
-    (``metrics["gap_steps"][family]``): each step's F1, each step against the one before."""
+    """One arm of a family from ground-truth to detector boxes (``metrics["gap_steps"][family][arm]``):
+    each step's F1, each step against the one before, and the formula's perfect transfer."""
 
     steps: dict = field(mapping(StepScore.from_dict))
     comparisons: dict = field(comparisons)
+    transfer: TransferShare = field(TransferShare.from_dict)
 
 
 @dataclass(frozen=True)
@@ -392,10 +406,11 @@ RELATIONSHIP_MODELS = Chapter(
                              "negatives of each type (which endpoints the detector found), first run"),
         "end_to_end": Field(dict, "per family: the best arm (chosen on validation), its test F1 with the detector's "
                             "boxes, the GT-box F1, the ceiling, the detector's obstructed recall and AP", parse=mapping(EndToEnd.from_dict)),
-        "gap_steps": Field(dict, "per family: the ground-truth-trained GN's test F1 on box sets from the ground "
-                           "truth's to the detector's, one change at a time, each against the one before", parse=mapping(GapSteps.from_dict)),
-        "unassigned_detections": Field(dict, "per family: the kept test boxes assigned to no object, and their "
-                                       "best IoU with an object"),
+        "gap_steps": Field(dict, "per family and GN arm (ground-truth- and detection-trained): test F1 on box sets "
+                           "from the ground truth's to the detector's, one change at a time, each against the one before",
+                           parse=mapping(mapping(GapSteps.from_dict))),
+        "unassigned_detections": Field(dict, "per family: the kept test boxes assigned to no object, by how they lie on "
+                                       "their nearest object"),
     },
     claims=(
         Claim("pred_boxes_lower_f1", "§3.6, Figs 3.9–3.10", "F1 with predicted boxes lies far below F1 with "

@@ -1,7 +1,8 @@
 """What notebook 03 reports, computed from its jobs' outputs (:mod:`thesislib.binpicking.pipeline`):
 the data and the detector's scores, each run's metrics, the comparisons through
-:mod:`thesislib.stats`, the ablation, the hard cases, the lift label and the prediction times.
-The notebook holds the narrative, the calls, the tables and the plots."""
+:mod:`thesislib.stats`, the arms trained on detections and where the end-to-end F1 goes, the
+ablation, the hard cases, the lift label and the prediction times, with the tables and figures
+the notebook shows. The notebook holds the narrative, the calls and the displays."""
 
 from __future__ import annotations
 
@@ -279,69 +280,106 @@ def gap_records(records, step: str) -> list:
     return out
 
 
-def misses_removed(record, edges: np.ndarray) -> np.ndarray:
-    """Edges predicted on ``record``'s ground-truth boxes, renumbered as boxes of
-    ``gap_records([record], "found_objects")``: those with an endpoint the detector missed are
-    dropped, the rest kept as they were (what the detector's misses cost by themselves)."""
+def misses_removed(record, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs scored on ``record``'s ground-truth boxes, renumbered as boxes of
+    ``gap_records([record], "found_objects")``: ``(kept, renumbered)``, the mask of the pairs whose
+    two objects the detector found and those pairs in the new numbering (what the detector's misses
+    cost by themselves)."""
     gt_to_pred, _ = _assignment(record)
     found = np.flatnonzero(gt_to_pred >= 0)
     index = np.full(len(gt_to_pred), -1, np.int64)
     index[found] = np.arange(len(found))
-    edges = index[np.asarray(edges, np.int64).reshape(-1, 2)] if len(gt_to_pred) else np.zeros((0, 2), np.int64)
-    return edges[(edges >= 0).all(1)]
+    pairs = index[np.asarray(pairs, np.int64).reshape(-1, 2)] if len(gt_to_pred) else np.zeros((0, 2), np.int64)
+    kept = (pairs >= 0).all(1)
+    return kept, pairs[kept]
 
 
-def _step_counts(model, val, test, image_size: int, step: str, gt_threshold: float | None = None) -> np.ndarray:
+def _step_probabilities(model, records, image_size: int, step: str) -> tuple[list, list]:
+    """The records a step is scored on, and the model's pairs and probabilities on them: for
+    ``misses_removed`` those predicted on the ground-truth boxes, the pairs with a missed object
+    dropped (so that its threshold is chosen on validation by the same rule as every other step's)."""
+    if step != "misses_removed":
+        records = gap_records(records, step)
+        return records, edge_probabilities(model, records, image_size, "gt" if step == "gt" else "pred")
+    probabilities = []
+    for r, (pairs, p) in zip(records, edge_probabilities(model, records, image_size, "gt")):
+        kept, renumbered = misses_removed(r, pairs)
+        probabilities.append((renumbered, p[kept]))
+    return gap_records(records, "found_objects"), probabilities
+
+
+def _step_counts(model, val, test, image_size: int, step: str) -> np.ndarray:
     """Per-scene test ``(tp, fp, fn)`` of one step, its edge threshold chosen on ``val`` by the
-    same rule as the runs' (the ``misses_removed`` step keeps the ground-truth boxes' threshold,
-    ``gt_threshold`` where the run's is known)."""
-    boxes = "gt" if step in ("gt", "misses_removed") else "pred"
-    val, test = gap_records(val, step), gap_records(test, step)
-    threshold = gt_threshold if step == "misses_removed" and gt_threshold is not None else \
-        choose_threshold(val, edge_probabilities(model, val, image_size, boxes), boxes)[0]
-    edges = threshold_edges(edge_probabilities(model, test, image_size, boxes), threshold)
-    if step == "misses_removed":
-        return scene_counts(gap_records(test, "found_objects"), [misses_removed(r, e) for r, e in zip(test, edges)],
-                            "pred")
-    return scene_counts(test, edges, boxes)
+    same rule as the runs' (:func:`choose_threshold`)."""
+    boxes = "gt" if step == "gt" else "pred"
+    threshold, _ = choose_threshold(*_step_probabilities(model, val, image_size, step), boxes)
+    test, probabilities = _step_probabilities(model, test, image_size, step)
+    return scene_counts(test, threshold_edges(probabilities, threshold), boxes)
 
 
-def gap_steps(runs: Sequence, val, test, image_size: int, effects: dict) -> dict:
-    """The GN's test F1 at each of :data:`GAP_STEPS` for every run of ``runs`` (ground-truth
-    trained, one per seed: ``(model, scores)`` with the run's :func:`~.pipeline.run_scores`, whose
-    threshold and counts with both kinds of box are the first and last steps, so that only the
-    three between are predicted here), and each step against the one before it (``compare_f1``,
-    runs paired by seed and scenes paired; ``effects``: δ; the four comparisons are one Bonferroni
-    family): ``{"steps": {step: {"f1", "f1_runs"}}, "comparisons": {step: Comparison dict}}``."""
+def transfer_share(counts_gt: np.ndarray, found_share: float) -> dict:
+    """What a module that transfers perfectly to the detector's boxes keeps of the ceiling, from
+    its precision P and recall R with ground-truth boxes (``counts_gt``: ``(runs, scenes, 3)``,
+    pooled) and the share s of true edges whose two objects the detector finds: if its errors fall
+    alike on found and missed objects, it keeps s·R recall at precision P, an F1 of
+    2sR / (1 + sR/P), while the perfect module's is 2s / (1 + s); their ratio, R(1 + s) / (1 + sR/P),
+    is the module's F1 itself when P = R."""
+    tp, fp, fn = np.asarray(counts_gt).reshape(-1, 3).sum(0)
+    p, r, s = tp / max(1, tp + fp), tp / max(1, tp + fn), float(found_share)
+    f1 = 2 * s * r / (1 + s * r / p) if p > 0 else 0.0
+    return {"precision": float(p), "recall": float(r), "found_share": s, "f1": float(f1),
+            "share_of_ceiling": float(r * (1 + s) / (1 + s * r / p)) if p > 0 else 0.0}
+
+
+def gap_steps(runs: Sequence, val, test, image_size: int, effects: dict, found_share: float) -> dict:
+    """A model's test F1 at each of :data:`GAP_STEPS` for every run of ``runs`` (one per seed:
+    ``(model, scores)`` with the run's :func:`~.pipeline.run_scores`, whose counts with both kinds
+    of box are the first and last steps, so that only the three between are predicted here), each
+    step against the one before it (``compare_f1``, runs paired by seed and scenes paired;
+    ``effects``: δ; the four comparisons, a diagnostic decided after the runs, are one Bonferroni
+    family), and :func:`transfer_share` from the runs' ground-truth-box counts and ``found_share``
+    (the perfect module's recall on the same boxes): ``{"steps": {step: {"f1", "f1_runs"}},
+    "comparisons": {step: Comparison dict}, "transfer": ...}``. The losses depend on the order
+    of the steps, which is the order of :data:`GAP_STEPS`."""
     def counts(model, scores, step):
         if step in ("gt", "detections"):
             return np.asarray(scores["gt" if step == "gt" else "pred"]["counts"])
-        return _step_counts(model, val, test, image_size, step, scores["gt"]["threshold"])
+        return _step_counts(model, val, test, image_size, step)
     counts = {step: np.stack([counts(m, s, step) for m, s in runs]) for step in GAP_STEPS}
     f1 = {step: [float(v) for v in f1_from_counts(c)] for step, c in counts.items()}
     level = family_confidence(len(GAP_STEPS) - 1)
     return {"steps": {step: {"f1": float(np.mean(v)), "f1_runs": v} for step, v in f1.items()},
             "comparisons": {step: compare_f1(counts[before], counts[step], confidence=level, **effects).as_dict()
-                            for before, step in zip(GAP_STEPS, GAP_STEPS[1:])}}
+                            for before, step in zip(GAP_STEPS, GAP_STEPS[1:])},
+            "transfer": transfer_share(counts["gt"], found_share)}
 
 
-def unassigned_detections(records, bins: Sequence[float] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)) -> dict:
-    """What the kept detections that the assignment leaves out are: how many of all kept boxes,
-    their best IoU with an object (histogram over ``bins``), and how many have as that object one
-    the detector missed (a box found, but placed too loosely to count) rather than one it found."""
-    best, of_missed, kept = [], 0, 0
+# how a kept box that the assignment gives to no object lies on its nearest object
+UNASSIGNED_KINDS = ("loose", "stray_on_missed", "duplicate", "part_of_found")
+UNASSIGNED_NAMES = {"loose": "on an object found by no other box, IoU 0.4–0.5 (a loose box of it)",
+                    "stray_on_missed": "on an object found by no other box, IoU below 0.4",
+                    "duplicate": "on an object another box found, IoU 0.5 or more (a duplicate)",
+                    "part_of_found": "on an object another box found, IoU below 0.5 (a part of it, or a fragment)"}
+
+
+def unassigned_detections(records) -> dict:
+    """The kept detections that the assignment gives to no object: how many of all kept boxes, and
+    of those how many of each of :data:`UNASSIGNED_KINDS`, by their best IoU with an object and
+    whether that object has an assigned box of its own (the kinds add up to ``unassigned``)."""
+    kinds, kept = dict.fromkeys(UNASSIGNED_KINDS, 0), 0
     for r in records:
         gt_to_pred, pred_to_gt = _assignment(r)
         kept += len(pred_to_gt)
-        if not len(gt_to_pred):
+        if not len(pred_to_gt):
             continue
-        iou = box_iou(r.boxes, torch.as_tensor(np.asarray(r.pred_boxes, np.float32).reshape(-1, 4))).numpy()
+        iou = (box_iou(r.boxes, torch.as_tensor(np.asarray(r.pred_boxes, np.float32).reshape(-1, 4))).numpy()
+               if len(gt_to_pred) else np.zeros((0, len(pred_to_gt))))
         for j in np.flatnonzero(pred_to_gt < 0):
-            i = int(np.argmax(iou[:, j]))
-            best.append(float(iou[i, j]))
-            of_missed += int(gt_to_pred[i] < 0)
-    return {"kept": kept, "unassigned": len(best), "best_iou_bins": list(bins),
-            "best_iou_counts": np.histogram(best, bins)[0].tolist(), "of_missed_object": of_missed}
+            i = int(np.argmax(iou[:, j])) if len(iou) else -1
+            best, missed = (float(iou[i, j]), gt_to_pred[i] < 0) if i >= 0 else (0.0, True)
+            kinds["loose" if missed and best >= 0.4 else "stray_on_missed" if missed else
+                  "duplicate" if best >= 0.5 else "part_of_found"] += 1
+    return {"kept": kept, "unassigned": sum(kinds.values()), **kinds}
 
 
 ABLATION_VARIANTS = tuple((v, None) for v in ABLATION) + ((("union", True, True), "all"),)
@@ -542,32 +580,44 @@ def error_table(errors: dict) -> str:
 
 
 def gap_table(gap: dict, ceilings: dict) -> str:
-    """Each family's :func:`gap_steps`: the step, its mean test F1 (lowest and highest run), its
-    share of the ground-truth-box F1 and of the perfect module's ceiling (``ceilings``, by family),
-    and the F1 it loses from the step before, with the interval and verdict."""
+    """Each family's and arm's :func:`gap_steps`: the step, its mean test F1 (lowest and highest
+    run), its share of the ground-truth-box F1 and of the perfect module's ceiling on the detector's
+    boxes (``ceilings``, by family; not for the first row, on other boxes), and the F1 it loses
+    from the step before, with the interval and verdict."""
     rows = []
-    for family, g in gap.items():
-        gt, ceiling = g["steps"]["gt"]["f1"], ceilings[family]
-        for step, s in g["steps"].items():
-            c = g["comparisons"].get(step)
-            rows.append([family, GAP_STEP_NAMES[step], f"{s['f1']:.3f} ({min(s['f1_runs']):.3f}–{max(s['f1_runs']):.3f})",
-                         f"{s['f1'] / gt:.0%}" if gt else "—", f"{s['f1'] / ceiling:.0%}" if ceiling else "—",
-                         "—" if c is None else f"{c['effect']:+.3f} [{c['low']:+.3f}, {c['high']:+.3f}]: {c['verdict']}"])
-    return _md(["family", "GN (ground-truth trained), boxes", "test F1 (runs' range)", "of GT-box F1", "of ceiling",
+    for family, arms in gap.items():
+        for arm, g in arms.items():
+            gt, ceiling = g["steps"]["gt"]["f1"], ceilings[family]
+            for step, s in g["steps"].items():
+                c = g["comparisons"].get(step)
+                rows.append([family, arm, GAP_STEP_NAMES[step],
+                             f"{s['f1']:.3f} ({min(s['f1_runs']):.3f}–{max(s['f1_runs']):.3f})",
+                             f"{s['f1'] / gt:.0%}" if gt else "—",
+                             f"{s['f1'] / ceiling:.0%}" if ceiling and step != "gt" else "—",
+                             "—" if c is None else f"{c['effect']:+.3f} [{c['low']:+.3f}, {c['high']:+.3f}]: {c['verdict']}"])
+    return _md(["family", "arm", "boxes", "test F1 (runs' range)", "of the arm's GT-box F1", "of ceiling",
                 "F1 lost from the row above (verdict: agrees = a loss)"], rows)
+
+
+def transfer_table(gap: dict, ceilings: dict) -> str:
+    """Per family and arm, :func:`transfer_share` (the formula's F1 after the misses and its share of
+    the ceiling) beside the measured ones (``ceilings``: the perfect module's F1, by family)."""
+    rows = []
+    for family, arms in gap.items():
+        for arm, g in arms.items():
+            t, measured = g["transfer"], g["steps"]["misses_removed"]["f1"]
+            rows.append([family, arm, f"{t['precision']:.2f}", f"{t['recall']:.2f}", f"{t['found_share']:.2f}",
+                         f"{t['f1']:.3f}", f"{measured:.3f}", f"{t['share_of_ceiling']:.0%}",
+                         f"{measured / ceilings[family]:.0%}" if ceilings[family] else "—"])
+    return _md(["family", "arm", "P (GT boxes)", "R (GT boxes)", "s (edges whose objects are both found)",
+                "F1 after the misses: formula", "measured", "share of the ceiling: formula", "measured"], rows)
 
 
 def unassigned_table(unassigned: dict) -> str:
     """:func:`unassigned_detections` per family: kept boxes, those assigned to no object, and how
-    close each of those came to an object."""
-    rows = []
-    for family, u in unassigned.items():
-        edges = u["best_iou_bins"]
-        near = u["best_iou_counts"][-1]
-        rows.append([family, u["kept"], u["unassigned"], f"{near} (IoU {edges[-2]:.1f}–{edges[-1]:.1f})",
-                     u["of_missed_object"]])
-    return _md(["family", "kept boxes (test)", "assigned to no object", "of which near an object",
-                "of which its nearest object is otherwise missed"], rows)
+    each of those lies on its nearest object."""
+    return _md(["family", "kept boxes (test)", "assigned to no object"] + [UNASSIGNED_NAMES[k] for k in UNASSIGNED_KINDS],
+               [[family, u["kept"], u["unassigned"]] + [u[k] for k in UNASSIGNED_KINDS] for family, u in unassigned.items()])
 
 
 def comparisons_table(comparisons: dict) -> str:

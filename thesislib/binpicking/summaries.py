@@ -88,6 +88,28 @@ def _stated(c: dict | None) -> str:
     return f"{c['effect']:+.3f} [{c['low']:+.3f}, {c['high']:+.3f}], {c['verdict']}"
 
 
+def _gap_line(family: str, arm: str, g: dict, ceiling: float, gt_box_f1: float) -> str:
+    """Where one arm's F1 goes from ground-truth to detector boxes, each step with its loss, and what
+    the step after the misses says of the two targets: half of ``gt_box_f1`` (the ground-truth-trained
+    GN's F1 with ground-truth boxes, whatever the arm) and 60 % of the ``ceiling``."""
+    f1 = {step: s["f1"] for step, s in g["steps"].items()}
+    loss = lambda step: f"{f1[step]:.3f} ({_stated(g['comparisons'][step])})"
+    half, of_ceiling, formula = f1["misses_removed"] / max(1e-9, gt_box_f1), f1["misses_removed"] / max(1e-9, ceiling), \
+        g["transfer"]["share_of_ceiling"]
+    return (f"- `{family}`, `{arm}`, where the F1 goes: {f1['gt']:.3f} with ground-truth boxes; the detector's misses "
+            f"alone take it to {loss('misses_removed')}; predicted again without the missed neighbours "
+            f"{loss('found_objects')}; on the detector's boxes of the found objects {loss('found_detections')}; with the "
+            f"boxes assigned to no object too {loss('detections')} (each: the F1, and the loss from the step before). "
+            f"A perfect transfer to the detector's boxes would keep {half:.0%} of the ground-truth-trained GN's "
+            f"{gt_box_f1:.3f} with ground-truth boxes, so half of it "
+            + ("is within reach of a better transfer to the detector's boxes, without a better detector"
+               if half >= 0.5 else "needs a detector that finds more objects or a better module, not a better "
+               "transfer alone")
+            + f"; and {of_ceiling:.0%} of the ceiling (the formula from the module's precision and recall with "
+            f"ground-truth boxes: {formula:.0%}), so 60 % of it "
+            + ("is within reach" if of_ceiling >= 0.6 else "needs a better module on ground-truth boxes") + ".")
+
+
 def relationship_models(metrics: dict, params: dict, fragments: bool, device: str) -> list[str]:
     """Notebook 03: per family the GN against the baseline with both kinds of box and in AP, the
     detector against its targets and the ceiling it leaves, the RGB-D rows, the ablation's main
@@ -126,18 +148,10 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
                 f"module's {e['ceiling']:.3f}; the detector's kept boxes find {share(e['obstructed_recall'], 0.65)} of "
                 "the obstructed objects. Trained on the cross-fitted detections instead of ground truth, the GN "
                 + (_stated(c["gn_detections_vs_gt"]) if "gn_detections_vs_gt" in c else "was not trained") + ".")
-        if family in metrics.get("gap_steps", {}):
-            g, ceiling = metrics["gap_steps"][family], metrics["trivial"][family]["pred"]["oracle"]["f1"]
-            f1 = {step: s["f1"] for step, s in g["steps"].items()}
-            loss = lambda step: f"{f1[step]:.3f}, {_stated(g['comparisons'][step])}"
-            lines.append(
-                f"- `{family}`, where the GN's F1 goes (ground-truth-trained, {params['runs']} run(s)): "
-                f"{f1['gt']:.3f} with ground-truth boxes; the detector's misses alone take it to "
-                f"{loss('misses_removed')}, {f1['misses_removed'] / max(1e-9, f1['gt']):.0%} of it and "
-                f"{f1['misses_removed'] / max(1e-9, ceiling):.0%} of the ceiling (what a perfect transfer to the "
-                f"detector's boxes would keep); predicted again without the missed neighbours {loss('found_objects')}; "
-                f"on the detector's boxes of the found objects {loss('found_detections')}; with the boxes assigned "
-                f"to no object too {loss('detections')} (each: the F1 and the loss from the step before).")
+        gaps = metrics.get("gap_steps", {}).get(family, {})
+        for arm, g in gaps.items():  # the target's denominator: the ground-truth-trained GN with ground-truth boxes
+            lines.append(_gap_line(family, arm, g, metrics["trivial"][family]["pred"]["oracle"]["f1"],
+                                   gaps.get("gn/gt", g)["steps"]["gt"]["f1"]))
         if metrics["rgbd"]:
             rgbd = metrics["rgbd"][family]["gn"]
             lines.append(
