@@ -110,6 +110,33 @@ def _gap_line(family: str, arm: str, g: dict, ceiling: float, gt_box_f1: float) 
             + ("is within reach" if of_ceiling >= 0.6 else "needs a better module on ground-truth boxes") + ".")
 
 
+def _scale_line(family: str, curves: list[dict]) -> str:
+    """What the GN's learning curves say of scale: its training and validation F1 (ground-truth
+    boxes, means over runs) at the first checkpoint after the start and at the end. A validation F1
+    that stays while the training F1 climbs says the runs are limited by their scenes, not by their
+    iterations."""
+    at = lambda key, k: float(np.mean([c[key][k] for c in curves]))
+    first, last = (1, -1) if len(curves[0]["iterations"]) > 2 else (0, -1)
+    its = curves[0]["iterations"]
+    return (f"- `{family}`, the GN's learning curves: from iteration {its[first]} to {its[last]} its training F1 went "
+            f"{at('train', first):.3f} → {at('train', last):.3f} and its validation F1 with ground-truth boxes "
+            f"{at('val_gt_boxes', first):.3f} → {at('val_gt_boxes', last):.3f} (means over runs, threshold 0.5).")
+
+
+def _fold_line(metrics: dict) -> str | None:
+    """The cross-fitting detectors against the headline one on the same held-out scenes: a measured
+    point of what fewer scenes and iterations cost the detector."""
+    folds, headline = metrics.get("fold_detectors") or {}, metrics["detector"]["rgb"]
+    if not folds:
+        return None
+    aps = ", ".join(f"{info['held_out_ap']:.3f}" for info in folds.values())
+    info = next(iter(folds.values()))
+    return (f"- The fold detectors ({info['iterations']} batches on {info['training_scenes']} scenes each) reach a "
+            f"held-out AP of {aps}, the headline detector ({headline['iterations']} batches on "
+            f"{headline['training_scenes']} scenes) {headline['held_out_ap']:.3f}: one measured point of what the "
+            "detector's scale buys.")
+
+
 def relationship_models(metrics: dict, params: dict, fragments: bool, device: str) -> list[str]:
     """Notebook 03: per family the GN against the baseline with both kinds of box and in AP, the
     detector against its targets and the ceiling it leaves, the RGB-D rows, the ablation's main
@@ -148,6 +175,7 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
                 f"module's {e['ceiling']:.3f}; the detector's kept boxes find {share(e['obstructed_recall'], 0.65)} of "
                 "the obstructed objects. Trained on the cross-fitted detections instead of ground truth, the GN "
                 + (_stated(c["gn_detections_vs_gt"]) if "gn_detections_vs_gt" in c else "was not trained") + ".")
+        lines.append(_scale_line(family, metrics["curves"][family]["gn"]))
         gaps = metrics.get("gap_steps", {}).get(family, {})
         for arm, g in gaps.items():  # the target's denominator: the ground-truth-trained GN with ground-truth boxes
             lines.append(_gap_line(family, arm, g, metrics["trivial"][family]["pred"]["oracle"]["f1"],
@@ -159,6 +187,8 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
                 f"GN F1 with its boxes {np.mean(rgbd['test_pred_boxes']):.3f}, RGB-D − RGB "
                 f"{rgbd['rgbd_minus_rgb']['pred']['effect']:+.3f} on the same seeds (exploratory: one detector per input, "
                 "no verdict).")
+    if fold := _fold_line(metrics):
+        lines.append(fold)
     fx = metrics["ablation_effects"]
     factors = [name for name in fx if name != ALL_PAIRS]  # the three main effects
     said = {"agrees": "helps", "differs": "hurts"}
