@@ -196,10 +196,12 @@ def test_a_full_result_made_by_older_code_is_provisional(tmp_path):
     assert older_code(record, tmp_path) is None
     module.write_text("x = 2\n")
     assert older_code(record, tmp_path) == "made by older code: graphs/metrics.py changed since"
-    # another topic's chapter module (its claims and schema) is not notebook 01's code; its own is
-    code = {"thesislib/binpicking/chapters.py": "0" * 16, "thesislib/graphs/chapters.py": "0" * 16}
+    # a module merely loaded beside notebook 01's code (another topic's chapter object, the claims) is
+    # not its code; a module its cells use is
+    code = {"thesislib/binpicking/chapters.py": "0" * 16, "thesislib/claims.py": "0" * 16,
+            "thesislib/graphs/synthetic.py": "0" * 16}
     assert older_code({"notebook": "01_graph_metrics", "provenance": {"code": code}}) == \
-        "made by older code: graphs/chapters.py changed since"
+        "made by older code: graphs/synthetic.py changed since"
     lc = {"n": [5], "log10_c4": [6.0], "log10_c3": [4.8], "enumeration_agrees": True}
     full = {"01_graph_metrics": {"metrics": {"labelling_counts": lc}, "provenance": {}}}  # no hashes, no revision
     row = {r["where"]: r for r in comparison_rows({}, full)}["§3.3"]

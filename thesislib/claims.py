@@ -100,27 +100,13 @@ def all_claims() -> tuple[Claim, ...]:
     return tuple(claim for ch in chapters().values() for claim in ch.claims)
 
 
-def foreign_chapters(notebook: str) -> set[str]:
-    """The chapter modules (``thesislib/<topic>/chapters.py``) of the topics other than
-    ``notebook``'s. Every results file records them, since the chapter registry imports them all,
-    but their claims, parameters and schemas are other notebooks': an edit there changes nothing
-    that ``notebook`` computed."""
-    import sys
-
-    own = chapter(notebook)
-    return {name.replace(".", "/") + ".py" for name, module in list(sys.modules.items())
-            if name.startswith("thesislib.") and name.endswith(".chapters") and own not in vars(module).values()}
-
-
 def older_code(record: Mapping[str, Any], root=None) -> str | None:
     """``None`` when ``record`` was made by today's thesislib code; else a note naming the modules
-    changed since (or saying that it cannot tell). Other topics' chapter modules do not count
-    (:func:`foreign_chapters`)."""
+    changed since (or saying that it cannot tell): those its notebook uses
+    (:func:`thesislib.results.changed_code`)."""
     changed = changed_code(record, root)
     if changed is None:
         return "made by code of unknown revision"
-    if record.get("notebook"):
-        changed = [p for p in changed if p not in foreign_chapters(record["notebook"])]
     if not changed:
         return None
     names = ", ".join(p.removeprefix("thesislib/") for p in changed[:6]) + (", …" if len(changed) > 6 else "")

@@ -164,18 +164,40 @@ def _notebook_hash(name: str, root: Path) -> str | None:
         return None
 
 
+def used_code(notebook: str, root: str | os.PathLike | None = None) -> set[str] | None:
+    """The thesislib modules that notebook ``notebook``'s results depend on (paths from the
+    repository root): those its code cells import, followed into the functions they call (the
+    rule of the jobs' cache keys, :func:`thesislib.codehash.source_files`). A results file also
+    records the modules that were merely loaded beside them (the chapter registry loads every
+    topic's chapter object and package); an edit there changed nothing the notebook computed.
+    ``None`` when the notebook's file, or a module it imports, is not there."""
+    from .codehash import notebook_sources, source_files
+
+    root = Path(root) if root is not None else repo_root()
+    path = _notebook_file(notebook, root)
+    try:
+        modules = {".".join(p.relative_to(root).with_suffix("").parts).removesuffix(".__init__")
+                   for p in notebook_sources(path, root)} if path.is_file() else None
+        return None if modules is None else \
+            {p.relative_to(root).as_posix() for m in modules for p in source_files(m, root, calls=True)}
+    except (OSError, ValueError):  # a module gone: the notebook no longer runs as it did
+        return None
+
+
 def changed_code(record: Mapping[str, Any], root: str | os.PathLike | None = None) -> list[str] | None:
     """The code that has changed since ``record`` was written: the thesislib modules whose content
-    hash no longer matches (or that are gone), and its notebook when its code cells changed. For
-    a record written before hashes were kept, the files that differ from its git revision
-    (``git diff``) among those its notebook imports today, and the notebook. ``None`` when neither
-    can tell."""
+    hash no longer matches (or that are gone), among those its notebook uses (:func:`used_code`,
+    where the notebook is there), and its notebook when its code cells changed. For a record
+    written before hashes were kept, the files that differ from its git revision (``git diff``)
+    among those its notebook imports today, and the notebook. ``None`` when neither can tell."""
     root = Path(root) if root is not None else repo_root()
     prov = record.get("provenance") or {}
     name = record.get("notebook", "")
     code = prov.get("code")
     if code is not None:
-        changed = [p for p, h in code.items() if not (root / p).is_file() or _file_hash(root / p) != h]
+        used = used_code(name, root) if name else None
+        changed = [p for p, h in code.items() if (used is None or p in used or not (root / p).is_file())
+                   and (not (root / p).is_file() or _file_hash(root / p) != h)]
         if prov.get("notebook_code") is not None and _notebook_hash(name, root) != prov["notebook_code"]:
             changed.append(_notebook_file(name, root).relative_to(root).as_posix())
         return sorted(changed)
