@@ -1,0 +1,31 @@
+"""What notebook 06 reports (``thesislib.traffic.distance_report``), on hand-made per-frame errors."""
+
+import numpy as np
+import pytest
+
+from thesislib.stats import family_confidence
+from thesislib.traffic import distance_report as report
+
+
+def _errors(gain: float, runs: int = 3, frames: int = 20, seed: int = 0) -> dict:
+    rng = np.random.default_rng(seed)
+    control = 1.0 + rng.normal(0, 0.05, (runs, 1)) + rng.normal(0, 0.1, (runs, frames))
+    return {"pixels": control - gain, "control": control, "no_pixel": control + 0.1}
+
+
+def test_the_primary_is_at_95_and_the_two_others_one_family_with_the_thesis_effect_where_it_compares():
+    c = report.arm_comparisons(_errors(0.3), np.ones(20), 3, {"smallest_effect": 0.05, "thesis_effect": 0.2})
+    assert list(c) == list(report.ARM_PAIRS) and c["pixels_vs_control"].confidence == 0.95
+    assert c["pixels_vs_no_pixel"].confidence == pytest.approx(family_confidence(2))
+    assert c["pixels_vs_no_pixel"].thesis_effect == 0.2 and c["control_vs_no_pixel"].thesis_effect is None
+    assert c["pixels_vs_control"].effect == pytest.approx(0.3) and c["control_vs_no_pixel"].effect == pytest.approx(0.1)
+
+
+def test_the_noise_sweep_is_compared_over_the_levels_and_at_each_one():
+    per_frame = lambda gain: np.stack([_errors(gain, seed=k)["pixels"] for k in range(3)], axis=1)  # (runs, levels, frames)
+    sweeps = {"pixels": {"per_frame": per_frame(0.3), "frame_pairs": np.ones(20)},
+              "control": {"per_frame": per_frame(0.0)}}
+    over, by_level = report.noise_comparisons(sweeps, [0.0, 0.2, 0.4], 3, {"smallest_effect": 0.05})
+    assert over.effect == pytest.approx(0.3) and over.confidence == 0.95
+    assert list(by_level) == ["0.00", "0.20", "0.40"]
+    assert all(c.confidence == pytest.approx(family_confidence(3)) for c in by_level.values())
