@@ -44,6 +44,8 @@ def test_stored_comparisons_read_back_as_comparisons_at_any_depth_and_partial_on
     assert view["by_level"]["0.2"].effect == 2.0 and view["epochs"] == 3
     assert view.extra("b", "question") == "which is better?" and view.extra("a", "question", "a") == "a"
     assert isinstance(view["by_level"], StoredComparisons) and dict(view["by_level"].items())["0.2"].effect == 2.0
+    older = {k: v for k, v in _comparison(1.0).items() if k not in ("smallest_effect", "dof", "run_variance")}
+    assert comparisons({"old": older})["old"].smallest_effect is None  # a file from before δ was recorded
     partial = {k: v for k, v in _comparison(1.0).items() if k != "items"}
     with pytest.raises(KeyError, match=r"comparison 'x'/'y' lacks \['items'\]"):
         comparisons({"x": {"y": partial}})

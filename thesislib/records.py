@@ -20,8 +20,9 @@ from typing import Any, Callable
 
 from .stats import Comparison
 
-# the keys of a stored comparison (Comparison.as_dict); a results file may add others beside them
-COMPARISON_KEYS = frozenset(f.name for f in dataclasses.fields(Comparison))
+# the keys every stored comparison has (Comparison.from_dict reads δ, Δ, the degrees of freedom and the
+# variances as None where a file written before they were recorded lacks them); a file may add others
+COMPARISON_KEYS = frozenset(("effect", "low", "high", "n", "items", "verdict", "method", "confidence"))
 
 
 def field(parse: Callable[[Any], Any]) -> Any:
@@ -87,7 +88,7 @@ def numbers(value: Any) -> list[float | None]:
 
 
 def is_comparison(value: Any) -> bool:
-    """Whether a stored value is a comparison (it holds every key of ``Comparison.as_dict``)."""
+    """Whether a stored value is a comparison (it holds every key of :data:`COMPARISON_KEYS`)."""
     return isinstance(value, Mapping) and COMPARISON_KEYS <= set(value.keys())
 
 
