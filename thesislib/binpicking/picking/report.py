@@ -15,8 +15,6 @@ from ...stats import family_confidence
 from .policies import learned_model
 from .simulation import compare_policies, mean_interval
 
-# the outcomes whose mean and interval each policy reports
-INTERVALS = ("success", "removed", "unnecessary", "disturbance_m")
 # (first, second, outcome, the question): every comparison notebook 09 makes where both policies ran
 QUESTIONS = (
     ("oracle", "direct", "success", "clearing what the ground truth says, against lifting at once"),
