@@ -35,7 +35,7 @@ NB ?= 01_graph_metrics
 PROFILE ?= smoke
 ARGS ?=
 
-.PHONY: help setup book test test-cluster plan-full unit notebooks book-smoke lab rerun publish-full bench strip clean
+.PHONY: help setup book test test-cluster plan-full unit execute-smoke notebooks after-notebooks book-smoke smoke-book-build lab rerun publish-full bench strip clean
 
 help:
 	@echo "make book    set up, execute every notebook at the book profile, build _build/html"
@@ -77,8 +77,12 @@ book: setup
 
 # make test's unit step leaves the after_notebooks tests to its notebooks step, which gives them
 # nbmake's results files (run alone, make unit makes its own).
+# After nbmake, the results files' checks and the smoke book's build (one process each) run side
+# by side, one on each core.
 test: setup
-	$(MAKE) --no-print-directory unit notebooks book-smoke UNIT_MARKS="not cluster and not after_notebooks"
+	$(MAKE) --no-print-directory unit UNIT_MARKS="not cluster and not after_notebooks"
+	$(MAKE) --no-print-directory execute-smoke
+	$(MAKE) --no-print-directory -j 2 --output-sync=target after-notebooks smoke-book-build
 	@echo "All checks passed."
 
 # Two workers, one thread each: two torch processes that each take both cores slow each other
@@ -86,8 +90,9 @@ test: setup
 ONE_THREAD := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 UNIT_MARKS ?= not cluster
 
+# worksteal: a worker that runs out of tests takes half of the other's queue, so the two end together
 unit: setup
-	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --durations=12 -m "$(UNIT_MARKS)" tests
+	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --dist worksteal --durations=12 -m "$(UNIT_MARKS)" tests
 
 # What a notebook's full run would submit, what is done and the hours of the rest (thesislib.jobs)
 plan-full: setup
@@ -103,12 +108,26 @@ test-cluster: setup
 # and the smoke book renders those copies without executing them again.
 # Their results files (results/smoke/, emptied first so that none is left from an older run) are then
 # checked against each chapter's metrics schema and claims.
-notebooks: setup
+# The notebooks go to the two workers longest first (their smoke times: 03 about 110 s, 07 50 s,
+# the others 10-40 s), so that neither worker is left with a long one at the end; 09 reads 03's
+# models and comes late. Any notebook not named here follows, in name order.
+SMOKE_ORDER := 03 07 05 06 04 02 01 08 09
+SMOKE_FIRST := $(foreach n,$(SMOKE_ORDER),$(wildcard notebooks/$(n)_*.ipynb))
+SMOKE_NOTEBOOKS := $(patsubst %,.executed/%,$(SMOKE_FIRST) $(filter-out $(SMOKE_FIRST),$(sort $(wildcard notebooks/*.ipynb))))
+execute-smoke: setup
 	@rm -rf .executed results/smoke && mkdir -p .executed && cp -r notebooks .executed/
-	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite .executed/notebooks
+	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS)
+
+notebooks: execute-smoke
+	$(MAKE) --no-print-directory after-notebooks
+
+after-notebooks: setup
 	THESISLIB_RESULTS=results/smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -q -m after_notebooks tests
 
-book-smoke: notebooks
+book-smoke: execute-smoke
+	$(MAKE) --no-print-directory smoke-book-build
+
+smoke-book-build: setup
 	$(BIN)/python tools/stage_smoke_book.py .executed/notebooks _build/smoke-src
 	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/jupyter-book build _build/smoke-src -W --keep-going --path-output _build/smoke
 	$(BIN)/python tools/check_book_html.py _build/smoke/_build/html --strict
