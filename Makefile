@@ -35,7 +35,7 @@ NB ?= 01_graph_metrics
 PROFILE ?= smoke
 ARGS ?=
 
-.PHONY: help setup book test test-cluster plan-full unit execute-smoke notebooks after-notebooks book-smoke smoke-book-build lab rerun publish-full bench strip clean
+.PHONY: help setup book test test-cluster plan-full unit stage-smoke execute-smoke notebooks after-notebooks book-smoke smoke-book-build lab rerun publish-full bench strip clean
 
 help:
 	@echo "make book    set up, execute every notebook at the book profile, build _build/html"
@@ -75,13 +75,14 @@ book: setup
 	@rm -rf _build/html && cp -r _build/book/_build/html _build/html
 	@echo "The book is built: open $(abspath _build/html/index.html)"
 
-# make test's unit step leaves the after_notebooks tests to its notebooks step, which gives them
-# nbmake's results files (run alone, make unit makes its own).
-# After nbmake, the results files' checks and the smoke book's build (one process each) run side
-# by side, one on each core.
-test: setup
-	$(MAKE) --no-print-directory unit UNIT_MARKS="not cluster and not after_notebooks"
-	$(MAKE) --no-print-directory execute-smoke
+# make test runs the unit and property tests and nbmake's notebooks in one session of two workers,
+# the notebooks first and longest first (SMOKE_ORDER), each worker taking one test at a time, so
+# that the short tests fill in around the long notebooks and both workers end together. The
+# after_notebooks tests wait for nbmake's results files (run alone, make unit makes its own); they
+# and the smoke book's build (one process each) then run side by side, one on each core.
+test: setup stage-smoke
+	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --maxschedchunk 1 --durations=12 \
+	  -m "not cluster and not after_notebooks" --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS) tests
 	$(MAKE) --no-print-directory -j 2 --output-sync=target after-notebooks smoke-book-build
 	@echo "All checks passed."
 
@@ -114,8 +115,10 @@ test-cluster: setup
 SMOKE_ORDER := 03 07 05 06 04 02 01 08 09
 SMOKE_FIRST := $(foreach n,$(SMOKE_ORDER),$(wildcard notebooks/$(n)_*.ipynb))
 SMOKE_NOTEBOOKS := $(patsubst %,.executed/%,$(SMOKE_FIRST) $(filter-out $(SMOKE_FIRST),$(sort $(wildcard notebooks/*.ipynb))))
-execute-smoke: setup
+stage-smoke:
 	@rm -rf .executed results/smoke && mkdir -p .executed && cp -r notebooks .executed/
+
+execute-smoke: setup stage-smoke
 	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS)
 
 notebooks: execute-smoke
