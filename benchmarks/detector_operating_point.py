@@ -27,8 +27,10 @@ NMS = (0.5, 0.6, 0.7)
 SCORES = (0.05, 0.2, 0.3, 0.4, 0.5)
 
 
-def main(profile: str = "book") -> None:
-    torch.set_num_threads(2)
+def headline_detector(profile: str) -> tuple[dict, object, dict, dict, torch.nn.Module]:
+    """Notebook 03's parameters at ``profile`` (its default data folder and seed), the cache root,
+    its headline detector job's spec and summary (``info``), and the detector itself, read from
+    the job's folder; exits with a message when notebook 03 has not run at ``profile``."""
     params = resolve_notebook("03_relationship_models", profile)
     params.update(data_dir="data/binpicking", device="auto", seed=0, executor="local", workers=2)
     root = resolve_results_dir(params["data_dir"])
@@ -36,11 +38,16 @@ def main(profile: str = "book") -> None:
     folder = jobs.Job(pipeline.detector_job, spec).folder(root / "jobs")
     if not jobs.complete(folder):
         raise SystemExit(f"notebook 03's detector job at {profile} is not done ({folder}): run notebook 03 first")
-    output = jobs.read_output(folder)
-    detector = pipeline.trained_detector(spec, output["info"], "cpu")
+    info = jobs.read_output(folder)["info"]
+    return params, root, spec, info, pipeline.trained_detector(spec, info, "cpu")
+
+
+def main(profile: str = "book") -> None:
+    torch.set_num_threads(2)
+    _, _, spec, info, detector = headline_detector(profile)
     data = {s["family"]: pipeline.load_family(s) for s in spec["families"]}
-    print(f"notebook 03's detector at {profile} (chosen NMS {output['info'].get('nms', 0.5)}, score threshold "
-          f"{output['info']['score_threshold']}); per cell: recall of all / of obstructed objects")
+    print(f"notebook 03's detector at {profile} (chosen NMS {info.get('nms', 0.5)}, score threshold "
+          f"{info['score_threshold']}); per cell: recall of all / of obstructed objects")
     for split in ("val", "test"):
         for nms in NMS:
             pipeline.set_nms(detector, nms)
