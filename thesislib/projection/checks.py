@@ -57,10 +57,11 @@ def random_points(rng, n: int) -> np.ndarray:
     return np.column_stack([depth, lateral])
 
 
-def relative_change(motion, x, y, D: float = 1.0) -> np.ndarray:
-    """``|d_P(g x, g y) - d_P(x, y)| / d_P(x, y)`` for pairs of points."""
+def relative_change(motion, x, y, D: float = 1.0, before: np.ndarray | None = None) -> np.ndarray:
+    """``|d_P(g x, g y) - d_P(x, y)| / d_P(x, y)`` for pairs of points (``before``: their
+    ``d_P(x, y)`` when already known, as in a search that moves the same pairs many times)."""
     R, t = motion
-    before = projected_distance(x, y, D)
+    before = projected_distance(x, y, D) if before is None else before
     after = projected_distance(x @ R.T + t, y @ R.T + t, D)
     return np.abs(after - before) / before
 
@@ -384,6 +385,9 @@ def allowed_product(rng):
     return compose(allowed, _inverse(forbidden)), forbidden
 
 
+_HALF_TURN_J = rotation_matrix([0.0, np.pi, 0.0])
+
+
 def _search_motion(p, size, flip):
     """The motion of search parameters ``p`` (6 numbers): its forbidden part ``(t, tilt vector)``
     has length ``size`` along the direction ``p[:5]``; ``p[5]`` turns about ``î``; ``flip`` puts a
@@ -391,7 +395,7 @@ def _search_motion(p, size, flip):
     v = size * p[:5] / max(float(np.linalg.norm(p[:5])), 1e-300)
     R = rotation_matrix([0.0, v[3], v[4]])
     if flip:
-        R = R @ rotation_matrix([0.0, np.pi, 0.0])
+        R = R @ _HALF_TURN_J
     return R @ rotation_matrix(p[5] * I_HAT), v[:3]
 
 
@@ -403,7 +407,8 @@ def search_smallest_change(rng, x, y, size: float, flip: bool, n_starts: int) ->
 
     size = number("size", size, low=0, open_low=True)
     n_starts = integer("n_starts", n_starts, low=1)
-    worst = lambda p: float(np.max(relative_change(_search_motion(p, size, flip), x, y)))
+    before = projected_distance(x, y)
+    worst = lambda p: float(np.max(relative_change(_search_motion(p, size, flip), x, y, before=before)))
     best = np.inf
     for _ in range(n_starts):
         result = minimize(worst, rng.normal(size=6), method="Nelder-Mead",
