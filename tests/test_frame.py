@@ -128,6 +128,19 @@ def test_seeding_is_reproducible():
     assert np.array_equal(x[0], y[0]) and np.array_equal(x[1], y[1]) and torch.equal(x[2], y[2])
 
 
+def test_seeding_sets_torch_deterministic_without_importing_inductor():
+    """The flags torch.use_deterministic_algorithms(True, warn_only=True) sets, in a fresh process,
+    and not the import of torch._inductor.config that the public function makes."""
+    import subprocess
+    import sys
+
+    code = ("import sys, torch; from thesislib.reproducibility import seed_everything; seed_everything(0); "
+            "print(torch.are_deterministic_algorithms_enabled(), torch.is_deterministic_algorithms_warn_only_enabled(), "
+            "'torch._inductor.config' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["True", "True", "False"]
+
+
 def test_device_choice():
     import torch
 
