@@ -9,7 +9,8 @@ the same held-out training scenes choose its NMS and its score threshold, and th
 and test scenes score it. It then prints, beside the headline detector (read from notebook 03's
 cache, so run notebook 03 at ``profile`` first), each family's held-out AP, test AP and the recall
 of all and of obstructed objects by the kept boxes
-(:func:`thesislib.binpicking.report.obstructed_recall`), for validation and test scenes.
+(:func:`thesislib.binpicking.report.obstructed_recall`), for validation and test scenes, and the
+recall of obstructed objects at other score thresholds.
 
 One detector of each size, so the differences are single runs (no interval): an indication of
 what scale would reach the targets, not a verdict. At ``book`` with ``extra`` = 144 (twice the
@@ -24,7 +25,7 @@ import time
 
 import torch
 
-from detector_operating_point import headline_detector  # this folder's script
+from detector_operating_point import SCORES, headline_detector  # this folder's script
 from thesislib.binpicking import pipeline
 from thesislib.binpicking.detection.detector import average_precision, detect
 from thesislib.binpicking.relations.experiment import load_scenes
@@ -46,16 +47,19 @@ def with_extra_scenes(data: dict, extra: dict) -> dict:
 
 
 def scores(detector, info: dict, data: dict) -> dict:
-    """Per family and split: AP at IoU 0.5, and the recall of all and of obstructed objects by the
-    boxes kept at the detector's own score threshold."""
+    """Per family and split: AP at IoU 0.5, the recall of all and of obstructed objects by the
+    boxes kept at the detector's own score threshold, and the recall of obstructed objects at each
+    score threshold of ``SCORES`` (``by_score``)."""
     out = {}
     for family, d in data.items():
         for split in ("val", "test"):
             found = detect(detector, d["images"][d[split], :3])
             labels = d["labels"][d[split]]
-            kept = [b[s >= info["score_threshold"]] for b, s in found]
+            kept = lambda t: [b[s >= t] for b, s in found]
             out[(family, split)] = {"ap50": average_precision([l["boxes"] for l in labels], found)["ap"],
-                                    **obstructed_recall(labels, kept)}
+                                    **obstructed_recall(labels, kept(info["score_threshold"])),
+                                    "by_score": [obstructed_recall(labels, kept(t))["obstructed_recall"]
+                                                 for t in SCORES]}
     return out
 
 
@@ -84,13 +88,17 @@ def main(profile: str = "book", extra: str = "144") -> None:
 
     rows = (("headline", headline, headline_info, data, before, params["detector_iterations"]),
             (f"+{extra} scenes per family", detector, info, more, after, bigger["detector_iterations"]))
-    print(f"{'detector':<26}{'scenes':>7}{'iters':>7}{'held-out AP':>12}  family split   AP50  recall  "
-          "obstructed recall (of n)")
-    for name, model, summary, d, scenes, iterations in rows:
+    for name, _, summary, _, scenes, iterations in rows:
+        print(f"{name}: {scenes} training scenes, {iterations} iterations, held-out AP "
+              f"{summary['held_out_ap']:.3f}, NMS {summary['nms']:g} and score threshold "
+              f"{summary['score_threshold']:g} chosen on the held-out scenes")
+    print(f"{'detector':<24}family split   AP50  recall  obstructed (of n) | obstructed recall at score "
+          + " / ".join(f"{t:g}" for t in SCORES))
+    for name, model, summary, d, _, _ in rows:
         for (family, split), s in scores(model, summary, d).items():
-            print(f"{name:<26}{scenes:>7}{iterations:>7}{summary['held_out_ap']:>12.3f}  {family:6} {split:5} "
-                  f"{s['ap50']:6.3f}  {s['recall_assigned']:6.3f}  {s['obstructed_recall']:6.3f} "
-                  f"({s['obstructed_objects']})", flush=True)
+            print(f"{name:<24}{family:6} {split:5} {s['ap50']:6.3f}  {s['recall_assigned']:6.3f}  "
+                  f"{s['obstructed_recall']:6.3f} ({s['obstructed_objects']}) | "
+                  + " / ".join(f"{r:.2f}" for r in s["by_score"]), flush=True)
 
 
 if __name__ == "__main__":
