@@ -13,7 +13,10 @@ of all and of obstructed objects by the kept boxes
 recall of obstructed objects at other score thresholds.
 
 One detector of each size, so the differences are single runs (no interval): an indication of
-what scale would reach the targets, not a verdict. At ``book`` with ``extra`` = 144 (twice the
+what scale would reach the targets, not a verdict. Besides the scenes, the larger detector's
+anchors (sized on its own training boxes) and its NMS and score threshold (chosen on the held-out
+scenes) may differ from the headline's: the script prints them. The thresholds of the printed
+grid are for reading, not for choosing: only the held-out scenes choose. At ``book`` with ``extra`` = 144 (twice the
 headline's 288 training scenes, 3000 iterations) it simulates 288 scenes and trains for about
 13 minutes on two threads here.
 
@@ -89,7 +92,8 @@ def main(profile: str = "book", extra: str = "144") -> None:
     rows = (("headline", headline, headline_info, data, before, params["detector_iterations"]),
             (f"+{extra} scenes per family", detector, info, more, after, bigger["detector_iterations"]))
     for name, _, summary, _, scenes, iterations in rows:
-        print(f"{name}: {scenes} training scenes, {iterations} iterations, held-out AP "
+        print(f"{name}: {scenes} training scenes, {iterations} iterations, anchors "
+              f"{'/'.join(map(str, summary['anchor_sizes']))} px (sized on its training boxes), held-out AP "
               f"{summary['held_out_ap']:.3f}, NMS {summary['nms']:g} and score threshold "
               f"{summary['score_threshold']:g} chosen on the held-out scenes")
     print(f"{'detector':<24}family split   AP50  recall  obstructed (of n) | obstructed recall at score "

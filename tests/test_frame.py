@@ -139,6 +139,11 @@ def test_seeding_sets_torch_deterministic_without_importing_inductor():
             "'torch._inductor.config' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["True", "True", "False"]
+    # where inductor is loaded already, the public function runs, and compile gets the flag too
+    code = ("import torch, torch._inductor.config as c; from thesislib.reproducibility import seed_everything; "
+            "seed_everything(0); print(torch.are_deterministic_algorithms_enabled(), c.deterministic)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["True", "True"]
 
 
 def test_device_choice():
