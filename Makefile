@@ -77,13 +77,13 @@ book: setup
 
 # make test runs the unit and property tests and nbmake's notebooks in one session of two workers
 # (the unit tests see THESISLIB_PROFILE=smoke too; none reads it), the notebooks first and longest
-# first (SMOKE_ORDER), each worker keeping at most three units of work queued, so that the short
-# tests fill in around the long notebooks and both workers end together. loadgroup: notebooks 03
-# and 09 form one unit (the repository's conftest.py), 09 after 03 on one worker, since 09 reads
-# 03's models. The after_notebooks tests wait for nbmake's results files (run alone, make unit
-# makes its own); they and the smoke book's build (one process each) then run side by side.
+# first (SMOKE_ORDER), each worker keeping two tests queued (--maxschedchunk 1), so that the short
+# tests fill in around the long notebooks and both workers end together. Notebook 09 may start
+# while 03 still trains the models it reads: a job that another process runs is waited for, not
+# run twice (thesislib.jobs). The after_notebooks tests wait for nbmake's results files (run alone,
+# make unit makes its own); they and the smoke book's build (one process each) then run side by side.
 test: setup stage-smoke
-	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --dist loadgroup --durations=12 \
+	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --maxschedchunk 1 --durations=12 \
 	  -m "not cluster and not after_notebooks" --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS) tests
 	$(MAKE) --no-print-directory -j 2 --output-sync=target after-notebooks smoke-book-build
 	@echo "All checks passed."
@@ -112,8 +112,8 @@ test-cluster: setup
 # Their results files (results/smoke/, emptied first so that none is left from an older run) are then
 # checked against each chapter's metrics schema and claims.
 # The notebooks go to the two workers longest first (their smoke times: 03 about 110 s, 07 60 s,
-# the others 20-40 s), so that neither worker is left with a long one at the end; 09 runs after 03
-# on 03's worker (conftest.py). Any notebook not named here follows, in name order.
+# the others 20-40 s), so that neither worker is left with a long one at the end; 09, which reads
+# 03's models, comes last. Any notebook not named here follows, in name order.
 SMOKE_ORDER := 03 07 05 06 04 02 01 08 09
 SMOKE_FIRST := $(foreach n,$(SMOKE_ORDER),$(wildcard notebooks/$(n)_*.ipynb))
 SMOKE_NOTEBOOKS := $(patsubst %,.executed/%,$(SMOKE_FIRST) $(filter-out $(SMOKE_FIRST),$(sort $(wildcard notebooks/*.ipynb))))
@@ -121,7 +121,7 @@ stage-smoke:
 	@rm -rf .executed results/smoke && mkdir -p .executed && cp -r notebooks .executed/
 
 execute-smoke: setup stage-smoke
-	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS)
+	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS)
 
 notebooks: execute-smoke
 	$(MAKE) --no-print-directory after-notebooks

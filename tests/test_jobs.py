@@ -141,3 +141,18 @@ def test_a_failed_job_is_reported_after_the_others_finish(tmp_path, executor):
     with pytest.raises(RuntimeError, match="1 of 2 job"):
         run([bad, good], tmp_path, Executor(executor))
     assert complete(good.folder(tmp_path)) and not complete(bad.folder(tmp_path))
+
+
+def test_a_job_that_another_process_runs_is_waited_for_not_run_twice(tmp_path):
+    """Two processes that start the same job at once, as notebook 09 beside notebook 03: one runs it,
+    the other waits for it and then finds its output complete."""
+    from multiprocessing import get_context
+
+    runs = tmp_path / "runs"
+    job = Job(probe, {"x": 5, "sleep": 1.0, "count": str(runs)})
+    folder = str(job.folder(tmp_path / "jobs"))
+    with get_context("fork").Pool(2) as pool:
+        done = pool.starmap(jobs.execute, [(job, folder), (job, folder)])
+    assert done == [folder, folder] and complete(folder)
+    assert len(runs.read_text().splitlines()) == 1  # the job ran once
+    assert read_output(folder)["square"] == 25.0

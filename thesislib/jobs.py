@@ -36,6 +36,8 @@ no pickles other than ``state_dict``\\ s are read. Our outputs are never pickles
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import functools
 import hashlib
 import importlib
@@ -199,12 +201,40 @@ def current_folder() -> Path | None:
     return _CURRENT
 
 
+@contextlib.contextmanager
+def _held(folder: Path):
+    """The lock of a job's output folder, a file beside it: a process that starts a job another
+    process is running (notebook 09 beside notebook 03, which trains the models 09 reads) waits
+    for it, then finds the output complete. Where the filesystem has no ``flock`` (some cluster
+    filesystems), there is no lock, as before."""
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    with open(folder.parent / f".lock-{folder.name}", "a") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+            held = True
+        except OSError:
+            held = False
+        try:
+            yield
+        finally:
+            if held:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def execute(job: Job, folder: str) -> str:
-    """Run one job and write its output ``folder`` (what every executor calls). The folder is named
+    """Run one job and write its output ``folder`` (what every executor calls), unless it is
+    complete, also after waiting for another process that runs the same job. The folder is named
     once, by the caller, so that a module edited while jobs run cannot send the output elsewhere."""
-    global _CURRENT
     if complete(folder):
         return str(folder)
+    with _held(Path(folder)):
+        if complete(folder):  # the other process ran it
+            return str(folder)
+        return _execute(job, folder)
+
+
+def _execute(job: Job, folder: str) -> str:
+    global _CURRENT
     import socket
 
     import torch
@@ -354,11 +384,16 @@ def probe(spec: dict) -> dict:
     """A job that checks an executor: ``x`` squared, the process, its host and its torch threads.
     With ``die_once`` (a file path) the first call creates the file and kills its own process
     midway, as a preempted or timed-out job would die, so that a rerun must redo it; with
-    ``fail`` it raises."""
+    ``fail`` it raises; with ``count`` (a file path) each call adds a line to it, after sleeping
+    ``sleep`` seconds."""
     import socket
 
     import torch
 
+    if spec.get("count"):
+        time.sleep(float(spec.get("sleep", 0)))
+        with open(spec["count"], "a") as handle:
+            handle.write(f"{os.getpid()}\n")
     if spec.get("fail"):
         raise ValueError("the probe was asked to fail")
     marker = spec.get("die_once")
