@@ -139,11 +139,21 @@ def test_seeding_sets_torch_deterministic_without_importing_inductor():
             "'torch._inductor.config' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["True", "True", "False"]
-    # where inductor is loaded already, the public function runs, and compile gets the flag too
-    code = ("import torch, torch._inductor.config as c; from thesislib.reproducibility import seed_everything; "
-            "seed_everything(0); print(torch.are_deterministic_algorithms_enabled(), c.deterministic)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    assert out == ["True", "True"]
+
+
+def test_seeding_calls_the_public_function_where_inductor_is_loaded(monkeypatch):
+    """There it costs nothing more, and torch.compile gets the flag too."""
+    import sys
+    import types
+
+    import torch
+
+    calls = []
+    monkeypatch.setitem(sys.modules, "torch._inductor.config", sys.modules.get("torch._inductor.config")
+                        or types.ModuleType("torch._inductor.config"))
+    monkeypatch.setattr(torch, "use_deterministic_algorithms", lambda mode, warn_only: calls.append((mode, warn_only)))
+    seed_everything(0)
+    assert calls == [(True, True)]
 
 
 def test_device_choice():
