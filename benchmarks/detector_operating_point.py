@@ -21,7 +21,7 @@ from thesislib.binpicking import pipeline
 from thesislib.binpicking.detection.detector import average_precision, detect
 from thesislib.binpicking.report import obstructed_recall
 from thesislib.profiles import resolve_notebook
-from thesislib.results import resolve_results_dir
+from thesislib.results import from_repo_root
 
 NMS = (0.5, 0.6, 0.7)
 SCORES = (0.05, 0.2, 0.3, 0.4, 0.5)
@@ -33,7 +33,7 @@ def headline_detector(profile: str) -> tuple[dict, object, dict, dict, torch.nn.
     the job's folder; exits with a message when notebook 03 has not run at ``profile``."""
     params = resolve_notebook("03_relationship_models", profile)
     params.update(data_dir="data/binpicking", device="auto", seed=0, executor="local", workers=2)
-    root = resolve_results_dir(params["data_dir"])
+    root = from_repo_root(params["data_dir"])
     spec = pipeline.detector_spec(params, 3, root)
     folder = jobs.Job(pipeline.detector_job, spec).folder(root / "jobs")
     if not jobs.complete(folder):

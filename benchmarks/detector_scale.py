@@ -33,7 +33,7 @@ from thesislib.binpicking import pipeline
 from thesislib.binpicking.detection.detector import average_precision, detect
 from thesislib.binpicking.relations.experiment import load_scenes
 from thesislib.binpicking.report import obstructed_recall
-from thesislib.checks import integer
+from thesislib.arguments import integer
 
 
 def with_extra_scenes(data: dict, extra: dict) -> dict:

@@ -10,7 +10,7 @@ One module per idea; the topics are subpackages:
 - :mod:`thesislib.traffic` -- distances between vehicles in wide-angle video (Chapter 4);
 - :mod:`thesislib.camera` -- The wide-angle camera of Chapter 4, shared by the projection notebook
   and the traffic simulator;
-- :mod:`thesislib.checks` -- Checks of arguments that every module shares: one wording of the error,
+- :mod:`thesislib.arguments` -- Checks of arguments that every module shares: one wording of the error,
   naming the parameter and what is allowed, raised before any work starts;
 - :mod:`thesislib.claims` -- The thesis's quantitative claims, each set beside what our notebooks
   measured;
@@ -25,7 +25,7 @@ One module per idea; the topics are subpackages:
   thread per process;
 - :mod:`thesislib.profiles` -- Run profiles, the chapter objects' generic machinery, and parameter
   validation;
-- :mod:`thesislib.records` -- Typed views of a results file's metrics below their top level, for the
+- :mod:`thesislib.typed_results` -- Typed views of a results file's metrics below their top level, for the
   schemas of the chapter objects: what the claims read, checked when a results file is;
 - :mod:`thesislib.reproducibility` -- Seeding and device choice, shared by every notebook;
 - :mod:`thesislib.results` -- Results files of the notebooks, written atomically with their

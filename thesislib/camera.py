@@ -23,7 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .checks import integer
+from .arguments import integer
 
 @dataclass(frozen=True)
 class WideAngleCamera:

@@ -52,7 +52,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .checks import integer
+from .arguments import integer
 from .codehash import call_digest
 from .profiles import EXECUTORS, check_executor
 from .results import cpu_record, jsonable

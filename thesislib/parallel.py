@@ -27,7 +27,7 @@ from typing import Callable, Sequence, TypeVar
 
 import torch
 
-from .checks import integer
+from .arguments import integer
 
 T = TypeVar("T")
 _JOBS: Sequence[Callable] | None = None  # what the forked workers call, by index

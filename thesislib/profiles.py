@@ -27,7 +27,7 @@ import types
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
-from .checks import integer, number
+from .arguments import integer, number
 
 PROFILES = ("smoke", "book", "full")
 DEVICES = ("auto", "cpu", "cuda")

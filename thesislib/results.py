@@ -48,11 +48,20 @@ def repo_root(start: str | os.PathLike | None = None) -> Path:
     return Path(__file__).resolve().parent.parent
 
 
-def resolve_results_dir(results_dir: str | os.PathLike) -> Path:
-    """Relative results folders are taken from the repository root, so a notebook writes to the
-    same place whether it runs from ``notebooks/`` (the book, nbmake) or from the root (papermill)."""
-    path = Path(results_dir)
+def from_repo_root(path: str | os.PathLike) -> Path:
+    """``path`` (a results or data folder) as an absolute path: a relative one is taken from the
+    repository root, so a notebook writes to the same place whether it runs from ``notebooks/``
+    (the book, nbmake) or from the root (papermill)."""
+    path = Path(path)
     return path if path.is_absolute() else repo_root() / path
+
+
+def resolve_results_dir(results_dir: str | os.PathLike) -> Path:
+    """Deprecated name of :func:`from_repo_root` (it is used on data folders too); goes in the next release."""
+    import warnings
+
+    warnings.warn("resolve_results_dir is now from_repo_root", DeprecationWarning, stacklevel=2)
+    return from_repo_root(results_dir)
 
 
 def jsonable(value: Any) -> Any:
@@ -383,7 +392,7 @@ class Run:
         """``<results_dir>/<profile>/<name>.json`` for a run of its profile;
         ``<results_dir>/custom/<params_key>/<profile>/<name>.json`` for a custom run;
         ``<results_dir>/unpublished/full/<name>.json`` for a ``full`` run not being published."""
-        root, profile = resolve_results_dir(self.params["results_dir"]), self.params["profile"]
+        root, profile = from_repo_root(self.params["results_dir"]), self.params["profile"]
         if self.custom:
             return root / "custom" / params_key(self.params) / profile / f"{self.name}.json"
         if profile == "full" and not self.publishable:
@@ -447,7 +456,7 @@ def build_results(results_root: str | os.PathLike, profile: str) -> tuple[Path, 
 def load_results(results_root: str | os.PathLike, profile: str) -> dict[str, dict[str, Any]]:
     """Every results file of one profile, keyed by its ``notebook`` field (the notebook's name, or
     ``<notebook>-<variant>`` for a run on other data; missing folder: empty dict)."""
-    folder = resolve_results_dir(results_root) / profile
+    folder = from_repo_root(results_root) / profile
     found = {}
     for path in sorted(folder.glob("*.json")):
         record = json.loads(path.read_text(encoding="utf-8"))

@@ -57,7 +57,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import stats as _scipy_stats
 
-from .checks import integer, number
+from .arguments import integer, number
 
 VERDICTS = ("agrees", "smaller", "negligible", "differs", "inconclusive")
 EXPLORATORY = "exploratory"  # a label for single-run descriptive rows, outside VERDICTS

@@ -149,14 +149,14 @@ PLANNERS = {"03_relationship_models": _jobs_03, "09_picking_order": _jobs_09, "0
 def plan(notebook: str, data_dir: str | None = None) -> dict:
     from thesislib.jobs import DONE, complete
     from thesislib.profiles import chapter
-    from thesislib.results import resolve_results_dir
+    from thesislib.results import from_repo_root
 
     notebook = next((n for n in PLANNERS if n.startswith(notebook)), notebook) if notebook else notebook  # NB=09
     if notebook not in PLANNERS:
         raise SystemExit(f"NB must be one of {', '.join(PLANNERS)} (the notebooks whose runs are jobs); got {notebook!r}")
     scope = {"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"}
     params = chapter(notebook).resolve_scope(scope | ({"data_dir": data_dir} if data_dir else {}))
-    data = resolve_results_dir(params["data_dir"])
+    data = from_repo_root(params["data_dir"])
     jobs, work = PLANNERS[notebook](params, data)
     kind = lambda spec: _kind(spec)
     rate = defaultdict(lambda: [0.0, 0.0])  # per kind: seconds and work of the jobs done on this machine

@@ -8,7 +8,7 @@ from typing import Callable
 
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
-from ..records import Record, comparisons, field, mapping, number, numbers
+from ..typed_results import Record, comparisons, field, mapping, number, numbers
 from ..stats import Comparison
 from ..style import span
 from .picking.policies import POLICIES

@@ -37,8 +37,8 @@ import numpy as np
 import torch
 from torch.utils.data import ConcatDataset, Subset
 
-from ..checks import integer
-from ..results import resolve_results_dir
+from ..arguments import integer
+from ..results import from_repo_root
 from ..training import resume_for
 from .detection.detector import (PRECISIONS, anchor_sizes_for, average_precision, choose_score_threshold, detect, feature_maps,
                                  native_bf16)
@@ -191,7 +191,7 @@ def load_family(spec: dict, depth: bool = False, workers: int = 1) -> dict:
     simulator's cache, made there with ``workers`` processes if missing)."""
     n_train = spec["n_scenes"] - spec["n_val"] - spec["n_test"]
     if spec["source"] == "simulated":
-        images, labels = load_scenes(resolve_results_dir(spec["data_dir"]), spec["family"], spec["n_scenes"], spec["image_size"],
+        images, labels = load_scenes(from_repo_root(spec["data_dir"]), spec["family"], spec["n_scenes"], spec["image_size"],
                                      spec["seed"], workers, depth=depth)
         n_val, skipped = spec["n_val"], []
     else:
@@ -233,7 +233,7 @@ def detector_of(spec: dict, device, data: dict | None = None, curve: bool = Fals
     data = data if data is not None else _data_of(spec)
     fragments = fragment_masks(data, spec["fragment_pixels"], spec["image_size"])
     fold = (spec["fold"], spec["folds"]) if "fold" in spec else None
-    return chapter_detector(resolve_results_dir(spec["families"][0]["data_dir"]), data, spec, spec["channels"], fragments, device,
+    return chapter_detector(from_repo_root(spec["families"][0]["data_dir"]), data, spec, spec["channels"], fragments, device,
                             curve=curve, fold=fold)
 
 
@@ -242,7 +242,7 @@ def trained_detector(spec: dict, info: dict, device) -> torch.nn.Module:
     the job recorded in ``info`` (its output's ``info``): the very weights whose maps and boxes the
     relationship modules learned from, whatever device reads them (a detector trained on a GPU is
     not trained again on a CPU). ``FileNotFoundError`` when the cache folder is gone."""
-    folder = resolve_results_dir(spec["families"][0]["data_dir"]) / "detectors" / info["key"]
+    folder = from_repo_root(spec["families"][0]["data_dir"]) / "detectors" / info["key"]
     settings = _detector_settings(spec, spec["channels"], info["anchor_sizes"], info["precision"], info.get("iterations"))
     model, why = load_cached(folder, settings)
     if model is None:
@@ -283,7 +283,7 @@ def detector_job(spec: dict) -> dict:
     data = _data_of(spec)
     detector, info = detector_of(spec, device, data, curve=True)
     channels, out = spec["channels"], {"info": info, "labels": {}, "splits": {}}
-    folder = resolve_results_dir(spec["families"][0]["data_dir"])
+    folder = from_repo_root(spec["families"][0]["data_dir"])
     _, held = detector_slices(data, spec["detector_holdout"])
     for family, d in data.items():
         maps = feature_maps(detector, d["images"][:, :channels], dtype=torch.float16, spill_bytes=2e9, folder=folder)
@@ -447,10 +447,10 @@ def relation_job(spec: dict) -> dict:
     from ..reproducibility import choose_device
 
     settings, device = RelationSettings(**spec["settings"]), choose_device(spec["device"])
-    output = read_output(resolve_results_dir(spec["records"]))
+    output = read_output(from_repo_root(spec["records"]))
     records = records_of(output, spec["family"])
     if settings.training != "gt":
-        detected = detected_training_records(output, [read_output(resolve_results_dir(f)) for f in spec["folds"]],
+        detected = detected_training_records(output, [read_output(from_repo_root(f)) for f in spec["folds"]],
                                              spec["family"])
         records["train"] = detected + (records["train"] if settings.training == "mix" else [])
     size = spec["image_size"]

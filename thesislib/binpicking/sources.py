@@ -374,9 +374,9 @@ def check_source(data_source: str, data_root: str | None) -> Path | None:
                 if data_source == "vmrd" else "a COCO-style JSON file with an obstructions list")
     if not isinstance(data_root, str) or not data_root:
         raise ValueError(f"data_root must be {expected} when data_source is {data_source!r}; got {data_root!r}")
-    from ..results import resolve_results_dir
+    from ..results import from_repo_root
 
-    root = resolve_results_dir(Path(data_root).expanduser())  # a relative root is taken from the repository root
+    root = from_repo_root(Path(data_root).expanduser())  # a relative root is taken from the repository root
     if data_source == "vmrd":
         needed = [root / "Annotations", root / "JPEGImages"] + [root / "ImageSets" / "Main" / f"{s}.txt" for s in VMRD_SPLITS]
         absent = [str(p.relative_to(root)) for p in needed if not p.exists()]

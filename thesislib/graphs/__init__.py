@@ -22,7 +22,7 @@ from typing import Iterable, Literal
 import networkx as nx
 import numpy as np
 
-from ..checks import integer
+from ..arguments import integer
 
 C3_CLASSES = ("a_obstructs_b", "b_obstructs_a", "no_relationship")
 C4_CLASSES = ("neither", "a_obstructs_b", "b_obstructs_a", "both")

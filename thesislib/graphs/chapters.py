@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from ..claims import Claim
 from ..profiles import SUMMARY, Chapter, Field, Param
-from ..records import Record, field, mapping, numbers
+from ..typed_results import Record, field, mapping, numbers
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import number
+from ..arguments import number
 
 
 def _check_rate(name: str, value: float) -> float:

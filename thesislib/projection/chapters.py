@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from ..claims import Claim
 from ..profiles import Chapter, Field, Param
-from ..records import Record, field, number
+from ..typed_results import Record, field, number
 
 PROPOSITIONS = ("prop_4_1", "prop_4_2", "prop_4_3")
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import integer, number
+from ..arguments import integer, number
 from . import (I_HAT, check_rigid, angular_distance, apply, compose, decompose, prop43_counterexample,
                preserves_projected_distances, projected_distance, rotation_matrix, rotation_vector)
 

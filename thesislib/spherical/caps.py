@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..checks import integer
+from ..arguments import integer
 from .grid import check_bandwidth, s2_grid, s2_points
 
 READINGS = ("diameter", "radius")

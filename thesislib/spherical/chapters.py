@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
-from ..records import comparisons, mapping, number
+from ..typed_results import comparisons, mapping, number
 from ..stats import Comparison
 
 # The thesis's Table 4.1: trainable parameters (spherical, planar) of the two RPNs for each channel

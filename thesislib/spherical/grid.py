@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import integer
+from ..arguments import integer
 
 
 def check_bandwidth(name: str, b) -> int:

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from ..checks import integer
+from ..arguments import integer
 from .grid import check_bandwidth, s2_near_identity_grid, so3_near_identity_grid
 from .transforms import s2_analysis, so3_analysis, so3_synthesis_half, spherical_harmonics_at, times_pairs, wigner_D_at
 

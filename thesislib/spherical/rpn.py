@@ -23,7 +23,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from ..checks import integer
+from ..arguments import integer
 from ..training import random_state, resume_for, set_random_state
 from .caps import Caps
 from .grid import s2_grid, s2_points

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from ..checks import integer
+from ..arguments import integer
 
 
 def _minus_i_jy(l: int) -> np.ndarray:

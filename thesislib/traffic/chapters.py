@@ -7,10 +7,10 @@ import math
 
 from dataclasses import dataclass
 
-from ..checks import number_list
+from ..arguments import number_list
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
-from ..records import Record, comparisons, field, mapping, number, numbers
+from ..typed_results import Record, comparisons, field, mapping, number, numbers
 from ..stats import Comparison
 from ..style import span
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import integer
+from ..arguments import integer
 from .. import shards
 from .sim.frames import FRAMES_PER_SHARD, camera_from_vector
 

@@ -28,7 +28,7 @@ import torch
 from torch import nn
 from torchvision.models.resnet import BasicBlock
 
-from ..checks import integer, number
+from ..arguments import integer, number
 from ..training import random_state, resume_for, set_random_state
 from .sim.boxes import noisy_boxes
 from .dataset import VehiclePairs, crop_boxes

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..checks import integer
+from ..arguments import integer
 
 SSAM_TTC_S = 1.5  # SSAM's default maximum TTC of a conflict
 SEVERE_PET_S = 1.5  # a severe crossing conflict

@@ -34,7 +34,7 @@ from torchvision.models.detection.rpn import RegionProposalNetwork
 from torchvision.ops import box_iou
 from tqdm import tqdm
 
-from ...checks import integer
+from ...arguments import integer
 from ...training import (VALIDATION_THRESHOLDS, Resume, device_of, random_state, set_random_state, synchronise,
                          warm_up_cosine)
 from .roi_align import SingleScaleRoIAlign

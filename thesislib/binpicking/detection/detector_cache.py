@@ -30,7 +30,7 @@ import numpy as np
 import torch
 import torchvision
 
-from ...checks import integer
+from ...arguments import integer
 from ...codehash import source_digest
 from ...parallel import threads
 from ...shards import locked

@@ -17,7 +17,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from ...results import resolve_results_dir
+from ...results import from_repo_root
 from ..pipeline import model_of, run_scores, trained_detector
 from ..sim.dataset import SEED_STRIDE
 from ..sim.scenes import SceneConfig
@@ -33,13 +33,13 @@ def _perceptions(spec: dict, device) -> tuple[dict, dict]:
     ``spec["matched"][kind][k]`` for the matched policies."""
     from ...jobs import read_output
 
-    records = read_output(resolve_results_dir(spec["records"]))
+    records = read_output(from_repo_root(spec["records"]))
     info = records["info"]
     detector = trained_detector(spec["detector"], info, device)  # the weights notebook 03's models learned on
     perceptions = {}
     for kind, runs in spec["runs"].items():
         for k, (folder, settings) in enumerate(runs):
-            out = read_output(resolve_results_dir(folder))
+            out = read_output(from_repo_root(folder))
             perceptions[(kind, k)] = Perception(detector, model_of(out, settings, device), info["score_threshold"],
                                                 run_scores(out)["pred"]["threshold"], spec["detector"]["image_size"])
     for kind, thresholds in spec.get("matched", {}).items():

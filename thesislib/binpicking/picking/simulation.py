@@ -61,7 +61,7 @@ import numpy as np
 from ...simulator import pybullet as pb
 import torch
 
-from ...checks import integer, number
+from ...arguments import integer, number
 from ...graphs import ObstructionGraph
 from ...graphs.metrics import assign_vertices
 from ...stats import EXPLORATORY, compare, compare_successes, estimate

@@ -30,7 +30,7 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from ...checks import integer, number
+from ...arguments import integer, number
 from .pair_boxes import crop_to_box, intersection_margin_boxes, union_boxes
 from ..detection.roi_align import roi_align_single
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
-from ...checks import number
+from ...arguments import number
 
 
 def _check_boxes(boxes: torch.Tensor, name: str) -> torch.Tensor:

@@ -21,7 +21,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from ...checks import integer
+from ...arguments import integer
 from ...graphs.metrics import EdgeConfusion, VmrnConfusion, assign_vertices, edge_confusion, vmrn_confusion
 from ...stats import f1_from_counts
 from ...training import VALIDATION_THRESHOLDS, Resume, device_of, random_state, set_random_state, synchronise

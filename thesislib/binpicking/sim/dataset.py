@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...checks import integer
+from ...arguments import integer
 from ... import shards
 from ...codehash import source_digest
 from ...results import atomic_write_npz, atomic_write_text, repo_root

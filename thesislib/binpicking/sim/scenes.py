@@ -31,7 +31,7 @@ import numpy as np
 from ...simulator import pybullet as pb
 import pybullet_data
 
-from ...checks import integer, number
+from ...arguments import integer, number
 from ...graphs import ObstructionGraph
 from .objects import KIND_WEIGHTS, KINDS, add_object
 

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ...checks import number
+from ...arguments import number
 from ...stats import EXPLORATORY, Comparison, estimate, verdict
 from ..safety import causal_line
 

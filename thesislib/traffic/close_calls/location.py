@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...checks import number
+from ...arguments import number
 from .pipeline import cell_counts, map_agreement, smooth
 
 

@@ -26,7 +26,7 @@ import torch
 from scipy.optimize import linear_sum_assignment
 from scipy.stats import rankdata
 
-from ...checks import integer
+from ...arguments import integer
 from ..sim.boxes import noisy_boxes
 from ..safety import (EVENT_RULE, EventRule, box_gap_px, causal_line, ground_gaps, pixels_to_ground,
                       time_to_collision, ttc_from_distance)

@@ -15,7 +15,7 @@ import torch
 from scipy.optimize import linear_sum_assignment
 from torchvision.ops import box_iou
 
-from ...checks import integer
+from ...arguments import integer
 
 
 def track_boxes(frames, boxes, min_iou: float = 0.2, max_missed: int = 5) -> np.ndarray:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...checks import number
+from ...arguments import number
 
 
 def corner_box(pixels: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...checks import integer
+from ...arguments import integer
 from ... import shards
 from ...camera import WideAngleCamera
 from ...codehash import source_digest

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...checks import integer, number
+from ...arguments import integer, number
 from .scene import HALF_ROAD_M, INTERSECTION, LANE_WIDTH_M, VEHICLE_KINDS
 
 MOVEMENTS = ("through", "left", "right")

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...camera import WideAngleCamera
-from ...checks import number
+from ...arguments import number
 from .frames import camera_from_vector, pose_vector  # noqa: F401 (a pose set's cameras, as shards store them)
 from .scene import HALF_ROAD_M, INTERSECTION
 

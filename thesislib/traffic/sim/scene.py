@@ -25,7 +25,7 @@ import numpy as np
 from ...simulator import pybullet as pb
 import pybullet_data
 
-from ...checks import integer
+from ...arguments import integer
 from ...camera import WideAngleCamera, box_corners
 from .boxes import corner_box
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from ...simulator import pybullet as pb
 
-from ...checks import integer
+from ...arguments import integer
 from ... import shards
 from ...camera import WideAngleCamera, box_corners
 from ...codehash import source_digest

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from ...checks import integer, number_list
+from ...arguments import integer, number_list
 from ...spherical.layers import S2Conv, SO3Conv
 from ...spherical.transforms import so3_integrate
 from ..distance import DistanceModule
@@ -287,7 +287,7 @@ PILOT_SEED = 1000  # the learning rates are chosen on a run of seed + PILOT_SEED
 
 
 def learning_rates(text: str) -> tuple[float, ...]:
-    """The grid ``"2e-3,4e-3"`` of ``lr_grid`` as floats (:func:`thesislib.checks.number_list`)."""
+    """The grid ``"2e-3,4e-3"`` of ``lr_grid`` as floats (:func:`thesislib.arguments.number_list`)."""
     return number_list("lr_grid", text, 0.0, 1.0)
 
 

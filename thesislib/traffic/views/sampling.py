@@ -33,7 +33,7 @@ import torch
 import torch.nn.functional as F
 
 from ...camera import WideAngleCamera
-from ...checks import integer, number
+from ...arguments import integer, number
 from ...spherical.grid import s2_grid
 
 VIEWS = ("planar", "normalised", "spherical")

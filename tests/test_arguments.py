@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from thesislib.checks import integer, number
+from thesislib.arguments import integer, number
 
 
 @pytest.mark.parametrize("kwargs, value, message", [

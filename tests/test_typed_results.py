@@ -1,4 +1,4 @@
-"""The typed views of results files (``thesislib.records``): what they refuse, and that a claim
+"""The typed views of results files (``thesislib.typed_results``): what they refuse, and that a claim
 reading a comparison through them still marks that stored comparison alone."""
 
 from dataclasses import dataclass
@@ -8,7 +8,7 @@ import pytest
 
 from thesislib.claims import Claim
 from thesislib.profiles import Field, MetricsView
-from thesislib.records import Record, StoredComparisons, comparisons, field, mapping, number, numbers
+from thesislib.typed_results import Record, StoredComparisons, comparisons, field, mapping, number, numbers
 from thesislib.results import jsonable, mark_primary
 from thesislib.stats import Comparison
 
