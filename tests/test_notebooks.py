@@ -62,7 +62,7 @@ def test_code_cells_are_short_and_narrow(path):
     for k, cell in enumerate(code, 1):
         lines = "".join(cell["source"]).splitlines()
         assert len(lines) <= MAX_CELL_LINES, f"{path.name}: code cell {k} has {len(lines)} lines"
-        long = [l for l in lines if len(l) > MAX_LINE and not l.startswith("params = resolve_scope(")]
+        long = [l for l in lines if len(l) > MAX_LINE and not l.startswith("nb = start(")]
         assert not long, f"{path.name}: code cell {k} has lines over {MAX_LINE} characters: {long[0]!r}"
 
 
@@ -89,7 +89,8 @@ ALLOWED_DEFINITIONS = {"06_vehicle_distances": 1}  # the helper of its two learn
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_is_in_the_toc_and_writes_its_chapters_results(path):
     assert f"notebooks/{path.stem}" in (ROOT / "_toc.yml").read_text()
-    assert f"Run(\"{path.stem}\"" in "".join("".join(c["source"]) for c in cells(path))
+    source = "".join("".join(c["source"]) for c in cells(path))
+    assert f'nb = start("{path.stem}", globals())' in source and "nb.run.write(" in source
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)

@@ -58,7 +58,7 @@ from .profiles import EXECUTORS, check_executor
 from .results import cpu_record, jsonable
 
 __all__ = ["EXECUTORS", "Executor", "Job", "complete", "current_folder", "default_root", "execute", "probe", "read_output",
-           "relative", "run", "slurm_submit", "write_output"]
+           "relative", "run", "run_mapping", "slurm_submit", "write_output"]
 DONE = "done.json"
 LARGE_BYTES = 64 * 2 ** 20  # arrays above this size get a .npy file of their own, read memory-mapped
 
@@ -284,6 +284,12 @@ class Executor:
         """The executor a notebook's resolved parameters name (its executor options and workers)."""
         return cls(**{k: params[k] for k in ("executor", "executor_folder", "slurm_partition", "slurm_gpus_per_job",
                                              "slurm_cpus_per_job", "slurm_minutes")}, workers=params.get("workers", 1))
+
+
+def run_mapping(jobs: Mapping[Any, Job], root, executor: Executor | None = None, device=None) -> dict[Any, dict[str, Any]]:
+    """:func:`run` of the values of ``jobs``, each output under its key: ``{key: output}`` in the
+    mapping's order (a notebook keeps its names instead of zipping lists back together)."""
+    return dict(zip(jobs, run(list(jobs.values()), root, executor, device)))
 
 
 def run(jobs: Sequence[Job], root, executor: Executor | None = None, device=None) -> list[dict[str, Any]]:

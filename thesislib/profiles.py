@@ -216,6 +216,9 @@ class Chapter:
     device_help: str = "auto | cpu | cuda"
     cpu_only: bool = False  # computes on the CPU whatever device says (and records cpu)
     jobs: bool = False  # its independent runs go through thesislib.jobs (any executor); else local only
+    # prepare(params) adjusts the resolved parameters in place before the run opens (a data source
+    # checked, the families it implies) and returns the keywords of thesislib.results.Run
+    prepare: Callable[[dict], dict] | None = None
 
     @property
     def all_options(self) -> dict[str, Option]:
@@ -276,8 +279,9 @@ class Chapter:
     def resolve_lines(self) -> str:
         """The opening lines of the notebook's second code cell, as :mod:`tools.parameters_cell`
         writes them: the parameters resolved from the cell above."""
-        return ("from thesislib.profiles import resolve_scope\n\n"
-                f'params = resolve_scope("{self.notebook}", globals())  # checked before any work\n')
+        return ("from thesislib.notebook import start\n\n"
+                f'nb = start("{self.notebook}", globals())  # parameters checked before any work; seeds set\n'
+                "params, used_device = nb.params, nb.device\n")
 
     def view(self, metrics: Mapping[str, Any]) -> MetricsView:
         return MetricsView(self, metrics)

@@ -5,8 +5,9 @@
 
 The chapter object is the one source of a notebook's parameters: their names, that ``None`` means
 the profile's value, and the comment that ``papermill --help-notebook`` shows as their meaning. The
-next cell opens with the generated call that resolves them (``resolve_scope(notebook, globals())``),
-which refuses a name that is no parameter, naming the closest one.
+next cell opens with the generated setup call (``nb = start(notebook, globals())``, from
+:mod:`thesislib.notebook`), which resolves them, refusing a name that is no parameter (naming the
+closest one), then opens the run, sets the seeds and picks the device.
 The setup cells collapse in the book but stay in the notebook for a re-runner: the parameters cell
 is tagged ``hide-cell`` and the next code cell (resolution, imports) ``hide-input``.
 """

@@ -271,6 +271,12 @@ def _detections_secondary(m) -> dict:
             if (family, name) != ("bin", "gn_detections_vs_gt") and c.verdict != "exploratory"}
 
 
+def _prepare_source(params: dict) -> dict:
+    from .sources import prepare_run  # the chapter object stays light: no torch at import
+
+    return prepare_run(params)
+
+
 # δ of every F1 claim of notebook 03, declared before any run
 F1_DELTA = 0.03
 F1_DELTA_REASON = ("3 F1 points: about one edge decision in thirty, the smallest gain that would change the "
@@ -455,6 +461,7 @@ RELATIONSHIP_MODELS = Chapter(
               smallest_effect_reason=F1_DELTA_REASON, optional=True),
     ),
     jobs=True,  # the detectors and every relationship run are jobs of thesislib.jobs
+    prepare=_prepare_source,
     seed_help="base random seed; run k of a model uses seed + k, the held-out lift scenes data seed seed + 1",
     device_help="auto | cpu | cuda: where the detector and the relationship modules train and predict",
 )

@@ -363,6 +363,19 @@ def load_simulated(root, family: str, n_scenes: int, image_size: int, seed: int,
 
 # --------------------------------------------------------------------------- the notebook's view
 
+def prepare_run(params: dict) -> dict:
+    """Notebook 03's ``Chapter.prepare``: its data source and root checked before any work (the root
+    kept as an absolute path); a real source is the one "family", its ablation runs on it, and its
+    run is the notebook's variant (``03_relationship_models-vmrd``). Returns the keywords of
+    :class:`thesislib.results.Run`."""
+    root = check_source(params["data_source"], params["data_root"])
+    params["data_root"] = None if root is None else str(root)
+    if params["data_source"] == "simulated":
+        return {}
+    params.update(families=params["data_source"], ablation_family=params["data_source"])
+    return {"variant": params["data_source"], "implied": ("families", "ablation_family")}
+
+
 def check_source(data_source: str, data_root: str | None) -> Path | None:
     """Validate notebook 03's ``data_source`` and ``data_root`` before any work; return the root
     (``None`` for the simulator, which needs none)."""
