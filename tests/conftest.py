@@ -15,6 +15,8 @@ ACROSS_MODULES = {
     "notebooks": "the committed notebooks: their parameters, their cells, the book's wiring",
     "results_files": "the results files that notebooks write, against the claims that read them",
     "executors_notebook": "notebooks run on each executor of thesislib.jobs",
+    "import_graph": "the package's layout: no import circle, no module over 500 lines",
+    "notebook_setup": "thesislib.notebook.start, the setup call every notebook makes",
 }
 
 

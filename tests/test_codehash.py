@@ -24,7 +24,7 @@ def test_the_generators_sources_follow_their_imports():
     assert {"thesislib/binpicking/sim/scenes.py", "thesislib/binpicking/sim/objects.py",
             "thesislib/graphs/__init__.py"} <= bins
     assert not any(p.startswith("thesislib/spherical/") for p in traffic | bins)
-    assert "thesislib/traffic/distance.py" not in traffic  # the models do not make the frames
+    assert not any(p.startswith("thesislib/traffic/distance/") for p in traffic)  # the models do not make the frames
     # nor do the pairs' reader and notebook 07's pose sets (which key only the frames of moving cameras)
     assert not {"thesislib/traffic/dataset.py", "thesislib/traffic/sim/poses.py"} & traffic
     assert "thesislib/profiles.py" not in bins  # imported only inside a function of the results writer

@@ -1,5 +1,5 @@
 """The book extension's pure parts, on hand-made rows: the forest plot, the comparison table and
-the scale-to-decide lines (``book/_ext/companion.py``, imported by path; no Sphinx build)."""
+the scale-to-decide lines (the package ``book/_ext/companion/``, imported by path; no Sphinx build)."""
 
 import math
 import sys

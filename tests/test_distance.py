@@ -263,7 +263,7 @@ def test_training_killed_inside_a_job_continues_at_its_next_epoch_with_the_same_
     epoch's validation, started again in the same job, gives the weights and history of a run never
     stopped."""
     from thesislib import jobs
-    from thesislib.traffic import distance
+    from thesislib.traffic.distance import training as distance  # the module whose train() reads them
 
     config = TrainConfig(epochs=4, frames_per_batch=8, lr=1e-2, k_noise=0.1, restart_epochs=2, weight_decay=0.0)
     whole, reference = train_no_pixel(data, data, config, seed=0, width=16)

@@ -1,10 +1,10 @@
-"""What notebook 06 reports (``thesislib.traffic.distance_report``), on hand-made per-frame errors."""
+"""What notebook 06 reports (``thesislib.traffic.distance.report``), on hand-made per-frame errors."""
 
 import numpy as np
 import pytest
 
 from thesislib.stats import family_confidence
-from thesislib.traffic import distance_report as report
+from thesislib.traffic.distance import report
 
 
 def _errors(gain: float, runs: int = 3, frames: int = 20, seed: int = 0) -> dict:
@@ -29,3 +29,16 @@ def test_the_noise_sweep_is_compared_over_the_levels_and_at_each_one():
     assert over.effect == pytest.approx(0.3) and over.confidence == 0.95
     assert list(by_level) == ["0.00", "0.20", "0.40"]
     assert all(c.confidence == pytest.approx(family_confidence(3)) for c in by_level.values())
+
+
+def test_the_old_module_name_is_a_deprecated_alias_of_the_report():
+    import importlib
+    import sys
+
+    sys.modules.pop("thesislib.traffic.distance_report", None)  # imported afresh, so that it warns
+    with pytest.warns(DeprecationWarning, match="thesislib.traffic.distance.report"):
+        alias = importlib.import_module("thesislib.traffic.distance_report")
+    public = [name for name in vars(report) if not name.startswith("_") and callable(getattr(report, name))
+              and getattr(getattr(report, name), "__module__", None) == report.__name__]
+    assert public and all(getattr(alias, name) is getattr(report, name) for name in public)
+    assert alias.ARM_PAIRS is report.ARM_PAIRS and alias.PRIMARY == report.PRIMARY

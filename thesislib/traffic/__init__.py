@@ -9,10 +9,12 @@ box noise, the distance modules, and the close calls of notebook 08. Its public 
 - :mod:`thesislib.traffic.dataset` -- The pairs of detected vehicles in simulated intersection
   frames (notebooks 06, 07 and 08);
 - :mod:`thesislib.traffic.distance` -- The thesis's distance-estimation module D_d and its ablation
-  D_d^no-pixel (Section 4.5, Figure 4.9);
-- :mod:`thesislib.traffic.distance_report` -- What notebook 06 reports from its trained modules: the
-  arms' test errors, their comparisons, the box-noise sweep's, and the two experiments beyond the
-  thesis;
+  D_d^no-pixel (Section 4.5, Figure 4.9): the module, its training, its evaluations, notebook 06's
+  runs, and (:mod:`thesislib.traffic.distance.report`) what notebook 06 reports from its trained
+  modules: the arms' test errors, their comparisons, the box-noise sweep's, and the two experiments
+  beyond the thesis;
+- :mod:`thesislib.traffic.distance_report` -- Deprecated alias of
+  :mod:`thesislib.traffic.distance.report`;
 - :mod:`thesislib.traffic.safety` -- Surrogate safety measures between vehicles on the ground plane
   (beyond the thesis, notebook 08);
 - :mod:`thesislib.traffic.sim` -- The simulated intersection of Chapter 4 (thesis Sections 4.1-4.2,

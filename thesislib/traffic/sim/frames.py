@@ -26,6 +26,7 @@ from ... import shards
 from ...camera import WideAngleCamera
 from ...codehash import source_digest
 from ...results import atomic_write_npz, atomic_write_text, repo_root
+from .pose_vectors import camera_from_vector, pose_vector  # noqa: F401 (the pairs' reader takes the first from here)
 from .scene import VEHICLE_KINDS, intersection_camera, simulate_frame
 
 FRAMES_PER_SHARD = 8
@@ -130,14 +131,3 @@ def generate_dataset(root=None, n_frames: int = 64, seed: int = 0, workers: int 
         shards.run(_make_shard, jobs, FRAMES_PER_SHARD, workers, "simulating intersections", "frame", progress,
                    folder=folder)
     return folder
-
-
-def pose_vector(camera: WideAngleCamera) -> np.ndarray:
-    """``(x, y, height, pitch, yaw)`` of a camera, metres and degrees: what a shard stores."""
-    return np.array([camera.position[0], camera.position[1], camera.height_m, camera.pitch_deg, camera.yaw_deg])
-
-
-def camera_from_vector(pose) -> WideAngleCamera:
-    """The inverse of :func:`pose_vector` (the thesis's lens)."""
-    x, y, h, pitch, yaw = (float(v) for v in pose)
-    return WideAngleCamera(height_m=h, pitch_deg=pitch, yaw_deg=yaw, position=np.array([x, y, h]))

@@ -18,7 +18,7 @@ import numpy as np
 
 from ...camera import WideAngleCamera
 from ...arguments import number
-from .frames import camera_from_vector, pose_vector  # noqa: F401 (a pose set's cameras, as shards store them)
+from .pose_vectors import camera_from_vector, pose_vector  # noqa: F401 (a pose set's cameras, as shards store them)
 from .scene import HALF_ROAD_M, INTERSECTION
 
 POSE_SETS = ("seen", "unseen", "extrapolated", "all")
