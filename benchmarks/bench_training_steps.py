@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from thesislib.binpicking.detection.detector import make_detector
-from thesislib.binpicking.relations.experiment import make_model
+from thesislib.binpicking.relations.arms import make_model
 from thesislib.binpicking.relations.training import SceneRecord, batch_loss
 from thesislib.spherical.caps import random_caps
 from thesislib.spherical.rpn import CircleRPN, loss_fn, targets

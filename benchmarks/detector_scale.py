@@ -31,7 +31,7 @@ import torch
 from detector_operating_point import SCORES, headline_detector  # this folder's script
 from thesislib.binpicking import pipeline
 from thesislib.binpicking.detection.detector import average_precision, detect
-from thesislib.binpicking.relations.experiment import load_scenes
+from thesislib.binpicking.relations.protocol import load_scenes
 from thesislib.binpicking.report import obstructed_recall
 from thesislib.arguments import integer
 

@@ -78,10 +78,11 @@ def test_mixed_precision_training_keeps_float32_weights_and_moves_them():
 
 def test_detector_precision_auto_follows_the_hardware(monkeypatch):
     import thesislib.binpicking.pipeline as pipeline
+    from thesislib.binpicking.pipeline import detector_jobs
 
-    monkeypatch.setattr(pipeline, "native_bf16", lambda device: True)
+    monkeypatch.setattr(detector_jobs, "native_bf16", lambda device: True)
     assert pipeline.detector_precision("auto", "cpu") == "bf16"
-    monkeypatch.setattr(pipeline, "native_bf16", lambda device: False)
+    monkeypatch.setattr(detector_jobs, "native_bf16", lambda device: False)
     assert pipeline.detector_precision("auto", "cpu") == "fp32"
     assert pipeline.detector_precision("bf16", "cpu") == "bf16"
     with pytest.raises(ValueError, match="detector_precision must be auto or one of fp32, bf16"):

@@ -127,7 +127,7 @@ def test_a_jobs_key_covers_the_modules_its_functions_import_when_they_run():
 
     # notebook 08's module runs import the distance module's training inside the job function, and
     # the pairs' closest distances come from a module that VehiclePairs imports inside its __init__
-    for helper in ("thesislib/traffic/distance.py", "thesislib/traffic/sim/separation.py"):
+    for helper in ("thesislib/traffic/distance/training.py", "thesislib/traffic/sim/separation.py"):
         assert helper in names("thesislib.traffic.close_calls.pipeline", True)
     assert "thesislib/traffic/sim/separation.py" not in names("thesislib.traffic.close_calls.pipeline", False)
     # notebook 03's jobs read the simulated scenes through a loader that imports the simulator when called

@@ -9,6 +9,7 @@ import torch
 
 from thesislib import jobs
 from thesislib.binpicking import pipeline
+from thesislib.binpicking.pipeline import detector_jobs, relation_jobs
 from thesislib.binpicking.pipeline import (RelationSettings, ablation_runs, detector_slices, fragment_masks,
                                            main_runs, records_of, split_family, fragments_in_test)
 
@@ -30,7 +31,7 @@ def _detector_output(tmp_path):
              for k, l in enumerate(labels[N_TRAIN:])]
     held = [(l["boxes"][[1, 0]] + 0.5, np.array([0.8, 0.7], np.float32)) for l in labels[HELD:N_TRAIN]]
     result = {"maps_bin": torch.randn(N, 8, S // 8, S // 8, generator=gen).half().numpy(),
-              **pipeline._found_arrays("bin_", found), **pipeline._found_arrays("held_bin_", held),
+              **detector_jobs._found_arrays("bin_", found), **detector_jobs._found_arrays("held_bin_", held),
               "info": {"score_threshold": 0.5}, "labels": {"bin": labels},
               "splits": {"bin": [N_TRAIN, N_TRAIN + N_VAL, N]}}
     return jobs.write_output(tmp_path / "detector_job-fake", result, {}), found
@@ -48,7 +49,7 @@ def _fold_outputs(tmp_path, folds=2):
         scenes = pipeline.fold_scenes(range(HELD), fold, folds)
         found = [(np.concatenate([_labels(k)["boxes"][[0, 2]] + 0.5, [[0, 0, 3, 3]]]).astype(np.float32),
                   np.array([0.9, 0.65, 0.95], np.float32)) for k in scenes]
-        result = {"scenes_bin": np.array(scenes), **pipeline._found_arrays("bin_", found),
+        result = {"scenes_bin": np.array(scenes), **detector_jobs._found_arrays("bin_", found),
                   "info": {"score_threshold": 0.6 + 0.1 * fold}}
         out.append(jobs.write_output(tmp_path / f"fold_job-{fold}", result, {}))
     return out
@@ -120,7 +121,7 @@ def test_a_relationship_run_trains_once_and_reads_back_the_same_numbers(tmp_path
     job = _job(folder)
     first = jobs.run([job], tmp_path / "jobs", jobs.Executor("submitit-debug"))[0]
     calls = []
-    monkeypatch.setattr(pipeline, "train_with_curves", lambda *a, **k: calls.append(1))
+    monkeypatch.setattr(relation_jobs, "train_with_curves", lambda *a, **k: calls.append(1))
     again = jobs.run([job], tmp_path / "jobs", jobs.Executor("submitit-debug"))[0]
     assert calls == []  # read from its folder, not trained again
     for boxes in ("pred", "gt", "pred_no_fragments"):

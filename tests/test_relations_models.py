@@ -367,7 +367,7 @@ def test_edge_box_coverage_counts_the_edges_the_model_can_score():
 def test_main_effects_average_each_factor_over_the_others():
     """A factor's main effect is the mean over the four settings of the other two factors of the F1
     difference between its on and off variants (each F1 from summed counts)."""
-    from thesislib.binpicking.relations.experiment import ABLATION, FACTORS, ablation_key, main_effects
+    from thesislib.binpicking.relations.ablation import ABLATION, FACTORS, ablation_key, main_effects
     from thesislib.stats import f1_from_counts
 
     rng = np.random.default_rng(2)
@@ -388,7 +388,7 @@ def test_thresholds_are_chosen_on_validation_and_reported_on_test(monkeypatch):
     """Validation and test scenes whose best thresholds differ: on validation every threshold in
     (0.2, 0.4] is perfect (0.4, nearest 0.5, is taken); on test only those above 0.6 are. The
     threshold is validation's, and the test scores are taken at it."""
-    from thesislib.binpicking.relations import experiment as relation_experiment
+    from thesislib.binpicking.relations import protocol as relation_experiment
 
     boxes = T([[0, 0, 10, 10], [5, 5, 15, 15], [8, 0, 20, 6]])
     pairs = np.array([[0, 1], [1, 0], [1, 2], [2, 1]])

@@ -7,6 +7,9 @@ import pytest
 import torch
 
 from thesislib.binpicking import report
+from thesislib.binpicking.pipeline import ArmRuns
+from thesislib.binpicking.relations.gap import _step_counts
+from thesislib.binpicking.summaries import ALL_PAIRS
 from thesislib.binpicking.relations.training import SceneRecord
 from thesislib.stats import family_confidence
 
@@ -61,7 +64,7 @@ def test_the_ablation_reads_every_variant_and_its_effects_are_one_family():
     effects = report.ablation_effects(counts)
     assert len(effects) == 4
     assert effects["message passing"]["confidence"] == pytest.approx(family_confidence(3))
-    assert effects[report.ALL_PAIRS]["confidence"] == pytest.approx(0.95)
+    assert effects[ALL_PAIRS]["confidence"] == pytest.approx(0.95)
     variants, factors = report.ablation_tables(rows, effects)
     assert variants.count("\n") == 9 + 1 and factors.count("\n") == 4 + 1  # a header, its rule, a row each
 
@@ -116,14 +119,15 @@ def test_only_the_first_familys_gn_is_primary_and_the_others_are_one_bonferroni_
                       "counts_pred": counts()}
     run = lambda a: {"pred": {"val_f1": 0.1, "test_f1": 0.1, "counts": np.array(a["counts_pred"][0])},
                      "gt": {"test_f1": 0.3}}
-    main = {(f, kind, k): run(scores()) for f in ("bin", "table") for kind in ("gn", "baseline") for k in range(3)}
-    detected = {(f, arm, k): run(scores()) for f in ("bin", "table") for arm in ("gn/detections", "baseline/detections")
-                for k in range(3)}
+    runs = lambda arms: ArmRuns(jobs={}, outputs={}, cached={},
+                                scores={f: {a: [run(scores()) for _ in range(3)] for a in arms} for f in ("bin", "table")})
+    main, detected = runs(("gn/gt", "baseline/gt")), runs(("gn/detections", "baseline/detections"))
     params = {"runs": 3, "detection_runs": 3, "mix_runs": 0}
     metrics = {"trivial": {f: {"pred": {"oracle": {"f1": 0.5}}} for f in ("bin", "table")},
                "detector": {"rgb": {f: {"obstructed_recall": 0.5, "ap50": 0.7} for f in ("bin", "table")}}}
-    trained, headline = report.end_to_end_metrics(["bin", "table"], main, detected, params,
+    trained, headline = report.end_to_end_metrics(["bin", "table"], [main, detected], params,
                                                   {"smallest_effect": 0.03, "thesis_effect": None}, metrics)
+    assert list(trained["bin"]["arms"]) == ["baseline/gt", "gn/gt", "baseline/detections", "gn/detections"]  # ARMS
     levels = {(f, name): c["confidence"] for f, t in trained.items() for name, c in t["comparisons"].items()}
     assert levels.pop(("bin", "gn_detections_vs_gt")) == 0.95
     assert all(v == pytest.approx(family_confidence(3)) for v in levels.values()) and len(levels) == 3  # secondary
@@ -163,7 +167,7 @@ def test_each_gap_step_changes_one_thing_and_is_scored_against_every_true_edge()
     kept, renumbered = report.misses_removed(r, np.array([[0, 1], [1, 2], [2, 0]]))
     assert kept.tolist() == [False, False, True] and renumbered.tolist() == [[1, 0]]
     model = _LeftOfOverlapping()
-    counts = {step: report._step_counts(model, [r], [r], 64, step).tolist() for step in report.GAP_STEPS}
+    counts = {step: _step_counts(model, [r], [r], 64, step).tolist() for step in report.GAP_STEPS}
     # (tp, fp, fn): perfect with every box; both edges lost with B; D draws A -> D and D -> C
     assert counts == {"gt": [[2, 0, 0]], "misses_removed": [[0, 0, 2]], "found_objects": [[0, 0, 2]],
                       "found_detections": [[0, 0, 2]], "detections": [[0, 2, 2]]}
@@ -183,7 +187,7 @@ def test_each_gap_step_changes_one_thing_and_is_scored_against_every_true_edge()
 def test_a_scene_where_the_detector_finds_nothing_loses_every_edge_at_every_step():
     r = _gap_scene()
     empty = SceneRecord(r.features, r.boxes, r.edges, np.zeros((0, 4), np.float32))
-    counts = {step: report._step_counts(_LeftOfOverlapping(), [empty], [empty], 64, step).tolist()
+    counts = {step: _step_counts(_LeftOfOverlapping(), [empty], [empty], 64, step).tolist()
               for step in report.GAP_STEPS[1:]}
     assert all(c == [[0, 0, 2]] for c in counts.values())
     assert report.unassigned_detections([empty]) == {"kept": 0, "unassigned": 0, "loose": 0, "stray_on_missed": 0,

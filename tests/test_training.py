@@ -71,7 +71,7 @@ def _relation_records():
 
 
 def _gn():
-    from thesislib.binpicking.relations.experiment import make_model
+    from thesislib.binpicking.relations.arms import make_model
 
     torch.manual_seed(0)
     return make_model("gn", 4, 2.0, in_channels=8)

@@ -286,10 +286,36 @@ class Executor:
                                              "slurm_cpus_per_job", "slurm_minutes")}, workers=params.get("workers", 1))
 
 
-def run_mapping(jobs: Mapping[Any, Job], root, executor: Executor | None = None, device=None) -> dict[Any, dict[str, Any]]:
-    """:func:`run` of the values of ``jobs``, each output under its key: ``{key: output}`` in the
-    mapping's order (a notebook keeps its names instead of zipping lists back together)."""
-    return dict(zip(jobs, run(list(jobs.values()), root, executor, device)))
+def run_mapping(jobs, root, executor: Executor | None = None, device=None):
+    """:func:`run` of every :class:`Job` in ``jobs`` -- a mapping ``{key: job}``, or mappings and
+    lists nested to any depth with jobs as leaves -- each output in its job's place: the same
+    structure with outputs for jobs, the jobs run in the order they appear (a notebook keeps its
+    names instead of zipping lists back together)."""
+    leaves: list[Job] = []
+
+    def collect(node):
+        if isinstance(node, Job):
+            leaves.append(node)
+        elif isinstance(node, Mapping):
+            for value in node.values():
+                collect(value)
+        elif isinstance(node, (list, tuple)):
+            for value in node:
+                collect(value)
+        else:
+            raise TypeError(f"jobs must hold Jobs in mappings and lists; got a {type(node).__name__}")
+
+    collect(jobs)
+    outputs = iter(run(leaves, root, executor, device))
+
+    def rebuild(node):
+        if isinstance(node, Job):
+            return next(outputs)
+        if isinstance(node, Mapping):
+            return {key: rebuild(value) for key, value in node.items()}
+        return [rebuild(value) for value in node]
+
+    return rebuild(jobs)
 
 
 def run(jobs: Sequence[Job], root, executor: Executor | None = None, device=None) -> list[dict[str, Any]]:

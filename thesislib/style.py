@@ -9,6 +9,7 @@ PALETTE = {
     "muted": "#878787",
     "thesis": "#762a83",   # the thesis's own numbers
     "ours": "#e08214",     # our reproduction
+    "no_action": "#000000",  # doing nothing first (notebook 09's direct lift)
 }
 CYCLE = ["#2166ac", "#e08214", "#1b7837", "#b2182b", "#762a83", "#35978f", "#878787"]
 
@@ -53,3 +54,10 @@ def span(values, digits: int = 3) -> str:
         return "—"
     low, high = min(values), max(values)
     return f"{low:.{digits}f}" if len(values) == 1 else f"{low:.{digits}f}–{high:.{digits}f}"
+
+
+def show(markdown: str) -> None:
+    """Display ``markdown`` (a table of :func:`markdown_table`, a paragraph) as a notebook's output."""
+    from IPython.display import Markdown, display
+
+    display(Markdown(markdown))
