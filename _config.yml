@@ -10,7 +10,7 @@ exclude_patterns: [_build, .venv, data, results, "**.ipynb_checkpoints", README.
 
 execute:
   # Notebooks run at build time; the cache is keyed by thesislib's code and the profile
-  # (book/_ext/companion.py), so it never serves results made by older code.
+  # (book/_ext/companion/cache.py), so it never serves results made by older code.
   execute_notebooks: cache
   timeout: 3600
   allow_errors: false

@@ -107,15 +107,15 @@ def test_unknown_notebook():
 
 
 def test_param_choices_bounds_and_kinds():
-    param = Param("str", "bin", "bin", "table", "a family", choices=("bin", "table"))
+    param = Param(str, smoke="bin", book="bin", full="table", help="a family", choices=("bin", "table"))
     assert param.check("family", "bin") == "bin" and param.default("full") == "table"
     with pytest.raises(ValueError, match="family must be one of bin, table"):
         param.check("family", "shelf")
     with pytest.raises(ValueError, match=r"x must be an integer <= 3, got 5"):
-        resolve("smoke", {"x": Param("int", 5, 1, 1, "a count", high=3)})
-    assert resolve("book", {"x": Param("int", 5, 1, 1, "a count", high=3)})["x"] == 1
+        resolve("smoke", {"x": Param(int, smoke=5, book=1, full=1, help="a count", high=3)})
+    assert resolve("book", {"x": Param(int, smoke=5, book=1, full=1, help="a count", high=3)})["x"] == 1
     with pytest.raises(TypeError, match="kind must be one of int, float, str"):
-        Param("list", [], [], [], "no lists")
+        Param(list, smoke=[], book=[], full=[], help="no lists")
 
 
 def test_seeding_is_reproducible():
@@ -376,7 +376,7 @@ def test_constraints_name_their_parameters():
     message = str(error.value)
     assert message.endswith("got rgbd_runs=3, runs=2")  # not every name that contains "runs"
     with pytest.raises(ValueError, match="a constraint names parameters it has not"):
-        Chapter("x", "x", {"a": Param("int", 1, 1, 1, "a")}, {},
+        Chapter("x", "x", {"a": Param(int, smoke=1, book=1, full=1, help="a")}, {}, thesis_chapter=3,
                 constraints=(Constraint(lambda p: True, "b must be small", ("b",)),))
 
 

@@ -83,11 +83,10 @@ def test_mark_primary_tags_the_stored_comparison_a_claim_reads_and_only_it():
 
     read = lambda m: Comparison.from_dict(m["comparisons"]["b"])
     derived = lambda m: _comparison(m["comparisons"]["a"]["effect"] * 3)
-    claims = [Claim("reads", "", "", "", "nb", primary=read, smallest_effect=0.1, smallest_effect_reason="r"),
-              Claim("derives", "", "", "", "nb", primary=derived, smallest_effect=0.1, smallest_effect_reason="r"),
-              Claim("other_file", "", "", "", "nb-vmrd", primary=read, smallest_effect=0.1, smallest_effect_reason="r"),
-              Claim("missing", "", "", "", "nb", primary=lambda m: read(m["absent"]), smallest_effect=0.1,
-                    smallest_effect_reason="r")]
+    claim = lambda key, notebook, primary: Claim(key=key, where="", statement="", thesis="", notebook=notebook,
+                                                 primary=primary, smallest_effect=0.1, smallest_effect_reason="r")
+    claims = [claim("reads", "nb", read), claim("derives", "nb", derived), claim("other_file", "nb-vmrd", read),
+              claim("missing", "nb", lambda m: read(m["absent"]))]
     chapter = SimpleNamespace(claims=claims, view=lambda m: m)
     stored = jsonable({"comparisons": {"a": _comparison(1.0).as_dict(), "b": _comparison(2.0).as_dict()}})
     marked = mark_primary(stored, chapter, "nb")
@@ -119,8 +118,8 @@ def test_mark_primary_tells_equal_comparisons_apart_by_what_the_claim_reads():
     from thesislib.stats import Comparison
 
     reader = lambda key: (lambda m: Comparison.from_dict(m["comparisons"][key]))
-    claims = [Claim(key, "", "", "", "nb", primary=reader(key), smallest_effect=0.1, smallest_effect_reason="r")
-              for key in ("x", "y")]
+    claims = [Claim(key=key, where="", statement="", thesis="", notebook="nb", primary=reader(key),
+                    smallest_effect=0.1, smallest_effect_reason="r") for key in ("x", "y")]
     stored = jsonable({"comparisons": {k: _comparison(0.0).as_dict() for k in ("w", "x", "y")}})  # all three equal
     assert mark_primary(stored, SimpleNamespace(claims=claims, view=lambda m: m), "nb") == \
         [("x", ("comparisons", "x")), ("y", ("comparisons", "y"))]

@@ -56,8 +56,9 @@ def test_a_claim_reading_through_the_view_marks_the_one_comparison_it_reads():
     stored = {"comparisons": {"bin": {"first": _comparison(1.0), "second": _comparison(1.0)}}}
     chapter = SimpleNamespace(notebook="nb", metrics={"comparisons": Field(dict, "", parse=comparisons)})
     chapter.view = lambda m: MetricsView(chapter, m)
-    chapter.claims = [Claim("reads", "", "", "", "nb", primary=lambda m: m.comparisons["bin"]["second"],
-                            smallest_effect=0.1, smallest_effect_reason="r")]
+    chapter.claims = [Claim(key="reads", where="", statement="", thesis="", notebook="nb",
+                            primary=lambda m: m.comparisons["bin"]["second"], smallest_effect=0.1,
+                            smallest_effect_reason="r")]
     assert mark_primary(stored, chapter, "nb") == [("reads", ("comparisons", "bin", "second"))]
     assert stored["comparisons"]["bin"]["second"]["primary"] is True
     assert "primary" not in stored["comparisons"]["bin"]["first"]

@@ -17,6 +17,10 @@ verdict is the primary comparison judged with these δ and Δ (one of the five o
 read by today's rule. ``secondary`` reads the claim's family of secondary comparisons, whose
 intervals the notebook took at the family's Bonferroni level; notebooks pass ``claim.effects`` to
 their comparisons.
+
+A claim is declared by keyword (``Claim(key=..., where=..., statement=..., thesis=..., ours=...)``)
+inside its notebook's :class:`thesislib.profiles.Chapter`, which gives it its ``notebook``; the
+row's thesis chapter is that chapter object's ``thesis_chapter``.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-from .profiles import chapter, chapters
+from .profiles import chapters
 from .results import changed_code
 from .stats import Comparison, runs_to_decide
 
@@ -32,13 +36,17 @@ from .stats import Comparison, runs_to_decide
 KINDS = ("reproduction", "design", "beyond")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Claim:
+    """One claim of the thesis and how our notebook's metrics test it; every field by keyword."""
+
     key: str
     where: str  # section, figure or table of the thesis
     statement: str  # the claim, in our words
     thesis: str  # the thesis's figure
-    notebook: str  # the notebook that measures it
+    # the notebook that measures it: left out, the Chapter that holds the claim binds its own; named
+    # only for a variant of that notebook ("03_relationship_models-vmrd": a run on data we cannot ship)
+    notebook: str = ""
     ours: Callable[[Any], str] | None = None  # our figure, from that notebook's metrics (a MetricsView)
     verdict: Callable[[Any], str] | None = None  # agrees / differs, from that notebook's metrics
     optional: bool = False  # a row only when a results file exists (a run on data we cannot ship)
@@ -55,6 +63,9 @@ class Claim:
     thesis_effect_reason: str = ""
 
     def __post_init__(self):
+        if not isinstance(self.notebook, str):
+            raise ValueError(f"claim {self.key}: notebook must be a notebook's name (or left out); got "
+                             f"{self.notebook!r}")
         if self.kind not in KINDS:
             raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {self.kind!r}")
         if self.primary is not None and (self.smallest_effect is None or not self.smallest_effect_reason):
@@ -68,8 +79,6 @@ class Claim:
         return {"smallest_effect": self.smallest_effect, "thesis_effect": self.thesis_effect}
 
 
-CHAPTER_OF_NOTEBOOK = {"01": "Chapter 3", "02": "Chapter 3", "03": "Chapter 3", "09": "Chapter 3", "04": "Chapter 4",
-                       "05": "Chapter 4", "06": "Chapter 4", "07": "Chapter 4", "08": "Chapter 4"}
 STALE = "the results file lacks this claim's numbers (made by older code: rerun its notebook)"
 
 
@@ -97,7 +106,12 @@ def in_words(c: Comparison, first: str, second: str, unit: str = "") -> str:
 
 def all_claims() -> tuple[Claim, ...]:
     """Every chapter's claims, in book order."""
-    return tuple(claim for ch in chapters().values() for claim in ch.claims)
+    return tuple(claim for _, claim in _claims_by_chapter())
+
+
+def _claims_by_chapter():
+    """Every claim with the chapter object that holds it, in book order."""
+    return [(ch, claim) for ch in chapters().values() for claim in ch.claims]
 
 
 def older_code(record: Mapping[str, Any], root=None) -> str | None:
@@ -123,7 +137,7 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
     if kind is not None and kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
     rows, older_of = [], {}
-    for claim in all_claims():
+    for held_by, claim in _claims_by_chapter():
         if kind is not None and claim.kind != kind:
             continue
         if claim.optional and claim.notebook not in results and claim.notebook not in full:
@@ -133,7 +147,7 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
             if rec is None or reader is None:
                 return None
             try:
-                return reader(chapter(claim.notebook).view(rec["metrics"]))
+                return reader(held_by.view(rec["metrics"]))
             except (KeyError, TypeError, IndexError):  # a file written before this claim's numbers existed
                 return STALE
 
@@ -159,7 +173,7 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
             verdict = f"provisional: {verdict}"
         secondary = read(claim.secondary, full if claim.notebook in full else results)
         rows.append({"key": claim.key, "short": claim.short or claim.key, "notebook": claim.notebook, "kind": claim.kind,
-                     "chapter": CHAPTER_OF_NOTEBOOK.get(claim.notebook[:2], "Chapter 3"),
+                     "chapter": held_by.thesis_chapter_name,
                      "where": claim.where, "claim": claim.statement, "thesis": claim.thesis,
                      "ours": ours or "—", "ours_full": ours_full or "—", "verdict": verdict,
                      "primary": primary, "primary_full": primary_full, "unit": claim.unit,

@@ -7,7 +7,10 @@ Each notebook is described by one :class:`Chapter`, declared next to the code it
 (``thesislib/<topic>/chapters.py``) and found by :func:`chapters`: its parameters, each a
 :class:`Param` with its type, bounds, meaning and the value of every profile; the constraints
 between them; the notebook-level :class:`Option` s; the schema of its metrics (:class:`Field`);
-its claims (:class:`thesislib.claims.Claim`) and the thesis's reference figures.
+its claims (:class:`thesislib.claims.Claim`), each measured by that notebook; the thesis's chapter
+it belongs to (``thesis_chapter``); and the thesis's reference figures. Params and claims are
+declared by keyword, a Param's help in one line: a parameter's reasons and history go in its
+chapter module's docstring.
 
 :meth:`Chapter.resolve` (or :func:`resolve_notebook`) turns a notebook's parameters cell into
 validated, resolved parameters and raises :class:`ValueError` naming the parameter and what is
@@ -24,7 +27,7 @@ import json
 import os
 import pkgutil
 import types
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field, replace
 from typing import Any, Callable, Mapping
 
 from .arguments import integer, number
@@ -32,19 +35,24 @@ from .arguments import integer, number
 PROFILES = ("smoke", "book", "full")
 DEVICES = ("auto", "cpu", "cuda")
 PROFILE_ENV = "THESISLIB_PROFILE"
-KINDS = {"int": int, "float": float, "str": str}
+KINDS = (int, float, str)  # the types a Param may have
+HELP_WIDTH = 90  # a Param's help: one line of at most this many characters
 
 
 @dataclass(frozen=True)
 class Param:
-    """One profile-dependent parameter: its type, its meaning, each profile's value and its bounds.
+    """One profile-dependent parameter: its type, then by keyword each profile's value, its meaning
+    and its bounds: ``Param(int, smoke=16, book=240, full=5000, help="scenes per family", low=8)``.
 
-    ``kind`` is ``"int"``, ``"float"`` or ``"str"``; ``low``/``high`` bound numbers (inclusive);
-    ``choices`` restricts strings; ``optional`` lets a profile's value be ``None`` (its meaning in
-    ``help``), which an explicit value overrides.
+    ``kind`` is the Python type ``int``, ``float`` or ``str``; ``low``/``high`` bound numbers
+    (inclusive); ``choices`` restricts strings; ``optional`` lets a profile's value be ``None`` (its
+    meaning in ``help``), which an explicit value overrides. ``help`` is one short line (at most
+    :data:`HELP_WIDTH` characters): it is what ``papermill --help-notebook`` and the parameters
+    cell's comment show; a parameter's reasons and history go in its chapter module's docstring.
     """
 
-    kind: str
+    kind: type
+    _: KW_ONLY
     smoke: Any
     book: Any
     full: Any
@@ -55,8 +63,15 @@ class Param:
     optional: bool = False
 
     def __post_init__(self):
-        if self.kind not in KINDS:
-            raise TypeError(f"kind must be one of {', '.join(KINDS)}; got {self.kind!r}")
+        if not isinstance(self.kind, type) or self.kind not in KINDS:
+            raise TypeError(f"kind must be one of {', '.join(k.__name__ for k in KINDS)} (the Python type, not its "
+                            f"name); got {self.kind!r}")
+        one_line = isinstance(self.help, str) and self.help.strip() and "\n" not in self.help
+        if not one_line or len(self.help) > HELP_WIDTH:
+            raise ValueError(f"help must be one line of 1 to {HELP_WIDTH} characters (a parameter's reasons go in its "
+                             f"chapter module's docstring); got {len(str(self.help))} characters: {self.help!r}")
+        if "=" in self.help:  # papermill --help-notebook skips a parameters-cell line with two '=' signs
+            raise ValueError(f"help may not contain '=' (papermill could not read the parameter); got {self.help!r}")
 
     def default(self, profile: str) -> Any:
         """The value of ``profile``."""
@@ -64,9 +79,9 @@ class Param:
 
     def check(self, name: str, value: Any) -> Any:
         """``value`` converted to the parameter's type, or a ``ValueError`` naming ``name``."""
-        if self.kind == "int":
+        if self.kind is int:
             return integer(name, value, self.low, self.high, optional=self.optional)
-        if self.kind == "float":
+        if self.kind is float:
             return number(name, value, self.low, self.high, optional=self.optional)
         if value is None and self.optional:
             return None
@@ -200,17 +215,29 @@ class Constraint:
     names: tuple[str, ...]
 
 
+# The thesis's chapters that notebooks reproduce: a Chapter's thesis_chapter (the book's page and the
+# forest plot group its claims by it, as "Chapter 3")
+THESIS_CHAPTERS = (3, 4)
+
+
 @dataclass(frozen=True)
 class Chapter:
-    """Everything one notebook declares: see the module's docstring."""
+    """Everything one notebook declares: see the module's docstring.
+
+    ``thesis_chapter`` is the number of the thesis's chapter (one of :data:`THESIS_CHAPTERS`) that
+    the notebook belongs to; :attr:`thesis_chapter_name` is how the book names it ("Chapter 3").
+    Its claims take their ``notebook`` from it: a claim names one only where it is measured by a
+    variant of this notebook (``03_relationship_models-vmrd``), and any other is refused.
+    """
 
     notebook: str  # the notebook's file name without .ipynb
     title: str
     params: Mapping[str, Param]
     metrics: Mapping[str, Field]
+    thesis_chapter: int | None = None  # required: one of THESIS_CHAPTERS (None is refused)
     constraints: tuple[Constraint, ...] = ()
     options: Mapping[str, Option] = field(default_factory=dict)
-    claims: tuple = ()  # of thesislib.claims.Claim
+    claims: tuple = ()  # of thesislib.claims.Claim; each claim's notebook is bound to this one
     references: Mapping[str, Any] = field(default_factory=dict)  # the thesis's figures, quoted once
     seed_help: str = "base random seed; run k uses seed + k"
     device_help: str = "auto | cpu | cuda"
@@ -219,6 +246,11 @@ class Chapter:
     # prepare(params) adjusts the resolved parameters in place before the run opens (a data source
     # checked, the families it implies) and returns the keywords of thesislib.results.Run
     prepare: Callable[[dict], dict] | None = None
+
+    @property
+    def thesis_chapter_name(self) -> str:
+        """The thesis's chapter as the book names it: ``"Chapter 3"``."""
+        return f"Chapter {self.thesis_chapter}"
 
     @property
     def all_options(self) -> dict[str, Option]:
@@ -238,10 +270,27 @@ class Chapter:
         return {name: p.default(profile) for name, p in self.params.items()}
 
     def __post_init__(self):
+        if type(self.thesis_chapter) is not int or self.thesis_chapter not in THESIS_CHAPTERS:
+            raise ValueError(f"{self.notebook}: thesis_chapter must be the number of the thesis's chapter it belongs "
+                             f"to, one of {', '.join(map(str, THESIS_CHAPTERS))}; got {self.thesis_chapter!r}")
         for c in self.constraints:
             unknown = [n for n in c.names if n not in self.params and n not in STANDARD_NAMES]
             if not c.names or unknown:
                 raise ValueError(f"{self.notebook}: a constraint names parameters it has not: {unknown or 'none'}")
+        object.__setattr__(self, "claims", tuple(self._bound(c) for c in self.claims))
+
+    def _bound(self, claim):
+        """``claim`` with this chapter's notebook, unless it names this notebook or a variant of it
+        (``<notebook>-<variant>``, a run on other data); a claim naming another is refused."""
+        named = claim.notebook
+        if not named:
+            return replace(claim, notebook=self.notebook)
+        variant = named.startswith(self.notebook + "-") and len(named) > len(self.notebook) + 1
+        if named != self.notebook and not variant:
+            raise ValueError(f"{self.notebook}: claim {claim.key} names notebook {named!r}; a chapter's claims are "
+                             f"measured by its notebook (leave notebook out) or a variant of it "
+                             f"({self.notebook}-<variant>)")
+        return claim
 
     def resolve(self, profile: str, **params: Any) -> dict[str, Any]:
         """:func:`resolve` against this chapter's parameters, then its constraints."""
@@ -317,7 +366,7 @@ class Chapter:
                   for name, o in self.all_options.items()]
         for name, p in self.params.items():
             suffix = "" if p.optional else "; None: the profile's default"
-            lines.append(f"{name}: Optional[{p.kind}] = None  # {p.help}{suffix}")
+            lines.append(f"{name}: Optional[{p.kind.__name__}] = None  # {p.help}{suffix}")
         return "\n".join(lines)
 
 

@@ -1,155 +1,70 @@
 """The chapter objects of notebooks 02 (simulated bins), 03 (relationship models) and 09 (picking
-order): their parameters, metrics, claims."""
+order): their parameters, metrics, claims. The typed views of their metrics are the records of
+:mod:`thesislib.binpicking.result_types` (importable from here too).
+
+A parameter's ``help`` is one line, what ``papermill --help-notebook`` and the parameters cell
+show; where there is more to say, it is said here.
+
+Parameters of notebook 03, in more words:
+
+- ``families``: the thesis trains and compares on two data sets; ours are the simulated families
+  ``bin`` and ``table``, either or both, separated by commas.
+- ``detector_width``: the channels of the backbone's first stride-4 convolutions; its stride-8 map
+  has 4 x width channels before the 256-channel projection.
+- ``detector_lr``: the peak learning rate at batch 4 of SGD with warm-up and a cosine schedule,
+  from the sweep of ``benchmarks/detector_schedule.py`` on the validation scenes.
+- ``detector_precision``: ``fp32`` gives the same numbers on every CPU of a kind; ``bf16`` (mixed
+  precision) is faster where the CPU has AVX-512 BF16 or AMX, and gives different numbers;
+  ``auto`` takes bf16 where the device computes it natively.
+- ``detector_threads``: a fixed number, part of the detector's cache key, so that a run's numbers
+  do not depend on the machine; the detectors train side by side, so this times the detectors
+  trained may not exceed ``workers``.
+- ``detector_holdout``: these training scenes give the detector's learning curve and its score
+  threshold.
+- ``detector_nms``: the IoU of the detector's non-maximum suppression of boxes. None: the best mean
+  AP on the held-out training scenes among 0.5, 0.6 and 0.7. torchvision's default is 0.5, which
+  can suppress an obstructed object behind its obstructor (``benchmarks/detector_operating_point.py``).
+- ``detector_folds``: a detector per fold trains on the detector's training scenes outside the fold
+  and finds the boxes that the detection-trained relationship modules learn from on the fold's
+  scenes.
+- ``fold_iterations``: book: half the headline detector's, the same epochs over half the scenes
+  with two folds; full: the headline detector's.
+- ``detection_runs``: seeds of each relationship model; 0: none; run k pairs with the
+  ground-truth-trained run k.
+- ``mix_runs``: exploratory below ``detection_runs``' count.
+- ``fragment_pixels``: objects with fewer visible pixels (at 256 x 256) are ignored regions of the
+  detector's loss; 0: none.
+- ``ablation_iterations``: equal to ``iterations``, so that the full model's runs are reused as the
+  ablation's first seeds.
+- ``rgbd_runs``: beyond the thesis; 0: no RGB-D rows; fewer than ``runs``: exploratory.
+- ``width``: the thesis's modules have 256 channels there.
+- ``score_threshold``: the detector score from which a box is an object for the relationship
+  modules. None: the best box F1 on the held-out training scenes.
+- ``workers``: processes that simulate the scenes, and train the detectors and the relationship
+  runs side by side, one thread each.
+
+Parameters of notebook 09, in more words:
+
+- ``policies``: names of :data:`thesislib.binpicking.picking.policies.POLICIES`, separated by
+  commas (a name outside them is refused, naming them all).
+- ``calibration_scenes``: notebook 03's validation scenes of each family, on which the baseline's
+  edge threshold is matched to remove as many objects as the GN's.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
 from ..claims import Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
-from ..typed_results import Record, comparisons, field, mapping, number, numbers
+from ..typed_results import comparisons, mapping
 from ..stats import Comparison
 from ..style import span
 from .picking.policies import POLICIES
+# the typed views of their metrics, importable from here too (some only re-exported)
+from .result_types import (ArmScores, DetectionTrained, EndToEnd, GapSteps, PolicyScores,  # noqa: F401
+                           PredictorScores, RunScores, SceneStatistics, StepScore, TransferShare)
 
-
-def _optional(parse: Callable) -> Callable:
-    return lambda value: None if value is None else parse(value)
-
-
-# --------------------------------------------------------------------------- the typed views of their metrics
-
-@dataclass(frozen=True)
-class SceneStatistics(Record):
-    """Notebook 02's label statistics of one family (``metrics["statistics"][family]``)."""
-
-    scenes: int
-    objects_per_scene: dict
-    edges_per_scene: dict
-    class_imbalance: dict
-    scenes_with_two_cycle: float
-    scenes_with_longer_cycle: float
-    edges_in_two_cycle: float
-    edges_with_occluded_boundary: float
-    edges_with_boundary_over_half_covered: float
-    edges_thesis_occluded_pattern: float
-    edges_small_overlap: float
-
-
-@dataclass(frozen=True)
-class RunScores(Record):
-    """One model's runs on one family (``metrics["f1"][family][kind]``): per run, the final curve
-    values, test F1 and thresholds with both kinds of box, test AP with ground-truth boxes, and test
-    F1 with the fragments left out (``None`` where fragments are not known)."""
-
-    train: list = field(numbers)
-    val_pred_boxes: list = field(numbers)
-    val_gt_boxes: list = field(numbers)
-    test_pred_boxes: list = field(numbers)
-    test_gt_boxes: list = field(numbers)
-    threshold_pred_boxes: list = field(numbers)
-    threshold_gt_boxes: list = field(numbers)
-    test_ap_gt_boxes: list = field(numbers)
-    test_pred_boxes_no_fragments: list | None = field(_optional(numbers))
-
-
-@dataclass(frozen=True)
-class PredictorScores(Record):
-    """A trivial or perfect predictor's typed counts and scores (``metrics["trivial"][family][boxes][name]``)."""
-
-    tp: int
-    fp: dict
-    fn: dict
-    tn: dict
-    images: int
-    precision: float = field(number)
-    recall: float = field(number)
-    f1: float = field(number)
-
-
-@dataclass(frozen=True)
-class ArmScores(Record):
-    """One arm's runs (model and training boxes): validation and test F1 with the detector's boxes,
-    test F1 with ground-truth boxes, the per-scene test counts ``(runs, scenes, 3)``."""
-
-    val_pred_boxes: list = field(numbers)
-    test_pred_boxes: list = field(numbers)
-    test_gt_boxes: list = field(numbers)
-    counts_pred: list
-
-
-@dataclass(frozen=True)
-class DetectionTrained(Record):
-    """A family's arms (``metrics["detection_trained"][family]``) and each detection-trained arm
-    against its model's ground-truth-trained one."""
-
-    arms: dict = field(mapping(ArmScores.from_dict))
-    comparisons: dict = field(comparisons)
-
-
-@dataclass(frozen=True)
-class EndToEnd(Record):
-    """A family's end-to-end headline (``metrics["end_to_end"][family]``, issue 31's keys)."""
-
-    best_arm: str
-    pred_box_f1: float = field(number)
-    pred_box_f1_runs: list = field(numbers)
-    gt_box_f1: float = field(number)
-    ceiling: float = field(number)
-    obstructed_recall: float = field(number)
-    ap50: float = field(number)
-    share_of_gt_box_f1: float | None = field(number)
-    share_of_ceiling: float | None = field(number)
-
-
-@dataclass(frozen=True)
-class StepScore(Record):
-    f1: float = field(number)
-    f1_runs: list = field(numbers)
-
-
-@dataclass(frozen=True)
-class TransferShare(Record):
-    """What a module that transferred perfectly to the detector's boxes would keep
-    (``report.transfer_share``): its precision and recall with ground-truth boxes, the share of true
-    edges whose objects are both found, the F1 after the misses and its share of the ceiling."""
-
-    precision: float = field(number)
-    recall: float = field(number)
-    found_share: float = field(number)
-    f1: float = field(number)
-    share_of_ceiling: float = field(number)
-
-
-@dataclass(frozen=True)
-class GapSteps(Record):
-    """One arm of a family from ground-truth to detector boxes (``metrics["gap_steps"][family][arm]``):
-    each step's F1, each step against the one before, and the formula's perfect transfer."""
-
-    steps: dict = field(mapping(StepScore.from_dict))
-    comparisons: dict = field(comparisons)
-    transfer: TransferShare = field(TransferShare.from_dict)
-
-
-@dataclass(frozen=True)
-class PolicyScores(Record):
-    """One picking policy's episodes (``metrics["policies"][policy]``): means, and the intervals of
-    four of them."""
-
-    success: float = field(number)
-    removed: float = field(number)
-    unnecessary: float = field(number)
-    disturbance_m: float = field(number)
-    failed_picks: float = field(number)
-    episodes: int
-    runs: int
-    success_interval: dict
-    removed_interval: dict
-    unnecessary_interval: dict
-    disturbance_m_interval: dict
-    target_missed: float = field(number)
-    stopped_at_max_picks: int
 
 FAMILY_NAMES = ("bin", "table")
 DATA_DIR = Option("data/binpicking", "where data sets and trained models are cached (relative: from the repository root)",
@@ -173,12 +88,14 @@ def _two_cycles_verdict(m) -> str:
 BIN_SCENES = Chapter(
     notebook="02_bin_scenes",
     title="Simulated bins and their obstruction labels (Sections 3.2, 3.4)",
+    thesis_chapter=3,
     params={
-        "n_scenes": Param("int", 16, 240, 5000, "scenes simulated per family (bin, table); notebook 03 trains on them",
-                          low=1, high=999_999),
-        "image_size": Param("int", 128, 256, 256, "rendered image side in pixels", low=64, high=1024),
-        "n_physical": Param("int", 2, 12, 200, "scenes per family also labelled by lifting each object", low=0),
-        "workers": Param("int", 2, 2, 2, "processes simulating scenes in parallel", low=1, high=64),
+        "n_scenes": Param(int, smoke=16, book=240, full=5000, low=1, high=999_999,
+                          help="scenes simulated per family (bin, table); notebook 03 trains on them"),
+        "image_size": Param(int, smoke=128, book=256, full=256, low=64, high=1024, help="rendered image side in pixels"),
+        "n_physical": Param(int, smoke=2, book=12, full=200, low=0,
+                            help="scenes per family also labelled by lifting each object"),
+        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64, help="processes simulating scenes in parallel"),
     },
     options={"data_dir": DATA_DIR},
     metrics={
@@ -192,8 +109,9 @@ BIN_SCENES = Chapter(
         "summary": SUMMARY,
     },
     claims=(
-        Claim("two_cycles_missing", "§3.2, §3.6", "Real clutter has 2-cycles, which MetaGraspNetV2's and VMRD's "
-              "labels lack.", "2-cycles absent from the labels", "02_bin_scenes", _two_cycles_ours, _two_cycles_verdict,
+        Claim(key="two_cycles_missing", where="§3.2, §3.6",
+              statement="Real clutter has 2-cycles, which MetaGraspNetV2's and VMRD's labels lack.",
+              thesis="2-cycles absent from the labels", ours=_two_cycles_ours, verdict=_two_cycles_verdict,
               kind="design"),
     ),
     seed_help="base random seed; scene k of a data set uses seed * 1000000 + k",
@@ -286,77 +204,72 @@ F1_DELTA_REASON = ("3 F1 points: about one edge decision in thirty, the smallest
 RELATIONSHIP_MODELS = Chapter(
     notebook="03_relationship_models",
     title="The VMRN-like baseline against the graph network (Sections 3.4-3.6)",
+    thesis_chapter=3,
     params={
-        "n_scenes": Param("int", 16, 240, 5000, "scenes per family (the data sets of notebook 02); the last n_val + "
-                          "n_test are held out", low=8, high=999_999),
-        "image_size": Param("int", 128, 256, 256, "rendered image side in pixels", low=64, high=1024),
-        "n_val": Param("int", 3, 40, 500, "validation scenes per family (before the test scenes): curves and decision "
-                       "thresholds", low=1, high=999_999),
-        "n_test": Param("int", 3, 40, 500, "test scenes per family (the last ones): every reported score; nothing is "
-                        "chosen on them", low=1, high=999_999),
-        "families": Param("str", "bin,table", "bin,table", "bin,table", "families trained and compared, from bin, "
-                          "table, separated by commas (the thesis: two data sets)"),
-        "ablation_family": Param("str", "bin", "bin", "bin", "family of the 2^3 ablation (one of families)",
-                                 choices=FAMILY_NAMES),
-        "detector_iterations": Param("int", 4, 1500, 20000, "training batches (4 images) of the one detector, on both "
-                                     "families", low=1),
-        "detector_width": Param("int", 16, 48, 64, "the detector backbone's width (channels of its first stride-4 "
-                                "convolutions; its stride-8 map has 4 x width before the 256-channel projection)",
-                                low=4, high=256),
-        "detector_lr": Param("float", 0.04, 0.04, 0.04, "the detector's peak learning rate at batch 4 (SGD, warm-up, "
-                             "cosine; from the sweep of benchmarks/detector_schedule.py on the validation scenes)",
-                             low=1e-5, high=1.0),
-        "detector_precision": Param("str", "fp32", "fp32", "fp32", "arithmetic of the detector's training: fp32 (the "
-                                    "same numbers on every CPU of a kind), bf16 (mixed precision: faster where the CPU "
-                                    "has AVX-512 BF16 or AMX, different numbers), or auto (bf16 where the device "
-                                    "computes it natively)", choices=("auto", "bf16", "fp32")),
-        "detector_threads": Param("int", 1, 2, 1, "torch threads of each detector's training (a fixed number, part "
-                                  "of its cache key: a run's numbers do not depend on the machine; the detectors train "
-                                  "side by side, so this times the detectors trained may not exceed workers)",
-                                  low=1, high=64),
-        "detector_holdout": Param("int", 2, 16, 200, "training scenes per family held out from the detector: its "
-                                  "learning curve and its score threshold", low=1, high=999_999),
-        "detector_nms": Param("float", None, None, None, "IoU of the detector's non-maximum suppression of boxes (None: "
-                              "the best mean AP on the held-out training scenes among 0.5, 0.6, 0.7; torchvision's "
-                              "default is 0.5, which can suppress an obstructed object behind its obstructor: "
-                              "benchmarks/detector_operating_point.py)",
-                              low=0.1, high=0.95, optional=True),
-        "detector_folds": Param("int", 2, 2, 2, "cross-fitting folds: a detector per fold trains on the detector's "
-                                "training scenes outside it and finds the boxes that the detection-trained "
-                                "relationship modules learn from on the fold's scenes", low=2, high=10),
-        "fold_iterations": Param("int", 4, 750, 20000, "training batches of each fold detector (book: half the "
-                                 "headline's, the same epochs over half the scenes with two folds; full: the "
-                                 "headline's)", low=1),
-        "detection_runs": Param("int", 1, 5, 5, "seeds of each relationship model trained on the cross-fitted "
-                                "detections, per family (0: none; run k pairs with the ground-truth-trained run k)",
-                                low=0, high=50),
-        "mix_runs": Param("int", 1, 1, 5, "seeds of the GN trained on ground-truth and detected boxes together, per "
-                          "family (exploratory below detection_runs' count)", low=0, high=50),
-        "fragment_pixels": Param("int", 100, 100, 100, "objects with fewer visible pixels (at 256 x 256) are ignored "
-                                 "regions of the detector's loss (0: none)", low=0, high=65_536),
-        "iterations": Param("int", 6, 400, 100000, "training batches (4 scenes) of each relationship model (the "
-                            "thesis: about 10^5)", low=1),
-        "ablation_iterations": Param("int", 4, 150, 100000, "training batches of each ablation variant (equal to "
-                                     "iterations: the full model's runs are reused as its first seeds)", low=1),
-        "runs": Param("int", 1, 5, 5, "seeds of each relationship model per family (the thesis: 3 and 2)", low=1, high=50),
-        "ablation_runs": Param("int", 2, 5, 5, "seeds of each of the 2^3 ablation variants", low=1, high=50),
-        "rgbd_runs": Param("int", 1, 0, 5, "seeds of each relationship model on the RGB-D detector's maps, beyond the "
-                           "thesis (0: no RGB-D rows; fewer than runs: exploratory)", low=0, high=50),
-        "checkpoints": Param("int", 2, 5, 20, "evaluations along each training curve, after iteration 0", low=1, high=1000),
-        "width": Param("int", 8, 16, 64, "channels of the relationship modules' maps after the first 1x1 convolution "
-                       "(the thesis: 256)", low=2, high=256),
-        "margin": Param("float", 2.0, 4.0, 4.0, "the margin ε_m of B∩m, in pixels", low=0.0, high=64.0),
-        "imbalance": Param("str", "ratio", "ratio", "ratio", "loss weight of positive pairs: the negative/positive "
-                           "ratio, its square root, or 1", choices=("ratio", "sqrt", "none")),
-        "score_threshold": Param("float", None, None, None, "detector score from which a box is an object for the "
-                                 "relationship modules (None: the best box F1 on the held-out training scenes)",
-                                 low=0.0, high=1.0, optional=True),
-        "timing_objects": Param("str", "2,4", "2,4,8,12,16,20,25,30", "2,4,8,12,16,20,25,30", "object counts of the "
-                                "prediction-time scenes, integers in [2, 60] separated by commas"),
-        "n_physical": Param("int", 1, 8, 100, "held-out scenes per family also labelled by lifting each object",
-                            low=0, high=10_000),
-        "workers": Param("int", 2, 2, 2, "processes simulating scenes, and training the detectors and the "
-                         "relationship runs side by side (one thread each)", low=1, high=64),
+        "n_scenes": Param(int, smoke=16, book=240, full=5000, low=8, high=999_999,
+                          help="scenes per family (the data sets of notebook 02); the last n_val + n_test are held out"),
+        "image_size": Param(int, smoke=128, book=256, full=256, low=64, high=1024, help="rendered image side in pixels"),
+        "n_val": Param(int, smoke=3, book=40, full=500, low=1, high=999_999,
+                       help="validation scenes per family (before the test scenes): curves and decision thresholds"),
+        "n_test": Param(int, smoke=3, book=40, full=500, low=1, high=999_999,
+                        help="test scenes per family (the last ones): every reported score; nothing is chosen on them"),
+        "families": Param(str, smoke="bin,table", book="bin,table", full="bin,table",
+                          help="families trained and compared, bin and/or table, separated by commas (the thesis: two)"),
+        "ablation_family": Param(str, smoke="bin", book="bin", full="bin", choices=FAMILY_NAMES,
+                                 help="family of the 2^3 ablation (one of families)"),
+        "detector_iterations": Param(int, smoke=4, book=1500, full=20000, low=1,
+                                     help="training batches (4 images) of the one detector, on both families"),
+        "detector_width": Param(int, smoke=16, book=48, full=64, low=4, high=256,
+                                help="width of the detector's backbone: channels of its first stride-4 convolutions"),
+        "detector_lr": Param(float, smoke=0.04, book=0.04, full=0.04, low=1e-5, high=1.0,
+                             help="the detector's peak learning rate at batch 4 (SGD, warm-up, cosine)"),
+        "detector_precision": Param(str, smoke="fp32", book="fp32", full="fp32", choices=("auto", "bf16", "fp32"),
+                                    help="arithmetic of the detector's training: fp32 | bf16 (mixed precision) | auto"),
+        "detector_threads": Param(int, smoke=1, book=2, full=1, low=1, high=64,
+                                  help="torch threads of each detector's training (part of its cache key)"),
+        "detector_holdout": Param(int, smoke=2, book=16, full=200, low=1, high=999_999,
+                                  help="training scenes per family held out from "
+                                  "the detector: its curve and score threshold"),
+        "detector_nms": Param(float, smoke=None, book=None, full=None, low=0.1, high=0.95, optional=True,
+                              help="IoU of the detector's box NMS (None: the best held-out AP of 0.5, 0.6, 0.7)"),
+        "detector_folds": Param(int, smoke=2, book=2, full=2, low=2, high=10,
+                                help="cross-fitting folds: a detector per fold finds the boxes of the fold's scenes"),
+        "fold_iterations": Param(int, smoke=4, book=750, full=20000, low=1,
+                                 help="training batches of each fold detector (book: half the headline detector's)"),
+        "detection_runs": Param(int, smoke=1, book=5, full=5, low=0, high=50,
+                                help="seeds of each model trained on the cross-fitted detections, per family (0: none)"),
+        "mix_runs": Param(int, smoke=1, book=1, full=5, low=0, high=50, help="seeds of the GN trained on ground-truth "
+                          "and detected boxes together, per family (0: none)"),
+        "fragment_pixels": Param(int, smoke=100, book=100, full=100, low=0, high=65_536,
+                                 help="objects under this many visible pixels (256 "
+                                 "x 256): ignored in the detector loss (0: none)"),
+        "iterations": Param(int, smoke=6, book=400, full=100000, low=1,
+                            help="training batches (4 scenes) of each relationship model (the thesis: about 10^5)"),
+        "ablation_iterations": Param(int, smoke=4, book=150, full=100000, low=1, help="training batches of each "
+                                     "ablation variant (equal to iterations: runs reused)"),
+        "runs": Param(int, smoke=1, book=5, full=5, low=1, high=50,
+                      help="seeds of each relationship model per family (the thesis: 3 and 2)"),
+        "ablation_runs": Param(int, smoke=2, book=5, full=5, low=1, high=50,
+                               help="seeds of each of the 2^3 ablation variants"),
+        "rgbd_runs": Param(int, smoke=1, book=0, full=5, low=0, high=50, help="seeds of each model on the RGB-D "
+                           "detector's maps, beyond the thesis (0: no RGB-D rows)"),
+        "checkpoints": Param(int, smoke=2, book=5, full=20, low=1, high=1000,
+                             help="evaluations along each training curve, after iteration 0"),
+        "width": Param(int, smoke=8, book=16, full=64, low=2, high=256,
+                       help="channels of the relationship modules' maps after the first 1x1 convolution (thesis: 256)"),
+        "margin": Param(float, smoke=2.0, book=4.0, full=4.0, low=0.0, high=64.0,
+                        help="the margin ε_m of B∩m, in pixels"),
+        "imbalance": Param(str, smoke="ratio", book="ratio", full="ratio", choices=("ratio", "sqrt", "none"),
+                           help="loss weight of positive pairs: the negative/positive ratio, its square root, or 1"),
+        "score_threshold": Param(float, smoke=None, book=None, full=None, low=0.0, high=1.0, optional=True,
+                                 help="detector score from which a box is an object (None: the best held-out box F1)"),
+        "timing_objects": Param(str, smoke="2,4", book="2,4,8,12,16,20,25,30", full="2,4,8,12,16,20,25,30",
+                                help="object counts of the prediction-time scenes, "
+                                "integers in [2, 60] separated by commas"),
+        "n_physical": Param(int, smoke=1, book=8, full=100, low=0, high=10_000,
+                            help="held-out scenes per family also labelled by lifting each object"),
+        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
+                         help="processes simulating scenes and training the detectors and models, one thread each"),
     },
     constraints=(
         Constraint(lambda p: p["n_val"] + p["n_test"] + p["detector_holdout"] <= p["n_scenes"] - 4,
@@ -419,45 +332,44 @@ RELATIONSHIP_MODELS = Chapter(
                                        "their nearest object"),
     },
     claims=(
-        Claim("pred_boxes_lower_f1", "§3.6, Figs 3.9–3.10", "F1 with predicted boxes lies far below F1 with "
-              "ground-truth boxes (ours: the graph network on the test scenes, both kinds of boxes). The metric "
-              "counts the detector's misses as edge errors, so this holds by construction (notebook 01).",
-              "large gap between GT-box and predicted-box F1", "03_relationship_models", _box_gap_ours, _box_gap_verdict,
+        Claim(key="pred_boxes_lower_f1", where="§3.6, Figs 3.9–3.10", statement="F1 with predicted boxes lies far "
+              "below F1 with ground-truth boxes (ours: the graph network on the test scenes, both kinds of boxes). The "
+              "metric counts the detector's misses as edge errors, so this holds by construction (notebook 01).",
+              thesis="large gap between GT-box and predicted-box F1", ours=_box_gap_ours, verdict=_box_gap_verdict,
               kind="design"),
-        Claim("gap_not_only_detector", "§3.6, the gap's causes", "The gap is not the detector's alone: on the same "
-              "detector boxes the graph network trained on ground-truth boxes stays below a perfect relationship "
-              "module (the thesis names this train/test mismatch as one cause of the gap; ours: `bin` primary, "
-              "`table` secondary). No module beats a perfect one, so the direction holds by construction; what "
-              "can fail is the size: negligible would mean the GN reaches the ceiling within δ.",
-              "one cause among several", "03_relationship_models", _ceiling_ours,
-              short="perfect module − GN, detector's boxes", primary=_ceiling("bin"),
-              primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
+        Claim(key="gap_not_only_detector", where="§3.6, the gap's causes", statement="The gap is not the detector's "
+              "alone: on the same detector boxes the graph network trained on ground-truth boxes stays below a perfect "
+              "relationship module (the thesis names this train/test mismatch as one cause of the gap; ours: `bin` "
+              "primary, `table` secondary). No module beats a perfect one, so the direction holds by construction; "
+              "what can fail is the size: negligible would mean the GN reaches the ceiling within δ.",
+              thesis="one cause among several", ours=_ceiling_ours, short="perfect module − GN, detector's boxes",
+              primary=_ceiling("bin"), primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
               unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
-        Claim("detections_close_gap", "§3.6, the gap's causes: training boxes", "Training the relationship modules on the boxes "
-              "the detector finds on the training scenes (cross-fitted: by a detector that never saw them) instead of "
-              "ground-truth boxes raises the GN's F1 with the detector's boxes on the test scenes, since the thesis "
-              "names the mismatch between training and test boxes as one cause of the gap (ours: `bin` primary; "
-              "`table` and the baseline secondary).", "named as a cause, not tested", "03_relationship_models",
-              _detections_ours, kind="beyond", short="GN, detection- − GT-trained, detector's boxes",
-              primary=_detections("bin"), primary_label="GN trained on detections − on ground truth, `bin`",
-              secondary=_detections_secondary, unit="F1", smallest_effect=F1_DELTA,
-              smallest_effect_reason=F1_DELTA_REASON),
-        Claim("gn_beats_baseline_bin", "§3.6, Fig 3.9", "The graph network beats the VMRN-like baseline in "
-              "F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on validation).",
-              "GN above baseline over 10^5 iterations", "03_relationship_models", _gn_ours("bin"),
+        Claim(key="detections_close_gap", where="§3.6, the gap's causes: training boxes",
+              statement="Training the relationship modules on the boxes the detector finds on the training scenes "
+              "(cross-fitted: by a detector that never saw them) instead of ground-truth boxes raises the GN's F1 with "
+              "the detector's boxes on the test scenes, since the thesis names the mismatch between training and test "
+              "boxes as one cause of the gap (ours: `bin` primary; `table` and the baseline secondary).",
+              thesis="named as a cause, not tested", ours=_detections_ours, kind="beyond",
+              short="GN, detection- − GT-trained, detector's boxes", primary=_detections("bin"),
+              primary_label="GN trained on detections − on ground truth, `bin`", secondary=_detections_secondary,
+              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
+        Claim(key="gn_beats_baseline_bin", where="§3.6, Fig 3.9", statement="The graph network beats the VMRN-like "
+              "baseline in F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on "
+              "validation).", thesis="GN above baseline over 10^5 iterations", ours=_gn_ours("bin"),
               short="GN − baseline (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes",
-              secondary=_gn_secondary("bin"), unit="F1",
-              smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
-        Claim("gn_beats_baseline_table", "§3.6, Fig 3.10", "On the second data set (VMRD) the graph network is "
-              "at least modestly better (our stand-in: the table family).", "modest improvement",
-              "03_relationship_models", _gn_ours("table"), short="GN − baseline (table)", primary=_gn_primary("table"),
-              primary_label="predicted boxes",
-              secondary=_gn_secondary("table"), unit="F1", smallest_effect=F1_DELTA,
+              secondary=_gn_secondary("bin"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON),
-        Claim("gn_beats_baseline_vmrd", "§3.6, Fig 3.10 (VMRD)", "On VMRD itself (a researcher's run of notebook 03 "
-              "with data_source = vmrd) the graph network is at least modestly better.", "modest improvement",
-              "03_relationship_models-vmrd", _gn_ours("vmrd"), short="GN − baseline (VMRD)", primary=_gn_primary("vmrd"),
-              primary_label="predicted boxes", secondary=_gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
+        Claim(key="gn_beats_baseline_table", where="§3.6, Fig 3.10", statement="On the second data set (VMRD) the "
+              "graph network is at least modestly better (our stand-in: the table family).",
+              thesis="modest improvement", ours=_gn_ours("table"), short="GN − baseline (table)",
+              primary=_gn_primary("table"), primary_label="predicted boxes", secondary=_gn_secondary("table"),
+              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
+        Claim(key="gn_beats_baseline_vmrd", where="§3.6, Fig 3.10 (VMRD)", statement="On VMRD itself (a researcher's "
+              "run of notebook 03 with data_source = vmrd) the graph network is at least modestly better.",
+              thesis="modest improvement", notebook="03_relationship_models-vmrd", ours=_gn_ours("vmrd"),
+              short="GN − baseline (VMRD)", primary=_gn_primary("vmrd"), primary_label="predicted boxes",
+              secondary=_gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON, optional=True),
     ),
     jobs=True,  # the detectors and every relationship run are jobs of thesislib.jobs
@@ -487,23 +399,29 @@ def _notebook_03(profile: str, name: str):
     return RELATIONSHIP_MODELS.params[name].default(profile)
 
 
+# the policies notebook 09 plays at every profile
+POLICIES_PLAYED = "oracle,gn,baseline,gn_closed,baseline_closed,baseline_matched,depth,random,direct"
+
 PICKING_ORDER = Chapter(
     notebook="09_picking_order",
     title="Beyond the thesis: does a better graph pick better?",
+    thesis_chapter=3,
     params={
-        "n_scenes": Param("int", 2, 16, 300, "picking scenes per family: the first of notebook 03's test scenes (one "
-                          "target each)", low=1, high=999_999),
-        "model_runs": Param("int", 1, 5, 5, "seeds of each learned model (notebook 03's runs 0, 1, ...), each a run of "
-                            "its policies", low=1, high=50),
-        "policies": Param("str", *(("oracle,gn,baseline,gn_closed,baseline_closed,baseline_matched,depth,random,direct",) * 3),
-                          "policies compared, from " + ", ".join(POLICIES) + ", separated by commas"),
-        "calibration_scenes": Param("int", 2, 12, 200, "validation scenes per family (notebook 03's) on which the "
-                                    "baseline's edge threshold is matched to remove as many objects as the GN's",
-                                    low=1, high=999_999),
-        "settle_steps": Param("int", 120, 240, 240, "simulation steps (240 a second) the scene settles after each removal",
-                              low=0, high=10_000),
-        "max_picks": Param("int", 30, 30, 30, "removals before the target is lifted, at most", low=0, high=1000),
-        "workers": Param("int", 2, 2, 2, "episode jobs played side by side, one thread each", low=1, high=64),
+        "n_scenes": Param(int, smoke=2, book=16, full=300, low=1, high=999_999,
+                          help="picking scenes per family: the first of notebook 03's test scenes (one target each)"),
+        "model_runs": Param(int, smoke=1, book=5, full=5, low=1, high=50, help="seeds of each learned model (notebook "
+                            "03's runs 0, 1, ...), each a run of its policies"),
+        "policies": Param(str, smoke=POLICIES_PLAYED, book=POLICIES_PLAYED, full=POLICIES_PLAYED,
+                          help="policies compared, separated by commas (names of picking.policies.POLICIES)"),
+        "calibration_scenes": Param(int, smoke=2, book=12, full=200, low=1, high=999_999,
+                                    help="validation scenes per family on which the "
+                                    "baseline's threshold is matched to the GN's"),
+        "settle_steps": Param(int, smoke=120, book=240, full=240, low=0, high=10_000,
+                              help="simulation steps (240 a second) the scene settles after each removal"),
+        "max_picks": Param(int, smoke=30, book=30, full=30, low=0, high=1000,
+                           help="removals before the target is lifted, at most"),
+        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
+                         help="episode jobs played side by side, one thread each"),
     },
     constraints=(
         Constraint(lambda p: p["n_scenes"] <= _notebook_03(p["profile"], "n_test"),
@@ -537,11 +455,11 @@ PICKING_ORDER = Chapter(
         "summary": SUMMARY,
     },
     claims=(
-        Claim("better_graph_picks_better", "§3.6, §5, beyond", "A relationship model with a better F1 should also "
-              "pick better: the graph network's predicted graph, cleared before lifting the target, succeeds more "
-              "often than the baseline's when both remove as many objects (ours: open-loop, the same simulated "
-              "episodes and seeds, the baseline's edge threshold matched to the GN's removals on validation scenes).",
-              "not tested (the thesis scores graphs, not picks)", "09_picking_order", _picking_ours,
+        Claim(key="better_graph_picks_better", where="§3.6, §5, beyond", statement="A relationship model with a better "
+              "F1 should also pick better: the graph network's predicted graph, cleared before lifting the target, "
+              "succeeds more often than the baseline's when both remove as many objects (ours: open-loop, the same "
+              "simulated episodes and seeds, the baseline's edge threshold matched to the GN's removals on validation "
+              "scenes).", thesis="not tested (the thesis scores graphs, not picks)", ours=_picking_ours,
               short="GN − baseline, picking success", primary=_picking_primary,
               primary_label="GN − baseline, open-loop success at matched removals", secondary=_picking_secondary,
               unit="success rate", smallest_effect=0.05, smallest_effect_reason="one episode in twenty picked or "

@@ -73,13 +73,16 @@ def _detector_gap_verdict(m) -> str:
 GRAPH_METRICS = Chapter(
     notebook="01_graph_metrics",
     title="Directed obstruction graphs and their metrics (Sections 3.1, 3.3, 3.5)",
+    thesis_chapter=3,
     params={
-        "n_scenes": Param("int", 20, 400, 5000, "random scenes scored per rate", low=1),
-        "n_objects": Param("int", 8, 10, 10, "objects per random scene", low=0, high=200),
-        "n_rates": Param("int", 3, 11, 21, "points on each sweep of a detector's error rate", low=2, high=101),
-        "max_rate": Param("float", 0.5, 0.5, 0.5, "largest miss / hallucination rate swept", low=0.0, high=1.0),
-        "edge_error": Param("float", 0.0, 0.0, 0.0, "probability that the simulated classifier flips an ordered pair",
-                            low=0.0, high=1.0),
+        "n_scenes": Param(int, smoke=20, book=400, full=5000, low=1, help="random scenes scored per rate"),
+        "n_objects": Param(int, smoke=8, book=10, full=10, low=0, high=200, help="objects per random scene"),
+        "n_rates": Param(int, smoke=3, book=11, full=21, low=2, high=101,
+                         help="points on each sweep of a detector's error rate"),
+        "max_rate": Param(float, smoke=0.5, book=0.5, full=0.5, low=0.0, high=1.0,
+                          help="largest miss / hallucination rate swept"),
+        "edge_error": Param(float, smoke=0.0, book=0.0, full=0.0, low=0.0, high=1.0,
+                            help="probability that the simulated classifier flips an ordered pair"),
     },
     metrics={
         "labelling_counts": Field(dict, "log10 of the numbers of c2, c3 and c4 labellings by object count n, and "
@@ -92,15 +95,15 @@ GRAPH_METRICS = Chapter(
         "summary": SUMMARY,
     },
     claims=(
-        Claim("c3_loses_information", "§3.3", "Ternary pair labels (VMRN's c3) cannot encode every scene; "
-              "four-class pair labels (c4) are equivalent to directed binary labels (c2). The count 3^k < 4^k holds "
-              "for every k by arithmetic, so this row checks our encodings against brute-force enumeration.",
-              "|C3| = 3^(n(n-1)/2) < |C4| = 4^(n(n-1)/2)", "01_graph_metrics", _counts_ours, _counts_verdict,
+        Claim(key="c3_loses_information", where="§3.3", statement="Ternary pair labels (VMRN's c3) cannot encode every "
+              "scene; four-class pair labels (c4) are equivalent to directed binary labels (c2). The count 3^k < 4^k "
+              "holds for every k by arithmetic, so this row checks our encodings against brute-force enumeration.",
+              thesis="|C3| = 3^(n(n-1)/2) < |C4| = 4^(n(n-1)/2)", ours=_counts_ours, verdict=_counts_verdict,
               kind="design"),
-        Claim("detector_errors_lower_f1", "§3.5, Figs 3.9–3.10", "The thesis's F1 counts the detector's misses and "
-              "inventions, so detector errors alone lower it (a perfect relationship classifier on a simulated "
-              "detector).", "part of the gap is the detector's", "01_graph_metrics", _detector_gap_ours,
-              _detector_gap_verdict, kind="design"),
+        Claim(key="detector_errors_lower_f1", where="§3.5, Figs 3.9–3.10", statement="The thesis's F1 counts the "
+              "detector's misses and inventions, so detector errors alone lower it (a perfect relationship classifier "
+              "on a simulated detector).", thesis="part of the gap is the detector's", ours=_detector_gap_ours,
+              verdict=_detector_gap_verdict, kind="design"),
     ),
     device_help="auto | cpu | cuda (this notebook computes on the CPU only)",
     cpu_only=True,

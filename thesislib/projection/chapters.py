@@ -71,10 +71,13 @@ _PROPOSITION = "{}: whether it holds on every random case, the cases, the larges
 PROJECTION_INVARIANCE = Chapter(
     notebook="04_projection_invariance",
     title="Why rectilinear projection breaks translation equivariance (Section 4.3)",
+    thesis_chapter=4,
     params={
-        "n_transforms": Param("int", 40, 2000, 20000, "random rigid motions tried per kind of the decomposition (4.15)", low=1),
-        "n_pairs": Param("int", 50, 200, 500, "random point pairs each motion is applied to", low=1),
-        "n_configs": Param("int", 300, 5000, 100000, "random configurations for Propositions 4.2 and 4.3", low=1),
+        "n_transforms": Param(int, smoke=40, book=2000, full=20000, low=1,
+                              help="random rigid motions tried per kind of the decomposition (4.15)"),
+        "n_pairs": Param(int, smoke=50, book=200, full=500, low=1, help="random point pairs each motion is applied to"),
+        "n_configs": Param(int, smoke=300, book=5000, full=100000, low=1,
+                           help="random configurations for Propositions 4.2 and 4.3"),
     },
     metrics={
         "box_aspect_by_place": Field(dict, "aspect ratio of one vehicle's box at places of the narrow and wide images"),
@@ -88,9 +91,10 @@ PROJECTION_INVARIANCE = Chapter(
         "spherical": Field(dict, "the same checks for the spherical projection (every rotation preserves its distances)"),
     },
     claims=(
-        Claim("props_4_1_to_4_3", "§4.3, Props 4.1–4.3", "Rectilinear projection preserves projected distances "
-              "only under rotations about the optical axis (and π-rotations about orthogonal axes); spherical "
-              "projection under all rotations.", "proved", "04_projection_invariance", _props_ours, _props_verdict),
+        Claim(key="props_4_1_to_4_3", where="§4.3, Props 4.1–4.3", statement="Rectilinear projection preserves "
+              "projected distances only under rotations about the optical axis (and π-rotations about orthogonal "
+              "axes); spherical projection under all rotations.", thesis="proved", ours=_props_ours,
+              verdict=_props_verdict),
     ),
     device_help="auto | cpu | cuda (this notebook computes on the CPU only)",
     cpu_only=True,

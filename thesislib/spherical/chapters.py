@@ -1,4 +1,15 @@
-"""The chapter object of notebook 05 (spherical against planar convolutions on caps, Section 4.4)."""
+"""The chapter object of notebook 05 (spherical against planar convolutions on caps, Section 4.4).
+
+A parameter's ``help`` is one line, what ``papermill --help-notebook`` and the parameters cell
+show; where there is more to say, it is said here.
+
+Parameters of notebook 05, in more words:
+
+- ``epochs``: the equal-epochs comparison, which, unlike the comparison at the time budget, does
+  not depend on the machine.
+- ``reading``: ``diameter``: the cap's size d is its arc length across; ``radius``: its angular
+  radius (the thesis's formula).
+"""
 
 from __future__ import annotations
 
@@ -97,24 +108,29 @@ _BY_KIND_C = "per kind (planar, spherical) and c: "
 SPHERICAL_DISKS = Chapter(
     notebook="05_spherical_disks",
     title="Spherical against planar convolutions on spherical caps (Sections 2.4, 4.4)",
+    thesis_chapter=4,
     params={
-        "channels": Param("str", "1,3", "1,3,13", ",".join(map(str, CHANNELS)), "channel hyperparameters c trained, "
-                          f"from {', '.join(map(str, CHANNELS))} (the thesis: all)"),
-        "runs": Param("int", 2, 5, 10, "runs per model and c, with their own seeds and training caps", low=1, high=100),
-        "budget_s": Param("float", 1.5, 10.0, 60.0, "seconds of training per run (evaluation not counted); errors read "
-                          "at exactly this time", low=0.1, high=3600.0),
-        "epochs": Param("int", 1, 3, 4, "epochs every run trains at least: the equal-epochs comparison, which does not "
-                        "depend on the machine", low=1, high=10_000),
-        "n_train": Param("int", 256, 2000, 10000, "training caps per run (one epoch)", low=8, high=1_000_000),
-        "n_val": Param("int", 128, 500, 2000, "validation caps, the same for every run: they choose the best c",
-                       low=8, high=1_000_000),
-        "n_test": Param("int", 128, 500, 2000, "test caps, the same for every run: every reported error",
-                        low=8, high=1_000_000),
-        "extra_c": Param("int", 3, 3, 3, "c of both models in the experiments beyond the thesis", low=1, high=13),
-        "workers": Param("int", 2, 2, 2, "runs trained side by side, one thread each (the budget is one core's "
-                         "seconds)", low=1, high=64),
-        "reading": Param("str", "diameter", "diameter", "diameter", "what the cap's size d is: its arc length across, "
-                         "or its angular radius (the thesis's formula)", choices=("diameter", "radius")),
+        "channels": Param(str, smoke="1,3", book="1,3,13", full=",".join(map(str, CHANNELS)),
+                          help=f"channel hyperparameters c trained, from {', '.join(map(str, CHANNELS))} "
+                          "(the thesis: all)"),
+        "runs": Param(int, smoke=2, book=5, full=10, low=1, high=100,
+                      help="runs per model and c, with their own seeds and training caps"),
+        "budget_s": Param(float, smoke=1.5, book=10.0, full=60.0, low=0.1, high=3600.0,
+                          help="seconds of training per run (evaluation not counted); errors read at exactly this time"),
+        "epochs": Param(int, smoke=1, book=3, full=4, low=1, high=10_000,
+                        help="epochs every run trains at least: the equal-epochs comparison"),
+        "n_train": Param(int, smoke=256, book=2000, full=10000, low=8, high=1_000_000,
+                         help="training caps per run (one epoch)"),
+        "n_val": Param(int, smoke=128, book=500, full=2000, low=8, high=1_000_000,
+                       help="validation caps, the same for every run: they choose the best c"),
+        "n_test": Param(int, smoke=128, book=500, full=2000, low=8, high=1_000_000,
+                        help="test caps, the same for every run: every reported error"),
+        "extra_c": Param(int, smoke=3, book=3, full=3, low=1, high=13,
+                         help="c of both models in the experiments beyond the thesis"),
+        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
+                         help="runs trained side by side, one thread each (the budget is one core's seconds)"),
+        "reading": Param(str, smoke="diameter", book="diameter", full="diameter", choices=("diameter", "radius"),
+                         help="what the cap's size d is: diameter (arc length across) | radius (angular)"),
     },
     constraints=(
         Constraint(lambda p: _channels_ok(p["channels"]),
@@ -140,17 +156,16 @@ SPHERICAL_DISKS = Chapter(
         "summary": SUMMARY,
     },
     claims=(
-        Claim("rpn_param_counts", "§4.4, Table 4.1", "Parameter counts of the planar and spherical RPNs for each "
-              "channel setting c (a design check: the spherical/planar ratio within ±25 % of Table 4.1's at each c).",
-              "Table 4.1", "05_spherical_disks", _params_ours, _params_verdict, kind="design"),
-        Claim("spherical_beats_planar", "§4.4, Fig 4.8", "The spherical RPN reaches a lower error on the cap's curved "
-              "diameter for the same training time (ours: the mean test error of the best c of each, chosen on "
-              "validation, at the time budget; after equal epochs and each c are secondary).",
-              "≈ 7 % vs > 10 % after 10 s", "05_spherical_disks", _spherical_ours,
-              short="spherical vs planar RPN, error", primary=_spherical_primary,
-              primary_label="best of each, at the budget", secondary=_spherical_secondary, unit="points",
-              smallest_effect=1.0, smallest_effect_reason="one percentage point of size error: a tenth of the error "
-              "level (7-10 %) at which the thesis compares the two networks"),
+        Claim(key="rpn_param_counts", where="§4.4, Table 4.1", statement="Parameter counts of the planar and spherical "
+              "RPNs for each channel setting c (a design check: the spherical/planar ratio within ±25 % of Table 4.1's "
+              "at each c).", thesis="Table 4.1", ours=_params_ours, verdict=_params_verdict, kind="design"),
+        Claim(key="spherical_beats_planar", where="§4.4, Fig 4.8", statement="The spherical RPN reaches a lower error "
+              "on the cap's curved diameter for the same training time (ours: the mean test error of the best c of "
+              "each, chosen on validation, at the time budget; after equal epochs and each c are secondary).",
+              thesis="≈ 7 % vs > 10 % after 10 s", ours=_spherical_ours, short="spherical vs planar RPN, error",
+              primary=_spherical_primary, primary_label="best of each, at the budget", secondary=_spherical_secondary,
+              unit="points", smallest_effect=1.0, smallest_effect_reason="one percentage point of size error: a tenth "
+              "of the error level (7-10 %) at which the thesis compares the two networks"),
     ),
     references={"table_4_1": TABLE_4_1},
     device_help="auto | cpu | cuda: where the networks train (the budget is seconds of that device's time)",

@@ -1,5 +1,38 @@
 """The chapter objects of notebooks 06 (vehicle distances), 07 (spherical distances) and 08 (close
-calls)."""
+calls).
+
+A parameter's ``help`` is one line, what ``papermill --help-notebook`` and the parameters cell
+show; where there is more to say, it is said here.
+
+Parameters of notebook 06, in more words:
+
+- ``runs_pixels``: each D_d run is started from a no-pixel run (the thesis: 3 runs), and the
+  control arm has as many runs.
+- ``extra_runs``: paired with the first no-pixel runs.
+
+Parameters of notebook 07, in more words:
+
+- ``pool_frames``: run k draws its ``n_train_frames`` from the pool with seed + k.
+- ``n_val_frames``: drawn from the validation pool of its poses with seed + k; they choose the
+  run's best epoch (and the learning-rate pilot's).
+- ``n_test_frames``: the three pose sets show the same scenes through other cameras.
+- ``runs``: run k of every arm shares seed k, its frames, batches and noise.
+- ``whole_frame_runs``: the whole-frame arms put the frame on the sphere once, beside their planar
+  comparator; 0: not run.
+- ``lr_grid``: each arm's pilot (seed + 1000, seen poses) tries these rates; the one with the lowest
+  validation error is then fixed.
+- ``spherical_map``: ``isometric``: the grid's polar angle is the true angle from the box's ray;
+  ``stretched``: the normalised view's cap over the whole grid (the earlier reading).
+- ``spherical_readout``: the spherical branch's features: ``identity``: at the rotations nearest
+  the identity; ``roll``: pooled over the turn about the ray; ``integral``: over all of SO(3).
+
+Parameters of notebook 08, in more words:
+
+- ``n_train_sequences``: their frames train the distance module, their onsets the learned
+  predictor.
+- ``n_test_sequences``: 44 sequences of 60 s hold about 100 true close calls.
+- ``noise_draws``: a run's counts and onset candidates pool its draws.
+"""
 
 from __future__ import annotations
 
@@ -105,28 +138,37 @@ _ARMS = "per arm (no_pixel, pixels, control): "
 VEHICLE_DISTANCES = Chapter(
     notebook="06_vehicle_distances",
     title="Distances between vehicles from boxes and pixels (Section 4.5)",
+    thesis_chapter=4,
     params={
-        "n_train_frames": Param("int", 16, 240, 1200, "simulated frames for training (every pair of detected vehicles "
-                                "in them)", low=1, high=99_999),
-        "n_val_frames": Param("int", 8, 64, 300, "simulated frames for validation (best epoch), from another seed",
-                              low=1, high=99_999),
-        "n_test_frames": Param("int", 8, 64, 300, "simulated frames for the reported errors, from a third seed; "
-                               "nothing selects on them", low=1, high=99_999),
-        "runs_no_pixel": Param("int", 2, 5, 6, "training runs of D_d^no-pixel (the thesis: 6)", low=1, high=50),
-        "runs_pixels": Param("int", 2, 5, 5, "training runs of D_d, each started from a no-pixel run (the thesis: 3), "
-                             "and as many of its control arm", low=1, high=50),
-        "epochs_no_pixel": Param("int", 3, 120, 150, "epochs of each no-pixel run (the thesis: 150-212)", low=1),
-        "epochs_pixels": Param("int", 2, 20, 135, "epochs of each D_d run (the thesis: 131-140)", low=1),
-        "cosine_periods": Param("int", 1, 3, 3, "periods of the cosine learning rate (warm restarts) per run", low=1),
-        "extra_runs": Param("int", 1, 3, 5, "no-pixel runs per extra experiment (closest distance, mask boxes), paired "
-                            "with the first no-pixel runs", low=1, high=50),
-        "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training and validation (the thesis: 0.2)",
-                         low=0.0, high=1.0),
-        "noise_draws": Param("str", "independent", "independent", "independent", "noise per box corner, or one draw "
-                             "for both corners (a translation)", choices=("independent", "shared")),
-        "crop_size": Param("int", 32, 32, 32, "side of the roi_align crop fed to D_pixels", low=8, high=128),
-        "workers": Param("int", 2, 2, 2, "processes simulating frames and training the runs in parallel", low=1,
-                         high=64),
+        "n_train_frames": Param(int, smoke=16, book=240, full=1200, low=1, high=99_999,
+                                help="simulated frames for training (every pair of detected vehicles in them)"),
+        "n_val_frames": Param(int, smoke=8, book=64, full=300, low=1, high=99_999,
+                              help="simulated frames for validation (best epoch), from another seed"),
+        "n_test_frames": Param(int, smoke=8, book=64, full=300, low=1, high=99_999,
+                               help="simulated frames for the reported errors, "
+                               "from a third seed; nothing selects on them"),
+        "runs_no_pixel": Param(int, smoke=2, book=5, full=6, low=1, high=50,
+                               help="training runs of D_d^no-pixel (the thesis: 6)"),
+        "runs_pixels": Param(int, smoke=2, book=5, full=5, low=1, high=50,
+                             help="training runs of D_d (the thesis: 3), each from a no-pixel run, and of its "
+                             "control arm"),
+        "epochs_no_pixel": Param(int, smoke=3, book=120, full=150, low=1,
+                                 help="epochs of each no-pixel run (the thesis: 150-212)"),
+        "epochs_pixels": Param(int, smoke=2, book=20, full=135, low=1,
+                               help="epochs of each D_d run (the thesis: 131-140)"),
+        "cosine_periods": Param(int, smoke=1, book=3, full=3, low=1,
+                                help="periods of the cosine learning rate (warm restarts) per run"),
+        "extra_runs": Param(int, smoke=1, book=3, full=5, low=1, high=50,
+                            help="no-pixel runs per extra experiment (closest distance, mask boxes)"),
+        "k_noise": Param(float, smoke=0.2, book=0.2, full=0.2, low=0.0, high=1.0,
+                         help="box noise for training and validation (the thesis: 0.2)"),
+        "noise_draws": Param(str, smoke="independent", book="independent", full="independent",
+                             choices=("independent", "shared"),
+                             help="noise per box corner, or one draw for both corners (a translation)"),
+        "crop_size": Param(int, smoke=32, book=32, full=32, low=8, high=128,
+                           help="side of the roi_align crop fed to D_pixels"),
+        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
+                         help="processes simulating frames and training the runs in parallel"),
     },
     constraints=(
         Constraint(lambda p: p["runs_pixels"] <= p["runs_no_pixel"],
@@ -152,24 +194,22 @@ VEHICLE_DISTANCES = Chapter(
         "summary": SUMMARY,
     },
     claims=(
-        Claim("pixels_help_distance", "§4.5, Table 4.2", "Pixels lower the distance error: D_d against the boxes only "
-              "(ours: on test frames, against a control arm given the same second stage without pixels).",
-              f"{table_4_2_span('pixels')} m vs {table_4_2_span('no_pixel')} m", "06_vehicle_distances",
-              _pixels_ours, short="D_d vs control, distance error", primary=_pixels_primary,
-              primary_label="against the control arm",
+        Claim(key="pixels_help_distance", where="§4.5, Table 4.2", statement="Pixels lower the distance error: D_d "
+              "against the boxes only (ours: on test frames, against a control arm given the same second stage without "
+              "pixels).", thesis=f"{table_4_2_span('pixels')} m vs {table_4_2_span('no_pixel')} m", ours=_pixels_ours,
+              short="D_d vs control, distance error", primary=_pixels_primary, primary_label="against the control arm",
               secondary=_pixels_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
               smallest_effect_reason=DISTANCE_DELTA_REASON, thesis_effect=round(THESIS_PIXEL_GAIN, 4),
               thesis_effect_reason="Table 4.2: the six no-pixel runs' mean error minus the three D_d runs' (validation "
-                                   "errors, one per run), the gain the thesis gives the pixels; it includes the "
-                                   "further training that our control arm holds equal, so the control contrast "
-                                   "measures the pixels' own share of it, and D_d − no-pixel (secondary) the same "
-                                   "contrast as the thesis's"),
-        Claim("pixels_help_under_noise", "§4.5, Fig 4.12", "With pixels the error stays lower across box-noise "
-              "levels k_noise in [0, 0.4] (ours: against the control arm, the error averaged over the levels; each "
-              "level is secondary).", "lower at every k_noise", "06_vehicle_distances", _noise_ours,
+              "errors, one per run), the gain the thesis gives the pixels; it includes the further training that our "
+              "control arm holds equal, so the control contrast measures the pixels' own share of it, and D_d − "
+              "no-pixel (secondary) the same contrast as the thesis's"),
+        Claim(key="pixels_help_under_noise", where="§4.5, Fig 4.12", statement="With pixels the error stays lower "
+              "across box-noise levels k_noise in [0, 0.4] (ours: against the control arm, the error averaged over the "
+              "levels; each level is secondary).", thesis="lower at every k_noise", ours=_noise_ours,
               short="D_d vs control, over box noise", primary=_noise_primary,
-              primary_label="averaged over the noise levels", secondary=_noise_secondary,
-              unit="m", smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON),
+              primary_label="averaged over the noise levels", secondary=_noise_secondary, unit="m",
+              smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON),
     ),
     references={"table_4_2": TABLE_4_2},
     seed_help="base random seed; run k uses seed + k, the data sets seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
@@ -213,32 +253,34 @@ def _ahead_secondary(m) -> dict:
 CLOSE_CALLS = Chapter(
     notebook="08_close_calls",
     title="Beyond the thesis: close calls from the distance module",
+    thesis_chapter=4,
     params={
-        "n_train_sequences": Param("int", 2, 10, 40, "simulated sequences whose frames train the distance module "
-                                   "(and whose onsets train the learned predictor)", low=1, high=999),
-        "n_val_sequences": Param("int", 1, 10, 30, "sequences from another seed: the module's best epoch and each "
-                                 "estimator's TTC threshold", low=1, high=999),
-        "n_test_sequences": Param("int", 2, 44, 100, "sequences from a third seed: every reported count, map and AP "
-                                  "(44 of 60 s hold about 100 true close calls)", low=1, high=999),
-        "seconds": Param("float", 15.0, 60.0, 120.0, "simulated seconds per sequence (10 frames a second, after 30 s of "
-                         "warm-up)", low=5.0, high=3600.0),
-        "runs": Param("int", 2, 5, 10, "runs: distance-module seeds, each with its own box-noise draws, shared by every "
-                      "estimator", low=1, high=50),
-        "noise_draws": Param("int", 1, 2, 4, "box-noise draws per run and sequence, each tracked on its own; a run's "
-                             "counts and onset candidates pool its draws", low=1, high=20),
-        "epochs": Param("int", 2, 40, 150, "epochs of each distance module (the no-pixel schedule of notebook 06)",
-                        low=1, high=10_000),
-        "train_stride": Param("int", 5, 5, 3, "every train_stride-th frame of the training sequences trains the module",
-                              low=1, high=100),
-        "k_noise": Param("float", 0.2, 0.2, 0.2, "the thesis's box noise, on every box of every frame", low=0.0, high=1.0),
-        "ttc_s": Param("float", 1.5, 1.5, 1.5, "a true close call: time to collision below this (SSAM's default: 1.5 s)",
-                       low=0.1, high=10.0),
-        "flow_per_lane_h": Param("float", 300.0, 300.0, 300.0, "vehicles per hour per lane of the main road (the side "
-                                 "road: 0.6 of it)", low=10.0, high=1500.0),
-        "risky_rate": Param("float", 0.3, 0.3, 0.3, "share of drivers who accept short gaps and headways",
-                            low=0.0, high=1.0),
-        "workers": Param("int", 2, 2, 2, "processes simulating sequences and training the distance modules in parallel",
-                         low=1, high=64),
+        "n_train_sequences": Param(int, smoke=2, book=10, full=40, low=1, high=999,
+                                   help="simulated sequences that train the distance module and the learned predictor"),
+        "n_val_sequences": Param(int, smoke=1, book=10, full=30, low=1, high=999, help="sequences from another seed: "
+                                 "the module's best epoch and each estimator's TTC threshold"),
+        "n_test_sequences": Param(int, smoke=2, book=44, full=100, low=1, high=999,
+                                  help="sequences from a third seed: every reported count, map and AP"),
+        "seconds": Param(float, smoke=15.0, book=60.0, full=120.0, low=5.0, high=3600.0,
+                         help="simulated seconds per sequence (10 frames a second, after 30 s of warm-up)"),
+        "runs": Param(int, smoke=2, book=5, full=10, low=1, high=50,
+                      help="runs: distance-module seeds, each with its own box-noise draws, shared by every estimator"),
+        "noise_draws": Param(int, smoke=1, book=2, full=4, low=1, high=20,
+                             help="box-noise draws per run and sequence, each tracked on its own"),
+        "epochs": Param(int, smoke=2, book=40, full=150, low=1, high=10_000,
+                        help="epochs of each distance module (the no-pixel schedule of notebook 06)"),
+        "train_stride": Param(int, smoke=5, book=5, full=3, low=1, high=100,
+                              help="every train_stride-th frame of the training sequences trains the module"),
+        "k_noise": Param(float, smoke=0.2, book=0.2, full=0.2, low=0.0, high=1.0,
+                         help="the thesis's box noise, on every box of every frame"),
+        "ttc_s": Param(float, smoke=1.5, book=1.5, full=1.5, low=0.1, high=10.0,
+                       help="a true close call: time to collision below this (SSAM's default: 1.5 s)"),
+        "flow_per_lane_h": Param(float, smoke=300.0, book=300.0, full=300.0, low=10.0, high=1500.0,
+                                 help="vehicles per hour per lane of the main road (the side road: 0.6 of it)"),
+        "risky_rate": Param(float, smoke=0.3, book=0.3, full=0.3, low=0.0, high=1.0,
+                            help="share of drivers who accept short gaps and headways"),
+        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
+                         help="processes simulating sequences and training the distance modules in parallel"),
     },
     metrics={
         "device": Field(str, "where the distance modules trained and predicted"),
@@ -260,27 +302,26 @@ CLOSE_CALLS = Chapter(
         "summary": SUMMARY,
     },
     claims=(
-        Claim("module_counts_close_calls", "§4.5, §5, beyond", "The distance module's estimates, with the boxes "
-              "and pixels of a wide-angle camera, count close calls between vehicles better than a ground-plane "
-              "homography of the same boxes (ours: event F1 on test sequences, thresholds chosen on validation).",
-              "not tested (the thesis stops at distances)", "08_close_calls", _events_ours,
+        Claim(key="module_counts_close_calls", where="§4.5, §5, beyond", statement="The distance module's estimates, "
+              "with the boxes and pixels of a wide-angle camera, count close calls between vehicles better than a "
+              "ground-plane homography of the same boxes (ours: event F1 on test sequences, thresholds chosen on "
+              "validation).", thesis="not tested (the thesis stops at distances)", ours=_events_ours,
               short="module − homography, close calls", primary=_events_primary,
               primary_label="distance module − homography", secondary=_events_secondary, unit="F1",
-              smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, the "
-              "smallest change a traffic-safety count would report", kind="beyond"),
-        Claim("learned_anticipates_onsets", "§5, beyond", "Learned from the recent history of the distance module's "
-              "estimates, a predictor warns of a close call's onset a second ahead better than the module's own TTC "
-              "rule (ours: average precision over the onset candidates of the test sequences).",
-              "not tested (the thesis names anticipation as future work)", "08_close_calls", _ahead_ours,
+              smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, "
+              "the smallest change a traffic-safety count would report", kind="beyond"),
+        Claim(key="learned_anticipates_onsets", where="§5, beyond", statement="Learned from the recent history of the "
+              "distance module's estimates, a predictor warns of a close call's onset a second ahead better than the "
+              "module's own TTC rule (ours: average precision over the onset candidates of the test sequences).",
+              thesis="not tested (the thesis names anticipation as future work)", ours=_ahead_ours,
               short="learned / TTC rule, onsets at 1 s", primary=_ahead_primary,
               primary_label="learned / the module's TTC rule, ln AP ratio at 1 s", secondary=_ahead_secondary,
               unit="ln AP ratio", smallest_effect=round(math.log(1.25), 4),
-              smallest_effect_reason="ln 1.25: a quarter more average precision (precision averaged over "
-              "recall). Onsets are rare (about one candidate in a thousand), so every AP is a few times its floor, "
-              "the base rate, and a fixed difference in AP points calls a several-fold gain negligible. Revised "
-              "after the first book run, where it had been 0.05 AP points and the same result read 'negligible': "
-              "the notebook reports that first reading beside this one (anticipation_first_declared)",
-              kind="beyond"),
+              smallest_effect_reason="ln 1.25: a quarter more average precision (precision averaged over recall). "
+              "Onsets are rare (about one candidate in a thousand), so every AP is a few times its floor, the base "
+              "rate, and a fixed difference in AP points calls a several-fold gain negligible. Revised after the first "
+              "book run, where it had been 0.05 AP points and the same result read 'negligible': the notebook reports "
+              "that first reading beside this one (anticipation_first_declared)", kind="beyond"),
     ),
     seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the distance modules train and predict",
@@ -342,50 +383,55 @@ def _check_grid(text: str) -> bool:
 SPHERICAL_DISTANCES = Chapter(
     notebook="07_spherical_distances",
     title="Beyond the thesis: distance modules that see the image as a sphere, under unseen cameras",
+    thesis_chapter=4,
     params={
-        "n_train_frames": Param("int", 8, 96, 600, "training frames of each run, drawn from its pose set's pool",
-                                low=1, high=99_999),
-        "pool_frames": Param("int", 12, 128, 6000, "frames of each training pool (seen poses; all poses), from "
-                             "which run k draws its n_train_frames with seed + k", low=1, high=99_999),
-        "n_val_frames": Param("int", 8, 24, 120, "validation frames of each run, drawn from its poses' validation "
-                              "pool with seed + k: its best epoch (and the learning-rate pilot's)", low=1, high=99_999),
-        "val_pool_frames": Param("int", 12, 32, 1200, "frames of each validation pool (seen poses; all poses, another "
-                                 "seed)", low=1, high=99_999),
-        "n_test_frames": Param("int", 8, 32, 1000, "test frames of each pose set (seen, unseen, extrapolated: the "
-                               "same scenes, other cameras): every reported error", low=1, high=99_999),
+        "n_train_frames": Param(int, smoke=8, book=96, full=600, low=1, high=99_999,
+                                help="training frames of each run, drawn from its pose set's pool"),
+        "pool_frames": Param(int, smoke=12, book=128, full=6000, low=1, high=99_999,
+                             help="frames of each training pool (seen poses; all poses), from which runs draw"),
+        "n_val_frames": Param(int, smoke=8, book=24, full=120, low=1, high=99_999,
+                              help="validation frames of each run, from its poses' validation pool: its best epoch"),
+        "val_pool_frames": Param(int, smoke=12, book=32, full=1200, low=1, high=99_999,
+                                 help="frames of each validation pool (seen poses; all poses, another seed)"),
+        "n_test_frames": Param(int, smoke=8, book=32, full=1000, low=1, high=99_999,
+                               help="test frames of each pose set (seen, unseen, extrapolated): every reported error"),
         # full's runs and test frames: chosen from the sizing cell of notebook 07 at book (metrics["full_sizing"])
-        "runs": Param("int", 2, 5, 60, "seeds of the primary arms (rays only, planar, spherical) and of the all-poses "
-                      "references; run k of every arm shares seed k, its frames, batches and noise", low=1, high=500),
-        "secondary_runs": Param("int", 2, 3, 10, "seeds of the normalised and pixel-coordinate arms (the first runs)",
-                                low=1, high=50),
-        "whole_frame_runs": Param("int", 1, 1, 10, "seeds of the whole-frame arms (the frame on the sphere once, and "
-                                  "its planar comparator; 0: not run)", low=0, high=50),
-        "reference_arms": Param("str", "rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
-                                "rays_only,planar,spherical",
-                                "rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
-                                "arms also trained on all pose bands (their gaps; planar's is every gap's baseline)"),
-        "epochs": Param("int", 2, 36, 60, "the most epochs of every run (the same for every arm)", low=1, high=10_000),
-        "patience": Param("int", 2, 12, 15, "early stopping: epochs without a lower validation error before a run stops",
-                          low=0, high=10_000),
-        "lr_grid": Param("str", "0.002,0.004", "0.004,0.008", "0.002,0.004,0.008", "learning rates each arm's pilot "
-                         "tries (seed + 1000, seen poses); the one with the lowest validation error is then fixed"),
-        "pilot_epochs": Param("int", 1, 12, 60, "epochs of each pilot run (its own cosine period)", low=1, high=10_000),
-        "pilot_seeds": Param("int", 1, 1, 3, "seeds of the pilot at each rate (their mean validation error decides)",
-                             low=1, high=10),
-        "k_noise": Param("float", 0.2, 0.2, 0.2, "box noise for training, validation and test (the thesis: 0.2)",
-                         low=0.0, high=1.0),
-        "crop_size": Param("int", 16, 16, 32, "side of every view (the spherical grid: bandwidth crop_size / 2)",
-                           low=8, high=64),
-        "margin": Param("float", 1.25, 1.25, 1.25, "the views cover the box (planar) or its farthest corner ray "
-                        "(normalised) times this", low=1.0, high=4.0),
-        "spherical_map": Param("str", "isometric", "isometric", "isometric", "isometric: the grid's polar angle is the "
-                               "true angle from the box's ray | stretched: the normalised view's cap over the whole "
-                               "grid (the earlier reading)", choices=("isometric", "stretched")),
-        "spherical_readout": Param("str", "identity", "identity", "identity", "the spherical branch's features: at the "
-                                   "rotations nearest the identity | roll: pooled over the turn about the ray | "
-                                   "integral: over all of SO(3)", choices=("identity", "roll", "integral")),
-        "workers": Param("int", 2, 2, 2, "processes simulating frames and training the runs in parallel", low=1,
-                         high=64),
+        "runs": Param(int, smoke=2, book=5, full=60, low=1, high=500,
+                      help="seeds of the primary arms (rays only, planar, spherical) and the all-poses references"),
+        "secondary_runs": Param(int, smoke=2, book=3, full=10, low=1, high=50,
+                                help="seeds of the normalised and pixel-coordinate arms (the first runs)"),
+        "whole_frame_runs": Param(int, smoke=1, book=1, full=10, low=0, high=50,
+                                  help="seeds of the whole-frame arms, on the sphere and planar (0: not run)"),
+        "reference_arms": Param(str, smoke="rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
+                                book="rays_only,planar,spherical",
+                                full="rays_only,planar,spherical,normalised,whole_frame,whole_frame_planar",
+                                help="arms also trained on all pose bands (their "
+                                "gaps; planar's is every gap's baseline)"),
+        "epochs": Param(int, smoke=2, book=36, full=60, low=1, high=10_000,
+                        help="the most epochs of every run (the same for every arm)"),
+        "patience": Param(int, smoke=2, book=12, full=15, low=0, high=10_000,
+                          help="early stopping: epochs without a lower validation error before a run stops"),
+        "lr_grid": Param(str, smoke="0.002,0.004", book="0.004,0.008", full="0.002,0.004,0.008",
+                         help="learning rates each arm's pilot tries, separated by commas; the best is then fixed"),
+        "pilot_epochs": Param(int, smoke=1, book=12, full=60, low=1, high=10_000,
+                              help="epochs of each pilot run (its own cosine period)"),
+        "pilot_seeds": Param(int, smoke=1, book=1, full=3, low=1, high=10,
+                             help="seeds of the pilot at each rate (their mean validation error decides)"),
+        "k_noise": Param(float, smoke=0.2, book=0.2, full=0.2, low=0.0, high=1.0,
+                         help="box noise for training, validation and test (the thesis: 0.2)"),
+        "crop_size": Param(int, smoke=16, book=16, full=32, low=8, high=64,
+                           help="side of every view (the spherical grid: bandwidth crop_size / 2)"),
+        "margin": Param(float, smoke=1.25, book=1.25, full=1.25, low=1.0, high=4.0,
+                        help="the views cover the box (planar) or its farthest corner ray (normalised) times this"),
+        "spherical_map": Param(str, smoke="isometric", book="isometric", full="isometric",
+                               choices=("isometric", "stretched"),
+                               help="isometric (polar angle: the true angle from the box's ray) | stretched "
+                               "(cap over the grid)"),
+        "spherical_readout": Param(str, smoke="identity", book="identity", full="identity",
+                                   choices=("identity", "roll", "integral"), help="spherical features: identity "
+                                   "(nearest rotations) | roll (about the ray) | integral (SO(3))"),
+        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
+                         help="processes simulating frames and training the runs in parallel"),
     },
     constraints=(
         Constraint(lambda p: p["crop_size"] % 8 == 0, "crop_size must be a multiple of 8 (the spherical grid's bandwidth, halved "
@@ -425,13 +471,12 @@ SPHERICAL_DISTANCES = Chapter(
         "summary": SUMMARY,
     },
     claims=(
-        Claim("views_under_unseen_cameras", "§4.3–4.5, beyond", "If planar convolutions suffer from the rectilinear "
-              "image's distortion (Section 4.3), a pixel branch that sees each vehicle on the sphere should lose "
-              "less than planar crops when the cameras move beyond the poses it was trained on: its generalisation "
-              "gap (trained on seen poses against trained on every pose band, on the same test frames) smaller than "
-              "planar's on extrapolated poses (ours: the same D_d, the same box inputs, only the pixel branch's "
-              "view differs).",
-              "not tested (the thesis trains D_d on one camera)", "07_spherical_distances", _views_ours,
+        Claim(key="views_under_unseen_cameras", where="§4.3–4.5, beyond", statement="If planar convolutions suffer "
+              "from the rectilinear image's distortion (Section 4.3), a pixel branch that sees each vehicle on the "
+              "sphere should lose less than planar crops when the cameras move beyond the poses it was trained on: its "
+              "generalisation gap (trained on seen poses against trained on every pose band, on the same test frames) "
+              "smaller than planar's on extrapolated poses (ours: the same D_d, the same box inputs, only the pixel "
+              "branch's view differs).", thesis="not tested (the thesis trains D_d on one camera)", ours=_views_ours,
               short="planar's gap − spherical's, extrapolated", primary=_views_primary,
               primary_label="planar's generalisation gap minus the spherical view's, extrapolated poses",
               secondary=_views_secondary, unit="m", smallest_effect=DISTANCE_DELTA,

@@ -9,7 +9,8 @@ from typing import Sequence
 import numpy as np
 
 from ...stats import compare_f1, family_confidence
-from ..relations.arms import ARMS, Arm, arm, arm_name
+from ..relations import arms as arm_table  # read when called: the one table of arms
+from ..relations.arms import Arm, arm_name
 
 # the arm whose comparison with its ground-truth-trained arm is the claim's primary one (first family)
 PRIMARY_ARM = "gn/detections"
@@ -30,14 +31,14 @@ def family_arms(family: str, *runs) -> dict:
     :class:`~thesislib.binpicking.pipeline.ArmRuns` ``runs`` (the main runs, those on detections):
     every arm of the table that ran on ``family``."""
     scores = {name: s for r in runs for name, s in r.scores.get(family, {}).items()}
-    return {a.name: arm_scores(scores[a.name]) for a in ARMS if scores.get(a.name)}
+    return {a.name: arm_scores(scores[a.name]) for a in arm_table.ARMS if scores.get(a.name)}
 
 
 def exploratory_arms(params: dict) -> tuple[str, ...]:
     """The arms of :data:`~thesislib.binpicking.relations.arms.ARMS` with fewer seeds than their
     comparisons need for a verdict (:meth:`~thesislib.binpicking.relations.arms.Arm.exploratory`):
     the mix below ``detection_runs`` seeds, any arm on detections with a single run."""
-    return tuple(a.name for a in ARMS if a.exploratory(params))
+    return tuple(a.name for a in arm_table.ARMS if a.exploratory(params))
 
 
 def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] = (), primary: bool = True,
@@ -50,7 +51,7 @@ def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] 
     keep their numbers but get no verdict."""
     out = {}
     for name, a in arms.items():
-        row = arm(name)
+        row = arm_table.arm(name)
         if not row.learns_from_detections:
             continue
         key = comparison_key(row)
@@ -94,7 +95,7 @@ def end_to_end_metrics(families: list[str], runs: Sequence, params: dict, effect
     exploratory, trained, headline = exploratory_arms(params), {}, {}
     arms = {family: family_arms(family, *runs) for family in families}
     # the first family's GN is the claim's primary comparison; the other arms with a verdict are one family
-    judged = sum(arm(name).learns_from_detections and name not in exploratory for a in arms.values() for name in a)
+    judged = sum(arm_table.arm(name).learns_from_detections and name not in exploratory for a in arms.values() for name in a)
     level = family_confidence(max(1, judged - 1))
     for k, family in enumerate(families):
         trained[family] = {"arms": arms[family], "comparisons": detection_comparisons(
