@@ -21,6 +21,10 @@ One module per idea; the topics are subpackages:
 - :mod:`thesislib.lazy` -- Public names of a package that load on first use (PEP 562), so that
   importing a light part of the package (its chapter object) does not import the heavy ones (torch,
   pybullet);
+- :mod:`thesislib.notebook` -- The one setup call of every notebook: its parameters checked, its run
+  opened, seeds set, its device, executor and folders;
+- :mod:`thesislib.options` -- The notebook-level options of the chapter objects, and the executor
+  options every notebook accepts;
 - :mod:`thesislib.parallel` -- Independent training runs side by side: one process per core, one
   thread per process;
 - :mod:`thesislib.profiles` -- Run profiles, the chapter objects' generic machinery, and parameter

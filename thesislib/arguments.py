@@ -71,3 +71,28 @@ def number_list(name: str, text: Any, low: float, high: float) -> tuple[float, .
     if not values or not all(math.isfinite(v) and low < v < high for v in values) or len(set(values)) != len(values):
         raise ValueError(f"{name} must be distinct numbers in ({low:g}, {high:g}) separated by commas, got {text!r}")
     return values
+
+
+# --------------------------------------------------------------------------- lists of values in one string
+
+def names_ok(text: str, allowed: tuple[str, ...]) -> bool:
+    """Whether ``text`` is distinct values of ``allowed`` separated by commas."""
+    names = str(text).split(",")
+    return bool(names) and len(set(names)) == len(names) and all(v in allowed for v in names)
+
+
+def parse_counts(text: str) -> list[int]:
+    """``"2,4,8"`` → ``[2, 4, 8]``; ``ValueError`` unless integers separated by commas."""
+    try:
+        return [int(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ValueError(f"expected integers separated by commas, got {text!r}") from None
+
+
+def counts_ok(text: str, low: int, high: int) -> bool:
+    """Whether ``text`` is integers in ``[low, high]`` separated by commas."""
+    try:
+        values = parse_counts(text)
+    except ValueError:
+        return False
+    return bool(values) and all(low <= v <= high for v in values)

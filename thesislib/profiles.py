@@ -6,7 +6,7 @@ code path in seconds, ``book`` is what the built book shows, ``full`` is the the
 Each notebook is described by one :class:`Chapter`, declared next to the code it drives
 (``thesislib/<topic>/chapters.py``) and found by :func:`chapters`: its parameters, each a
 :class:`Param` with its type, bounds, meaning and the value of every profile; the constraints
-between them; the notebook-level :class:`Option` s; the schema of its metrics (:class:`Field`);
+between them; the notebook-level :class:`~thesislib.options.Option` s; the schema of its metrics (:class:`Field`);
 its claims (:class:`thesislib.claims.Claim`), each measured by that notebook; the thesis's chapter
 it belongs to (``thesis_chapter``); and the thesis's reference figures. Params and claims are
 declared by keyword, a Param's help in one line: a parameter's reasons and history go in its
@@ -30,7 +30,8 @@ import types
 from dataclasses import KW_ONLY, dataclass, field, replace
 from typing import Any, Callable, Mapping
 
-from .arguments import integer, number
+from .arguments import counts_ok, integer, names_ok, number, parse_counts  # noqa: F401 (the chapters' checks)
+from .options import EXECUTOR_OPTIONS, EXECUTORS, Option, check_executor, non_empty_path  # noqa: F401
 
 PROFILES = ("smoke", "book", "full")
 DEVICES = ("auto", "cpu", "cuda")
@@ -92,38 +93,6 @@ class Param:
         return value
 
 
-def non_empty_path(name: str, value: Any) -> str:
-    """``value`` when it is a non-empty path string, else a ``ValueError`` naming ``name``."""
-    if not isinstance(value, (str, os.PathLike)) or not str(value):
-        raise ValueError(f"{name} must be a non-empty path, got {value!r}")
-    return str(value)
-
-
-@dataclass(frozen=True)
-class Option:
-    """A notebook-level parameter whose default is the same at every profile (a data folder, a data
-    source), checked when the parameters are resolved: ``choices`` (strings), else ``check``
-    (``check(name, value)`` returns the value or raises ``ValueError`` naming ``name``); ``None``
-    passes when the annotation is ``Optional[...]``."""
-
-    default: Any
-    help: str
-    annotation: str = "str"  # as the parameters cell writes it: "str", "Optional[str]"
-    choices: tuple[str, ...] | None = None
-    check: Callable[[str, Any], Any] | None = None
-
-    def validate(self, name: str, value: Any) -> Any:
-        if value is None and self.annotation.startswith("Optional"):
-            return None
-        if self.choices is not None and value not in self.choices:
-            raise ValueError(f"{name} must be one of {', '.join(self.choices)}; got {value!r}")
-        if self.check is not None:
-            return self.check(name, value)
-        if self.annotation == "str" and not isinstance(value, str):
-            raise ValueError(f"{name} must be a string, got {value!r}")
-        return value
-
-
 @dataclass(frozen=True)
 class Field:
     """One top-level entry of a notebook's ``metrics``: its JSON type, its meaning, and optionally
@@ -136,47 +105,6 @@ class Field:
 
 
 SUMMARY = Field(list, "the lines of the notebook's closing summary, computed from its run")
-
-EXECUTORS = ("local", "submitit-debug", "submitit-local", "slurm")  # thesislib.jobs runs them
-
-
-def check_executor(name: str, value: Any) -> str:
-    """``value`` when it is one of :data:`EXECUTORS` that can run here (``slurm`` needs ``sbatch``)."""
-    if value not in EXECUTORS:
-        raise ValueError(f"{name} must be one of {', '.join(EXECUTORS)}; got {value!r}")
-    import shutil
-
-    if value == "slurm" and shutil.which("sbatch") is None:
-        raise ValueError(f"{name} 'slurm' needs SLURM's sbatch on the path, and it is not here; use 'local' (this "
-                         "machine) or run the notebook on the cluster's login node")
-    return value
-
-
-def _positive(name: str, value: Any) -> int:
-    return integer(name, value, low=1)
-
-
-def _optional_path(name: str, value: Any) -> str | None:
-    return None if value is None else non_empty_path(name, value)
-
-
-# Where a notebook's independent runs go (thesislib.jobs): every notebook accepts these, and like
-# workers they do not make a run custom. A notebook whose runs do not go through the job interface
-# yet (Chapter.jobs False) refuses any executor but local.
-EXECUTOR_OPTIONS = {
-    "executor": Option("local", "where independent runs go: local (processes here) | submitit-debug | submitit-local "
-                       "| slurm (thesislib.jobs)", check=check_executor),
-    "executor_folder": Option(None, "submitit's logs and job files, on a filesystem the compute nodes share; None: "
-                              "data/jobs/.submitit", annotation="Optional[str]", check=_optional_path),
-    "slurm_partition": Option(None, "the SLURM partition of the jobs (None: the cluster's default)",
-                              annotation="Optional[str]", check=_optional_path),
-    "slurm_gpus_per_job": Option(1, "GPUs per SLURM job", annotation="int",
-                                 check=lambda name, v: integer(name, v, low=0)),
-    "slurm_cpus_per_job": Option(4, "CPUs per SLURM job (its torch threads)", annotation="int", check=_positive),
-    "slurm_minutes": Option(120, "wall-clock limit of each SLURM or submitit-local job, in minutes", annotation="int",
-                            check=_positive),
-}
-
 
 class MetricsView:
     """A results file's metrics as fields of its chapter's schema: ``view.param_counts``.
@@ -488,28 +416,3 @@ def describe(params: Mapping[str, Param]) -> str:
         cells = " | ".join(f"`{p.default(profile)}`" for profile in PROFILES)
         lines.append(f"| `{name}` | {p.help} | {cells} |")
     return "\n".join(lines)
-
-
-# --------------------------------------------------------------------------- shared value checks
-
-def names_ok(text: str, allowed: tuple[str, ...]) -> bool:
-    """Whether ``text`` is distinct values of ``allowed`` separated by commas."""
-    names = str(text).split(",")
-    return bool(names) and len(set(names)) == len(names) and all(v in allowed for v in names)
-
-
-def parse_counts(text: str) -> list[int]:
-    """``"2,4,8"`` → ``[2, 4, 8]``; ``ValueError`` unless integers separated by commas."""
-    try:
-        return [int(v) for v in str(text).split(",")]
-    except ValueError:
-        raise ValueError(f"expected integers separated by commas, got {text!r}") from None
-
-
-def counts_ok(text: str, low: int, high: int) -> bool:
-    """Whether ``text`` is integers in ``[low, high]`` separated by commas."""
-    try:
-        values = parse_counts(text)
-    except ValueError:
-        return False
-    return bool(values) and all(low <= v <= high for v in values)

@@ -156,7 +156,7 @@ def lift_label_scores(detector, main, params: Mapping, data_dir, device) -> dict
 def timed_predictions(detector, main, params: Mapping, simulated: bool, device) -> dict:
     """``metrics["inference_time_vs_n"]``: :func:`prediction_times` of each model's first run on
     ``ablation_family`` over simulated scenes of ``timing_objects`` objects (a bin for a real source)."""
-    from ...profiles import parse_counts
+    from ...arguments import parse_counts
     from ..sim.scenes import SceneConfig, simulate_scene
 
     family = params["ablation_family"]
