@@ -17,6 +17,7 @@ ACROSS_MODULES = {
     "executors_notebook": "notebooks run on each executor of thesislib.jobs",
     "import_graph": "the package's layout: no import circle, no module over 500 lines",
     "notebook_setup": "thesislib.notebook.start, the setup call every notebook makes",
+    "picking_steps": "notebook 09's steps across binpicking.picking's episodes, report and figures",
 }
 
 

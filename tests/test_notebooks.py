@@ -67,7 +67,7 @@ def test_code_cells_are_short_and_narrow(path):
 
 
 # code lines besides the parameters cell: notebook 03, once a program of 522 lines (issue 28)
-MAX_NOTEBOOK_LINES = {"03_relationship_models": 250}
+MAX_NOTEBOOK_LINES = {"03_relationship_models": 200, "08_close_calls": 150, "09_picking_order": 150}
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
@@ -84,6 +84,63 @@ def test_notebooks_are_narrative_not_programs(path):
 
 
 ALLOWED_DEFINITIONS = {"06_vehicle_distances": 1}  # the helper of its two learning-curve figures
+
+# the notebooks that name no lambda and key nothing by a tuple (issue 44): their library code lives in
+# thesislib, which gives them nested dicts; the other notebooks still do one or the other
+NO_NAMED_LAMBDAS = {"08_close_calls", "09_picking_order"}
+
+
+def code_trees(path) -> list[ast.Module]:
+    """Each code cell of a notebook but its parameters cell, parsed."""
+    return [ast.parse("".join(c["source"])) for c in cells(path) if c["cell_type"] == "code"][1:]
+
+
+def named_lambdas(tree: ast.AST) -> list[str]:
+    """The assignments of a lambda to a name (``name = lambda ...``): a function without a docstring."""
+    return [ast.unparse(node) for node in ast.walk(tree)
+            if isinstance(node, (ast.Assign, ast.AnnAssign)) and isinstance(node.value, ast.Lambda)]
+
+
+def tuple_keys(tree: ast.AST) -> list[str]:
+    """The uses of tuples as keys: a subscript by a tuple (``d[family, kind, k]``, numpy's indexing by
+    several axes too), a dict literal or comprehension with a tuple key, and a loop or comprehension
+    that unpacks a nested tuple from ``.items()`` (``for (family, kind, k), v in d.items()``)."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Tuple):
+            found.append(ast.unparse(node))
+        elif isinstance(node, ast.Dict) and any(isinstance(k, ast.Tuple) for k in node.keys):
+            found.append(ast.unparse(node))
+        elif isinstance(node, ast.DictComp) and isinstance(node.key, ast.Tuple):
+            found.append(ast.unparse(node))
+        elif isinstance(node, (ast.For, ast.comprehension)) and isinstance(node.target, ast.Tuple) \
+                and any(isinstance(e, ast.Tuple) for e in node.target.elts) \
+                and any(isinstance(n, ast.Attribute) and n.attr == "items" for n in ast.walk(node.iter)):
+            found.append(f"{ast.unparse(node.target)} in {ast.unparse(node.iter)}")
+    return found
+
+
+def test_the_checks_find_named_lambdas_and_every_kind_of_tuple_key():
+    assert named_lambdas(ast.parse("f = lambda x: x\ng: object = lambda: 0\nh = sorted(a, key=lambda x: x)")) == [
+        "f = lambda x: x", "g: object = lambda: 0"]
+    found = tuple_keys(ast.parse("d[(f, k)]\nd[f, k]\n{(f, k): 1}\n{(f, k): v for f, k in x}\n"
+                                 "for (f, k), v in d.items(): pass\n[v for (f, k), v in sorted(d.items())]\n"
+                                 "d[f][k]\n{f: 1}\nfor f, v in d.items(): pass\nfor (f, k) in pairs: pass"))
+    assert len(found) == 6 and "((f, k), v) in sorted(d.items())" in found
+
+
+@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem in NO_NAMED_LAMBDAS], ids=lambda p: p.name)
+def test_notebook_names_no_lambda(path):
+    """A notebook calls thesislib's functions; it defines none, not even as a named lambda."""
+    named = [line for tree in code_trees(path) for line in named_lambdas(tree)]
+    assert not named, f"{path.name} names lambdas: {named}"
+
+
+@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem in NO_NAMED_LAMBDAS], ids=lambda p: p.name)
+def test_notebook_uses_no_tuple_keys(path):
+    """The notebook's data are nested dicts (``models[family][kind][k]``), never keyed by tuples."""
+    keys = [key for tree in code_trees(path) for key in tuple_keys(tree)]
+    assert not keys, f"{path.name} keys by tuples: {keys}"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
@@ -109,7 +166,7 @@ def test_parameters_cell_is_the_chapters(path):
     assert list(shown) == [*CONVENTIONAL_ORDER, *chapter.all_options, *chapter.params]
     for name, param in chapter.params.items():
         assert shown[name]["default"] == "None" and shown[name]["help"].startswith(param.help)
-        assert shown[name]["inferred_type_name"] == f"Optional[{param.kind}]"
+        assert shown[name]["inferred_type_name"] == f"Optional[{param.kind.__name__}]"
     for name, option in chapter.all_options.items():
         assert shown[name]["help"] == option.help and ast.literal_eval(shown[name]["default"]) == option.default
     assert shown["seed"]["inferred_type_name"] == "int" and shown["seed"]["help"] == chapter.seed_help

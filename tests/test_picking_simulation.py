@@ -109,7 +109,7 @@ def tiny_perception(image_size):
 
     from thesislib.binpicking.detection.detector import make_detector
     from thesislib.binpicking.picking.simulation import Perception
-    from thesislib.binpicking.relations.experiment import make_model
+    from thesislib.binpicking.relations.arms import make_model
 
     torch.manual_seed(0)
     return Perception(make_detector(image_size, channels=8, width=4), make_model("gn", 4, 2.0, in_channels=8),

@@ -5,7 +5,10 @@ Its modules:
 
 - :mod:`thesislib.binpicking.picking.episodes` -- Notebook 09's picking episodes as jobs
   (:mod:`thesislib.jobs`): a job plays every policy on a few of notebook 03's test scenes, so that
-  the episodes run side by side here, or on a cluster;
+  the episodes run side by side here, or on a cluster; and the notebook's steps, from reading
+  notebook 03's models to the episodes played;
+- :mod:`thesislib.binpicking.picking.figures` -- The figure of notebook 09: each policy's success
+  against the objects it removed, and its disturbance, in the book's palette;
 - :mod:`thesislib.binpicking.picking.policies` -- The names of notebook 09's picking policies,
   without the simulator: the chapter object and the summaries read them without importing pybullet
   or torch;

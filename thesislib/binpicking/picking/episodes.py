@@ -9,11 +9,19 @@ every policy on it, a learned policy once per model run (notebook 03's main runs
 job folders). A removal is unnecessary when its object does not move as the target is lifted at
 once in the start scene (:func:`~thesislib.binpicking.picking.simulation.movers`: the physical label, by which
 the oracle, too, can remove what need not go). :func:`gather` puts the episodes of all jobs back in scene order.
+
+The notebook's steps: :func:`read_models` (notebook 03's detector and main runs, read from their job
+folders or run there), :func:`calibrate` (the baseline's threshold matched to the GN's removals,
+:func:`match_removals`) and :func:`play` (the episodes, :class:`Played`). Notebook 03's main runs
+are keyed ``(family, kind, k)`` by :func:`~thesislib.binpicking.pipeline.main_runs`; those keys are
+read in this module only (:func:`read_models`, :func:`episode_jobs`, :func:`match_removals`), and the
+notebook sees nested dicts, ``models[family][kind][k]``.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict
+import time
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -23,7 +31,7 @@ from ..sim.dataset import SEED_STRIDE
 from ..sim.scenes import SceneConfig
 from .policies import LEARNED, learned_model
 from .simulation import (Episode, Perception, PickingConfig, PickingScene, choose_target, matched_threshold, movers,
-                         planned_removals, run_episode)
+                         outcomes, planned_removals, run_episode)
 
 
 
@@ -191,3 +199,116 @@ def gather(outputs: list[dict], policies: list[str], model_runs: int) -> tuple[d
             for policy, k, episode in played:
                 runs_of[policy][k].append(Episode(**episode))
     return runs_of, info, skipped
+
+
+UPSTREAM_KEYS = ("n_scenes", "n_test", "image_size", "iterations", "detector_iterations", "runs")
+
+
+def upstream_metrics(upstream: dict) -> dict:
+    """The results file's ``upstream``: notebook 03's parameters (``upstream``, resolved) that the
+    picking scenes and models come from, :data:`UPSTREAM_KEYS`."""
+    return {k: upstream[k] for k in UPSTREAM_KEYS}
+
+
+@dataclass(frozen=True)
+class UpstreamModels:
+    """Notebook 03's detector and main runs as notebook 09 reads them: the detector's job and its
+    ``detector`` summary (its key, whether it was read from its folder, its score threshold, ...),
+    the relationship runs' jobs ``runs`` and held-out ``scores`` as
+    :func:`~thesislib.binpicking.pipeline.main_runs` keys them (what :func:`episode_jobs` and
+    :func:`match_removals` take), ``models[family][kind]`` (the results file's ``models``: per run,
+    notebook 03's test F1 with the detector's and the ground truth's boxes, its edge threshold,
+    whether it was read from notebook 03's job folder, and its job's key) and the ``seconds`` spent."""
+
+    detector_job: object
+    detector: dict
+    runs: dict
+    scores: dict
+    models: dict
+    seconds: float
+
+    def detector_metrics(self) -> dict:
+        """The results file's ``detector``: its key, whether it was cached, its score threshold."""
+        return {k: self.detector[k] for k in ("key", "cached", "score_threshold")}
+
+
+def read_models(upstream: dict, nb, model_runs: int) -> UpstreamModels:
+    """Notebook 03's RGB detector and the first ``model_runs`` seeds of its main runs of every model
+    and family (``upstream``: notebook 03's resolved parameters), as jobs of :mod:`thesislib.jobs`
+    on the notebook ``nb``'s executor (``nb.data``: notebook 03's data folder, ``nb.jobs`` its job
+    folders, ``nb.device``): read from their folders, or run there when missing (whether each run
+    was read is taken before any of them runs). ``models`` lists the GN's runs first."""
+    from ...jobs import Job, complete, run
+    from ..pipeline import detector_job, detector_spec, main_runs
+
+    start = time.perf_counter()
+    detector = Job(detector_job, detector_spec(upstream, 3, nb.data))
+    info = run([detector], nb.jobs, nb.executor, nb.device)[0]["info"]
+    runs = main_runs(upstream, detector.folder(nb.jobs), runs=model_runs)
+    was_done = {key: complete(job.folder(nb.jobs)) for key, job in runs.items()}
+    outputs = run(list(runs.values()), nb.jobs, nb.executor, nb.device)
+    scores = {key: run_scores(out) for key, out in zip(runs, outputs)}
+    models = {}
+    for key, held in sorted(scores.items(), key=lambda kv: kv[0][1] != "gn"):
+        family, kind, _ = key
+        models.setdefault(family, {}).setdefault(kind, []).append(
+            {"test_f1_pred_boxes": held["pred"]["test_f1"], "test_f1_gt_boxes": held["gt"]["test_f1"],
+             "edge_threshold": held["pred"]["threshold"], "cached": was_done[key], "key": runs[key].key()})
+    return UpstreamModels(detector, info, runs, scores, models, round(time.perf_counter() - start, 1))
+
+
+def calibrate(upstream: dict, models: UpstreamModels, params: dict, picking: PickingConfig, nb
+              ) -> tuple[dict, dict, float]:
+    """The baseline's edge threshold matched to the GN's removals (:func:`match_removals`) on the
+    first ``params["calibration_scenes"]`` validation scenes of each family: each model's open-loop
+    plan at every edge threshold of notebook 03's grid, from the first render only, as jobs of
+    :func:`calibration_job` on ``nb``'s executor. Returns the matched thresholds (:func:`episode_jobs`'
+    ``matched``), the results file's ``matching`` and the seconds spent."""
+    from ...jobs import run
+    from ..relations.training import THRESHOLDS
+
+    start = time.perf_counter()
+    planned = episode_jobs(upstream, models.detector_job, models.runs, params["calibration_scenes"], [], picking,
+                           params["device"], nb.jobs, split="val", thresholds=THRESHOLDS)
+    matched, summary = match_removals(run(planned, nb.jobs, nb.executor, nb.device), models.scores, THRESHOLDS,
+                                      params["model_runs"])
+    return matched, summary, round(time.perf_counter() - start, 1)
+
+
+@dataclass(frozen=True)
+class Played:
+    """The episodes of every policy (:func:`gather`): ``runs_of[policy]`` one list of episodes per
+    model run, ``info`` each played scene's information (the results file's ``episodes``), the
+    scenes ``skipped`` without an obstructed object, and the ``seconds`` spent."""
+
+    runs_of: dict
+    info: list
+    skipped: int
+    seconds: float
+
+    def outcomes(self, policy: str, key: str) -> np.ndarray:
+        """``(runs, episodes)`` of one outcome of one policy (:func:`~.simulation.outcomes`)."""
+        return outcomes(self.runs_of[policy], key)
+
+    def summary(self) -> str:
+        """One line: the episodes per policy and run, the scenes skipped, the seconds, and the
+        episodes that hold objects too hidden to be seen."""
+        first = next(iter(self.runs_of.values()))[0] if self.runs_of else []
+        hidden = [e.hidden for e in first]
+        return (f"{len(self.info)} episodes per policy and model run ({self.skipped} scene(s) without an obstructed "
+                f"object skipped), {self.seconds:.0f} s for {len(self.runs_of)} policies; "
+                f"{sum(h > 0 for h in hidden)} episode(s) hold objects too hidden to be seen ({sum(hidden)} in all)")
+
+
+def play(upstream: dict, models: UpstreamModels, params: dict, picking: PickingConfig, matched: dict, nb) -> Played:
+    """Every policy of ``params["policies"]`` on the first ``params["n_scenes"]`` test scenes of each
+    family (the matched policies at the ``matched`` thresholds of :func:`calibrate`), as jobs of
+    :func:`episodes_job` on ``nb``'s executor, a few scenes each, and their episodes in scene order."""
+    from ...jobs import run
+
+    start = time.perf_counter()
+    policies = params["policies"].split(",")
+    planned = episode_jobs(upstream, models.detector_job, models.runs, params["n_scenes"], policies, picking,
+                           params["device"], nb.jobs, matched=matched)
+    runs_of, info, skipped = gather(run(planned, nb.jobs, nb.executor, nb.device), policies, params["model_runs"])
+    return Played(runs_of, info, skipped, round(time.perf_counter() - start, 1))

@@ -1,9 +1,11 @@
 """What notebook 09 reports from its episodes: each policy's scores with their intervals, the
 comparisons between policies (the questions they answer, through ``compare_policies``), success by
-group of episodes, and the tables. The notebook holds the narrative, the calls and the plots.
+group of episodes, and the tables' rows. The notebook holds the narrative, the calls and the
+tables' headers; its figure is :mod:`~thesislib.binpicking.picking.figures`'.
 
 ``per_episode(policy, key)`` is the ``(runs, episodes)`` array of one outcome of one policy
-(:func:`~.simulation.outcomes`), ``info`` the episodes' scenes (:func:`~.episodes.gather`)."""
+(:func:`~.simulation.outcomes`; :meth:`~.episodes.Played.outcomes`), ``info`` the episodes' scenes
+(:func:`~.episodes.gather`), ``runs_of[policy]`` a policy's episodes, one list per model run."""
 
 from __future__ import annotations
 
@@ -12,8 +14,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ...stats import family_confidence
-from .policies import learned_model
-from .simulation import compare_policies, mean_interval
+from .policies import POLICY_NAMES, learned_model
+from .simulation import OUTCOMES, compare_policies, mean_interval, outcomes, summarise
 
 # (first, second, outcome, the question): every comparison notebook 09 makes where both policies ran
 QUESTIONS = (
@@ -33,6 +35,48 @@ QUESTIONS = (
     ("gn", "baseline", "unnecessary", "unnecessary removals: baseline − GN"),
 )
 LOWER_IS_BETTER = ("disturbance_m", "unnecessary")
+INTERVALS = ("success", "removed", "unnecessary", "disturbance_m")  # the policies' means given with an interval
+MODEL_NAMES = {"gn": "GN", "baseline": "baseline"}  # the relationship models as the tables name them
+
+
+def policy_metrics(runs_of: dict, policies: Sequence[str]) -> dict:
+    """The results file's ``outcomes`` (per policy of ``policies``, every episode's outcome of
+    :data:`~.simulation.OUTCOMES`, one list per model run) and ``policies`` (per policy, the means of
+    :func:`~.simulation.summarise`, the intervals of :data:`INTERVALS`, the share of episodes whose
+    target no detection was and the episodes stopped at ``max_picks``), from each policy's
+    episodes ``runs_of[policy]``."""
+    per = {p: {k: outcomes(runs_of[p], k) for k in OUTCOMES} for p in policies}
+    return {"outcomes": {p: {k: v.tolist() for k, v in per[p].items()} for p in policies},
+            "policies": {p: summarise(runs_of[p]) | {f"{k}_interval": mean_interval(per[p][k]) for k in INTERVALS}
+                         | {"target_missed": float(per[p]["target_missed"].mean()),
+                            "stopped_at_max_picks": int(per[p]["stopped_at_max_picks"].sum())}
+                         for p in policies}}
+
+
+def stopped_at_max_picks(policies: dict) -> dict[str, int]:
+    """Per policy of ``metrics["policies"]`` that stopped any episode at ``max_picks``, how many."""
+    return {p: m["stopped_at_max_picks"] for p, m in policies.items() if m["stopped_at_max_picks"]}
+
+
+def model_rows(models: dict) -> list[list]:
+    """The rows of the models' table from ``models[family][kind]`` (one entry per run, the results
+    file's ``models``): family, model, run, whether its weights were read from notebook 03's job or
+    trained here, notebook 03's test F1 with the detector's boxes, and its edge threshold; the GN's
+    runs first."""
+    kinds = sorted(dict.fromkeys(kind for by_kind in models.values() for kind in by_kind),
+                   key=lambda kind: kind != "gn")
+    return [[family, MODEL_NAMES.get(kind, kind), k, "read from notebook 03's job" if m["cached"] else "trained here",
+             f"{m['test_f1_pred_boxes']:.3f}", f"{m['edge_threshold']:g}"]
+            for kind in kinds for family, by_kind in models.items() for k, m in enumerate(by_kind.get(kind, []))]
+
+
+def matching_rows(matching: dict) -> list[list]:
+    """The rows of the matching's table (``matching``: ``metrics["matching"]``): per family, its
+    validation episodes and, for the GN, the baseline and the matched baseline, each run's edge
+    threshold and mean planned removals."""
+    return [[f, m["episodes"]] + [", ".join(f"{t:g}: {r:.2f}" for t, r in zip(m[f"{a}_threshold"], m[f"{a}_removals"]))
+                                  for a in ("gn", "baseline", "matched")]
+            for f, m in matching.items()]
 
 
 def is_learned(policy: str) -> bool:
@@ -48,7 +92,7 @@ def interval_text(i: dict, digits: int = 2, low: float = -np.inf, high: float = 
     return f"{i['value']:.{digits}f} [{max(low, i['low']):.{digits}f}, {min(high, i['high']):.{digits}f}]"
 
 
-def policy_rows(policies: dict, names: dict[str, str]) -> list[list]:
+def policy_rows(policies: dict, names: dict[str, str] = POLICY_NAMES) -> list[list]:
     """The rows of the policies' table (``policies``: ``metrics["policies"]``)."""
     return [[names[p], m["runs"], interval_text(m["success_interval"], 2, 0, 1),
              interval_text(m["removed_interval"], 2, 0), interval_text(m["unnecessary_interval"], 2, 0),
