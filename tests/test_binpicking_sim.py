@@ -221,3 +221,16 @@ def test_a_damaged_shard_is_named_and_remade(tmp_path):
     shard.write_bytes(bytes(len(whole)))
     generate_dataset(tmp_path, n_scenes=8, seed=5, config=SMALL, workers=1, progress=False)
     assert shard.read_bytes() == whole
+
+
+def test_the_statistics_table_formats_means_fractions_ratios_and_missing_values():
+    from thesislib.binpicking.sim.label_stats import STATISTICS_LABELS, format_statistic, statistics_table
+
+    assert format_statistic({"mean": 3.456, "min": 1, "max": 6}) == "3.46"
+    assert format_statistic(0.25) == "25.0 %" and format_statistic(1.0) == "100.0 %"
+    assert format_statistic(7.25) == "7.2" and format_statistic(None) == "—"
+    stats = {family: dict.fromkeys(STATISTICS_LABELS, 0.5) for family in ("bin", "table")}
+    stats["table"]["class_imbalance"] = None
+    lines = statistics_table(stats).splitlines()
+    assert lines[0] == "| quantity | bin | table |" and len(lines) == 2 + len(STATISTICS_LABELS)
+    assert lines[4] == "| class imbalance (non-obstructing pairs per obstructing one) | 50.0 % | — |"

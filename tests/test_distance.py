@@ -287,3 +287,18 @@ def test_training_killed_inside_a_job_continues_at_its_next_epoch_with_the_same_
     assert history["best_epoch"] == reference["best_epoch"]
     for name, value in whole.state_dict().items():
         assert torch.equal(value, again.state_dict()[name]), name
+
+
+def test_trained_runs_rebuild_each_module_from_its_weights_with_its_history():
+    from thesislib.traffic.distance.runs import trained_runs
+
+    torch.manual_seed(0)
+    saved = [DistanceModule(use_pixels=True, image_size=(W, H), crop_size=16) for _ in range(2)]
+    outputs = [{"state": m.state_dict(), "history": {"best_epoch": k}} for k, m in enumerate(saved)]
+    runs = trained_runs(outputs, (W, H), 16, "cpu", with_pixels=True)
+    assert [h for _, h in runs] == [{"best_epoch": 0}, {"best_epoch": 1}]
+    for (model, _), original in zip(runs, saved):
+        assert model.use_pixels and model.crop_size == 16 and model is not original
+        assert all(torch.equal(v, original.state_dict()[k]) for k, v in model.state_dict().items())
+    no_pixel = trained_runs(outputs[:1], (W, H), 16, "cpu")
+    assert len(no_pixel) == 1 and not no_pixel[0][0].use_pixels

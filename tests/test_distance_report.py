@@ -38,7 +38,13 @@ def test_the_old_module_name_is_a_deprecated_alias_of_the_report():
     sys.modules.pop("thesislib.traffic.distance_report", None)  # imported afresh, so that it warns
     with pytest.warns(DeprecationWarning, match="thesislib.traffic.distance.report"):
         alias = importlib.import_module("thesislib.traffic.distance_report")
+    newer = {"format_runs"}  # added after the alias was deprecated: only under the new name
     public = [name for name in vars(report) if not name.startswith("_") and callable(getattr(report, name))
-              and getattr(getattr(report, name), "__module__", None) == report.__name__]
+              and getattr(getattr(report, name), "__module__", None) == report.__name__ and name not in newer]
     assert public and all(getattr(alias, name) is getattr(report, name) for name in public)
     assert alias.ARM_PAIRS is report.ARM_PAIRS and alias.PRIMARY == report.PRIMARY
+
+
+def test_each_run_is_formatted_with_three_decimals_and_an_undefined_one_as_a_dash():
+    assert report.format_runs([0.41234, 1.5]) == "0.412, 1.500"
+    assert report.format_runs([None, 2.0]) == "—, 2.000" and report.format_runs([]) == ""

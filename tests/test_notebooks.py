@@ -85,9 +85,11 @@ def test_notebooks_are_narrative_not_programs(path):
 
 ALLOWED_DEFINITIONS = {"06_vehicle_distances": 1}  # the helper of its two learning-curve figures
 
-# the notebooks that name no lambda and key nothing by a tuple (issue 44): their library code lives in
-# thesislib, which gives them nested dicts; the other notebooks still do one or the other
-NO_NAMED_LAMBDAS = {"08_close_calls", "09_picking_order"}
+# no notebook names a lambda (issue 44); these also key nothing by a tuple, their library code giving
+# them mappings by name (per family, per arm). The others index numpy arrays and matplotlib's axes by
+# several axes (a[:, 0], axes[row, col]) and notebook 01 keys ordered pairs of objects, the graph's
+# own encoding (c4_from_c2), which the check below cannot tell from bookkeeping keys
+NO_TUPLE_KEYS = {"03_relationship_models", "08_close_calls", "09_picking_order"}
 
 
 def code_trees(path) -> list[ast.Module]:
@@ -129,14 +131,14 @@ def test_the_checks_find_named_lambdas_and_every_kind_of_tuple_key():
     assert len(found) == 6 and "((f, k), v) in sorted(d.items())" in found
 
 
-@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem in NO_NAMED_LAMBDAS], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_names_no_lambda(path):
     """A notebook calls thesislib's functions; it defines none, not even as a named lambda."""
     named = [line for tree in code_trees(path) for line in named_lambdas(tree)]
     assert not named, f"{path.name} names lambdas: {named}"
 
 
-@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem in NO_NAMED_LAMBDAS], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem in NO_TUPLE_KEYS], ids=lambda p: p.name)
 def test_notebook_uses_no_tuple_keys(path):
     """The notebook's data are nested dicts (``models[family][kind][k]``), never keyed by tuples."""
     keys = [key for tree in code_trees(path) for key in tuple_keys(tree)]

@@ -321,3 +321,18 @@ def test_symbolic_combined_motions():
     gap = result["proof_gap"]
     assert gap["c3_c2_moves_axis_points"] and gap["translate_then_turn_keeps_axis_pairs"]
     assert gap["translate_then_turn_factors"]["c4"] != sp.zeros(3, 1)
+
+
+def test_rotation_plane_coordinates_along_m_and_i():
+    from thesislib.projection import rotation_plane_coordinates
+
+    n = 0.5 * np.array([0.0, 0.0, 1.0])  # m = î × ẑ = -ĵ
+    assert rotation_plane_coordinates([2.0, 3.0, 7.0], n) == (-3.0, 2.0)
+    along_m, depth = rotation_plane_coordinates(np.array([[1.0, 1.0, 0.0], [0.0, -2.0, 5.0]]), n)
+    np.testing.assert_array_equal(along_m, [-1.0, 2.0])
+    np.testing.assert_array_equal(depth, [1.0, 0.0])
+    a, b, c = prop43_counterexample(np.radians(100.0) * np.array([0.0, 0.0, 1.0]))
+    x, y = rotation_plane_coordinates(np.stack([a, b, c]), [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(x ** 2 + y ** 2, 1.0)  # on the unit circle of that plane
+    with pytest.raises(ValueError, match="orthogonal"):
+        rotation_plane_coordinates([1.0, 0.0, 0.0], [1.0, 0.0, 0.0])

@@ -36,3 +36,21 @@ def test_the_chosen_cs_are_the_primary_at_95_and_the_rest_one_family():
     assert headline["at_budget"].confidence == 0.95 and headline["at_epochs"].confidence == pytest.approx(family)
     assert headline["at_budget"].effect > 0  # spherical c = 5 lower than planar c = 3
     assert set(by_c["at_epochs"]) == {"3", "5"} and by_c["at_budget"]["3"].effect < 0
+
+
+def test_errors_are_formatted_as_percentages_and_missing_ones_as_a_dash():
+    assert report.format_error(7.25) == "7.2 %" and report.format_error(12.0) == "12.0 %"
+    assert report.format_error(None) == "—"
+
+
+def test_the_error_table_has_the_ten_second_columns_unless_the_budget_is_ten_seconds():
+    m = {"p20_error_at_10s": {"planar": {"3": 9.0}, "spherical": {"3": None}},
+         "p20_error_at_budget": {"planar": {"3": 4.0}, "spherical": {"3": 3.5}},
+         "epochs_within_budget": {"planar": {"3": [2, 4, 9]}, "spherical": {"3": [1, 2]}}}
+    lines = report.error_table(m, [3], 20.0).splitlines()
+    assert lines[0] == ("| c | planar, 10 s | spherical, 10 s | planar, 20 s | spherical, 20 s "
+                        "| epochs within the budget (planar / spherical) |")
+    assert lines[2] == "| 3 | 9.0 % | — | 4.0 % | 3.5 % | 4 / 2 |"  # medians 4 and 1.5 (to even: 2)
+    lines = report.error_table(m, [3], 10.0).splitlines()
+    assert lines[0] == "| c | planar, 10 s | spherical, 10 s | epochs within the budget (planar / spherical) |"
+    assert lines[2] == "| 3 | 4.0 % | 3.5 % | 4 / 2 |"  # the errors at the budget

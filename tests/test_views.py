@@ -445,3 +445,50 @@ def test_the_sampler_gives_the_cells_of_the_path_it_replaced(repo):
         new = box_views(view, None, index, boxes, cameras, size=8, pyramids=pyramids)
         old = bench.box_views_replaced(view, images, index, boxes, cameras, size=8)
         assert torch.equal(new, old), view
+
+
+VIEW_PARAMS = {"crop_size": 16, "margin": 1.5, "spherical_map": "stretched", "spherical_readout": "roll"}
+ARMS_OF = {"planar": ("planar", "rays"), "rays_only": ("none", "rays")}
+
+
+def test_an_arm_module_is_its_arms_view_and_box_input_with_the_notebooks_settings():
+    from thesislib.traffic.views.modules import ARMS, arm_module
+
+    model = arm_module("spherical", VIEW_PARAMS, (96, 64))
+    assert (model.view, model.box_input, model.crop_size) == ("spherical", "rays", 16)
+    assert model.margin == 1.5 and model.spherical_map == "stretched" and model.d_pixels.readout == "roll"
+    assert model.box_scale.tolist() == [96.0, 64.0, 96.0, 64.0]
+    for arm, (view, box_input) in ARMS.items():
+        built = arm_module(arm, VIEW_PARAMS, (96, 64))
+        assert (built.view, built.box_input) == (view, box_input)
+    with pytest.raises(KeyError):
+        arm_module("fisheye", VIEW_PARAMS, (96, 64))
+
+
+def test_each_run_is_scored_by_its_arms_module_with_its_weights(monkeypatch):
+    from thesislib.traffic.views import report
+    from thesislib.traffic.views.modules import arm_module
+
+    torch.manual_seed(0)
+    planned = [(("planar", "seen", 0), None), (("rays_only", "all", 0), None)]
+    results = [{"state": arm_module(label[0], VIEW_PARAMS, (96, 64)).state_dict(), "history": {"run": k}}
+               for k, (label, _) in enumerate(planned)]
+    calls = []
+
+    def fake_evaluate(model, data, k_noise, seed):  # three pairs in two frames, made-up errors
+        calls.append((model, k_noise, seed))
+        error = np.array([1.0, 2.0, 4.0])
+        return {"frame": np.array([0, 0, 1]), "err_d": error, "err_a": error, "err_b": error,
+                "pair_ids": np.arange(3), "mae_d": error.mean(), "mae_a": 1.0, "mae_b": 3.0}
+
+    monkeypatch.setattr(report, "evaluate", fake_evaluate)
+    tests = {"seen": type("Data", (), {"n_frames": 2})()}
+    scored = report.score_runs(planned, results, tests, {**VIEW_PARAMS, "k_noise": 0.2, "seed": 4}, (96, 64), "cpu")
+    assert list(scored) == [label for label, _ in planned] and [c[1:] for c in calls] == [(0.2, 21)] * 2
+    for (model, _, _), (label, _), result in zip(calls, planned, results):
+        assert (model.view, model.box_input) == ARMS_OF[label[0]] and model.crop_size == 16
+        assert all(torch.equal(v, result["state"][k]) for k, v in model.state_dict().items())
+    assert scored[("rays_only", "all", 0)]["history"] == {"run": 1}
+    entry = scored[("planar", "seen", 0)]
+    assert entry["mae_m"]["seen"] == pytest.approx(7 / 3) and entry["position_mae_m"]["seen"] == 2.0
+    assert entry["per_frame"]["seen"].tolist() == [1.5, 4.0]

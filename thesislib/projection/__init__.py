@@ -129,3 +129,17 @@ def prop43_counterexample(rotvec, D: float = 1.0, radius: float = 1.0):
     eps2 = u2 / 2
     point = lambda e: radius * (np.cos(e) * m + np.sin(e) * I_HAT)
     return point(eps1 - eps2), point(eps1), point(eps1 + eps2)
+
+
+def rotation_plane_coordinates(x, rotvec) -> tuple:
+    """The coordinates ``(x · m, x · î)`` of ``x`` in the plane orthogonal to the rotation vector
+    ``n`` (which must be orthogonal to ``î``): along ``m = î × n / |n|`` and along ``î`` (the depth),
+    the axes of Proposition 4.3's figure, in which the points of :func:`prop43_counterexample` and
+    their images under the rotation lie. Vectorised over leading dimensions of ``(..., 3)`` arrays."""
+    n = np.asarray(rotvec, dtype=float)
+    theta = float(np.linalg.norm(n))
+    if n.shape != (3,) or not theta > 0 or abs(n @ I_HAT) > 1e-9 * theta:
+        raise ValueError(f"rotvec must be a non-zero 3-vector orthogonal to î, got {rotvec!r}")
+    m = np.cross(I_HAT, n / theta)
+    x = np.asarray(x, dtype=float)
+    return x @ m, x @ I_HAT

@@ -13,6 +13,7 @@ from typing import Sequence
 import numpy as np
 
 from ..stats import compare, family_confidence
+from ..style import markdown_table
 from .rpn import KINDS, errors_at, history_of, p20_at, p20_curve, planned_runs
 
 
@@ -84,3 +85,24 @@ def extra_metrics(result: dict, c: str, budget_s: float) -> dict:
                                                      errors_of_runs(h["planar"], seconds=budget_s),
                                                      lower_is_better=True).as_dict(),
             "p20_error_curve": {kind: p20_curve(h[kind], "test") for kind in KINDS}}
+
+
+def format_error(value: float | None) -> str:
+    """A 20th-percentile error for a table: one decimal and a percent sign (``"7.3 %"``), ``"—"``
+    when undefined (``None``: a run stopped before)."""
+    return "—" if value is None else f"{value:.1f} %"
+
+
+def error_table(metrics: dict, channels: Sequence[int], budget_s: float) -> str:
+    """The Markdown table of each c's 20th-percentile test errors (of :func:`curve_metrics`, in
+    ``metrics``): planar and spherical after 10 s (unless the budget is 10 s), at the budget, and the
+    median epochs within the budget of each, a row per c of ``channels``."""
+    at_10 = budget_s != 10.0  # the thesis's 10 s, when it is not the budget itself
+    errors = [metrics["p20_error_at_10s"]] * at_10 + [metrics["p20_error_at_budget"]]
+    epochs = metrics["epochs_within_budget"]
+    rows = [[c] + [format_error(e[kind][str(c)]) for e in errors for kind in ("planar", "spherical")]
+            + [f"{np.median(epochs['planar'][str(c)]):.0f} / {np.median(epochs['spherical'][str(c)]):.0f}"]
+            for c in channels]
+    header = ["c"] + (["planar, 10 s", "spherical, 10 s"] if at_10 else []) + [
+        f"planar, {budget_s:g} s", f"spherical, {budget_s:g} s", "epochs within the budget (planar / spherical)"]
+    return markdown_table(header, rows)

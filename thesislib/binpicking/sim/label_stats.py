@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...graphs import ObstructionGraph
+from ...style import markdown_table
 
 
 def relabel(occlusion_pixels: np.ndarray, min_pixels: int, depth_gap: np.ndarray | None = None,
@@ -80,3 +81,37 @@ def find_examples(scenes: list[dict]) -> dict:
                 small = (s["occlusion_pixels"][i, j], (k, e))
     out["occluded_boundary"], out["small_overlap"] = best[1], small[1]
     return out
+
+
+# the rows of notebook 02's table of :func:`label_statistics`, in order: each quantity's label
+STATISTICS_LABELS = {
+    "objects_per_scene": "objects per scene (mean)",
+    "edges_per_scene": "edges per scene (mean)",
+    "class_imbalance": "class imbalance (non-obstructing pairs per obstructing one)",
+    "scenes_with_two_cycle": "scenes with a 2-cycle",
+    "scenes_with_longer_cycle": "scenes with a longer cycle",
+    "edges_in_two_cycle": "edges in a 2-cycle",
+    "edges_with_occluded_boundary": "edges whose overlap a third object covers (any part)",
+    "edges_with_boundary_over_half_covered": "... more than half of it",
+    "edges_thesis_occluded_pattern": "edges (a, b) with some c obstructing both",
+    "edges_small_overlap": "edges with a small overlap",
+}
+
+
+def format_statistic(value) -> str:
+    """One cell of the statistics table: a summary's mean (``{"mean": ..., "min": ..., "max": ...}``)
+    with two decimals, a fraction (at most 1) as a percentage with one, a larger number (a class
+    imbalance) with one, ``"—"`` for ``None`` (no edge at all)."""
+    if isinstance(value, dict):
+        return f"{value['mean']:.2f}"
+    if value is None:
+        return "—"
+    return f"{100 * value:.1f} %" if value <= 1 else f"{value:.1f}"
+
+
+def statistics_table(stats: dict[str, dict]) -> str:
+    """The Markdown table of :func:`label_statistics` of each family (``{"bin": ..., "table": ...}``):
+    a row per quantity of :data:`STATISTICS_LABELS`, a column per family in the order of ``stats``."""
+    rows = [[label] + [format_statistic(stats[family][key]) for family in stats]
+            for key, label in STATISTICS_LABELS.items()]
+    return markdown_table(["quantity", *stats], rows)

@@ -114,3 +114,9 @@ def mask_boxes(mask_runs: list, corner_per_frame, corner_mae: list, data, k_nois
     versus = compare([frame_errors(r, data.n_frames)[0] for r in tested], corner_per_frame, lower_is_better=True,
                      weights=frame_pairs)
     return {"corners": corner_mae, "mask": [r["mae_d"] for r in tested], "mask_vs_corners": versus.as_dict()}
+
+
+def format_runs(values) -> str:
+    """Each run's value for a table, in metres with three decimals, separated by commas
+    (``"0.412, 0.455"``); ``"—"`` for a run whose value is undefined (``None``: no close pair)."""
+    return ", ".join("—" if x is None else f"{x:.3f}" for x in values)

@@ -73,3 +73,13 @@ def run_work(spec: dict) -> float:
     """A :func:`distance_run`'s work in frame-epochs (its epochs times its training frames; the
     pixel arms see images and weigh more per frame-epoch), for ``make plan-full``'s estimates."""
     return float(spec["config"]["epochs"] * spec["train"][1])
+
+
+def trained_runs(outputs: list[dict], image_size, crop_size: int, device: str,
+                 with_pixels: bool = False) -> list[tuple]:
+    """The ``(module, history)`` runs of finished :func:`distance_run` jobs (``outputs``: their
+    ``{"state", "history"}``, in order): each module rebuilt from its weights by
+    :func:`~.module.module_from_state`, with its pixel branch if ``with_pixels`` (the D_d arm), on
+    ``device``; the lists an arm of :mod:`.report` is made of."""
+    return [(module_from_state(d["state"], with_pixels, image_size, crop_size, device), d["history"])
+            for d in outputs]

@@ -240,6 +240,16 @@ def pixel_branch_parameters(model: ViewDistanceModule) -> int:
     return sum(p.numel() for p in model.d_pixels.parameters() if p.requires_grad) if model.use_pixels else 0
 
 
+def arm_module(arm: str, params: dict, image_size, device: str = "cpu") -> ViewDistanceModule:
+    """A fresh :class:`ViewDistanceModule` of ``arm`` (its view and box input: :data:`ARMS`) as
+    notebook 07 builds every arm: the ``crop_size``, ``margin``, ``spherical_map`` and
+    ``spherical_readout`` of ``params``, for frames of ``image_size`` (width, height), on ``device``."""
+    view, box_input = ARMS[arm]
+    return ViewDistanceModule(view, box_input, image_size=image_size, crop_size=params["crop_size"],
+                              margin=params["margin"], spherical_map=params["spherical_map"],
+                              readout=params["spherical_readout"]).to(device)
+
+
 def view_run(spec: dict) -> dict:
     """One run of notebook 07, as a job of :mod:`thesislib.jobs`: a fresh :class:`ViewDistanceModule`
     of ``spec["view"]`` and ``spec["box_input"]`` (``crop_size``, ``margin``, ``spherical_map``,

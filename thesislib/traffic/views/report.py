@@ -22,6 +22,7 @@ from ...stats import Comparison, compare, family_confidence, power, run_spread_b
 from ...style import span
 from ..chapters import VIEW_LABELS, view_comparison_label
 from ..distance import evaluate, frame_errors
+from .modules import arm_module
 
 TEST_SETS = ("seen", "unseen", "extrapolated")
 GAP_SETS = ("unseen", "extrapolated")  # where a gap can show: the poses that seen-trained arms never saw
@@ -31,20 +32,23 @@ LABELS = VIEW_LABELS
 COMPARATOR = {"whole_frame": "whole_frame_planar"}  # a gap's planar comparator (else planar crops)
 
 
-def score_runs(planned, results, make_model, tests: dict, k_noise: float, seed: int) -> dict:
+def score_runs(planned, results, tests: dict, params: dict, image_size, device: str) -> dict:
     """Every run scored on every test set with the same noise draws: ``{(arm, poses, run): {"history",
     "per_frame": {set: (frames,)}, "mae_m": {set}, "position_mae_m": {set}, "pairs": {set: the
     per-pair errors}, "predict_ms": float}}``;
     ``planned`` is :func:`~thesislib.traffic.views.modules.planned_view_runs`' list of
-    ``(label, job)``, ``results`` the jobs' outputs in that order, ``make_model(arm)`` a fresh module."""
+    ``(label, job)``, ``results`` the jobs' outputs in that order. Each run's module is its arm's
+    :func:`~thesislib.traffic.views.modules.arm_module` (of ``params``, for frames of ``image_size``,
+    on ``device``) with the run's weights, tested under the box noise ``params["k_noise"]`` drawn
+    from the seed ``params["seed"] + 17``."""
     scored = {}
     for (label, _), result in zip(planned, results):
-        model = make_model(label[0])
+        model = arm_module(label[0], params, image_size, device)
         model.load_state_dict(result["state"])
         entry = {"history": result["history"], "per_frame": {}, "mae_m": {}, "position_mae_m": {}}
         start, pairs = time.perf_counter(), 0
         for name, data in tests.items():
-            r = evaluate(model, data, k_noise, seed=seed + 17)
+            r = evaluate(model, data, params["k_noise"], seed=params["seed"] + 17)
             entry["per_frame"][name] = frame_errors(r, data.n_frames)[0]
             entry["mae_m"][name], entry["position_mae_m"][name] = r["mae_d"], (r["mae_a"] + r["mae_b"]) / 2
             entry.setdefault("pairs", {})[name] = {k: r[k] for k in ("err_a", "err_b", "err_d", "pair_ids")}
