@@ -80,6 +80,6 @@ def trained_runs(outputs: list[dict], image_size, crop_size: int, device: str,
     """The ``(module, history)`` runs of finished :func:`distance_run` jobs (``outputs``: their
     ``{"state", "history"}``, in order): each module rebuilt from its weights by
     :func:`~.module.module_from_state`, with its pixel branch if ``with_pixels`` (the D_d arm), on
-    ``device``; the lists an arm of :mod:`.report` is made of."""
+    ``device``; the lists an arm of :mod:`thesislib.traffic.distance.report` is made of."""
     return [(module_from_state(d["state"], with_pixels, image_size, crop_size, device), d["history"])
             for d in outputs]
