@@ -200,3 +200,41 @@ def test_pair_series_of_a_sequence_are_those_of_each_track_pair_alone():
     head_on = next(s for s in whole if s["tracks"] == (0, 1))
     dx = 30.0 - 10.0 * times[5:25]  # until they are 5 m apart
     assert np.allclose(head_on["ttc"][5:25], (dx ** 2 + 0.25) / (10.0 * dx), rtol=1e-3)
+
+
+def test_compare_pooled_records_the_three_parts_of_its_variance():
+    """compare_pooled's AP comparison keeps its interval and records the run, sequence and
+    run x sequence parts (delete-one-run, delete-one-sequence, delete-both jackknifes), finite and not
+    negative, from which power and runs_to_decide project; for a score that is a plain mean the parts
+    are compare()'s."""
+    from thesislib.stats import NEVER, compare, estimate, power, power_at_delta, runs_to_decide
+
+    rng = np.random.default_rng(7)
+    labels = [rng.random(60) < 0.2 for _ in range(6)]  # 6 sequences, the same candidates for both estimators
+
+    def arm(skill):
+        return [[{"scores": rng.normal(size=60) + (skill + rng.normal(0, 0.5)) * l, "labels": l} for l in labels]
+                for _ in range(4)]
+    better, worse = arm(1.5), arm(0.5)
+    c = compare_pooled(better, worse, average_precision, smallest_effect=0.05)
+    parts = (c.run_variance, c.item_variance, c.interaction_variance)
+    assert all(p is not None and np.isfinite(p) and p >= 0 for p in parts) and c.interaction_variance > 0
+    statistic = lambda r, i: pooled(better, average_precision)(r, i) - pooled(worse, average_precision)(r, i)
+    plain = estimate(statistic, 4, 6)  # the interval is the one it always was
+    assert (c.low, c.high) == pytest.approx((plain.low, plain.high))
+    assert Comparison.from_dict(c.as_dict()) == c
+    assert 0 < power_at_delta(c) <= 1 and power(c, 8) > power(c, 4)
+    assert runs_to_decide(c) == NEVER or runs_to_decide(c) >= 2
+    ratio = compare_pooled(better, worse, average_precision, scale="log_ratio", smallest_effect=np.log(1.25))
+    assert all(np.isfinite(p) for p in (ratio.run_variance, ratio.item_variance, ratio.interaction_variance))
+    # a measure that is a plain mean of the candidates' scores: the same parts as compare() of the per-sequence
+    # means when every sequence has as many candidates
+    mean_score = lambda scores, labels: float(np.mean(scores))
+    m = compare_pooled(better, worse, mean_score)
+    per_item = lambda a: np.array([[np.mean(seq["scores"]) for seq in run] for run in a])
+    direct = compare(per_item(better), per_item(worse))
+    assert (m.run_variance, m.item_variance, m.interaction_variance) == pytest.approx(
+        (direct.run_variance, direct.item_variance, direct.interaction_variance))
+    # one run: exploratory, no run x sequence part to tell apart
+    single = compare_pooled(better[:1], worse[:1], average_precision)
+    assert single.verdict == "exploratory" and single.interaction_variance in (0.0, None)

@@ -320,23 +320,219 @@ def test_power_matches_a_simulation_of_the_same_t_interval():
 
 
 def test_power_and_runs_to_decide_project_the_run_and_item_parts_separately():
-    """compare() records the jackknife's two parts; more runs shrink only the run part, more items
-    only the item part, so a spread that lies in the test items is not cured by runs."""
-    from thesislib.stats import power
+    """compare() records three parts; more runs shrink the run and the run x item parts, more items
+    the item and the run x item parts, so a spread that lies in the test items is not cured by runs."""
+    from thesislib.stats import NEVER, power
 
     rng = np.random.default_rng(1)
     item_effects = rng.normal(0, 1.0, size=40)  # the items differ a lot, the runs hardly
     better = 0.3 + item_effects + rng.normal(0, 0.01, size=(5, 40))
     worse = np.zeros((5, 40)) + rng.normal(0, 0.01, size=(5, 40))
     c = compare(better, worse, smallest_effect=0.2)
-    assert c.item_variance > 100 * c.run_variance > 0
-    assert np.isclose(c.run_variance + c.item_variance,
-                      ((c.high - c.low) / 2 / stats.t.ppf(0.975, 4)) ** 2)
+    assert c.item_variance > 100 * max(c.run_variance, c.interaction_variance) > 0
     assert Comparison.from_dict(c.as_dict()) == c
-    assert runs_to_decide(c) == 10_000  # the items' part alone keeps the interval wider than δ
+    assert runs_to_decide(c) is NEVER  # the items' part alone keeps the interval wider than δ
     assert runs_to_decide(c, items=4000) < 50  # a hundred times the items decides it
     assert power(c, 10, items=400) > power(c, 10) > 0
-    assert abs(power(c, 50) - power(c, 10)) < 0.05  # runs hardly help here
+    assert power(c, 1000) - power(c, 10) < 0.1 and power(c, 1000) < 0.3  # runs hardly help here (a smaller t)
+
+
+def _anova(d):
+    """The classical two-way mean squares of a runs x items matrix (one value per cell)."""
+    runs, items = d.shape
+    row, col, grand = d.mean(1, keepdims=True), d.mean(0, keepdims=True), d.mean()
+    ms_run = items * np.sum((row - grand) ** 2) / (runs - 1)
+    ms_item = runs * np.sum((col - grand) ** 2) / (items - 1)
+    ss_e = np.sum((d - row - col + grand) ** 2)
+    return ms_run, ms_item, ss_e / ((runs - 1) * (items - 1)), ss_e
+
+
+def _model(rng, runs, items, run_sd, item_sd, noise_sd, effect=0.0):
+    """Paired differences d_ri = effect + a_r + b_i + e_ri of the module's doc."""
+    return (effect + rng.normal(0, run_sd, (runs, 1)) + rng.normal(0, item_sd, (1, items))
+            + rng.normal(0, noise_sd, (runs, items)))
+
+
+def test_the_three_parts_of_a_mean_are_the_two_way_anova_components():
+    """For per-item scores the delete-one-run, delete-one-item and delete-both jackknifes are the
+    random-effects ANOVA's mean squares over R·I: the parts are (MS_run − MS_e)/(R·I),
+    (MS_item − MS_e)/(R·I), MS_e/(R·I), adding up to the interval's variance with the residual twice;
+    a part whose mean square falls below the residual's is 0 and pooled into it."""
+    rng = np.random.default_rng(8)
+    d = _model(rng, 6, 15, 0.5, 0.4, 1.0, effect=0.3)
+    ms_run, ms_item, ms_e, _ = _anova(d)
+    assert ms_run > ms_e and ms_item > ms_e
+    c = compare(d, np.zeros_like(d))
+    cells = d.size
+    assert c.run_variance == pytest.approx((ms_run - ms_e) / cells)
+    assert c.item_variance == pytest.approx((ms_item - ms_e) / cells)
+    assert c.interaction_variance == pytest.approx(ms_e / cells)
+    interval = ((c.high - c.low) / 2 / stats.t.ppf(0.975, 5)) ** 2
+    assert c.run_variance + c.item_variance + 2 * c.interaction_variance == pytest.approx(interval)
+    # the same data as two arms, paired: the same parts; unit weights: the same too
+    other = rng.normal(size=d.shape)
+    assert compare(d + other, other).interaction_variance == pytest.approx(c.interaction_variance)
+    assert compare(d, 0 * d, weights=np.ones(15)).run_variance == pytest.approx(c.run_variance)
+    # no run effect here: MS_run < MS_e, so the run part is 0 and its sum of squares joins the residual's
+    flat = _model(np.random.default_rng(2), 5, 30, 0.0, 0.5, 1.0)
+    ms_run, ms_item, ms_e, ss_e = _anova(flat)
+    assert ms_run < ms_e < ms_item
+    pooled = (4 * ms_run + ss_e) / (4 + 4 * 29)
+    p = compare(flat, np.zeros_like(flat))
+    assert p.run_variance == 0.0 and p.interaction_variance == pytest.approx(pooled / flat.size)
+    assert p.item_variance == pytest.approx((ms_item - pooled) / flat.size)
+    # one item: no interaction to tell from the runs; one run: none to tell from the items
+    assert compare(np.array([1.0, 2.0, 4.0]), np.zeros(3)).interaction_variance == 0.0
+    single = compare(d[:1], np.zeros((1, 15)), single_run="judged")
+    assert single.run_variance == single.interaction_variance == 0.0 and single.item_variance > 0
+
+
+def test_the_delete_both_jackknife_of_a_ratio_statistic():
+    """compare_f1's run x item part is the double-centred delete-both jackknife of the module's doc,
+    computed here by brute force: each run and each item left out in turn, F1 from summed counts."""
+    rng = np.random.default_rng(6)
+    found = rng.integers(2, 12, (1, 9))  # objects per scene; a run's skill and a scene's difficulty for each arm
+
+    def arm():
+        p = 1 / (1 + np.exp(-(rng.normal(0, 0.8, (4, 1)) + rng.normal(0, 0.8, (1, 9)))))
+        tp = rng.binomial(found, p)
+        return np.stack([tp, rng.poisson(1.0, (4, 9)), found - tp], axis=-1)
+    a, b = arm(), arm()
+    c = compare_f1(a, b)
+    effect = lambda runs, items: (f1_from_counts(a[np.ix_(runs, items)]).mean()
+                                  - f1_from_counts(b[np.ix_(runs, items)]).mean())
+    runs, items = np.arange(4), np.arange(9)
+    m = np.array([[effect(np.delete(runs, r), np.delete(items, i)) for i in items] for r in runs])
+    centred = m - m.mean(0) - m.mean(1)[:, None] + m.mean()
+    both = 3 * 8 / 36 * np.sum(centred ** 2)
+    jack = lambda v: (len(v) - 1) / len(v) * np.sum((v - v.mean()) ** 2)
+    run_jack = jack(np.array([effect(np.delete(runs, r), items) for r in runs]))
+    item_jack = jack(np.array([effect(runs, np.delete(items, i)) for i in items]))
+    assert run_jack > both and item_jack > both  # nothing pooled with this seed
+    assert c.interaction_variance == pytest.approx(both)
+    assert c.run_variance == pytest.approx(run_jack - both) and c.item_variance == pytest.approx(item_jack - both)
+    # estimate() of a mean over runs records the same parts as compare() does
+    d = _model(rng, 5, 12, 0.5, 0.5, 1.0)
+    e = estimate(lambda r, i: d[np.ix_(r, i)].mean(), 5, 12, run_mean=True)
+    plain = compare(d, np.zeros_like(d))
+    assert (e.run_variance, e.item_variance, e.interaction_variance) == pytest.approx(
+        (plain.run_variance, plain.item_variance, plain.interaction_variance))
+    assert (e.low, e.high) == pytest.approx((plain.low, plain.high))
+    assert estimate(lambda r, i: d[np.ix_(r, i)].mean(), 5, 12).interaction_variance is None
+    # unpaired arms: each arm's own run and run x item parts, the items' shared
+    u = compare(d, _model(rng, 3, 12, 0.5, 0.5, 1.0), paired=False)
+    assert all(np.isfinite(x) and x >= 0 for x in (u.run_variance, u.item_variance, u.interaction_variance))
+
+
+def _half(c):
+    return (c.high - c.low) / 2
+
+
+def _projected_half(c, runs):
+    from thesislib.stats import _projected_sd
+
+    return stats.t.ppf(0.5 + c.confidence / 2, runs - 1) * _projected_sd(c, runs, None)
+
+
+# (run sd, item sd, residual sd, items, δ) of the paired differences; 5 pilot runs
+SIZING_CASES = {"residual only": (0.0, 0.0, 1.0, 44, 0.11), "run-dominated": (1.0, 0.1, 0.5, 44, 1.0),
+                "item-dominated": (0.05, 1.0, 0.3, 44, 0.3)}
+
+
+def _true_parts(run_sd, item_sd, noise_sd, runs, items, delta):
+    """The comparison whose parts are the model's own at ``runs`` x ``items``."""
+    run, item, both = run_sd ** 2 / runs, item_sd ** 2 / items, noise_sd ** 2 / (runs * items)
+    h = stats.t.ppf(0.975, runs - 1) * np.sqrt(run + item + 2 * both)
+    return Comparison(0.0, -h, h, runs, items, "inconclusive", "jackknife", 0.95, delta, None, runs - 1.0,
+                      run, item, both)
+
+
+@pytest.mark.parametrize("case", list(SIZING_CASES))
+def test_runs_to_decide_matches_simulated_half_widths(case):
+    """Issue 45's check: 5 pilot runs of paired differences with a run effect, an item effect and a
+    run x item residual (the module's doc); the runs that runs_to_decide asks for (the median over
+    pilots: one pilot of 5 runs estimates its parts with few degrees of freedom), or 100 runs where
+    no number decides; at those runs the projected half-width is within 25 % of the mean half-width
+    of intervals simulated there. The item-dominated case says NEVER, and the simulated half-width
+    indeed stays above δ/2. With the model's own parts the projection is within 5 %."""
+    from thesislib.stats import NEVER
+
+    run_sd, item_sd, noise_sd, items, delta = SIZING_CASES[case]
+    rng = np.random.default_rng(45)
+    pilots = [compare(_model(rng, 5, items, run_sd, item_sd, noise_sd), np.zeros((5, items)), smallest_effect=delta)
+              for _ in range(160)]
+    wanted = np.array([runs_to_decide(c) for c in pilots], dtype=float)
+    median = np.median(wanted)
+    runs = 100 if median == NEVER else int(median)
+    simulated = np.mean([_half(compare(d, np.zeros_like(d))) for d in
+                         (_model(rng, runs, items, run_sd, item_sd, noise_sd) for _ in range(150))])
+    projected = np.median([_projected_half(c, runs) for c in pilots])
+    assert abs(projected / simulated - 1) < 0.25, (runs, projected, simulated)
+    exact = _true_parts(run_sd, item_sd, noise_sd, 5, items, delta)
+    assert abs(_projected_half(exact, runs) / simulated - 1) < 0.05, (runs, _projected_half(exact, runs), simulated)
+    if case == "item-dominated":
+        assert np.mean(wanted == NEVER) > 0.95 and runs_to_decide(exact) is NEVER
+        assert simulated > delta / 2 and runs_to_decide(exact, items=40 * items) < NEVER  # more items would
+    else:
+        assert median < NEVER and simulated < 1.25 * delta / 2
+        assert runs_to_decide(exact) < 200
+    if case == "residual only":  # the old projection (the item jackknife as if no runs shrank it) said 10 000
+        old = replace(pilots[0], run_variance=pilots[0].run_variance + pilots[0].interaction_variance,
+                      item_variance=pilots[0].item_variance + pilots[0].interaction_variance,
+                      interaction_variance=None)
+        assert runs_to_decide(old) is NEVER and 40 < runs_to_decide(exact) < 80
+
+
+def test_power_with_three_parts_matches_simulation():
+    """power() of the model's own parts against the share of simulated intervals above 0 at the true
+    effect, for a mixed case and one where the run x item residual dominates."""
+    from thesislib.stats import power, power_at_delta
+
+    rng = np.random.default_rng(12)
+    for run_sd, item_sd, noise_sd, items, effect in ((0.3, 0.1, 1.0, 20, 0.4), (0.0, 0.0, 1.0, 44, 0.08)):
+        c = _true_parts(run_sd, item_sd, noise_sd, 5, items, effect)
+        for runs in (5, 10):
+            hits = np.mean([compare(d, np.zeros_like(d)).low > 0 for d in
+                            (_model(rng, runs, items, run_sd, item_sd, noise_sd, effect) for _ in range(600))])
+            assert abs(power(c, runs) - hits) < 0.06, (run_sd, runs, power(c, runs), hits)
+        assert power_at_delta(c) == power(c, 5)
+        powers = [power(c, r) for r in (3, 5, 10, 20, 40)]
+        assert all(x < y for x, y in zip(powers, powers[1:]))  # power rises with runs
+        assert power(c, 5, effect=1e-9) <= 0.026  # at most the one-sided error at no effect
+
+
+def test_power_at_delta():
+    from thesislib.stats import power, power_at_delta
+
+    c = compare(np.array([1.0, 2.0, 3.0, 2.5, 1.5]), np.zeros(5), smallest_effect=0.5)
+    assert power_at_delta(c) == power(c, 5)
+    assert power_at_delta(c) < power(c, 10) < power(c, 20)
+    # runs only (one item), nothing to tell apart: the plain noncentral t, 2.5 % at no effect
+    assert power(c, 5, effect=1e-9) == pytest.approx(0.025, abs=1e-4)
+    assert power_at_delta(c.judged(None, None)) is None  # no δ
+    assert power_at_delta(compare(np.ones((1, 4)), np.arange(4.0)[None], single_run="judged",
+                                  smallest_effect=0.1)) is None  # one run
+    assert power_at_delta(c, items=3) == power(c, 5, items=3)
+    unpaired = compare(np.array([1.0, 2.0, 3.0]), np.array([0.0, 0.5, 1.0, 0.2]), paired=False, smallest_effect=1.0)
+    assert power_at_delta(unpaired) == power(unpaired, 3)
+
+
+def test_comparisons_written_without_the_interaction_read_as_before():
+    old = {"effect": 0.3, "low": 0.1, "high": 0.5, "n": 5, "items": 40, "verdict": "agrees", "method": "jackknife",
+           "confidence": 0.95, "smallest_effect": 0.1, "run_variance": 0.004, "item_variance": 0.001}
+    c = Comparison.from_dict(old)
+    assert c.interaction_variance is None and Comparison.from_dict(c.as_dict()) == c
+    assert "interaction_variance" in c.as_dict()
+    # the two one-way parts, projected as then: the run part by runs, the item part by items
+    from thesislib.stats import _projected_sd
+
+    assert _projected_sd(c, 10, None) == pytest.approx(np.sqrt(0.004 / 2 + 0.001))
+    assert _projected_sd(c, 5, 80) == pytest.approx(np.sqrt(0.004 + 0.0005))
+    # no parts at all: the whole variance as the runs'
+    bare = replace(c, run_variance=None, item_variance=None)
+    whole = (0.2 / stats.t.ppf(0.975, 4)) ** 2
+    assert _projected_sd(bare, 10, None) == pytest.approx(np.sqrt(whole / 2))
+    assert runs_to_decide(bare) < np.inf
 
 
 def test_run_spread_bounds_are_the_chi_square_interval():
@@ -452,3 +648,100 @@ def test_estimate_uses_the_runs_degrees_of_freedom():
     jack = lambda v: (len(v) - 1) / len(v) * np.sum((v - v.mean()) ** 2)
     half = stats.t.ppf(0.975, 2) * np.sqrt(jack(loo_items) + jack(loo_runs))
     assert e.high == pytest.approx(x.mean() + half)
+
+
+# --------------------------------------------------------------------------- seeds that misbehave
+
+def test_failed_runs_are_flagged_with_their_reason():
+    from thesislib.stats import failed_runs
+
+    scores = [0.5, np.nan, 0.2, np.inf, 0.6]  # validation F1 of five seeds
+    assert failed_runs(scores) == {1: "score is NaN", 3: "score is infinite"}
+    flagged = failed_runs(scores, trivial=0.3)
+    assert list(flagged) == [1, 2, 3] and "worse than the trivial predictor's 0.3" in flagged[2]
+    # errors: a run above the trivial predictor's error failed; a tie is no failure
+    assert list(failed_runs([1.0, 2.5, 2.0], trivial=2.0, lower_is_better=True)) == [1]
+    # one trivial score per run, and per-item scores (a NaN item fails its run; else the mean decides)
+    assert list(failed_runs([[0.4, 0.6], [0.1, 0.2], [0.9, np.nan]], trivial=[0.3, 0.1, 0.0])) == [2]
+    assert failed_runs([[0.4, 0.6], [0.1, 0.2]], trivial=[0.3, 0.2]) == {
+        1: "score 0.15 is worse than the trivial predictor's 0.2"}
+    assert failed_runs(np.ones(4), trivial=0.5) == {}
+    with pytest.raises(ValueError, match="trivial must be"):
+        failed_runs([0.1, 0.2], trivial=np.nan)
+    with pytest.raises(ValueError, match="values must have shape"):
+        failed_runs(np.zeros((2, 2, 2)))
+
+
+def test_per_run_differences_score_a_run_as_the_comparison_does():
+    from thesislib.stats import per_run_differences
+
+    better, worse = np.array([[1.0, 2.0], [3.0, 4.0], [0.0, 1.0]]), np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0]])
+    d = per_run_differences(better, worse)
+    np.testing.assert_allclose(d, [1.5, 2.5, -0.5])
+    assert d.mean() == pytest.approx(compare(better, worse).effect)
+    np.testing.assert_allclose(per_run_differences(better, worse, lower_is_better=True), [-1.5, -2.5, 0.5])
+    np.testing.assert_allclose(per_run_differences(better, worse, weights=[3, 1]), [1.25, 2.25, -0.75])
+    assert per_run_differences(better, worse, weights=[3, 1]).mean() == pytest.approx(
+        compare(better, worse, weights=[3, 1]).effect)
+    np.testing.assert_allclose(per_run_differences([0.9, 0.8], [0.7, 0.8]), [0.2, 0.0])  # (runs,) scores
+    # F1 of summed counts: run 0 finds 2 of 4 with no false positive (F1 2/3) against 1 of 4 (F1 2/5)
+    a = np.array([[[1, 0, 1], [1, 0, 1]], [[2, 0, 0], [2, 0, 0]]])
+    b = np.array([[[1, 0, 1], [0, 0, 2]], [[1, 1, 1], [2, 0, 0]]])
+    f = per_run_differences(a, b, score="f1")
+    np.testing.assert_allclose(f, [2 / 3 - 2 / 5, 1 - 6 / 8])
+    assert f.mean() == pytest.approx(compare_f1(a, b).effect)
+    variants = np.stack([a, b], axis=2)  # two variants per run
+    np.testing.assert_allclose(per_run_differences(variants, variants[:, :, ::-1], score="f1"), [0, 0], atol=1e-12)
+    with pytest.raises(ValueError, match="paired arms need as many runs"):
+        per_run_differences(better, worse[:2])
+    with pytest.raises(ValueError, match="score must be one of"):
+        per_run_differences(better, worse, score="auc")
+
+
+def test_the_exact_sign_flip_test_over_seeds():
+    import itertools
+
+    from thesislib.stats import sign_flip_p
+
+    # by hand: the 8 sums ±1 ±2 ±3 are 6, 4, 2, 0, 0, −2, −4, −6; observed 1 − 2 + 3 = 2
+    assert sign_flip_p([1.0, -2.0, 3.0]) == pytest.approx(3 / 8)
+    assert sign_flip_p([1.0, -2.0, 3.0], "less") == pytest.approx(6 / 8)
+    assert sign_flip_p([1.0, -2.0, 3.0], "two-sided") == pytest.approx(6 / 8)
+    # the smallest attainable one-sided p is 2^-n: 1/32 at 5 seeds, above 2.5 %; 1/64 at 6
+    assert sign_flip_p(np.full(5, 0.3)) == pytest.approx(1 / 32)
+    assert sign_flip_p(np.full(6, 0.3)) == pytest.approx(1 / 64)
+    assert sign_flip_p(np.full(5, 0.3), "two-sided") == pytest.approx(2 / 32)
+    # against brute force on random differences
+    d = np.random.default_rng(0).normal(0.4, 1.0, 9)
+    sums = np.array([np.dot(s, np.abs(d)) for s in itertools.product([1, -1], repeat=9)])
+    assert sign_flip_p(d) == pytest.approx(np.mean(sums >= d.sum() - 1e-12))
+    assert sign_flip_p(d, "two-sided") == pytest.approx(np.mean(np.abs(sums) >= abs(d.sum()) - 1e-12))
+    # beyond 20 differences: random assignments, a valid p near the exact one
+    many = np.full(24, 1.0)
+    assert sign_flip_p(many, draws=2000) == pytest.approx(1 / 2001)
+    with pytest.raises(ValueError, match="alternative must be one of"):
+        sign_flip_p(d, "both")
+    with pytest.raises(ValueError, match="finite"):
+        sign_flip_p([0.1, np.nan])
+
+
+def test_seeds_agree_compares_the_sign_flip_test_with_the_interval():
+    from thesislib.stats import seeds_agree
+
+    steady = np.array([0.5, 0.6, 0.55, 0.7, 0.45, 0.65])  # six seeds, every one better: both exclude 0
+    c = compare(steady, np.zeros(6))
+    assert c.low > 0 and seeds_agree(c, steady) is True
+    mixed = np.array([0.4, -0.3, 0.2, -0.1, 0.3, -0.2])  # neither excludes 0
+    assert seeds_agree(compare(mixed, np.zeros(6)), mixed) is True
+    # five seeds gain 1 and one loses 0.1: the t interval excludes 0, the sign-flip test (p = 2/64) does not
+    one_loss = np.array([1.0, 1.0, 1.0, 1.0, 1.0, -0.1])
+    c = compare(one_loss, np.zeros(6))
+    assert c.low > 0 and seeds_agree(c, one_loss) is False
+    # one outlying seed: the interval holds 0, while all six signs agree (p = 1/64)
+    outlier = np.array([0.1, 0.1, 0.1, 0.1, 0.1, 10.0])
+    c = compare(outlier, np.zeros(6))
+    assert c.low < 0 < c.high and seeds_agree(c, outlier) is False
+    # fewer than six seeds, unpaired, or differences of other runs: nothing to say
+    assert seeds_agree(compare(steady[:5], np.zeros(5)), steady[:5]) is None
+    assert seeds_agree(compare(steady, np.zeros(6), paired=False), steady) is None
+    assert seeds_agree(compare(steady, np.zeros(6)), steady[:5]) is None

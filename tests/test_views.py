@@ -492,3 +492,18 @@ def test_each_run_is_scored_by_its_arms_module_with_its_weights(monkeypatch):
     entry = scored[("planar", "seen", 0)]
     assert entry["mae_m"]["seen"] == pytest.approx(7 / 3) and entry["position_mae_m"]["seen"] == 2.0
     assert entry["per_frame"]["seen"].tolist() == [1.5, 4.0]
+
+
+def test_full_sizing_stores_never_when_only_more_frames_would_decide():
+    """An item-dominated comparison: no number of runs brings the half-width below δ/2 (stats.NEVER),
+    stored as "never" (JSON holds no infinity) and worded so, also when read back from a file."""
+    import json
+
+    from thesislib.stats import Comparison
+    from thesislib.traffic.views.report import full_sizing, sizing_text
+
+    c = Comparison(0.05, -0.25, 0.35, 5, 40, "inconclusive", "jackknife", 0.95, 0.1, None, 4.0,
+                   run_variance=1e-4, item_variance=0.02, interaction_variance=1e-4)
+    sizing = json.loads(json.dumps(full_sizing(c, runs=10, test_frames=100, test_frames_here=100)))
+    assert sizing["runs_to_decide"] == "never"
+    assert "deciding every outcome no number of runs (only more test frames would)" in sizing_text(sizing)

@@ -17,8 +17,8 @@ often as its nominal 2.5 %; ``method="bootstrap"`` is kept to show this). The de
 - its variance is the sum of a delete-one-run jackknife (runs deleted from both arms together when
   ``paired``: the same seed in both; from each arm on its own otherwise) and a delete-one-item
   jackknife (items deleted from both arms together: the same test cases). For a mean, each part
-  is unbiased for its source of variance plus a small share of the interaction, so the sum errs on
-  the side of a wider interval;
+  is unbiased for its source of variance plus a share of the run × item interaction, so the sum
+  counts the interaction twice and errs on the side of a wider interval;
 - the interval is ``θ ± t · sqrt(V)``, with ``t`` from Student's distribution at the degrees of
   freedom of the runs whenever there are two or more runs per arm (``runs - 1`` paired, the
   smaller arm's otherwise), whether or not the run part happens to be zero: a spread that is zero
@@ -48,10 +48,53 @@ A family of m secondary comparisons (noise levels, values of c, policies) takes 
 0/1 outcomes (success of an episode) go through :func:`compare_successes`, whose single-run test is
 the exact sign test. ``tests/test_stats.py`` checks the coverage and the false-"agrees" rate on
 simulated data with run and item effects, at 3, 5 and 10 runs.
+
+**Three parts of the variance, for sizing.** Write the paired difference of run ``r`` on item ``i``
+as ``d_ri = θ + a_r + b_i + e_ri``: a run effect (variance σ²_run), an item effect (σ²_item) and a
+run × item residual (σ²_e). The effect's variance at R runs and I items is then
+``V = σ²_run/R + σ²_item/I + σ²_e/(R·I)``: more runs shrink the residual's part too, not only the
+run part. Every jackknife comparison records the three parts at its own design, ``run_variance``
+(σ²_run/R), ``item_variance`` (σ²_item/I) and ``interaction_variance`` (σ²_e/(R·I)), from three
+jackknifes of the effect θ(runs, items) (deleting a run deletes it from both arms when paired):
+
+- ``J_R``, the delete-one-run jackknife, and ``J_I``, the delete-one-item one, those of the interval;
+- ``J_RI = (R−1)(I−1)/(R·I) · Σ_ri (θ₋ᵣ₋ᵢ − θ₋ᵣ· − θ·₋ᵢ + θ··)²``, of the delete-both values
+  ``θ₋ᵣ₋ᵢ`` (run r and item i left out) double-centred over runs and items (the dots: their means).
+
+For a mean of ``d_ri`` these are exactly the classical two-way random-effects ANOVA's mean squares
+divided by R·I: ``J_R = MS_run/(R·I)``, ``E[MS_run] = σ²_e + I·σ²_run``; ``J_I = MS_item/(R·I)``,
+``E[MS_item] = σ²_e + R·σ²_item``; ``J_RI = MS_e/(R·I)``, ``E[MS_e] = σ²_e``. So
+``E[J_R] = σ²_run/R + σ²_e/(RI)``, ``E[J_I] = σ²_item/I + σ²_e/(RI)``, ``E[J_RI] = σ²_e/(RI)``, and the
+parts are ``J_R − J_RI``, ``J_I − J_RI`` and ``J_RI``, unbiased. For a smooth statistic that is not a
+mean (the F1 of summed counts, a weighted mean, the pooled AP of
+:func:`thesislib.traffic.close_calls.anticipation.compare_pooled` through :func:`estimate`) the same
+expectations hold to first order, the statistic being then the mean of its influence values. A part
+estimated negative (its mean square below the residual's: no sign of that source) is set to 0 and
+its mean square pooled into the residual's, weighted by degrees of freedom (``R − 1``, ``I − 1``,
+``(R − 1)(I − 1)``), the classical remedy; otherwise the parts add up to the interval's variance as
+``J_R + J_I = run + item + 2 · interaction``. One item: the residual cannot be told from the run
+effect and is in the run part (interaction 0); one run: likewise in the item part.
+
+:func:`power`, :func:`runs_to_decide` and :func:`power_at_delta` project the parts to R′ runs and I′
+items: the interval's variance as ``run·R/R′ + item·I/I′ + 2·interaction·R·I/(R′·I′)`` (the jackknife's
+half-width, which decides a verdict) and the effect's own as the same with the interaction once. With
+R′ → ∞ the half-width tends to ``z · sqrt(item·I/I′)``; where that is at least δ/2, no number of
+runs decides (:data:`NEVER`), only more items would. A comparison read from a file written before
+the interaction was recorded projects its two one-way parts as then (run part by runs, item part by
+items); one without parts (older still, or made by hand) projects its whole variance as the runs'.
+
+**Seeds that misbehave.** :func:`failed_runs` is the one rule of a failed run (a non-finite score, or
+one worse than a trivial predictor's on validation), for notebooks to flag, never to drop silently;
+:func:`per_run_differences` gives each seed's paired difference, as :func:`compare` and
+:func:`compare_f1` score a run; :func:`sign_flip_p` is the exact sign-flip (permutation) test of their
+mean over the 2^n sign assignments, distribution-free but unable to go below ``2^-n`` (1/32 at 5
+seeds: no distribution-free test reaches 2.5 % there), and :func:`seeds_agree` says, from
+:data:`SEED_TEST_MIN_RUNS` paired seeds on, whether it and the interval agree on excluding 0.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -103,9 +146,13 @@ class Comparison:
     ``verdict``: one of :data:`VERDICTS` (or ``"exploratory"``, set by a caller for a descriptive
     row); ``method`` and ``confidence`` as asked; ``smallest_effect`` (δ) and ``thesis_effect`` (Δ)
     as the verdict used them (``None`` when not given); ``dof``: the t quantile's degrees of freedom
-    (``None`` for an unbounded interval or an exact test); ``run_variance`` and ``item_variance``:
-    the jackknife's two parts of the effect's variance (the runs', the items'), which
-    :func:`power` projects to other numbers of runs and items (``None`` where not computed)."""
+    (``None`` for an unbounded interval or an exact test); ``run_variance``, ``item_variance`` and
+    ``interaction_variance``: the three parts of the effect's variance at this design, σ²_run/R,
+    σ²_item/I and σ²_e/(R·I) (the module's doc), which :func:`power` and :func:`runs_to_decide`
+    project to other numbers of runs and items (``None`` where not computed). A file written before
+    ``interaction_variance`` was recorded reads it as ``None``; its ``run_variance`` and
+    ``item_variance`` are then the two one-way jackknifes (each holding a share of the interaction),
+    projected as they were then."""
 
     effect: float
     low: float
@@ -120,25 +167,28 @@ class Comparison:
     dof: float | None = None
     run_variance: float | None = None
     item_variance: float | None = None
+    interaction_variance: float | None = None
 
     def as_dict(self) -> dict:
         return {"effect": self.effect, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
                 "verdict": self.verdict, "method": self.method, "confidence": self.confidence,
                 "smallest_effect": self.smallest_effect, "thesis_effect": self.thesis_effect, "dof": self.dof,
-                "run_variance": self.run_variance, "item_variance": self.item_variance}
+                "run_variance": self.run_variance, "item_variance": self.item_variance,
+                "interaction_variance": self.interaction_variance}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Comparison":
         """The inverse of :meth:`as_dict` after a results file's round trip, where an unbounded
         interval's ``-inf`` / ``+inf`` were written as ``None`` (JSON has no infinities); a file
-        written before δ, Δ and the degrees of freedom were recorded reads them as ``None``."""
+        written before δ, Δ, the degrees of freedom or the variance parts were recorded reads them as
+        ``None``."""
         n = d["n"] if isinstance(d["n"], int) else tuple(d["n"])
         low = -np.inf if d["low"] is None else float(d["low"])
         high = np.inf if d["high"] is None else float(d["high"])
         optional = lambda key: None if d.get(key) is None else float(d[key])
         return cls(float(d["effect"]), low, high, n, int(d["items"]), d["verdict"], d["method"], float(d["confidence"]),
                    optional("smallest_effect"), optional("thesis_effect"), optional("dof"), optional("run_variance"),
-                   optional("item_variance"))
+                   optional("item_variance"), optional("interaction_variance"))
 
     def judged(self, smallest_effect: float | None, thesis_effect: float | None) -> "Comparison":
         """The same interval judged with these δ and Δ (an exploratory row stays exploratory)."""
@@ -164,64 +214,140 @@ def run_spread_bounds(comparison: Comparison, coverage: float = 0.8) -> tuple[fl
     return float((n - 1) / _scipy_stats.chi2.ppf(1 - tail, n - 1)), float((n - 1) / _scipy_stats.chi2.ppf(tail, n - 1))
 
 
+NEVER = math.inf
+"""What :func:`runs_to_decide` returns when no number of runs decides: the items' part of the variance
+alone keeps the half-width at or above δ/2 at the given items (only more items would decide). It is
+``math.inf``, so that ``runs <= n`` and ``runs >= 10_000`` read naturally; a results file stores it as
+``None`` (JSON has no infinities)."""
+
+
+def _fewest(comparison: Comparison) -> int:
+    return comparison.n if isinstance(comparison.n, int) else min(comparison.n)
+
+
 def runs_to_decide(comparison: Comparison, smallest_effect: float | None = None,
-                   items: int | None = None) -> int | None:
+                   items: int | None = None) -> int | float | None:
     """Runs per arm at which the interval's half-width would fall below δ / 2 (δ: ``smallest_effect``,
     else the comparison's own), the width at which every outcome gets a verdict other than
     inconclusive (an effect within δ / 2 of 0 is then negligible, one beyond it excludes 0), if the
-    spread seen here held: the run part of the variance shrinks as 1 / runs, the item part as
-    1 / items (``items``: the comparison's unless given), so the items can keep the half-width above
-    δ / 2 however many runs there are (then 10 000, the most this returns). ``None`` when it cannot
-    be said (one run, an unbounded interval, no δ)."""
+    spread seen here held: the interval's variance projected from the comparison's three parts (the
+    module's doc: the run part shrinks as 1 / runs, the item part as 1 / items, the run × item part
+    as 1 / (runs · items); ``items``: the comparison's unless given). :data:`NEVER` (``math.inf``)
+    exactly when the item part alone keeps the half-width at or above δ / 2 however many runs there
+    are (its limit ``z · sqrt(item part)``); else the smallest such number of runs, however large.
+    A comparison without recorded parts projects its whole variance as the runs' (never
+    :data:`NEVER`). ``None`` when it cannot be said (one run, an unbounded interval, no δ)."""
+    integer("items", items, low=1, optional=True)
     delta = _effect_size("smallest_effect", smallest_effect if smallest_effect is not None
                          else comparison.smallest_effect)
-    if delta is None or _projected_sd(comparison, 2, items) is None:
+    if delta is None or _projected_variances(comparison, 2, items) is None:
         return None
-    quantile = lambda runs: _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, runs - 1)
-    for runs in range(2, 10_001):
-        if quantile(runs) * _projected_sd(comparison, runs, items) < delta / 2:
-            return runs
-    return 10_000
+    level = 0.5 + comparison.confidence / 2
+    target = delta / 2
+    if _scipy_stats.norm.ppf(level) * np.sqrt(_item_floor(comparison, items)) >= target:
+        return NEVER
+    half = lambda runs: _scipy_stats.t.ppf(level, runs - 1) * np.sqrt(_projected_variances(comparison, runs, items)[0])
+    if half(2) < target:
+        return 2
+    low, high = 2, 4  # half(low) >= target; double until half(high) < target, then bisect (half falls with runs)
+    while half(high) >= target:
+        low, high = high, 2 * high
+        if high > 2 ** 62:  # the limit is so close to δ / 2 that no practical number of runs reaches it
+            return NEVER
+    while high - low > 1:
+        middle = (low + high) // 2
+        low, high = (middle, high) if half(middle) >= target else (low, middle)
+    return int(high)
 
 
-def _projected_sd(comparison: Comparison, runs: int, items: int | None, run_scale: float = 1.0):
-    """The effect's standard error at ``runs`` runs per arm and ``items`` items (default: the
-    comparison's): each jackknife part scaled by the runs or the items it is estimated from (the
-    whole variance as if of the runs, when the parts were not recorded), the run part also by
-    ``run_scale``. ``None`` when it cannot be said (one run, an unbounded interval)."""
-    n = comparison.n if isinstance(comparison.n, int) else min(comparison.n)
+def _item_floor(comparison: Comparison, items: int | None) -> float:
+    """The interval's variance left with infinitely many runs at ``items`` items: the item part (0 for a
+    comparison without recorded parts)."""
+    if comparison.run_variance is None or comparison.item_variance is None:
+        return 0.0
+    return max(comparison.item_variance, 0.0) * comparison.items / (comparison.items if items is None else items)
+
+
+def _projected_variances(comparison: Comparison, runs: int, items: int | None,
+                         run_scale: float = 1.0) -> tuple[float, float, float] | None:
+    """The interval's variance, the effect's and the interval variance's degrees of freedom at
+    ``runs`` runs per arm and ``items`` items (default: the comparison's), projected from its parts
+    (the module's doc): ``run·n/runs + item·I/items + 2·interaction·n·I/(runs·items)`` for the interval
+    (each one-way jackknife holds one share of the interaction), the same with the interaction once
+    for the effect; the run part also times ``run_scale``. The degrees of freedom are
+    Welch-Satterthwaite's of the interval's two jackknifes (the runs' with ``runs - 1``, the items'
+    with ``items - 1``), the precision with which the interval's width is estimated there. A
+    comparison from before the interaction was recorded (``interaction_variance`` ``None``) scales
+    its two one-way parts by runs and by items; one without parts projects the interval's whole
+    variance as the runs' (both variances then alike, at ``runs - 1`` degrees of freedom, as before).
+    ``None`` when it cannot be said (one run, an unbounded interval)."""
+    n = _fewest(comparison)
     if n < 2 or not (np.isfinite(comparison.low) and np.isfinite(comparison.high)):
         return None
     items = comparison.items if items is None else items
-    if comparison.run_variance is not None and comparison.item_variance is not None:
-        variance = run_scale * comparison.run_variance * n / runs + comparison.item_variance * comparison.items / items
-    else:
+    if comparison.run_variance is None or comparison.item_variance is None:
         half = (comparison.high - comparison.low) / 2
         variance = run_scale * (half / _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, n - 1)) ** 2 * n / runs
-    return float(np.sqrt(max(variance, 0.0)))
+        return float(variance), float(variance), float(runs - 1)
+    run = run_scale * max(comparison.run_variance, 0.0) * n / runs
+    item = max(comparison.item_variance, 0.0) * comparison.items / items
+    if comparison.interaction_variance is None:
+        return float(run + item), float(run + item), float(runs - 1)
+    both = max(comparison.interaction_variance, 0.0) * n * comparison.items / (runs * items)
+    run_jack, item_jack = run + both, item + both
+    interval = run_jack + item_jack
+    spread = run_jack ** 2 / (runs - 1) + (item_jack ** 2 / (items - 1) if items > 1 else 0.0)
+    dof = interval ** 2 / spread if spread > 0 else float(runs - 1)
+    return float(interval), float(run + item + both), float(dof)
+
+
+def _projected_sd(comparison: Comparison, runs: int, items: int | None, run_scale: float = 1.0):
+    """The standard error of the interval at ``runs`` runs and ``items`` items
+    (:func:`_projected_variances`), ``None`` when it cannot be said."""
+    variances = _projected_variances(comparison, runs, items, run_scale)
+    return None if variances is None else float(np.sqrt(variances[0]))
 
 
 def power(comparison: Comparison, runs: int, effect: float | None = None, items: int | None = None,
           run_scale: float = 1.0) -> float | None:
     """The chance that the same comparison at ``runs`` runs per arm and ``items`` test items (default:
     the comparison's) finds its interval above 0 if the true effect were ``effect`` (δ, the
-    comparison's smallest effect that matters, unless given) and the spread were what it was here:
-    Student's noncentral t with ``runs - 1`` degrees of freedom, noncentrality ``effect / se`` with
-    the standard error projected from the comparison's run and item parts (each scaled by its own
-    count), at the comparison's confidence. ``run_scale`` multiplies the run part, for the power at a
-    bound of the run spread (:func:`run_spread_bounds`). ``None`` when it cannot be said (one run, an
-    unbounded interval, no effect)."""
+    comparison's smallest effect that matters, unless given) and the spread were what it was here,
+    the interval being still the one of ``runs - 1`` degrees of freedom: Student's noncentral t of
+    noncentrality ``effect / sd``, ``sd`` the effect's standard deviation projected from the
+    comparison's parts, against the critical value ``t · se / sd``, ``se`` the interval's projected
+    standard error (the jackknife's interval counts the run x item part twice, so ``se ≥ sd``), with
+    the degrees of freedom of the interval's variance (Welch-Satterthwaite's of its run and item
+    jackknifes: ``runs - 1`` where the runs dominate, more where the items or the run x item part
+    do, and then the interval's width is known better than its t quantile assumes). Without the
+    interaction part (older files, parts not recorded) this is the earlier noncentral t at
+    ``runs - 1`` degrees of freedom with ``se = sd``. So the power tends to about
+    ``(1 - confidence) / 2``, or less, as the effect tends to 0. ``run_scale`` multiplies the run
+    part, for the power at a bound of the run spread (:func:`run_spread_bounds`). ``None`` when it
+    cannot be said (one run, an unbounded interval, no effect)."""
     integer("runs", runs, low=2, high=100_000)
     integer("items", items, low=1, optional=True)
     number("run_scale", run_scale, low=0, open_low=True)
     effect = _effect_size("effect", effect if effect is not None else comparison.smallest_effect)
-    se = _projected_sd(comparison, runs, items, run_scale)
-    if effect is None or se is None:
+    variances = _projected_variances(comparison, runs, items, run_scale)
+    if effect is None or variances is None:
         return None
-    if se == 0:
+    interval_variance, effect_variance, dof = variances
+    if effect_variance <= 0:
         return 1.0
-    quantile = _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, runs - 1)
-    return float(_scipy_stats.nct.sf(quantile, runs - 1, effect / se))
+    sd = np.sqrt(effect_variance)
+    quantile = _scipy_stats.t.ppf(0.5 + comparison.confidence / 2, runs - 1) * np.sqrt(interval_variance) / sd
+    return float(_scipy_stats.nct.sf(quantile, dof, effect / sd))
+
+
+def power_at_delta(comparison: Comparison, items: int | None = None) -> float | None:
+    """The power of the comparison at its own runs per arm (the fewer of the two arms' when unpaired)
+    and items (unless ``items`` is given) if the true effect were its δ: :func:`power` at
+    ``runs = comparison.n``, the figure a page can print beside each verdict (how likely this design
+    was to find an effect of the smallest size that matters). ``None`` without δ, with one run or an
+    unbounded interval."""
+    n = _fewest(comparison)
+    return None if n < 2 else power(comparison, n, items=items)
 
 
 # --------------------------------------------------------------------------- per-run scores
@@ -294,6 +420,42 @@ def _jackknife_var(estimates: np.ndarray) -> float:
     return float((k - 1) / k * np.sum((estimates - estimates.mean()) ** 2)) if k > 1 else 0.0
 
 
+def _both_jackknife(loo_items: np.ndarray) -> float:
+    """``J_RI`` of the module's doc for a statistic that is the mean over runs of a per-run value, from
+    ``loo_items`` ``(runs, items)``: each run's value without item i. The delete-both values are then
+    ``θ₋ᵣ₋ᵢ = (Σ_r' g_r'i − g_ri) / (R − 1)``, whose double-centring is that of ``g`` over ``−(R − 1)``, so
+    ``J_RI = (I − 1) / (R·I·(R − 1)) · Σ_ri (g_ri − g_r· − g_·i + g_··)²`` (for a mean of ``d_ri``:
+    ``MS_e / (R·I)``)."""
+    g = np.asarray(loo_items, dtype=float)
+    runs, items = g.shape
+    if runs < 2 or items < 2:
+        return 0.0
+    centred = g - g.mean(0, keepdims=True) - g.mean(1, keepdims=True) + g.mean()
+    return float((items - 1) / (runs * items * (runs - 1)) * np.sum(centred ** 2))
+
+
+def _three_parts(run_jack: float, item_jack: float, both_jack: float, run_dof: int,
+                 item_dof: int) -> tuple[float, float, float]:
+    """The run, item and run x item parts of the module's doc from the one-way jackknifes ``J_R``,
+    ``J_I`` and the delete-both ``J_RI``: ``J_R − J_RI``, ``J_I − J_RI``, ``J_RI``; a part estimated
+    negative is 0 and its mean square is pooled into the residual's (weights: the degrees of freedom
+    ``run_dof``, ``item_dof`` and their product), as long as one is."""
+    mean_square = {"run": run_jack, "item": item_jack}
+    dofs = {"run": float(run_dof), "item": float(item_dof)}
+    residual, residual_dof = both_jack, float(run_dof * item_dof)
+    pooled = set()
+    while True:
+        below = [k for k in ("run", "item") if k not in pooled and mean_square[k] < residual]
+        if not below:
+            break
+        k = min(below, key=lambda key: mean_square[key])  # the most negative first
+        residual = (dofs[k] * mean_square[k] + residual_dof * residual) / (dofs[k] + residual_dof)
+        residual_dof += dofs[k]
+        pooled.add(k)
+    part = lambda k: 0.0 if k in pooled else float(mean_square[k] - residual)
+    return part("run"), part("item"), float(max(residual, 0.0))
+
+
 def _compare(better, worse, score, width, lower_is_better, paired, confidence, n_boot, seed, method,
              dof_rule, smallest_effect, thesis_effect, single_run) -> Comparison:
     _check_options(paired, confidence, n_boot, method, dof_rule)
@@ -316,18 +478,17 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
     fewest = min(a.shape[0], b.shape[0])
     # one run of one arm against several of the other, unpaired: that arm's run spread is unknown
     unknown_spread = fewest < 2 and max(a.shape[0], b.shape[0]) > 1
-    dof = run_part = item_part = None
+    dof = run_part = item_part = both_part = None
 
     if method == "jackknife":
         parts, dofs = [], []
-        # delete one item from both arms: per-run sums without item i, shape (items, runs, width)
-        if items > 1:
-            loo_a = sums_a[None] - a.transpose(1, 0, 2)
-            loo_b = sums_b[None] - b.transpose(1, 0, 2)
-            parts.append(_jackknife_var(full(loo_a, loo_b, items - 1)))
+        ra, rb = score(sums_a, items), score(sums_b, items)  # per-run scores
+        if items > 1:  # each run's score without item i (the item deleted from both arms): (runs, items)
+            la = score(sums_a[:, None] - a, items - 1)
+            lb = score(sums_b[:, None] - b, items - 1)
+            parts.append(_jackknife_var(sign * (la.mean(0) - lb.mean(0))))
             dofs.append(items - 1)
         item_part = parts[0] if parts else 0.0
-        ra, rb = score(sums_a, items), score(sums_b, items)  # per-run scores
         runs_dof = None
         if fewest >= 2 and paired:
             diff = sign * (ra - rb)
@@ -340,7 +501,15 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
                 dofs.append(len(arm) - 1)
             runs_dof = fewest - 1
         variance = float(sum(parts))
-        run_part = None if unknown_spread else float(variance - item_part)
+        if not unknown_spread:
+            run_jack = float(variance - item_part)
+            if fewest < 2 or items < 2:  # one run, or one item: no run x item part to tell apart
+                run_part, item_part, both_part = run_jack, float(item_part), 0.0
+            else:
+                groups = [sign * (la - lb)] if paired else [la, lb]  # deleting a run from both arms, or each's own
+                both = sum(_both_jackknife(g) for g in groups)
+                run_dof = sum(len(g) - 1 for g in groups)
+                run_part, item_part, both_part = _three_parts(run_jack, float(item_part), both, run_dof, items - 1)
         dof = None if unknown_spread else _degrees_of_freedom(parts, dofs, runs_dof, dof_rule)
         if dof is None or variance <= 0:  # no spread at all (identical differences): no basis for an interval
             low, high, dof = -np.inf, np.inf, None
@@ -363,8 +532,10 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
     said = verdict(low, high, delta, thesis)
     if max(a.shape[0], b.shape[0]) == 1 and single_run == EXPLORATORY:
         said = EXPLORATORY
+    if run_part is None:
+        item_part = None
     return Comparison(effect, float(low), float(high), runs, items, said, method, float(confidence), delta, thesis, dof,
-                      run_part, None if run_part is None else float(item_part))
+                      run_part, item_part, both_part)
 
 
 def compare(expected_better, expected_worse, *, lower_is_better: bool = False, paired: bool = True,
@@ -565,7 +736,10 @@ def f1_from_counts(counts) -> np.ndarray:
 @dataclass(frozen=True)
 class Estimate:
     """One arm's statistic with its confidence interval (``value``, ``low``, ``high``), over ``n``
-    runs and ``items`` items, by the two-way jackknife of :func:`compare`."""
+    runs and ``items`` items, by the two-way jackknife of :func:`compare`; ``run_variance``,
+    ``item_variance`` and ``interaction_variance`` as in :class:`Comparison` (with ``run_mean``; else
+    the one-way jackknifes and ``None``; all ``None`` for an unbounded interval). The parts are not
+    part of :meth:`as_dict`."""
 
     value: float
     low: float
@@ -573,6 +747,9 @@ class Estimate:
     n: int
     items: int
     confidence: float
+    run_variance: float | None = None
+    item_variance: float | None = None
+    interaction_variance: float | None = None
 
     def as_dict(self) -> dict:
         return {"value": self.value, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
@@ -582,7 +759,7 @@ class Estimate:
         return f"{self.value:.3g} [{self.low:.3g}, {self.high:.3g}]"
 
 
-def estimate(statistic, runs: int, items: int, confidence: float = 0.95) -> Estimate:
+def estimate(statistic, runs: int, items: int, confidence: float = 0.95, *, run_mean: bool = False) -> Estimate:
     """The interval of a statistic of one arm (or of a difference computed inside it) that is not a
     sum over items: a ratio of counts, an AUC, a correlation of maps.
 
@@ -592,6 +769,13 @@ def estimate(statistic, runs: int, items: int, confidence: float = 0.95) -> Esti
     single run), as :func:`compare` does. The interval is unbounded when neither part varies, and
     when the statistic is undefined (not finite) on the full sample or in any leave-one-out: an
     AUC whose positives all lie in one sequence is no more certain for it.
+
+    With ``run_mean`` (the statistic *is* the mean over runs of a per-run value, as said above),
+    each run's value is taken once on all items and once without each item (``runs · (items + 1)``
+    calls on one run each, the cost of the delete-one-item jackknife), from which the leave-outs
+    and the delete-both values follow, and the estimate records the three variance parts of the
+    module's doc (run, item, run x item). Without it, the parts recorded are the two one-way
+    jackknifes and no interaction.
     """
     for name, value in (("runs", runs), ("items", items)):
         integer(name, value, low=1)
@@ -599,21 +783,37 @@ def estimate(statistic, runs: int, items: int, confidence: float = 0.95) -> Esti
     all_runs, all_items = np.arange(runs), np.arange(items)
     value = float(statistic(all_runs, all_items))
     unbounded = Estimate(value, -np.inf, np.inf, int(runs), int(items), float(confidence))
-    parts = []
-    leave_outs = []
-    if items > 1:
-        leave_outs.append(np.array([statistic(all_runs, np.delete(all_items, i)) for i in range(items)], dtype=float))
-    if runs > 1:
-        leave_outs.append(np.array([statistic(np.delete(all_runs, r), all_items) for r in range(runs)], dtype=float))
-    if not np.isfinite(value) or any(not np.all(np.isfinite(x)) for x in leave_outs):
+    per_item = None  # with run_mean: each run's value without item i, (runs, items)
+    if run_mean:
+        per_run = np.array([statistic(np.array([r]), all_items) for r in range(runs)], dtype=float)
+        if items > 1:
+            per_item = np.array([[statistic(np.array([r]), np.delete(all_items, i)) for i in range(items)]
+                                 for r in range(runs)], dtype=float)
+        item_outs = None if per_item is None else per_item.mean(0)
+        run_outs = None if runs < 2 else np.array([np.delete(per_run, r).mean() for r in range(runs)])
+    else:
+        item_outs = None if items < 2 else np.array([statistic(all_runs, np.delete(all_items, i))
+                                                      for i in range(items)], dtype=float)
+        run_outs = None if runs < 2 else np.array([statistic(np.delete(all_runs, r), all_items)
+                                                   for r in range(runs)], dtype=float)
+    leave_outs = [x for x in (item_outs, run_outs) if x is not None]
+    if not np.isfinite(value) or any(not np.all(np.isfinite(x)) for x in leave_outs) or \
+            (per_item is not None and not np.all(np.isfinite(per_item))):
         return unbounded
-    parts = [_jackknife_var(x) for x in leave_outs]
-    variance = float(sum(parts))
+    item_jack = 0.0 if item_outs is None else _jackknife_var(item_outs)
+    run_jack = 0.0 if run_outs is None else _jackknife_var(run_outs)
+    variance = item_jack + run_jack
     dof = runs - 1 if runs > 1 else items - 1
     if variance <= 0 or dof < 1:
         return unbounded
+    if not run_mean:
+        parts = (run_jack, item_jack, None)
+    elif runs < 2 or items < 2:  # no run x item part to tell apart
+        parts = (run_jack, item_jack, 0.0)
+    else:
+        parts = _three_parts(run_jack, item_jack, _both_jackknife(per_item), runs - 1, items - 1)
     half = _scipy_stats.t.ppf(0.5 + confidence / 2, dof) * np.sqrt(variance)
-    return Estimate(value, value - half, value + half, int(runs), int(items), float(confidence))
+    return Estimate(value, value - half, value + half, int(runs), int(items), float(confidence), *parts)
 
 
 def verdict_of(estimate_of_difference: Estimate, smallest_effect: float | None = None,
@@ -621,3 +821,143 @@ def verdict_of(estimate_of_difference: Estimate, smallest_effect: float | None =
     """One of :data:`VERDICTS` for an :class:`Estimate` of a difference that a claim expects to be
     positive."""
     return verdict(estimate_of_difference.low, estimate_of_difference.high, smallest_effect, thesis_effect)
+
+
+# --------------------------------------------------------------------------- seeds that misbehave
+
+SEED_TEST_MIN_RUNS = 6
+"""Paired seeds from which :func:`seeds_agree` compares the sign-flip test with the interval: below,
+the smallest one-sided sign-flip p (``2^-n``: 1/32 at 5 seeds) cannot reach 2.5 %, so the test could
+never exclude 0 and its disagreement would say nothing."""
+
+SIGN_FLIP_EXACT_RUNS = 20
+"""Up to this many differences :func:`sign_flip_p` enumerates all ``2^n`` sign assignments."""
+
+SCORES = ("mean", "f1")
+
+
+def failed_runs(values, trivial=None, *, lower_is_better: bool = False) -> dict[int, str]:
+    """The runs that failed, by one rule declared once, for notebooks to flag (print, mark on the
+    page) and never to drop silently: a comparison without a failed run is another comparison, and
+    must say so.
+
+    A run fails when its score is not finite (NaN or infinite: a training that diverged), or, with
+    ``trivial`` (the score of a trivial predictor on validation, such as the mean or the majority
+    class: one number, or one per run), when its score is worse than it (strictly: higher with
+    ``lower_is_better``, lower otherwise). ``values`` is ``(runs,)`` of validation scores, or
+    ``(runs, items)``: a run with any non-finite item fails, and its score is the mean over items.
+    Returns ``{run index: reason}`` in run order, empty when no run failed."""
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim not in (1, 2) or arr.shape[0] < 1:
+        raise ValueError(f"values must have shape (runs,) or (runs, items), got {arr.shape}")
+    rows = arr.reshape(arr.shape[0], -1)
+    if trivial is not None:
+        floor = np.broadcast_to(np.asarray(trivial, dtype=float), (rows.shape[0],)) if np.ndim(trivial) <= 1 \
+            else None
+        if floor is None or not np.all(np.isfinite(floor)):
+            raise ValueError("trivial must be a finite number, or one per run")
+    failed = {}
+    for r, row in enumerate(rows):
+        if not np.all(np.isfinite(row)):
+            bad = row[~np.isfinite(row)][0]
+            failed[r] = f"score is {'NaN' if np.isnan(bad) else 'infinite'}"
+            continue
+        score = float(row.mean())
+        if trivial is not None and (score > floor[r] if lower_is_better else score < floor[r]):
+            failed[r] = f"score {score:.4g} is worse than the trivial predictor's {float(floor[r]):.4g}"
+    return failed
+
+
+def per_run_differences(expected_better, expected_worse, *, score: str = "mean", lower_is_better: bool = False,
+                        weights=None) -> np.ndarray:
+    """Each paired run's difference of the two arms' scores, shape ``(runs,)``, scored as the
+    comparison scores a run: ``score="mean"`` as :func:`compare` (arms ``(runs,)`` or ``(runs, items)``,
+    a run's score the mean over items, or the ``weights``-weighted one; ``lower_is_better`` turns it
+    to ``worse - better``; 0/1 outcomes give :func:`compare_successes`'s per-run rates), ``"f1"`` as
+    :func:`compare_f1` (``(runs, items, 3)`` counts, a run's F1 that of its summed counts, or
+    ``(runs, items, variants, 3)``: the mean over variants). Their mean is the comparison's effect;
+    the page draws them as a strip of dots, one per seed."""
+    if score not in SCORES:
+        raise ValueError(f"score must be one of {', '.join(SCORES)}; got {score!r}")
+    if score == "f1":
+        if weights is not None or lower_is_better:
+            raise ValueError("score='f1' takes neither weights nor lower_is_better")
+        a, b = np.asarray(expected_better, dtype=float), np.asarray(expected_worse, dtype=float)
+        if a.ndim == 4 and b.ndim == 4 and a.shape[2:] == b.shape[2:] and a.shape[3] == 3:
+            run_f1 = lambda x: np.mean([f1_from_counts(x[:, :, v]) for v in range(x.shape[2])], axis=0)
+        elif a.ndim == 4 or b.ndim == 4:
+            raise ValueError(f"variant arms must both have shape (runs, items, variants, 3), got {a.shape} and "
+                             f"{b.shape}")
+        else:
+            run_f1 = f1_from_counts
+        fa, fb = run_f1(a), run_f1(b)
+    else:
+        a = _as_runs_items(expected_better, "expected_better", 1)[..., 0]
+        b = _as_runs_items(expected_worse, "expected_worse", 1)[..., 0]
+        if a.shape[1] != b.shape[1]:
+            raise ValueError(f"both arms must be scored on the same items: {a.shape[1]} and {b.shape[1]} items")
+        w = np.ones(a.shape[1]) if weights is None else np.asarray(weights, dtype=float)
+        if w.ndim != 1 or len(w) != a.shape[1] or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+            raise ValueError(f"weights must be finite, non-negative, not all zero, of shape ({a.shape[1]},)")
+        fa, fb = (a * w).sum(1) / w.sum(), (b * w).sum(1) / w.sum()
+    if len(fa) != len(fb):
+        raise ValueError(f"paired arms need as many runs each (the same seeds): {len(fa)} and {len(fb)}")
+    return (fb - fa) if lower_is_better else (fa - fb)
+
+
+ALTERNATIVES = ("greater", "less", "two-sided")
+
+
+def sign_flip_p(differences, alternative: str = "greater", draws: int = 1 << 20, seed: int = 0) -> float:
+    """The exact permutation p-value of the mean of per-run paired differences under random sign flips:
+    if the two arms were exchangeable within each seed, each difference would be as likely to have
+    either sign, so the ``2^n`` assignments of signs to ``|d_r|`` are equally likely. ``"greater"``:
+    the share of assignments whose mean is at least the observed one (evidence that the first arm
+    is better); ``"less"``: at most; ``"two-sided"``: whose absolute mean is at least the observed
+    one's. Exact (all ``2^n`` enumerated) up to :data:`SIGN_FLIP_EXACT_RUNS` differences; beyond,
+    ``draws`` random assignments (seeded) give ``(1 + hits) / (1 + draws)``, a valid p-value. The
+    smallest attainable one-sided p is ``2^-n`` (all differences of one sign): 1/32 at 5 seeds, so
+    no distribution-free test of 5 seeds reaches 2.5 %."""
+    if alternative not in ALTERNATIVES:
+        raise ValueError(f"alternative must be one of {', '.join(ALTERNATIVES)}; got {alternative!r}")
+    d = np.asarray(differences, dtype=float).ravel()
+    if len(d) < 1 or not np.all(np.isfinite(d)):
+        raise ValueError("differences must be one or more finite numbers")
+    integer("draws", draws, low=1)
+    size = np.abs(d)
+    observed = d.sum()
+    tolerance = 1e-9 * max(float(size.sum()), 1e-300)  # sums that equal the observed one up to rounding count
+    if len(d) <= SIGN_FLIP_EXACT_RUNS:
+        sums = np.zeros(1)
+        for x in size:  # every assignment's sum, by doubling: 2^n values
+            sums = np.concatenate([sums + x, sums - x])
+        total = len(sums)
+        hits = lambda values: int(np.count_nonzero(values))
+    else:
+        rng = np.random.default_rng(seed)
+        signs = rng.integers(0, 2, size=(draws, len(d))) * 2 - 1
+        sums = signs @ size
+        total = draws + 1
+        hits = lambda values: 1 + int(np.count_nonzero(values))
+    if alternative == "greater":
+        return hits(sums >= observed - tolerance) / total
+    if alternative == "less":
+        return hits(sums <= observed + tolerance) / total
+    return hits(np.abs(sums) >= abs(observed) - tolerance) / total
+
+
+def seeds_agree(comparison: Comparison, differences) -> bool | None:
+    """Whether the exact sign-flip test over seeds (:func:`sign_flip_p` of the per-run paired
+    ``differences``, :func:`per_run_differences`) and the comparison's interval agree on excluding 0:
+    both exclude it on the same side, or neither does, each side at the interval's one-sided level
+    ``(1 - confidence) / 2``. ``None`` where it cannot be said: fewer than
+    :data:`SEED_TEST_MIN_RUNS` paired seeds, unpaired runs, or differences whose number is not the
+    comparison's runs. A ``False`` marks a comparison whose interval leans on the normality of a few
+    seeds (one outlying seed, a skewed spread): read its verdict with the dots of the seeds."""
+    d = np.asarray(differences, dtype=float).ravel()
+    if not isinstance(comparison.n, int) or comparison.n < SEED_TEST_MIN_RUNS or len(d) != comparison.n:
+        return None
+    tail = (1 - comparison.confidence) / 2
+    side_of_interval = 1 if comparison.low > 0 else (-1 if comparison.high < 0 else 0)
+    side_of_test = 1 if sign_flip_p(d, "greater") <= tail else (-1 if sign_flip_p(d, "less") <= tail else 0)
+    return side_of_interval == side_of_test

@@ -30,6 +30,8 @@ def _decide_cell(row, c) -> str:
         runs = runs_to_decide(c, delta)
     if runs is None:
         return "cannot be said"
+    if math.isinf(runs):  # thesislib.stats.NEVER: the test items' part alone keeps the half-width above δ/2
+        return "no number of runs: only more test items"
     if runs >= 10_000:
         return "10 000 or more"
     return f"{runs} (this scale suffices)" if runs <= _fewest_runs(c) else str(runs)
@@ -83,8 +85,9 @@ class ScaleToDecide(Directive):
             f"full run's, marked, where there is one; else this build's at the {profile} profile): the runs "
             "per arm, the half-width of its primary interval, δ, and the runs per arm at which the half-width would "
             "fall below δ/2 (where every outcome gets a verdict) if the spread seen here held and the interval narrowed as t/√n "
-            "(thesislib.stats.runs_to_decide: the run part of the variance shrinks with the runs, the test items' part "
-            "does not, so where the items' part alone keeps the half-width above δ/2 it says 10 000, and only more "
+            "(thesislib.stats.runs_to_decide: the run part and the run × item part of the variance shrink with the runs, "
+            "the test items' part does not, so where the items' part alone keeps the half-width above δ/2 it says that no "
+            "number of runs decides, and only more "
             "test items would decide)."))
         header = ["claim", "runs per arm", "half-width", "δ", "runs per arm to bring it below δ/2"]
         return [note, _table(header, lines, [34, 12, 16, 14, 24], given=True)]

@@ -283,7 +283,13 @@ def compare_pooled(better, worse, measure, *, smallest_effect: float | None = No
     rate, where 0.003 against 0.001 is three times better, not a negligible 0.002), its interval
     the two-way jackknife of :func:`thesislib.stats.estimate` over runs (module seeds, shared by
     both) and sequences, so the arms are paired by run and by sequence. A single run is
-    exploratory."""
+    exploratory. Both effects are means over runs of a per-run value, so the estimate takes each
+    run's value on all sequences and without each one (``run_mean``), and the comparison records
+    the three parts of its variance (run, sequence, run x sequence: the delete-one-run,
+    delete-one-sequence and delete-both jackknifes of :mod:`thesislib.stats`' doc, whose
+    expectations for a mean are σ²_run/R + σ²_e/(R·I), σ²_item/I + σ²_e/(R·I) and σ²_e/(R·I), and to
+    first order for the pooled AP) for :func:`thesislib.stats.power` and
+    :func:`thesislib.stats.runs_to_decide`."""
     if scale not in SCALES:
         raise ValueError(f"scale must be one of {', '.join(SCALES)}; got {scale!r}")
     runs, items = len(better), len(better[0])
@@ -295,8 +301,8 @@ def compare_pooled(better, worse, measure, *, smallest_effect: float | None = No
         effect = lambda r, i: a(r, i) - b(r, i)
     else:  # the mean over runs of each run's log ratio (nan without positives: an unbounded interval)
         effect = lambda r, i: float(np.mean([np.log(a([k], i)) - np.log(b([k], i)) for k in r]))
-    e = estimate(effect, runs, items, confidence)
+    e = estimate(effect, runs, items, confidence, run_mean=True)
     said = verdict(e.low, e.high, smallest_effect, thesis_effect) if runs > 1 else EXPLORATORY
     dof = float(runs - 1) if runs > 1 and np.isfinite(e.low) else None
     return Comparison(e.value, e.low, e.high, runs, items, said, "jackknife", float(confidence), smallest_effect,
-                      thesis_effect, dof)
+                      thesis_effect, dof, e.run_variance, e.item_variance, e.interaction_variance)

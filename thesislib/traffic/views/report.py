@@ -14,6 +14,8 @@ effects (``<arm>_vs_planar_<pose_set>``) keep the earlier question on the page.
 
 from __future__ import annotations
 
+import math
+
 import time
 
 import numpy as np
@@ -219,10 +221,11 @@ def full_sizing(comparison: Comparison | None, runs: int, test_frames: int, test
     if at(2) is None:
         return none
     bounds = run_spread_bounds(comparison)
+    decide = runs_to_decide(comparison, items=items)  # stats.NEVER (an infinity JSON cannot hold): "never"
     return {"runs": int(runs), "items": items, "runs_here": comparison.n, "items_here": comparison.items,
             "smallest_effect": comparison.smallest_effect, "power_at_delta": at(runs),
             "power_range": [at(runs, bounds[1]), at(runs, bounds[0])],
-            "runs_to_decide": runs_to_decide(comparison, items=items),
+            "runs_to_decide": "never" if decide is not None and math.isinf(decide) else decide,
             "runs_for_power_0_8": next((r for r in range(2, 10_001) if at(r) >= 0.8), None)}
 
 
@@ -231,7 +234,8 @@ def sizing_text(sizing: dict, unit: str = "m") -> str:
     if sizing["power_at_delta"] is None:
         return ("This build cannot size the `full` profile: its primary comparison is missing, or has fewer "
                 "than two runs or no δ.")
-    count = lambda r: "more than 10,000" if r is None or r >= 10_000 else f"{r:,}"
+    count = lambda r: ("no number of runs (only more test frames would)" if r in ("never", math.inf)  # stats.NEVER
+                       else "more than 10,000" if r is None or r >= 10_000 else f"{r:,}")
     low, high = sizing["power_range"]
     return (f"If the spread of this build ({sizing['runs_here']} runs, {sizing['items_here']} test frames) held, "
             f"the `full` profile's {sizing['runs']} runs per arm on {sizing['items']} test frames would put the "
