@@ -13,11 +13,15 @@ def _errors(gain: float, runs: int = 3, frames: int = 20, seed: int = 0) -> dict
     return {"pixels": control - gain, "control": control, "no_pixel": control + 0.1}
 
 
-def test_the_primary_is_at_95_and_the_two_others_one_family_with_the_thesis_effect_where_it_compares():
+def test_each_claims_primary_is_at_95_and_the_thesis_effect_judges_only_its_own_contrast():
     c = report.arm_comparisons(_errors(0.3), np.ones(20), 3, {"smallest_effect": 0.05, "thesis_effect": 0.2})
-    assert list(c) == list(report.ARM_PAIRS) and c["pixels_vs_control"].confidence == 0.95
-    assert c["pixels_vs_no_pixel"].confidence == pytest.approx(family_confidence(2))
-    assert c["pixels_vs_no_pixel"].thesis_effect == 0.2 and c["control_vs_no_pixel"].thesis_effect is None
+    assert list(c) == list(report.ARM_PAIRS)
+    assert c["pixels_vs_no_pixel"].confidence == c["pixels_vs_control"].confidence == 0.95  # two claims' primaries
+    assert c["control_vs_no_pixel"].confidence == pytest.approx(family_confidence(1))
+    # Δ (the thesis's no-pixel mean minus its D_d mean) only on D_d against D_d^no-pixel, its own contrast
+    assert c["pixels_vs_no_pixel"].thesis_effect == 0.2
+    assert c["pixels_vs_control"].thesis_effect is None and c["control_vs_no_pixel"].thesis_effect is None
+    assert all(v.smallest_effect == 0.05 for v in c.values())
     assert c["pixels_vs_control"].effect == pytest.approx(0.3) and c["control_vs_no_pixel"].effect == pytest.approx(0.1)
 
 

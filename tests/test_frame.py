@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from thesislib import __version__
-from thesislib.profiles import PROFILES, Param, chapters, resolve, resolve_notebook
+from thesislib.profiles import PROFILES, SEED_BLOCKS, Param, chapters, resolve, resolve_notebook
 from thesislib.reproducibility import choose_device, seed_everything
 from thesislib.results import ISA_LIMITS, Run, atomic_write_text, jsonable, load_results, repo_root
 
@@ -22,7 +22,7 @@ def test_version_is_exposed():
 @pytest.mark.parametrize("profile", PROFILES)
 def test_every_profile_resolves_to_its_values(notebook, profile):
     params = resolve_notebook(notebook, profile)
-    assert params["profile"] == profile and params["seed"] == 0
+    assert params["profile"] == profile and params["seed"] == SEED_BLOCKS[profile]  # the profile's block
     chapter = chapters()[notebook]
     assert {k: params[k] for k in chapter.params} == chapter.defaults(profile)
 
@@ -34,6 +34,7 @@ def test_every_profile_resolves_to_its_values(notebook, profile):
         (dict(device="tpu"), "device must be one of auto, cpu, cuda"),
         (dict(seed=-1), "seed must be a non-negative integer"),
         (dict(seed=1.5), "seed"),
+        (dict(seed=2 ** 32), r"seed must be below 2\*\*32"),  # numpy's legacy np.random.seed takes no larger
         (dict(n_scenes=-3), "n_scenes must be"),
         (dict(n_scenes=0), "n_scenes must be"),
         (dict(n_scenes=True), "n_scenes must be a positive integer, got True"),
@@ -244,6 +245,10 @@ def test_custom_runs_never_write_over_a_profile(tmp_path, monkeypatch):
     assert Run("06_vehicle_distances", resolve_notebook("06_vehicle_distances", "book", k_noise=0.2, **base)).custom == {}
     full = resolve_notebook("01_graph_metrics", "full", **base)
     assert Run("01_graph_metrics", full).path == tmp_path / "unpublished" / "full" / "01_graph_metrics.json"
+    # full's seed is its block, not 0: a full run given book's seed 0 is a custom run
+    assert full["seed"] == SEED_BLOCKS["full"] != 0 and Run("01_graph_metrics", full).custom == {}
+    at_zero = Run("01_graph_metrics", resolve_notebook("01_graph_metrics", "full", seed=0, **base))
+    assert at_zero.custom == {"seed": 0} and at_zero.path.parent.parent.parent == tmp_path / "custom"
     monkeypatch.setenv("THESISLIB_PUBLISH", "1")
     published = Run("01_graph_metrics", full)
     published._start.update(git_dirty=False, git_rev="abc")  # as from a clean checkout

@@ -171,7 +171,8 @@ def test_parameters_cell_is_the_chapters(path):
         assert shown[name]["inferred_type_name"] == f"Optional[{param.kind.__name__}]"
     for name, option in chapter.all_options.items():
         assert shown[name]["help"] == option.help and ast.literal_eval(shown[name]["default"]) == option.default
-    assert shown["seed"]["inferred_type_name"] == "int" and shown["seed"]["help"] == chapter.seed_help
+    assert shown["seed"]["inferred_type_name"] == "Optional[int]" and shown["seed"]["default"] == "None" \
+        and shown["seed"]["help"] == f"{chapter.seed_help}; None: the profile's block"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)

@@ -138,3 +138,42 @@ def test_comparison_rows_carry_their_chapter_objects_thesis_chapter(monkeypatch)
     rows = comparison_rows({}, {})
     assert {r["chapter"] for r in rows if r["notebook"] == "01_graph_metrics"} == {"Chapter 4"}
     assert {r["chapter"] for r in rows if r["notebook"] == "02_bin_scenes"} == {"Chapter 3"}
+
+
+def test_the_parameters_cell_leaves_the_seed_to_the_profiles_block():
+    from thesislib.profiles import SEED_BLOCKS, resolve_scope
+    from thesislib.results import custom_changes
+
+    cell = _chapter().parameters_cell()
+    assert "seed: Optional[int] = None  # base random seed; run k uses seed + k; None: the profile's block" in cell
+    assert SEED_BLOCKS["smoke"] == SEED_BLOCKS["book"] == 0 < SEED_BLOCKS["full"]  # book's results unchanged
+    scope = lambda profile, seed: {"profile": profile, "seed": seed, "results_dir": "results", "device": "auto",
+                                   **{name: None for name in chapters()["01_graph_metrics"].params}}
+    for profile, block in SEED_BLOCKS.items():
+        params = resolve_scope("01_graph_metrics", scope(profile, None))
+        assert params["seed"] == block and custom_changes("01_graph_metrics", params) == {}
+    # a full run at book's seed is a custom run; so is any seed but the block
+    full_at_zero = resolve_scope("01_graph_metrics", scope("full", 0))
+    assert custom_changes("01_graph_metrics", full_at_zero) == {"seed": 0}
+    assert custom_changes("01_graph_metrics", resolve_scope("01_graph_metrics", scope("book", 3))) == {"seed": 3}
+    with pytest.raises(ValueError, match=r"seed must be below 2\*\*32"):
+        resolve_scope("01_graph_metrics", scope("book", 2 ** 32))
+
+
+def test_a_claims_revisions_and_rule_are_checked():
+    from thesislib.claims import Declaration
+
+    declared = dict(measured="A − B, test F1", comparator="B", revised_in="abc1234", reason="why")
+    with pytest.raises(ValueError, match="smallest_effect needs its reason"):
+        Declaration(**declared, smallest_effect=0.05)
+    with pytest.raises(ValueError, match="one line"):
+        Declaration(**{**declared, "reason": ""})
+    primary = lambda m: None
+    comparative = dict(primary=primary, smallest_effect=0.1, smallest_effect_reason="r")
+    with pytest.raises(ValueError, match="revisions must be a tuple of Declaration"):
+        _claim(**comparative, revisions=[Declaration(**declared)])
+    with pytest.raises(ValueError, match="revisions are of a primary comparison"):
+        _claim(revisions=(Declaration(**declared),))
+    claim = _claim(**comparative, revisions=(Declaration(**declared), Declaration(**{**declared, "revised_in": "issue 45"})))
+    assert claim.revised_in == "issue 45" and _claim(**comparative).revised_in is None
+    assert Declaration(**declared).described() == "A − B, test F1, no δ"

@@ -117,7 +117,8 @@ def test_inconclusive_comparisons_name_no_winner(summary):
     text = "\n".join(summary("inconclusive")).lower()
     for word in WINNER_WORDS:
         assert word not in text, f"{word!r} in a summary whose comparisons are all inconclusive:\n{text}"
-    assert "indistinguishable at this scale" in text or "inconclusive" in text
+    assert "not distinguished at this scale" in text or "inconclusive" in text
+    assert "indistinguishable" not in text  # inconclusive is "not distinguished at this scale", not "the same"
 
 
 @pytest.mark.parametrize("summary", SUMMARIES, ids=lambda f: f.__name__.strip("_"))
@@ -134,6 +135,15 @@ def test_in_words_follows_the_verdict_alone():
         assert ("does better" in said) == (verdict in ("agrees", "differs"))
         assert said.startswith("B does better") == (verdict == "differs")
     assert "no verdict" in in_words(Comparison(0.4, 0.1, 1.0, 1, 10, "exploratory", "jackknife", 0.95), "A", "B")
+
+
+def test_in_words_says_inconclusive_is_not_distinguished_and_an_open_smaller_has_no_direction():
+    said = in_words(Comparison(0.1, -0.2, 0.4, 5, 40, "inconclusive", "jackknife", 0.95), "A", "B")
+    assert "A and B are not distinguished at this scale" in said and "indistinguishable" not in said
+    open_ = in_words(Comparison(0.1, -0.05, 0.2, 5, 40, "smaller", "jackknife", 0.95, 0.03, 0.3), "A", "B")
+    assert "excluded from above" in open_ and "not established, the interval includes 0" in open_
+    above = in_words(Comparison(0.1, 0.05, 0.2, 5, 40, "smaller", "jackknife", 0.95, 0.03, 0.3), "A", "B")
+    assert "excluded from above" in above and "not established" not in above
 
 
 def test_lower_at_budget_counts_intervals_not_means():

@@ -9,9 +9,10 @@ from our numbers. A claim whose notebook has not been written (or run) yet says 
 
 A *comparative* claim names its primary comparison (``primary``: it reads a
 :class:`thesislib.stats.Comparison` from the metrics), which alone gives its verdict, and declares
-before any data, in its chapter object, its smallest effect that matters (δ, ``smallest_effect``,
-with a one-line reason that does not refer to our results) and, only where the thesis's number
-measures the same quantity as ours, the thesis's own effect (Δ, ``thesis_effect``). The row's
+in its chapter object its smallest effect that matters (δ, ``smallest_effect``, with a one-line
+reason that does not refer to our results; :data:`DECLARED_WHEN` says when they were declared) and,
+only where the thesis's number measures the same quantity as ours, the thesis's own effect (Δ,
+``thesis_effect``: today only Table 4.2's, on D_d against D_d^no-pixel). The row's
 verdict is the primary comparison judged with these δ and Δ (one of the five of
 :data:`thesislib.stats.VERDICTS`), so that a results file written before they were declared is
 read by today's rule. ``secondary`` reads the claim's family of secondary comparisons, whose
@@ -21,19 +22,238 @@ their comparisons.
 A claim is declared by keyword (``Claim(key=..., where=..., statement=..., thesis=..., ours=...)``)
 inside its notebook's :class:`thesislib.profiles.Chapter`, which gives it its ``notebook``; the
 row's thesis chapter is that chapter object's ``thesis_chapter``.
+
+**Revisions.** A claim whose primary comparison, δ, Δ or rule was changed lists what it declared
+before, each a :class:`Declaration` naming the commit that revised it and why (``revisions``,
+oldest first; :data:`REVISIONS` holds them, from the chapters modules' history). Its row then
+gives both readings: today's verdict, marked *post hoc* with the revising commit, and each earlier
+declaration's verdict on the same results file, where that file still holds the comparison it read.
+
+**Direction by construction.** A claim whose direction holds by construction (no module beats a
+perfect one: ``direction_by_construction``) is judged on its size alone (:func:`size_verdict`):
+*agrees* only when L > δ, *negligible* when H < δ, else *inconclusive*.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Mapping
+
+import numpy as np
 
 from .profiles import chapters
 from .results import changed_code
-from .stats import Comparison, runs_to_decide
+from .stats import EXPLORATORY, Comparison, runs_to_decide
 
 
 KINDS = ("reproduction", "design", "beyond")
+
+# When the claims' δ (and Δ) were declared, for the comparison page to say
+DECLARED_WHEN = (
+    "δ and Δ were first declared on 2026-12-16 (commit 05e1f4e), after our first intervals had been computed "
+    "(2026-12-14 for notebooks 03, 05 and 06; 2026-12-15 for 07, 08 and 09, whose comparisons were shown in the "
+    "notebooks before they had a claim) and after book runs of those notebooks, but before any full run of a "
+    "notebook with a comparative claim (none has been committed); until then a verdict was the interval's sign "
+    "alone. Their reasons cite the thesis or the application, not our results, except notebook 08's revised δ, "
+    "which rests on how rare onsets are in our sequences. Later revisions are listed with "
+    "each claim and dated by their commits: three were made after book runs had computed the comparison they "
+    "replaced (notebook 08's anticipation scale and δ, 1a270e9; notebook 07's primary, e4028f4; notebook 09's, "
+    "c441913), and two in issue 45 (notebook 06's Table 4.2 contrast, notebook 03's by-construction rule). "
+    "A revised claim's verdict is marked post hoc, and each earlier declaration's verdict on the same data is "
+    "shown beside it.")
+
+# the words of a "smaller" verdict whose interval reaches 0 or below: the thesis's size is refuted, not the direction
+DIRECTION_OPEN = "smaller than the thesis's effect; the direction is not established (the interval includes 0)"
+
+
+def direction_open(c: Comparison) -> bool:
+    """Whether ``c`` says "smaller" with an interval whose low end is 0 or below: H < Δ refutes the
+    thesis's size, but not which arm is better."""
+    return c.verdict == "smaller" and not c.low > 0
+
+
+def verdict_words(c: Comparison, short: bool = False) -> str:
+    """``c.verdict`` as the page writes it: a "smaller" whose interval includes 0 says that the
+    direction is not established (``short``: in a few words, for a figure)."""
+    if not direction_open(c):
+        return c.verdict
+    return "smaller, direction not established" if short else DIRECTION_OPEN
+
+
+def size_verdict(low: float, high: float, smallest_effect: float) -> str:
+    """The verdict of an effect whose direction holds by construction, on its size alone: "agrees"
+    when L > δ (the effect is at least δ), "negligible" when H < δ, else "inconclusive"."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "inconclusive"
+    if low > smallest_effect:
+        return "agrees"
+    if high < smallest_effect:
+        return "negligible"
+    return "inconclusive"
+
+
+def family_size(secondary: Mapping[str, Any]) -> int:
+    """The Bonferroni m of a claim's family of secondary comparisons: those with a verdict (an
+    exploratory row, of a single trained run, is shown but outside the family)."""
+    return sum(1 for c in secondary.values() if isinstance(c, Comparison) and c.verdict != EXPLORATORY)
+
+
+def _judge(c, smallest_effect, thesis_effect, by_construction: bool):
+    """``c`` judged with δ and Δ, on its size alone where its direction holds by construction; what
+    is no comparison (missing, stale) stays ``None``."""
+    if not isinstance(c, Comparison):
+        return None
+    judged = c.judged(smallest_effect, thesis_effect)
+    if by_construction and judged.verdict != EXPLORATORY:
+        judged = replace(judged, verdict=size_verdict(c.low, c.high, smallest_effect))
+    return judged
+
+
+@dataclass(frozen=True, kw_only=True)
+class Declaration:
+    """What a comparative claim declared before a revision: what its primary comparison measured
+    (``measured``: arms, data and scale) against which comparator, its δ with the reason then
+    given (``None``: no δ declared), its Δ, whether it was judged on its size alone, and the
+    commit that revised it (``revised_in``; an issue for a revision not yet committed) with a
+    one-line ``reason``. ``since`` is the commit that declared it. ``primary`` reads the earlier
+    comparison from a notebook's metrics (a ``MetricsView``) where today's results files still
+    hold it; ``None`` where they do not."""
+
+    measured: str
+    comparator: str
+    revised_in: str
+    reason: str
+    since: str = ""
+    primary: Callable[[Any], Comparison] | None = None
+    smallest_effect: float | None = None
+    smallest_effect_reason: str = ""
+    thesis_effect: float | None = None
+    direction_by_construction: bool = False
+
+    def __post_init__(self):
+        for name in ("measured", "comparator", "revised_in", "reason"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value.strip() or "\n" in value:
+                raise ValueError(f"a declaration's {name} is one line of text; got {value!r}")
+        if self.smallest_effect is not None and not self.smallest_effect_reason:
+            raise ValueError(f"a declaration's smallest_effect needs its reason ({self.measured})")
+        if self.direction_by_construction and self.smallest_effect is None:
+            raise ValueError(f"a declaration judged on its size alone needs its δ ({self.measured})")
+
+    def judge(self, c) -> Comparison | None:
+        """``c`` judged as this declaration judged it."""
+        return _judge(c, self.smallest_effect, self.thesis_effect, self.direction_by_construction)
+
+    def described(self) -> str:
+        """``"D_d − control (test frames), no δ"``: what it measured and with which δ and Δ."""
+        delta = "no δ" if self.smallest_effect is None else f"δ = {self.smallest_effect:g}"
+        thesis = "" if self.thesis_effect is None else f", Δ = {self.thesis_effect:g}"
+        rule = ", judged on its size alone" if self.direction_by_construction else ""
+        return f"{self.measured}, {delta}{thesis}{rule}"
+
+
+def _reads(*path: str) -> Callable[[Any], Comparison]:
+    """A reader of the comparison at ``path`` of a notebook's metrics (``"comparisons", "bin",
+    "f1_pred_boxes"``): typed by the chapter's schema, or a stored dict read back."""
+    def read(m):
+        node = getattr(m, path[0])
+        for key in path[1:]:
+            node = node[key]
+        return node if isinstance(node, Comparison) else Comparison.from_dict(node)
+    return read
+
+
+# The claims' earlier declarations, oldest first, keyed by claim (found by git log -S / -p on the chapters
+# modules; their chapter objects pass them as Claim(revisions=...)). Each holds what was then declared, as
+# literals: a later change of today's δ leaves them as they were.
+FIRST_DELTAS = "05e1f4e"  # 2026-12-16: the first δ and Δ (DECLARED_WHEN)
+_SIGN_ALONE = "declared after this interval had been computed; until then the verdict was the interval's sign alone"
+_CM, _CM_REASON = 0.05, ("5 cm: a tenth of the 0.5 m steps in which gaps between vehicles are judged; a smaller gain "
+                         "would change no close-call decision")
+_TABLE_4_2 = 0.2435  # Δ: Table 4.2's no-pixel mean minus its D_d mean
+_CONTROL = ("D_d − its control arm (D_d's second stage without pixels), test frames (weighted by their pairs, runs "
+            "paired)", "the control arm")
+_GN = ("GN − baseline, data-set F1 with predicted boxes on the test scenes (runs and scenes paired)",
+       "the VMRN-like baseline")
+_GN_VALIDATION = Declaration(measured="GN − baseline, each run's validation F1 with predicted boxes (runs paired)",
+                             comparator=_GN[1], since="387860c", revised_in="242fa5d", reason="the thresholds are "
+                             "chosen on the validation scenes: moved to the test scenes, by per-scene counts")
+_UNSEEN = ("spherical − planar view, distance error on unseen poses (today's arms)", "planar crops")
+_UNMATCHED = ("GN − baseline, open-loop success, each model's graph at its own F1 threshold", "the baseline's graph")
+_F1_REASON = ("3 F1 points: about one edge decision in thirty, the smallest gain that would change the picking order of "
+              "a typical cluttered scene of 10-20 edges")
+
+
+def _no_delta(what: tuple[str, str], since: str, primary=None, reason: str = "δ " + _SIGN_ALONE) -> Declaration:
+    """A primary whose intervals came before any δ: no δ declared, revised at :data:`FIRST_DELTAS`."""
+    return Declaration(measured=what[0], comparator=what[1], since=since, revised_in=FIRST_DELTAS, reason=reason,
+                       primary=primary)
+
+
+REVISIONS: dict[str, tuple[Declaration, ...]] = {
+    "pixels_help_distance": (
+        Declaration(measured="D_d − D_d^no-pixel, each run's best validation error (runs unpaired)",
+                    comparator="the no-pixel runs", since="387860c", revised_in="242fa5d", reason="the validation "
+                    "errors chose each run's best epoch: moved to test frames, against a control arm given D_d's "
+                    "further training without pixels"),
+        _no_delta(_CONTROL, "242fa5d", _reads("comparisons", "pixels_vs_control"), "δ = 5 cm and Δ " + _SIGN_ALONE),
+        Declaration(measured=_CONTROL[0], comparator=_CONTROL[1], since=FIRST_DELTAS, revised_in="issue 45",
+                    reason="Δ is Table 4.2's no-pixel mean minus its D_d mean, a contrast with D_d^no-pixel: the "
+                    "primary became D_d − no-pixel, and D_d − control a claim of its own with δ only",
+                    primary=_reads("comparisons", "pixels_vs_control"), smallest_effect=_CM,
+                    smallest_effect_reason=_CM_REASON, thesis_effect=_TABLE_4_2)),
+    "pixels_beyond_training": (
+        _no_delta(_CONTROL, "242fa5d", _reads("comparisons", "pixels_vs_control"), "δ = 5 cm and Δ " + _SIGN_ALONE),
+        Declaration(measured=_CONTROL[0], comparator=_CONTROL[1], since=FIRST_DELTAS, revised_in="issue 45",
+                    reason="Δ (Table 4.2's no-pixel mean minus its D_d mean) includes the further training this "
+                    "contrast holds equal, so it is no size of it: δ only; Δ judges D_d − no-pixel",
+                    primary=_reads("comparisons", "pixels_vs_control"), smallest_effect=_CM,
+                    smallest_effect_reason=_CM_REASON, thesis_effect=_TABLE_4_2)),
+    "pixels_help_under_noise": (
+        _no_delta(("D_d − control at each box-noise level, test frames, each at 95 %, agreeing where every level "
+                   "agrees", _CONTROL[1]), "242fa5d", reason="one primary, the error averaged over the levels, with "
+                  "δ = 5 cm " + _SIGN_ALONE + "; the levels became its Bonferroni family"),),
+    "views_under_unseen_cameras": (
+        _no_delta(_UNSEEN, "44f283a", _reads("comparisons", "spherical_vs_planar_unseen")),
+        Declaration(measured=_UNSEEN[0], comparator=_UNSEEN[1], since=FIRST_DELTAS, revised_in="e4028f4",
+                    reason="revised after a book run had computed it: asked as an interaction, planar's generalisation "
+                    "gap minus the spherical view's on extrapolated poses, with a rays-only control",
+                    primary=_reads("comparisons", "spherical_vs_planar_unseen"), smallest_effect=_CM,
+                    smallest_effect_reason=_CM_REASON)),
+    "module_counts_close_calls": (
+        _no_delta(("distance module − homography, event F1 on the test sequences", "the homography"), "f97d6a0",
+                  _reads("comparisons", "module_vs_homography"), "the claim and its δ declared after the notebook "
+                  "had shown this comparison (2026-12-15), judged until then by the interval's sign alone"),),
+    "learned_anticipates_onsets": (
+        Declaration(measured="learned − the module's TTC rule, AP difference at 1 s (AP points)",
+                    comparator="the distance module's TTC rule", since="83c0903", revised_in="1a270e9",
+                    reason="revised after the first book run had read it as negligible: onsets are rare, so a fixed "
+                    "number of AP points calls a several-fold gain negligible; the ln AP ratio, δ = ln 1.25",
+                    primary=_reads("anticipation_first_declared"), smallest_effect=0.05,
+                    smallest_effect_reason="5 AP points: one warning in twenty right or wrong at the same recall, the "
+                    "smallest change an operator of a warning system would notice"),),
+    "spherical_beats_planar": (
+        _no_delta(("spherical − planar RPN, mean test error of the best c of each (chosen on validation) at the "
+                   "budget", "the planar RPN"), "242fa5d", _reads("comparisons", "best_at_budget")),),
+    **{f"gn_beats_baseline_{family}": (_GN_VALIDATION, _no_delta(_GN, "242fa5d", _reads(
+        "comparisons", family, "f1_pred_boxes"))) for family in ("bin", "table", "vmrd")},
+    "gap_not_only_detector": (
+        Declaration(measured="perfect module − GN trained on ground truth, F1 with the detector's boxes, `bin`",
+                    comparator="a perfect relationship module on the same boxes", since=FIRST_DELTAS,
+                    revised_in="issue 45", reason="no module beats a perfect one, so an interval above 0 is no "
+                    "evidence: judged on its size alone, agreeing only when the interval's low end exceeds δ",
+                    primary=_reads("comparisons", "bin", "ceiling_vs_gn_pred_boxes"), smallest_effect=0.03,
+                    smallest_effect_reason=_F1_REASON),),
+    "better_graph_picks_better": (
+        _no_delta(_UNMATCHED, "726ea1b", _reads("comparisons", "gn_vs_baseline_success"), "the claim and its δ "
+                  "declared after the notebook had shown this comparison (2026-12-15), judged until then by its sign"),
+        Declaration(measured=_UNMATCHED[0], comparator=_UNMATCHED[1], since=FIRST_DELTAS, revised_in="c441913",
+                    reason="revised after book runs had computed it: the baseline's edge threshold matched on "
+                    "validation scenes to remove as many objects as the GN, so that a better graph is compared",
+                    primary=_reads("comparisons", "gn_vs_baseline_success"), smallest_effect=0.05,
+                    smallest_effect_reason="one episode in twenty picked or failed: the smallest change in success a "
+                    "bin-picking cell would notice over a shift")),
+}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,6 +281,9 @@ class Claim:
     smallest_effect_reason: str = ""
     thesis_effect: float | None = None  # Δ: the thesis's own effect, where its number measures the same quantity
     thesis_effect_reason: str = ""
+    # a direction that holds by construction (no module beats a perfect one): judged on its size alone
+    direction_by_construction: bool = False
+    revisions: tuple[Declaration, ...] = ()  # what it declared before, oldest first (see the module's doc)
 
     def __post_init__(self):
         if not isinstance(self.notebook, str):
@@ -72,6 +295,22 @@ class Claim:
             raise ValueError(f"claim {self.key}: a comparative claim declares smallest_effect and its reason")
         if self.thesis_effect is not None and not self.thesis_effect_reason:
             raise ValueError(f"claim {self.key}: thesis_effect needs thesis_effect_reason (where the thesis says it)")
+        if self.direction_by_construction and self.primary is None:
+            raise ValueError(f"claim {self.key}: direction_by_construction judges a primary comparison; it has none")
+        if not isinstance(self.revisions, tuple) or not all(isinstance(d, Declaration) for d in self.revisions):
+            raise ValueError(f"claim {self.key}: revisions must be a tuple of Declaration, oldest first")
+        if self.revisions and self.primary is None:
+            raise ValueError(f"claim {self.key}: revisions are of a primary comparison; it has none")
+
+    def judge(self, c) -> Comparison | None:
+        """``c`` (the claim's primary comparison) judged with the claim's δ and Δ, on its size alone
+        where its direction holds by construction; ``None`` for what is no comparison."""
+        return _judge(c, self.smallest_effect, self.thesis_effect, self.direction_by_construction)
+
+    @property
+    def revised_in(self) -> str | None:
+        """The commit of the last revision, from which today's declaration dates (``None``: never revised)."""
+        return self.revisions[-1].revised_in if self.revisions else None
 
     @property
     def effects(self) -> dict[str, float | None]:
@@ -83,10 +322,11 @@ STALE = "the results file lacks this claim's numbers (made by older code: rerun 
 
 
 def stated(c, unit: str) -> str:
-    """A verdict of :mod:`thesislib.stats` with its effect and interval, for the table."""
+    """A verdict of :mod:`thesislib.stats` with its effect and interval, for the table (a "smaller"
+    whose interval includes 0 says that the direction is not established)."""
     runs = c.n if isinstance(c.n, int) else f"{c.n[0]} vs {c.n[1]}"
     return (f"{c.verdict} (effect {c.effect:+.3f} {unit}, {100 * c.confidence:.3g} % interval [{c.low:+.3f}, "
-            f"{c.high:+.3f}], {runs} run{'' if runs == 1 else 's'})")
+            f"{c.high:+.3f}], {runs} run{'' if runs == 1 else 's'})" + (f": {DIRECTION_OPEN}" if direction_open(c) else ""))
 
 
 def in_words(c: Comparison, first: str, second: str, unit: str = "") -> str:
@@ -96,11 +336,13 @@ def in_words(c: Comparison, first: str, second: str, unit: str = "") -> str:
     shown = f"{c.effect:+.3g}{' ' + unit if unit else ''} [{c.low:+.3g}, {c.high:+.3g}]"
     return {
         "agrees": f"{first} does better than {second} ({shown}: agrees)",
-        "smaller": (f"the thesis's effect of {first} over {second} is excluded from above: any advantage is below it "
-                    f"({shown}: smaller)"),
+        "smaller": (f"the thesis's effect of {first} over {second} is excluded from above: any advantage is below it; "
+                    f"which of them is better is not established, the interval includes 0 ({shown}: smaller)"
+                    if direction_open(c) else f"the thesis's effect of {first} over {second} is excluded from above: "
+                    f"any advantage is below it ({shown}: smaller)"),
         "negligible": f"{first} and {second} differ by less than the smallest effect that matters ({shown}: negligible)",
         "differs": f"{second} does better than {first}, against the expected direction ({shown}: differs)",
-        "inconclusive": f"{first} and {second} are indistinguishable at this scale ({shown}: inconclusive)",
+        "inconclusive": f"{first} and {second} are not distinguished at this scale ({shown}: inconclusive)",
     }.get(c.verdict, f"{first} against {second}: {shown}, {c.verdict} (one run: no verdict)")
 
 
@@ -127,13 +369,28 @@ def older_code(record: Mapping[str, Any], root=None) -> str | None:
     return f"made by older code: {names} changed since"
 
 
+def _earlier_text(earlier: list[dict], unit: str) -> str:
+    """The earlier declarations' verdicts on the same data, for the verdict's cell."""
+    parts = []
+    for e in earlier:
+        d, c = e["declaration"], e["decisive"]
+        said = ("not a comparison the results files hold" if d.primary is None else
+                "not in this results file" if c is None else stated(c, unit))
+        parts.append(f"as declared until {d.revised_in} ({d.described()}): {said}")
+    return "; ".join(parts)
+
+
 def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str, Mapping[str, Any]],
                     kind: str | None = None) -> list[dict[str, Any]]:
     """One row per claim (of ``kind``, or all): where, statement, thesis, ours (this build's
     profile), ours (full), verdict; for a comparative claim also its primary comparison (judged
-    with the claim's δ and Δ) of this build and of the full run, its secondary ones, δ, Δ and their
-    reasons, the unit, and the runs per arm that would bring the interval's half-width below δ/2. An
-    optional claim has a row only when one of the two holds its notebook's results file."""
+    with the claim's δ and Δ, :meth:`Claim.judge`) of this build and of the full run, its secondary
+    ones and their Bonferroni m (``family_size``), δ, Δ and their reasons, the unit, and the runs per
+    arm that would bring the interval's half-width below δ/2. A revised claim's row also has
+    ``post_hoc`` (the commit from which today's declaration dates) and ``earlier``: per earlier
+    :class:`Declaration`, its reading of the same results files (``primary``, ``primary_full`` and
+    the one that decides, ``decisive``; ``None`` where the file does not hold it); its verdict says
+    both. An optional claim has a row only when one of the two holds its notebook's results file."""
     if kind is not None and kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
     rows, older_of = [], {}
@@ -151,8 +408,12 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
             except (KeyError, TypeError, IndexError):  # a file written before this claim's numbers existed
                 return STALE
 
-        judge = lambda c: c.judged(claim.smallest_effect, claim.thesis_effect) if isinstance(c, Comparison) else None
-        primary, primary_full = judge(read(claim.primary, results)), judge(read(claim.primary, full))
+        primary, primary_full = claim.judge(read(claim.primary, results)), claim.judge(read(claim.primary, full))
+        earlier = []
+        for d in claim.revisions:
+            now, at_full = d.judge(read(d.primary, results)), d.judge(read(d.primary, full))
+            earlier.append({"declaration": d, "primary": now, "primary_full": at_full,
+                            "decisive": at_full if at_full is not None else now})
         ours, ours_full = read(claim.ours, results), read(claim.ours, full)
         if ours_full not in (None, STALE) and claim.notebook not in older_of:  # once per notebook
             older_of[claim.notebook] = older_code(full[claim.notebook])
@@ -167,11 +428,14 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
         elif claim.primary is not None:
             verdict = STALE if decisive is None else \
                 (f"{claim.primary_label}: " if claim.primary_label else "") + stated(decisive, claim.unit)
+            if decisive is not None and claim.revisions:
+                verdict += f"; post hoc (declared at {claim.revised_in}); " + _earlier_text(earlier, claim.unit)
         else:
             verdict = read(claim.verdict, full if claim.notebook in full else results) or "—"
         if older and claim.notebook in full and verdict != STALE:
             verdict = f"provisional: {verdict}"
         secondary = read(claim.secondary, full if claim.notebook in full else results)
+        secondary = secondary if isinstance(secondary, Mapping) else {}
         rows.append({"key": claim.key, "short": claim.short or claim.key, "notebook": claim.notebook, "kind": claim.kind,
                      "chapter": held_by.thesis_chapter_name,
                      "where": claim.where, "claim": claim.statement, "thesis": claim.thesis,
@@ -179,6 +443,8 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
                      "primary": primary, "primary_full": primary_full, "unit": claim.unit,
                      "smallest_effect": claim.smallest_effect, "smallest_effect_reason": claim.smallest_effect_reason,
                      "thesis_effect": claim.thesis_effect, "thesis_effect_reason": claim.thesis_effect_reason,
+                     "direction_by_construction": claim.direction_by_construction,
+                     "post_hoc": claim.revised_in, "earlier": earlier,
                      "runs_to_decide": None if decisive is None else runs_to_decide(decisive),
-                     "secondary": secondary if isinstance(secondary, Mapping) else {}})
+                     "secondary": secondary, "family_size": family_size(secondary)})
     return rows

@@ -15,6 +15,19 @@ chapter module's docstring.
 :meth:`Chapter.resolve` (or :func:`resolve_notebook`) turns a notebook's parameters cell into
 validated, resolved parameters and raises :class:`ValueError` naming the parameter and what is
 allowed *before* any work starts.
+
+**Seed blocks.** A notebook's ``seed`` left at ``None`` is its profile's block,
+:data:`SEED_BLOCKS`: ``smoke`` and ``book`` start at 0 (so that their results are those they were),
+``full`` at 1 000 000, so that a ``full`` run reuses no seed of ``book`` or ``smoke``. From a base
+of 0, every additive rule of the notebooks (run ``k``: ``seed + k``; 05's runs ``seed + 1000 r`` and
+caps ``10 000 + seed``, ``20 000 + seed``; 06's extra runs ``seed + 100 + r``; 07's pilots
+``seed + 1000 + i``) stays far below 1 000 000, and every data set's seed (``3 * seed + j``,
+``4 * seed + j``, ``seed + 1``) below 4, so its scenes and frames (``data seed * 1 000 000 + k``)
+and sequences (``data seed * 1000 + k``) stay below the first of ``full``'s (10**12 and 3 * 10**9).
+A seed is below :data:`SEED_LIMIT`: it reaches numpy's legacy ``np.random.seed``, which takes only
+seeds below 2**32; what is derived from it stays below 2**63 (numpy's int64, torch's generators)
+and a sequence set's seed at most 2**40 (:func:`thesislib.traffic.sim.sequences.generate_sequences`).
+``tests/test_seed_blocks.py`` enumerates every rule's seeds at each profile and checks both.
 """
 
 from __future__ import annotations
@@ -34,6 +47,9 @@ from .arguments import counts_ok, integer, names_ok, number, parse_counts  # noq
 from .options import EXECUTOR_OPTIONS, EXECUTORS, Option, check_executor, non_empty_path  # noqa: F401
 
 PROFILES = ("smoke", "book", "full")
+# each profile's base seed, the seed of a notebook whose seed is left at None (see the module's doc)
+SEED_BLOCKS = {"smoke": 0, "book": 0, "full": 1_000_000}
+SEED_LIMIT = 2 ** 32  # a notebook's seed reaches np.random.seed, which takes only seeds below 2**32
 DEVICES = ("auto", "cpu", "cuda")
 PROFILE_ENV = "THESISLIB_PROFILE"
 KINDS = (int, float, str)  # the types a Param may have
@@ -287,7 +303,7 @@ class Chapter:
         (``papermill --help-notebook`` reads each comment as the parameter's meaning)."""
         lines = ["import os", "from typing import Optional", "",
                  'profile: str = os.environ.get("THESISLIB_PROFILE", "book")  # smoke | book | full',
-                 f"seed: int = 0  # {self.seed_help}",
+                 f"seed: Optional[int] = None  # {self.seed_help}; None: the profile's block",
                  'results_dir: str = "results"  # where the results file is written (relative: from the repository root)',
                  f'device: str = "auto"  # {self.device_help}']
         lines += [f"{name}: {o.annotation} = {_literal(o.default)}  # {o.help}"
@@ -367,6 +383,19 @@ def check_profile(profile: Any) -> str:
     return profile
 
 
+def seed_block(profile: str) -> int:
+    """The base seed of ``profile`` (:data:`SEED_BLOCKS`): a notebook's seed when it is left at ``None``."""
+    return SEED_BLOCKS[check_profile(profile)]
+
+
+def check_seed(seed: Any) -> int:
+    """``seed`` as an ``int`` in ``[0, SEED_LIMIT)``, or a ``ValueError`` saying what is allowed."""
+    seed = integer("seed", seed, low=0)
+    if seed >= SEED_LIMIT:
+        raise ValueError(f"seed must be below 2**32 (numpy's legacy np.random.seed takes no larger), got {seed}")
+    return seed
+
+
 def check_device(device: Any) -> str:
     if device not in DEVICES:
         raise ValueError(f"device must be one of {', '.join(DEVICES)}; got {device!r}")
@@ -377,18 +406,19 @@ def resolve(
     profile: str,
     params: Mapping[str, Param],
     *,
-    seed: int = 0,
+    seed: int | None = None,
     device: str = "auto",
     results_dir: str = "results",
     **overrides: Any,
 ) -> dict[str, Any]:
     """Resolve a notebook's parameters against their profile values and validate them.
 
-    An override of ``None`` means "the profile's value". Returns a plain dict of every parameter
-    (``profile``, ``seed``, ``device``, ``results_dir`` and the profile-dependent ones).
+    An override of ``None`` means "the profile's value", and a ``seed`` of ``None`` the profile's
+    block (:data:`SEED_BLOCKS`). Returns a plain dict of every parameter (``profile``, ``seed``,
+    ``device``, ``results_dir`` and the profile-dependent ones).
     """
     check_profile(profile)
-    integer("seed", seed, low=0)
+    seed = seed_block(profile) if seed is None else check_seed(seed)
     check_device(device)
     if not isinstance(results_dir, (str, os.PathLike)) or not str(results_dir):
         raise ValueError(f"results_dir must be a non-empty path, got {results_dir!r}")

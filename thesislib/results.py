@@ -232,13 +232,14 @@ def changed_code(record: Mapping[str, Any], root: str | os.PathLike | None = Non
 
 
 def custom_changes(notebook: str, params: Mapping[str, Any]) -> dict[str, Any]:
-    """The parameters of a run that differ from its profile's defaults (``seed`` from 0), as
-    ``{name: value}``; empty for a run of the profile itself."""
-    from .profiles import chapters
+    """The parameters of a run that differ from its profile's defaults (``seed`` from the profile's
+    block, :data:`thesislib.profiles.SEED_BLOCKS`), as ``{name: value}``; empty for a run of the
+    profile itself."""
+    from .profiles import chapters, seed_block
 
     base = notebook.split("-")[0]
     table = chapters()[base].defaults(params["profile"]) if base in chapters() else {}
-    defaults = {"seed": 0, **table}
+    defaults = {"seed": seed_block(params["profile"]), **table}
     return {k: v for k, v in params.items() if k not in _NOT_CUSTOM and k in defaults and v != defaults[k]}
 
 

@@ -4,7 +4,8 @@
     python tools/parameters_cell.py --check    # exit 1 when a cell differs (the tests do the same)
 
 The chapter object is the one source of a notebook's parameters: their names, that ``None`` means
-the profile's value, and the comment that ``papermill --help-notebook`` shows as their meaning. The
+the profile's value (for ``seed``, the profile's block of seeds: ``thesislib.profiles.SEED_BLOCKS``),
+and the comment that ``papermill --help-notebook`` shows as their meaning. The
 next cell opens with the generated setup call (``nb = start(notebook, globals())``, from
 :mod:`thesislib.notebook`), which resolves them, refusing a name that is no parameter (naming the
 closest one), then opens the run, sets the seeds and picks the device.

@@ -106,7 +106,8 @@ def _jobs_09(params, data):
     from thesislib.jobs import Job
     from thesislib.profiles import resolve_notebook
 
-    upstream = resolve_notebook("03_relationship_models", "full", seed=params["seed"], device=params["device"])
+    upstream = resolve_notebook("03_relationship_models", params["profile"], seed=params["seed"],
+                                device=params["device"])
     detector = Job(pipeline.detector_job, pipeline.detector_spec(upstream, 3, data))
     runs = pipeline.main_runs(upstream, detector.folder(data / "jobs"), runs=params["model_runs"])
     picking = PickingConfig(settle_steps=params["settle_steps"], max_picks=params["max_picks"])
@@ -154,7 +155,7 @@ def plan(notebook: str, data_dir: str | None = None) -> dict:
     notebook = next((n for n in PLANNERS if n.startswith(notebook)), notebook) if notebook else notebook  # NB=09
     if notebook not in PLANNERS:
         raise SystemExit(f"NB must be one of {', '.join(PLANNERS)} (the notebooks whose runs are jobs); got {notebook!r}")
-    scope = {"profile": "full", "seed": 0, "results_dir": "results", "device": "auto"}
+    scope = {"profile": "full", "seed": None, "results_dir": "results", "device": "auto"}  # seed: full's block
     params = chapter(notebook).resolve_scope(scope | ({"data_dir": data_dir} if data_dir else {}))
     data = from_repo_root(params["data_dir"])
     jobs, work = PLANNERS[notebook](params, data)
@@ -174,7 +175,7 @@ def plan(notebook: str, data_dir: str | None = None) -> dict:
     print(f"{notebook} at full: {len(jobs)} jobs of {', '.join(sorted(names))}, {len(jobs) - len(todo)} done")
     for job in jobs:
         state = "done" if complete(job.folder(data / "jobs")) else "to run"
-        print(f"  {job.folder(data / 'jobs').name}  {kind(job.spec):<9} seed {_seed(job.spec):<4} "
+        print(f"  {job.folder(data / 'jobs').name}  {kind(job.spec):<9} seed {_seed(job.spec):<7} "
               f"{work(job.spec):>9.0f} units  {state}")
     if measured_todo:
         measured = "; ".join(f"{k} {s / u * 1e3:.2f} ms per unit over {u:.0f}" for k, (s, u) in sorted(rate.items())

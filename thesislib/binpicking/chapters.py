@@ -55,7 +55,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from ..claims import Claim, stated
+from ..claims import REVISIONS, Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
 from ..typed_results import comparisons, mapping
 from ..stats import Comparison
@@ -195,7 +195,7 @@ def _prepare_source(params: dict) -> dict:
     return prepare_run(params)
 
 
-# δ of every F1 claim of notebook 03, declared before any run
+# δ of every F1 claim of notebook 03, declared on 2026-12-16 with a reason that cites no result (claims.DECLARED_WHEN)
 F1_DELTA = 0.03
 F1_DELTA_REASON = ("3 F1 points: about one edge decision in thirty, the smallest gain that would change the "
                    "picking order of a typical cluttered scene of 10-20 edges")
@@ -340,11 +340,13 @@ RELATIONSHIP_MODELS = Chapter(
         Claim(key="gap_not_only_detector", where="§3.6, the gap's causes", statement="The gap is not the detector's "
               "alone: on the same detector boxes the graph network trained on ground-truth boxes stays below a perfect "
               "relationship module (the thesis names this train/test mismatch as one cause of the gap; ours: `bin` "
-              "primary, `table` secondary). No module beats a perfect one, so the direction holds by construction; "
-              "what can fail is the size: negligible would mean the GN reaches the ceiling within δ.",
+              "primary, `table` secondary). No module beats a perfect one, so the direction holds by construction and "
+              "the size alone is judged: agrees only when the whole interval lies above δ; negligible would mean the "
+              "GN reaches the ceiling within δ.",
               thesis="one cause among several", ours=_ceiling_ours, short="perfect module − GN, detector's boxes",
               primary=_ceiling("bin"), primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
-              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
+              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON,
+              direction_by_construction=True, revisions=REVISIONS["gap_not_only_detector"]),
         Claim(key="detections_close_gap", where="§3.6, the gap's causes: training boxes",
               statement="Training the relationship modules on the boxes the detector finds on the training scenes "
               "(cross-fitted: by a detector that never saw them) instead of ground-truth boxes raises the GN's F1 with "
@@ -359,22 +361,24 @@ RELATIONSHIP_MODELS = Chapter(
               "validation).", thesis="GN above baseline over 10^5 iterations", ours=_gn_ours("bin"),
               short="GN − baseline (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes",
               secondary=_gn_secondary("bin"), unit="F1", smallest_effect=F1_DELTA,
-              smallest_effect_reason=F1_DELTA_REASON),
+              smallest_effect_reason=F1_DELTA_REASON, revisions=REVISIONS["gn_beats_baseline_bin"]),
         Claim(key="gn_beats_baseline_table", where="§3.6, Fig 3.10", statement="On the second data set (VMRD) the "
               "graph network is at least modestly better (our stand-in: the table family).",
               thesis="modest improvement", ours=_gn_ours("table"), short="GN − baseline (table)",
               primary=_gn_primary("table"), primary_label="predicted boxes", secondary=_gn_secondary("table"),
-              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
+              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON,
+              revisions=REVISIONS["gn_beats_baseline_table"]),
         Claim(key="gn_beats_baseline_vmrd", where="§3.6, Fig 3.10 (VMRD)", statement="On VMRD itself (a researcher's "
               "run of notebook 03 with data_source = vmrd) the graph network is at least modestly better.",
               thesis="modest improvement", notebook="03_relationship_models-vmrd", ours=_gn_ours("vmrd"),
               short="GN − baseline (VMRD)", primary=_gn_primary("vmrd"), primary_label="predicted boxes",
               secondary=_gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
-              smallest_effect_reason=F1_DELTA_REASON, optional=True),
+              smallest_effect_reason=F1_DELTA_REASON, revisions=REVISIONS["gn_beats_baseline_vmrd"], optional=True),
     ),
     jobs=True,  # the detectors and every relationship run are jobs of thesislib.jobs
     prepare=_prepare_source,
-    seed_help="base random seed; run k of a model uses seed + k, the held-out lift scenes data seed seed + 1",
+    seed_help="base random seed; run k of a model uses seed + k, the detectors seed, the held-out lift scenes data seed "
+              "seed + 1, the timing scenes seed * 1000000 + 900000 + n",
     device_help="auto | cpu | cuda: where the detector and the relationship modules train and predict",
 )
 
@@ -463,7 +467,8 @@ PICKING_ORDER = Chapter(
               short="GN − baseline, picking success", primary=_picking_primary,
               primary_label="GN − baseline, open-loop success at matched removals", secondary=_picking_secondary,
               unit="success rate", smallest_effect=0.05, smallest_effect_reason="one episode in twenty picked or "
-              "failed: the smallest change in success a bin-picking cell would notice over a shift", kind="beyond"),
+              "failed: the smallest change in success a bin-picking cell would notice over a shift", kind="beyond",
+              revisions=REVISIONS["better_graph_picks_better"]),
     ),
     jobs=True,  # its episodes, and notebook 03's runs it reads, are jobs of thesislib.jobs
     seed_help="notebook 03's base seed (its models' seeds, its data sets); the targets are drawn from it too",

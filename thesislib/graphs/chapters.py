@@ -105,6 +105,7 @@ GRAPH_METRICS = Chapter(
               "on a simulated detector).", thesis="part of the gap is the detector's", ours=_detector_gap_ours,
               verdict=_detector_gap_verdict, kind="design"),
     ),
+    seed_help="base random seed: the miss sweep's scenes draw from seed, the hallucination sweep's from seed + 1",
     device_help="auto | cpu | cuda (this notebook computes on the CPU only)",
     cpu_only=True,
 )

@@ -96,6 +96,7 @@ PROJECTION_INVARIANCE = Chapter(
               "axes); spherical projection under all rotations.", thesis="proved", ours=_props_ours,
               verdict=_props_verdict),
     ),
+    seed_help="random seed of the random motions, point pairs and configurations",
     device_help="auto | cpu | cuda (this notebook computes on the CPU only)",
     cpu_only=True,
 )

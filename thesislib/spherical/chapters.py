@@ -13,7 +13,7 @@ Parameters of notebook 05, in more words:
 
 from __future__ import annotations
 
-from ..claims import Claim, stated
+from ..claims import REVISIONS, Claim, stated
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
 from ..typed_results import comparisons, mapping, number
 from ..stats import Comparison
@@ -165,9 +165,12 @@ SPHERICAL_DISKS = Chapter(
               thesis="≈ 7 % vs > 10 % after 10 s", ours=_spherical_ours, short="spherical vs planar RPN, error",
               primary=_spherical_primary, primary_label="best of each, at the budget", secondary=_spherical_secondary,
               unit="points", smallest_effect=1.0, smallest_effect_reason="one percentage point of size error: a tenth "
-              "of the error level (7-10 %) at which the thesis compares the two networks"),
+              "of the error level (7-10 %) at which the thesis compares the two networks",
+              revisions=REVISIONS["spherical_beats_planar"]),
     ),
     references={"table_4_1": TABLE_4_1},
+    seed_help="base random seed; run r uses seed + 1000 r (and its training caps), the validation and test caps "
+              "10000 + seed and 20000 + seed",
     device_help="auto | cpu | cuda: where the networks train (the budget is seconds of that device's time)",
     options={"data_dir": Option("data", "where the runs' job folders (<data_dir>/jobs) are cached (relative: from "
                                 "the repository root)", check=non_empty_path)},

@@ -41,7 +41,7 @@ import math
 from dataclasses import dataclass
 
 from ..arguments import number_list
-from ..claims import Claim, stated
+from ..claims import REVISIONS, Claim
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
 from ..typed_results import Record, comparisons, field, mapping, number, numbers
 from ..stats import Comparison
@@ -95,11 +95,10 @@ def _by_level(table: dict) -> dict:
 def _pixels_ours(m) -> str:
     t = m.test_mae_m
     return (f"test: D_d {span(t['pixels'])} m, control arm {span(t['control'])} m, no-pixel {span(t['no_pixel'])} m "
-            f"({len(t['pixels'])}, {len(t['control'])} and {len(t['no_pixel'])} runs); D_d vs no-pixel, the thesis's "
-            f"comparison: {stated(m.comparisons['pixels_vs_no_pixel'], 'm')}")
+            f"({len(t['pixels'])}, {len(t['control'])} and {len(t['no_pixel'])} runs)")
 
 
-# δ of every distance claim, declared before any run
+# δ of every distance claim, declared on 2026-12-16 with a reason that cites no result (claims.DECLARED_WHEN)
 DISTANCE_DELTA = 0.05
 DISTANCE_DELTA_REASON = ("5 cm: a tenth of the 0.5 m steps in which gaps between vehicles are judged; a smaller gain "
                          "would change no close-call decision")
@@ -109,13 +108,15 @@ THESIS_PIXEL_GAIN = (sum(e for e, _, _ in TABLE_4_2["no_pixel"]) / len(TABLE_4_2
 
 
 def _pixels_primary(m) -> Comparison:
+    return m.comparisons["pixels_vs_no_pixel"]
+
+
+def _control_primary(m) -> Comparison:
     return m.comparisons["pixels_vs_control"]
 
 
 def _pixels_secondary(m) -> dict:
-    c = m.comparisons
-    return {"D_d − no-pixel (the thesis's comparison)": c["pixels_vs_no_pixel"],
-            "control − no-pixel (what more training adds)": c["control_vs_no_pixel"]}
+    return {"control − no-pixel (what more training adds)": m.comparisons["control_vs_no_pixel"]}
 
 
 def _noise_ours(m) -> str:
@@ -195,24 +196,32 @@ VEHICLE_DISTANCES = Chapter(
     },
     claims=(
         Claim(key="pixels_help_distance", where="§4.5, Table 4.2", statement="Pixels lower the distance error: D_d "
-              "against the boxes only (ours: on test frames, against a control arm given the same second stage without "
-              "pixels).", thesis=f"{table_4_2_span('pixels')} m vs {table_4_2_span('no_pixel')} m", ours=_pixels_ours,
-              short="D_d vs control, distance error", primary=_pixels_primary, primary_label="against the control arm",
-              secondary=_pixels_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
-              smallest_effect_reason=DISTANCE_DELTA_REASON, thesis_effect=round(THESIS_PIXEL_GAIN, 4),
+              "against the boxes only, D_d^no-pixel (ours: on test frames, each D_d run against the no-pixel run it "
+              "started from, as Table 4.2 compares them).", thesis=f"{table_4_2_span('pixels')} m vs "
+              f"{table_4_2_span('no_pixel')} m", ours=_pixels_ours, short="D_d − no-pixel, distance error",
+              primary=_pixels_primary, primary_label="D_d − no-pixel, the thesis's contrast", secondary=_pixels_secondary,
+              unit="m", smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON,
+              thesis_effect=round(THESIS_PIXEL_GAIN, 4), revisions=REVISIONS["pixels_help_distance"],
               thesis_effect_reason="Table 4.2: the six no-pixel runs' mean error minus the three D_d runs' (validation "
-              "errors, one per run), the gain the thesis gives the pixels; it includes the further training that our "
-              "control arm holds equal, so the control contrast measures the pixels' own share of it, and D_d − "
-              "no-pixel (secondary) the same contrast as the thesis's"),
+              "errors, one per run), the same contrast as ours; it includes D_d's further training, which the claim "
+              "pixels_beyond_training holds equal"),
+        Claim(key="pixels_beyond_training", where="§4.5, Table 4.2: training held equal", statement="The pixels' own "
+              "share of that gain: D_d against a control arm given the same further training from the same no-pixel "
+              "run without pixels (ours: on test frames); Table 4.2 does not measure it, its D_d trained longer.",
+              thesis="not tested (Table 4.2 compares D_d with D_d^no-pixel)", ours=_pixels_ours, kind="beyond",
+              short="D_d − control, distance error", primary=_control_primary, primary_label="D_d − its control arm",
+              unit="m", smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON,
+              revisions=REVISIONS["pixels_beyond_training"]),
         Claim(key="pixels_help_under_noise", where="§4.5, Fig 4.12", statement="With pixels the error stays lower "
               "across box-noise levels k_noise in [0, 0.4] (ours: against the control arm, the error averaged over the "
               "levels; each level is secondary).", thesis="lower at every k_noise", ours=_noise_ours,
               short="D_d vs control, over box noise", primary=_noise_primary,
               primary_label="averaged over the noise levels", secondary=_noise_secondary, unit="m",
-              smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON),
+              smallest_effect=DISTANCE_DELTA, smallest_effect_reason=DISTANCE_DELTA_REASON,
+              revisions=REVISIONS["pixels_help_under_noise"]),
     ),
     references={"table_4_2": TABLE_4_2},
-    seed_help="base random seed; run k uses seed + k, the data sets seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
+    seed_help="base random seed; run k uses seed + k, closest-distance runs seed + 100 + k, data sets 3 * seed + j (j < 3)",
     device_help="auto | cpu | cuda: where the modules train",
     options={"data_dir": Option("data", "where the frames (<data_dir>/traffic) and the runs' job folders "
                                 "(<data_dir>/jobs) are cached (relative: from the repository root)",
@@ -309,7 +318,8 @@ CLOSE_CALLS = Chapter(
               short="module − homography, close calls", primary=_events_primary,
               primary_label="distance module − homography", secondary=_events_secondary, unit="F1",
               smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, "
-              "the smallest change a traffic-safety count would report", kind="beyond"),
+              "the smallest change a traffic-safety count would report", kind="beyond",
+              revisions=REVISIONS["module_counts_close_calls"]),
         Claim(key="learned_anticipates_onsets", where="§5, beyond", statement="Learned from the recent history of the "
               "distance module's estimates, a predictor warns of a close call's onset a second ahead better than the "
               "module's own TTC rule (ours: average precision over the onset candidates of the test sequences).",
@@ -319,9 +329,8 @@ CLOSE_CALLS = Chapter(
               unit="ln AP ratio", smallest_effect=round(math.log(1.25), 4),
               smallest_effect_reason="ln 1.25: a quarter more average precision (precision averaged over recall). "
               "Onsets are rare (about one candidate in a thousand), so every AP is a few times its floor, the base "
-              "rate, and a fixed difference in AP points calls a several-fold gain negligible. Revised after the first "
-              "book run, where it had been 0.05 AP points and the same result read 'negligible': the notebook reports "
-              "that first reading beside this one (anticipation_first_declared)", kind="beyond"),
+              "rate, and a fixed difference in AP points calls a several-fold gain negligible", kind="beyond",
+              revisions=REVISIONS["learned_anticipates_onsets"]),
     ),
     seed_help="base random seed; run k uses seed + k, the sequences seeds 3 * seed, 3 * seed + 1, 3 * seed + 2",
     device_help="auto | cpu | cuda: where the distance modules train and predict",
@@ -480,9 +489,9 @@ SPHERICAL_DISTANCES = Chapter(
               short="planar's gap − spherical's, extrapolated", primary=_views_primary,
               primary_label="planar's generalisation gap minus the spherical view's, extrapolated poses",
               secondary=_views_secondary, unit="m", smallest_effect=DISTANCE_DELTA,
-              smallest_effect_reason=DISTANCE_DELTA_REASON, kind="beyond"),
+              smallest_effect_reason=DISTANCE_DELTA_REASON, kind="beyond", revisions=REVISIONS["views_under_unseen_cameras"]),
     ),
-    seed_help="base random seed; run k uses seed + k, the pools seed 4 * seed, validation 4 * seed + 1, tests 4 * seed + 2",
+    seed_help="base random seed; run k uses seed + k, pilots seed + 1000 + i, pools 4 * seed, validation 4 * seed + 1, tests 4 * seed + 2",
     device_help="auto | cpu | cuda: where the modules train and predict",
     options={"data_dir": Option("data", "where the frames (<data_dir>/traffic) and the runs' job folders "
                                 "(<data_dir>/jobs) are cached (relative: from the repository root)",

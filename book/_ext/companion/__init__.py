@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from .api import ThesislibApi
 from .cache import code_hash, on_config_inited
-from .comparison import ThesisComparison, comparison_table
+from .comparison import DeclaredWhen, ThesisComparison, comparison_table
 from .documents import (CHAPTER_DOCS, COMPARISON_DOC, REPRODUCE_DOC, RESULTS_DOCS, extra_documents,
                         on_env_before_read_docs, on_env_get_outdated)
 from .forest import AXIS_CAP, GENERATED, VERDICT_COLOURS, ForestPlot, forest_alt_text, forest_figure
@@ -52,6 +52,7 @@ def setup(app):
     app.connect("env-get-outdated", on_env_get_outdated)
     app.connect("env-before-read-docs", on_env_before_read_docs)
     app.add_directive("thesis-comparison", ThesisComparison)
+    app.add_directive("declared-when", DeclaredWhen)
     app.add_directive("forest-plot", ForestPlot)
     app.add_directive("scale-to-decide", ScaleToDecide)
     app.add_directive("profile-table", ProfileTable)

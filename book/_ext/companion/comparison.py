@@ -22,18 +22,27 @@ def _claim_cell(row) -> list[nodes.Node]:
 
 def _effect_line(label: str, c, unit: str | None, with_verdict: bool) -> nodes.paragraph:
     """``effect [low, high] unit, n runs per arm, 95 % interval`` (and the verdict)."""
+    from thesislib.claims import verdict_words
+
     return _para(f"{label}{_interval(c, unit)}, {_runs(c)} runs per arm, {100 * c.confidence:.3g} % interval"
-                 + (f": {c.verdict}" if with_verdict else ""), ["companion-effect"])
+                 + (f": {verdict_words(c)}" if with_verdict else ""), ["companion-effect"])
 
 
 def _secondary_list(secondary: dict, unit: str | None) -> list[nodes.Node]:
-    """``secondary (Bonferroni, m = …)`` and one item per comparison: name: effect [interval] verdict."""
+    """``secondary (Bonferroni, m = …)`` and one item per comparison: name: effect [interval] verdict;
+    m counts the comparisons with a verdict (:func:`thesislib.claims.family_size`), not the
+    exploratory rows of a single trained run, which the notebooks leave out of the family."""
+    from thesislib.claims import family_size, verdict_words
+
     if not secondary:
         return []
     items = nodes.bullet_list(classes=["companion-secondary"])
     for name, c in secondary.items():
-        items += nodes.list_item("", _para(f"{name}: {_interval(c, unit)} at {100 * c.confidence:.3g} %, {c.verdict}"))
-    return [_para(f"secondary (one family, Bonferroni: m = {len(secondary)}, each at 1 − 0.05/m):",
+        items += nodes.list_item("", _para(f"{name}: {_interval(c, unit)} at {100 * c.confidence:.3g} %, "
+                                           f"{verdict_words(c)}"))
+    m, outside = family_size(secondary), len(secondary) - family_size(secondary)
+    return [_para(f"secondary (one family, Bonferroni: m = {m}, each at 1 − 0.05/m"
+                  + (f"; {outside} exploratory row{'s' if outside > 1 else ''} outside it" if outside else "") + "):",
                   ["companion-secondary"]), items]
 
 
@@ -91,3 +100,19 @@ class ThesisComparison(Directive):
         if not rows:
             return [note, nodes.paragraph(text="No claim of this kind.")]
         return [note, comparison_table(rows, kind, profile)]
+
+
+class DeclaredWhen(Directive):
+    """When the claims' δ and Δ were declared (:data:`thesislib.claims.DECLARED_WHEN`), and that each
+    claim is tested on its own, with the number of primaries: the page's wording follows the history."""
+
+    has_content = False
+
+    def run(self):
+        from thesislib.claims import DECLARED_WHEN, all_claims
+
+        primaries = sum(c.primary is not None and not c.optional for c in all_claims())
+        return [nodes.paragraph(text=DECLARED_WHEN),
+                nodes.paragraph(text=(f"Each of the {primaries} comparative claims is tested on its own, at 95 %, "
+                                      "without a correction across claims; only a claim's own family of secondary "
+                                      "comparisons is corrected (Bonferroni)."))]

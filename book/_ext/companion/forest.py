@@ -87,9 +87,12 @@ def _plot_claim(ax, text_ax, y, row, span):
     if thesis is not None:
         ax.plot([clip(thesis)], [y], "D", mfc="none", mec="black", mew=1.4, ms=7, clip_on=False,
                 gid=f"thesis:{key}", zorder=6)
+    from thesislib.claims import verdict_words
+
     sizes = [f"δ {_size(_delta(row))}", *([f"Δ {_size(thesis)}"] if thesis is not None else []),
              *([f"plotted ÷ {scale_name}"] if scale_name != "δ" else [])]
-    text_ax.text(0.0, y, f"{c.verdict}\n{_interval(c, row.get('unit'))}; {', '.join(sizes)}", va="center", ha="left",
+    text_ax.text(0.0, y, f"{verdict_words(c, short=True)}\n{_interval(c, row.get('unit'))}; {', '.join(sizes)}",
+                 va="center", ha="left",
                  fontsize=8.5, linespacing=1.3, gid=f"verdict:{key}")
 
 
@@ -157,13 +160,15 @@ def forest_figure(rows):
 
 def forest_alt_text(rows) -> str:
     """The forest plot in words: each claim's verdict, grouped by chapter."""
+    from thesislib.claims import verdict_words
+
     parts = []
     for _, row in _forest_layout(rows):
         if isinstance(row, str):
             parts.append(f"{row}:")
         else:
             c = _plotted(row)
-            parts.append(f"{row.get('key', '')} {c.verdict} ({_interval(c, row.get('unit'))});")
+            parts.append(f"{row.get('key', '')} {verdict_words(c)} ({_interval(c, row.get('unit'))});")
     return "Forest plot of the comparative claims, effects in units of each claim's δ. " + " ".join(parts)
 
 

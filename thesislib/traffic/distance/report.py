@@ -19,7 +19,10 @@ ARM_PAIRS = {"pixels_vs_control": ("pixels", "control", "D_d against its control
                                     "D_d against the no-pixel run it started from (the thesis's comparison)"),
              "control_vs_no_pixel": ("control", "no_pixel",
                                      "the control against its no-pixel run (what more training adds)")}
-PRIMARY = "pixels_vs_control"
+# each a claim's primary comparison (chapters: pixels_help_distance, the thesis's contrast with its Δ;
+# pixels_beyond_training, the pixels' share with training held equal, δ only), each at 95 %
+PRIMARIES = ("pixels_vs_no_pixel", "pixels_vs_control")
+PRIMARY = PRIMARIES[0]  # the thesis's own comparison (Table 4.2)
 
 
 def level_key(k: float) -> str:
@@ -47,12 +50,14 @@ def test_scores(arms: dict, data, k_noise: float, seed: int, same_offset: bool) 
 def arm_comparisons(per_frame: dict, frame_pairs, runs: int, distance_effects: dict) -> dict:
     """The arms of :data:`ARM_PAIRS` against each other on the per-frame test errors (lower is
     better, runs paired, frames weighted by their pairs), the first ``runs`` runs of each: the
-    primary at 95 %, the two others one Bonferroni family; the thesis's Δ where the thesis compares
-    the same arms (``distance_effects``: the claim's δ and Δ)."""
-    effects = {"pixels_vs_control": distance_effects, "pixels_vs_no_pixel": distance_effects,
-               "control_vs_no_pixel": {"smallest_effect": distance_effects["smallest_effect"]}}
+    two primaries of :data:`PRIMARIES` at 95 % each (each claim is tested on its own), the other a
+    family of its own; the thesis's Δ only where the thesis compares the same arms, D_d against
+    D_d^no-pixel (``distance_effects``: the claim's δ and Δ); the others are judged with δ alone."""
+    delta_only = {"smallest_effect": distance_effects["smallest_effect"]}
+    effects = {key: distance_effects if key == "pixels_vs_no_pixel" else delta_only for key in ARM_PAIRS}
+    others = len(ARM_PAIRS) - len(PRIMARIES)
     return {key: compare(per_frame[a][:runs], per_frame[b][:runs], lower_is_better=True, weights=frame_pairs,
-                         confidence=0.95 if key == PRIMARY else family_confidence(2), **effects[key])
+                         confidence=0.95 if key in PRIMARIES else family_confidence(others), **effects[key])
             for key, (a, b, _) in ARM_PAIRS.items()}
 
 
