@@ -18,6 +18,7 @@ ACROSS_MODULES = {
     "import_graph": "the package's layout: no import circle, no module over 500 lines",
     "notebook_setup": "thesislib.notebook.start, the setup call every notebook makes",
     "picking_steps": "notebook 09's steps across binpicking.picking's episodes, report and figures",
+    "seed_blocks": "every notebook's seed rules: full's seeds disjoint from book's and smoke's, all within range",
 }
 
 
