@@ -1,87 +1,96 @@
-"""The thesis-vs-reproduction table (directive ``thesis-comparison``), generated from the results
-files at build time, after every notebook has run: one row per claim, the cells' inline Markdown
-rendered, δ, Δ, the effect with its interval, the verdict and the claim's secondary comparisons in
-one compact column."""
+"""The thesis-vs-reproduction page's claims (directive ``thesis-comparison``, option ``:kind:``),
+generated from the results files at build time, after every notebook has run: a compact overview
+table (:func:`overview_table`: each claim, its verdict as a coloured word and its effect with its
+interval, short cells only), then one block per claim (:func:`companion.blocks.claim_block`): its
+statement, the thesis's figure, ours at each profile, the verdict with its numbers, the power at δ,
+the runs per arm that would decide, and δ, Δ, the secondary family and the claim's revisions folded
+in a dropdown."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from docutils import nodes
 from docutils.parsers.rst import Directive
 
-from .rows import _delta, _has_full, _interval, _is_comparative, _load_rows, _runs, _size, _thesis_delta, _with_unit
-from .tables import _para, _table, inline_nodes
+from .blocks import _secondary_list, claim_block, claim_id  # noqa: F401 (_secondary_list: the tests read it here)
+from .rows import FULL, _decisive, _interval, _is_comparative, _load_rows, _role
+from .tables import _name_nodes, _para, _small, _table, inline_nodes, verdict_badge
 
 
-def _claim_cell(row) -> list[nodes.Node]:
-    """The claim, then where in the thesis and which notebook, in small type."""
-    where = " · ".join(x for x in (row.get("where"), row.get("notebook")) if x)
-    return [_para(row.get("claim", "")), *([_para(where, ["companion-where"])] if where else [])]
+def _short_verdict(row) -> str:
+    """A non-comparative row's verdict in a few words: ``holds``, ``does not hold``, ``no results
+    file``, ``stale results file``, ``not reproduced yet``; one word per labelled part
+    (``bin``: exploratory; ``table``: exploratory). The block gives the rest."""
+    from thesislib.claims import STALE
+
+    text = str(row.get("verdict") or "—").removeprefix("provisional: ")
+    if text == STALE:
+        return "stale results file"
+    if text.startswith("no results file"):
+        return "no results file"
+    head = lambda part: " ".join(part.partition(" (")[0].partition(":")[0].split()[:4])
+    labelled = [re.match(r"(`[^`]+`):\s*(.*)", part) for part in text.split("; ")]
+    if all(labelled):
+        return "; ".join(f"{m.group(1)}: {head(m.group(2))}" for m in labelled)
+    return head(text.partition(";")[0])
 
 
-def _effect_line(label: str, c, unit: str | None, with_verdict: bool) -> nodes.paragraph:
-    """``effect [low, high] unit, n runs per arm, 95 % interval`` (and the verdict)."""
-    from thesislib.claims import verdict_words
-
-    return _para(f"{label}{_interval(c, unit)}, {_runs(c)} runs per arm, {100 * c.confidence:.3g} % interval"
-                 + (f": {verdict_words(c)}" if with_verdict else ""), ["companion-effect"])
-
-
-def _secondary_list(secondary: dict, unit: str | None) -> list[nodes.Node]:
-    """``secondary (Bonferroni, m = …)`` and one item per comparison: name: effect [interval] verdict;
-    m counts the comparisons with a verdict (:func:`thesislib.claims.family_size`), not the
-    exploratory rows of a single trained run, which the notebooks leave out of the family."""
-    from thesislib.claims import family_size, verdict_words
-
-    if not secondary:
-        return []
-    items = nodes.bullet_list(classes=["companion-secondary"])
-    for name, c in secondary.items():
-        items += nodes.list_item("", _para(f"{name}: {_interval(c, unit)} at {100 * c.confidence:.3g} %, "
-                                           f"{verdict_words(c)}"))
-    m, outside = family_size(secondary), len(secondary) - family_size(secondary)
-    return [_para(f"secondary (one family, Bonferroni: m = {m}, each at 1 − 0.05/m"
-                  + (f"; {outside} exploratory row{'s' if outside > 1 else ''} outside it" if outside else "") + "):",
-                  ["companion-secondary"]), items]
+def _overview_verdict(row) -> list[nodes.Node]:
+    c = _decisive(row) if _is_comparative(row) else None
+    para = nodes.paragraph()
+    if c is not None:
+        para += verdict_badge(c.verdict)
+    else:
+        para += nodes.strong("", "", *inline_nodes(_short_verdict(row)))
+    marks = [m for m, holds in (("provisional", str(row.get("verdict", "")).startswith("provisional:")),
+                                ("post hoc", bool(row.get("post_hoc")) and c is not None)) if holds]
+    if marks:
+        para += nodes.Text(" ")
+        para += _small(", ".join(marks))
+    return [para]
 
 
-def _verdict_cell(row) -> list[nodes.Node]:
-    """The verdict in bold; for a comparative claim also the effect with its interval (this build
-    and full), δ and Δ with their reasons, and the secondary comparisons."""
-    cell = [nodes.paragraph("", "", nodes.strong("", "", *inline_nodes(row.get("verdict", ""))))]
-    if not _is_comparative(row):
-        return cell
-    unit = row.get("unit")
-    both = row.get("primary") is not None and row.get("primary_full") is not None  # then say whose verdict is whose
-    if row.get("primary") is not None:
-        cell.append(_effect_line("this build: " if both else "", row["primary"], unit, both))
-    if row.get("primary_full") is not None:
-        cell.append(_effect_line("full: ", row["primary_full"], unit, both))
-    delta, thesis = _delta(row), _thesis_delta(row)
-    reason = lambda key: f": {row[key]}" if row.get(key) else ""
-    cell.append(_para(_with_unit(f"δ = {_size(delta)}", unit if delta is not None else None)
-                      + reason("smallest_effect_reason"), ["companion-note"]))
-    cell.append(_para((_with_unit(f"Δ = {_size(thesis)}", unit) if thesis is not None else "Δ: not stated")
-                      + reason("thesis_effect_reason"), ["companion-note"]))
-    return cell + _secondary_list(row.get("secondary") or {}, unit)
+def _overview_effect(row, profile: str) -> list[nodes.Node]:
+    """The decisive comparison's effect [interval] and unit, and below it in small type whose run it
+    is (development, confirmatory)."""
+    c = _decisive(row) if _is_comparative(row) else None
+    if c is None:
+        return [_para("—")]
+    whose = _role(FULL) if row.get("primary_full") is not None else _role(profile)
+    at = "" if abs(c.confidence - 0.95) < 1e-9 else f" at {100 * c.confidence:.3g} %"
+    return [_para(_interval(c, row.get("unit")) + at), _para(whose, ["companion-where"])]
 
 
-def comparison_table(rows, kind: str | None, profile: str) -> nodes.table:
-    """The table of ``rows`` (:func:`thesislib.claims.comparison_rows`): claim (with where and the
-    notebook), the thesis's figure, ours at this build's profile, ours at full (only when some row
-    has full results) and the verdict with its numbers."""
-    full = any(_has_full(r) for r in rows)
-    header = ["Claim", "Thesis's figure", f"Ours ({profile} profile)", *(["Ours (full profile)"] if full else []),
-              "Verdict" if kind != "design" else "Check"]
-    widths = [28, 18, 22, 16, 26] if full else [30, 20, 24, 26]
-    values = [[_claim_cell(r), [_para(r.get("thesis", ""))], [_para(r.get("ours", ""))],
-               *([[_para(r.get("ours_full", ""))]] if full else []), _verdict_cell(r)] for r in rows]
-    return _table(header, values, widths, given=True)
+def _overview_claim(row) -> list[nodes.Node]:
+    link = nodes.reference("", "", *_name_nodes(row), internal=True, refid=claim_id(row))
+    return [nodes.paragraph("", "", link), *([_para(row["where"], ["companion-where"])] if row.get("where") else [])]
+
+
+def overview_table(rows, kind: str | None, profile: str) -> nodes.table:
+    """The overview of ``rows``: each claim (linked to its block, with where in the thesis), its
+    verdict as a coloured word (or a non-comparative row's in a few words), and the effect with its
+    interval of the comparison that gives the verdict, with whose run that is (development,
+    confirmatory); without the effect's column where no row has a comparison (the design checks)."""
+    effects = any(_decisive(r) is not None for r in rows if _is_comparative(r))  # else a column of dashes
+    header = ["Claim", "Verdict" if kind != "design" else "Check", *(["Effect [95 % interval]"] if effects else [])]
+    values = [[_overview_claim(r), _overview_verdict(r), *([_overview_effect(r, profile)] if effects else [])]
+              for r in rows]
+    table = _table(header, values, [44, 22, 34] if effects else [60, 40], given=True)
+    table["classes"].append("companion-overview")
+    return table
+
+
+def comparison_blocks(rows, kind: str | None, profile: str) -> list[nodes.Node]:
+    """The overview table of ``rows`` (:func:`thesislib.claims.comparison_rows`), then one block per
+    row (:func:`companion.blocks.claim_block`)."""
+    return [overview_table(rows, kind, profile), *(claim_block(r, profile) for r in rows)]
 
 
 class ThesisComparison(Directive):
-    """The rows of the chapters' claims (:func:`thesislib.claims.all_claims`) with this build's and the committed full results."""
+    """The chapters' claims (:func:`thesislib.claims.all_claims`) of ``:kind:`` (or all) with this build's
+    and the committed full results: an overview table, then a block per claim (:func:`comparison_blocks`)."""
 
     has_content = False
     option_spec = {"kind": lambda text: text.strip()}
@@ -95,11 +104,12 @@ class ThesisComparison(Directive):
             raise self.error(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
         rows, profile, current, full = _load_rows(self.state.document.settings.env, kind)
         where = build_results(Path("results"), profile)[0].as_posix()
-        note = nodes.paragraph(text=(f"Built at the {profile} profile from {len(current)} results file(s) under "
-                                     f"{where}/ and {len(full)} under results/full/."))
+        note = nodes.paragraph(text=(f"Built at the {profile} profile ({_role(profile)}) from {len(current)} results "
+                                     f"file(s) under {where}/ and {len(full)} under results/full/ ({_role(FULL)}). "
+                                     "The overview links each claim to its block below."))
         if not rows:
             return [note, nodes.paragraph(text="No claim of this kind.")]
-        return [note, comparison_table(rows, kind, profile)]
+        return [note, *comparison_blocks(rows, kind, profile)]
 
 
 class DeclaredWhen(Directive):

@@ -1,5 +1,7 @@
 """The claims' rows of this build (:func:`thesislib.claims.comparison_rows`) and their numbers as
-the tables and the forest plot write them: signed effects, sizes, runs per arm, intervals, δ and Δ."""
+the page's blocks and the forest plot write them: signed effects, sizes, runs per arm, intervals, δ
+and Δ, and each row's readings (this build's profile and the committed full run's, each with its
+role: *development* at ``book``, *confirmatory* at ``full``)."""
 
 from __future__ import annotations
 
@@ -79,3 +81,66 @@ def _is_comparative(row) -> bool:
 def _has_full(row) -> bool:
     """Whether a row has full-profile results."""
     return row.get("primary_full") is not None or row.get("ours_full") not in (None, "", "—")
+
+
+# What each profile's runs are for: the book's are those the analysis was developed on; only the
+# full runs, committed under results/full/, confirm
+ROLES = {"smoke": "smoke test", "book": "development", "full": "confirmatory"}
+FULL = "full"
+
+
+def _role(profile: str | None) -> str:
+    """``development`` (book), ``confirmatory`` (full), ``smoke test`` (smoke), else the profile
+    (``this build`` when none is given)."""
+    return ROLES.get(profile, profile) if profile else "this build"
+
+
+def _build_role(profile: str | None) -> str:
+    """The role of this build's reading, in a word or two: at full, this build's own (unpublished)
+    runs, which are not the committed confirmatory ones."""
+    return "this build (unpublished)" if profile == FULL else _role(profile)
+
+
+def _build_label(profile: str | None) -> str:
+    """This build's reading: ``development (book profile)``; at full, this build's own (unpublished)
+    runs, which are not the committed confirmatory ones."""
+    if profile == FULL:
+        return "this build's full runs (unpublished)"
+    return f"{_role(profile)} ({profile} profile)" if profile else "this build"
+
+
+FULL_LABEL = "confirmatory (full profile)"
+
+
+def _readings(row, profile: str | None = None) -> list[tuple[str, str, object]]:
+    """The row's primary comparisons as ``(which, label, comparison)``, this build's first
+    (``which`` = ``"build"``) then the committed full run's (``"full"``); only those that exist."""
+    out = []
+    if row.get("primary") is not None:
+        out.append(("build", _build_label(profile), row["primary"]))
+    if row.get("primary_full") is not None:
+        out.append(("full", FULL_LABEL, row["primary_full"]))
+    return out
+
+
+def _decisive(row):
+    """The comparison that gives a row's verdict: the committed full run's where there is one."""
+    return row.get("primary_full") if row.get("primary_full") is not None else row.get("primary")
+
+
+def _primary_label(row) -> str:
+    """What the primary comparison compares (the claim's ``primary_label``): the row's own, else its claim's."""
+    if row.get("primary_label") is not None:
+        return row["primary_label"]
+    return _primary_labels().get(row.get("key"), "")
+
+
+_LABELS: dict[str, str] = {}
+
+
+def _primary_labels() -> dict[str, str]:
+    if not _LABELS:
+        from thesislib.claims import all_claims
+
+        _LABELS.update({c.key: c.primary_label for c in all_claims()})
+    return _LABELS

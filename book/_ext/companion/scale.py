@@ -14,8 +14,11 @@ from .rows import _delta, _fewest_runs, _load_rows, _runs, _size, _with_unit
 from .tables import _table
 
 
-def _decide_cell(row, c) -> str:
-    """Runs per arm at which the half-width would fall below δ/2, or why that cannot be said."""
+def _decide_cell(row, c, per_arm: bool = False) -> str:
+    """Runs per arm at which the half-width of ``c`` would fall below δ/2 (the row's
+    ``runs_to_decide`` where ``c`` is the comparison that gives its verdict, from which the row
+    computed it; else computed here), or why that cannot be said; ``per_arm``: the number followed
+    by "runs per arm"."""
     from thesislib.stats import runs_to_decide
 
     if _fewest_runs(c) < 2:
@@ -25,16 +28,18 @@ def _decide_cell(row, c) -> str:
     delta = _delta(row)
     if delta is None:
         return "cannot be said: no δ"
-    runs = row.get("runs_to_decide")
+    decisive = row.get("primary_full") if row.get("primary_full") is not None else row.get("primary")
+    runs = row.get("runs_to_decide") if c is decisive else None
     if runs is None:
         runs = runs_to_decide(c, delta)
     if runs is None:
         return "cannot be said"
     if math.isinf(runs):  # thesislib.stats.NEVER: the test items' part alone keeps the half-width above δ/2
         return "no number of runs: only more test items"
+    unit = " runs per arm" if per_arm else ""
     if runs >= 10_000:
-        return "10 000 or more"
-    return f"{runs} (this scale suffices)" if runs <= _fewest_runs(c) else str(runs)
+        return f"10 000 or more{unit}"
+    return f"{runs}{unit} (this scale suffices)" if runs <= _fewest_runs(c) else f"{runs}{unit}"
 
 
 def scale_rows(rows) -> list[list[str]]:

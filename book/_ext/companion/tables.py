@@ -59,3 +59,35 @@ def inline_nodes(text: str) -> list[nodes.Node]:
 
 def _para(text: str, classes=()) -> nodes.paragraph:
     return nodes.paragraph("", "", *inline_nodes(text), classes=list(classes))
+
+
+def verdict_badge(verdict: str, text: str | None = None) -> nodes.inline:
+    """A verdict as a word on its colour (:data:`companion.forest.VERDICT_COLOURS`, by the classes
+    ``companion-verdict companion-verdict-<verdict>`` of ``book/_static/companion.css``): the word
+    itself carries the verdict, so that it reads without colour too."""
+    word = text if text is not None else verdict
+    slug = re.sub(r"[^a-z]+", "-", verdict.lower()).strip("-") or "none"
+    return nodes.inline(word, word, classes=["companion-verdict", f"companion-verdict-{slug}"])
+
+
+def _small(text: str, classes=()) -> nodes.inline:
+    """Inline Markdown in small type (``companion-small``)."""
+    return nodes.inline("", "", *inline_nodes(text), classes=["companion-small", *classes])
+
+
+def _field_list(fields) -> nodes.field_list:
+    """A field list of ``(name, body)``: each body a string (one paragraph of inline Markdown) or a
+    list of body nodes."""
+    out = nodes.field_list(classes=["companion-fields"])
+    for name, body in fields:
+        body = [_para(body)] if isinstance(body, str) else list(body)
+        out += nodes.field("", nodes.field_name(name, name), nodes.field_body("", *body))
+    return out
+
+
+def _name_nodes(row) -> list[nodes.Node]:
+    """A claim's name: its ``short`` words, else its key as code (``props_4_1_to_4_3``)."""
+    short, key = row.get("short"), row.get("key", "")
+    if short and short != key:
+        return inline_nodes(short)
+    return [nodes.literal(key, key)]
