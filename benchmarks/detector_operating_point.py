@@ -32,7 +32,7 @@ def headline_detector(profile: str) -> tuple[dict, object, dict, dict, torch.nn.
     its headline detector job's spec and summary (``info``), and the detector itself, read from
     the job's folder; exits with a message when notebook 03 has not run at ``profile``."""
     params = resolve_notebook("03_relationship_models", profile)
-    params.update(data_dir="data/binpicking", device="auto", seed=0, executor="local", workers=2)
+    params.update(data_dir="data/binpicking", device="auto", executor="local", workers=2)  # the profile's seed
     root = from_repo_root(params["data_dir"])
     spec = pipeline.detector_spec(params, 3, root)
     folder = jobs.Job(pipeline.detector_job, spec).folder(root / "jobs")

@@ -75,3 +75,13 @@ def test_a_row_added_to_the_table_is_scored_and_compared_with_no_other_edit(monk
     assert report.exploratory_arms({**params, "mix_runs": 1}) == ("gn/mix", "baseline/mix")  # below its rule
     assert pipeline.arm_runs(params, "records", detection_arms(), ["f0"])["bin"]["baseline/mix"][0].spec[
         "settings"]["training"] == "mix"
+
+
+def test_the_plan_refuses_an_arm_named_twice_and_detections_without_fold_detectors(tmp_path):
+    with pytest.raises(ValueError, match="arms must name each arm once"):
+        pipeline.arm_runs(PARAMS, tmp_path, ARMS + (ARMS[1],), fold_folders=[tmp_path])
+    with pytest.raises(ValueError, match="fold_folders: an arm that learns from detections"):
+        pipeline.arm_runs(PARAMS, tmp_path, detection_arms())
+    main = _runs(["gn/gt"], {"gn/gt": 2})
+    with pytest.raises(ValueError, match="runs must hold each arm once"):
+        report.family_arms("bin", main, main)

@@ -381,8 +381,8 @@ def test_constraints_name_their_parameters():
     message = str(error.value)
     assert message.endswith("got rgbd_runs=3, runs=2")  # not every name that contains "runs"
     with pytest.raises(ValueError, match="a constraint names parameters it has not"):
-        Chapter("x", "x", {"a": Param(int, smoke=1, book=1, full=1, help="a")}, {}, thesis_chapter=3,
-                constraints=(Constraint(lambda p: True, "b must be small", ("b",)),))
+        Chapter(notebook="x", title="x", params={"a": Param(int, smoke=1, book=1, full=1, help="a")}, metrics={},
+                thesis_chapter=3, constraints=(Constraint(lambda p: True, "b must be small", ("b",)),))
 
 
 def test_listing_the_chapters_imports_no_torch_and_no_pybullet():

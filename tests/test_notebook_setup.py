@@ -31,3 +31,10 @@ def test_run_mapping_keeps_the_keys_in_order(tmp_path):
     planned = {"b": Job(jobs.probe, {"x": 2}), "a": Job(jobs.probe, {"x": 3})}
     out = jobs.run_mapping(planned, tmp_path / "jobs", Executor("local", workers=1))
     assert list(out) == ["b", "a"] and [o["square"] for o in out.values()] == [4.0, 9.0]
+
+
+def test_run_mapping_keeps_tuples_and_runs_a_job_listed_twice_once(tmp_path):
+    job = Job(jobs.probe, {"x": 4})
+    out = jobs.run_mapping({"a": (job, job), "b": [job]}, tmp_path / "jobs", Executor("local", workers=1))
+    assert isinstance(out["a"], tuple) and [o["square"] for o in out["a"]] == [16.0, 16.0]
+    assert out["b"][0]["square"] == 16.0 and len(list((tmp_path / "jobs").glob("probe-*"))) == 1

@@ -313,7 +313,7 @@ def run_mapping(jobs, root, executor: Executor | None = None, device=None):
             return next(outputs)
         if isinstance(node, Mapping):
             return {key: rebuild(value) for key, value in node.items()}
-        return [rebuild(value) for value in node]
+        return type(node)(rebuild(value) for value in node) if isinstance(node, tuple) else [rebuild(v) for v in node]
 
     return rebuild(jobs)
 
@@ -325,7 +325,8 @@ def run(jobs: Sequence[Job], root, executor: Executor | None = None, device=None
     executor = executor or Executor()
     root = Path(root)
     folders = [str(job.folder(root)) for job in jobs]  # named once: the same folders are written and read
-    todo = [(job, folder) for job, folder in zip(jobs, folders) if not complete(folder)]
+    todo = list({folder: (job, folder) for job, folder in zip(jobs, folders)
+                 if not complete(folder)}.values())  # a job listed twice runs once
     if todo:
         _submit(todo, root, executor, device)
     return [read_output(folder) for folder in folders]

@@ -164,7 +164,7 @@ class Constraint:
 THESIS_CHAPTERS = (3, 4)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)  # every field by name: a new field cannot shift the others
 class Chapter:
     """Everything one notebook declares: see the module's docstring.
 

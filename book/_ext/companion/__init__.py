@@ -39,7 +39,7 @@ from pathlib import Path
 from .api import ThesislibApi
 from .blocks import claim_block, claim_id
 from .cache import code_hash, on_config_inited
-from .comparison import DeclaredWhen, ThesisComparison, comparison_blocks, overview_table
+from .comparison import DeclaredWhen, ThesisComparison, comparison_blocks, overview_table, comparison_table  # noqa: F401 (deprecated)
 from .documents import (CHAPTER_DOCS, COMPARISON_DOC, REPRODUCE_DOC, RESULTS_DOCS, extra_documents,
                         on_env_before_read_docs, on_env_get_outdated)
 from .forest import (AXIS_CAP, GENERATED, MARKERS, VERDICT_COLOURS, ForestPlot, forest_alt_text, forest_caption,

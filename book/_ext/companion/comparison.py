@@ -82,6 +82,16 @@ def overview_table(rows, kind: str | None, profile: str) -> nodes.table:
     return table
 
 
+def comparison_table(rows, kind: str | None, profile: str) -> nodes.table:
+    """Deprecated: the page's five-column table became :func:`overview_table` and a block per claim
+    (:func:`comparison_blocks`); this name gives the overview, and goes in the next release."""
+    import warnings
+
+    warnings.warn("companion.comparison_table is now overview_table (and comparison_blocks)", DeprecationWarning,
+                  stacklevel=2)
+    return overview_table(rows, kind, profile)
+
+
 def comparison_blocks(rows, kind: str | None, profile: str) -> list[nodes.Node]:
     """The overview table of ``rows`` (:func:`thesislib.claims.comparison_rows`), then one block per
     row (:func:`companion.blocks.claim_block`)."""

@@ -32,5 +32,6 @@ from .data import (data_summary, load_families, split_family, fragment_masks, de
 from .detector_jobs import (plan_detectors, plan_fold_detectors, NMS_CHOICES, set_nms, detector_precision, chapter_detector, DETECTOR_PARAMS,
                             detector_spec, fold_detector_specs, detector_of, trained_detector, detector_job,
                             fold_detector_job, records_of, detected_training_records, fragments_in_test)
+from ..relations.arms import TRAINING_BOXES  # noqa: F401 (its name here before the arms had a module)
 from .relation_jobs import (ArmRuns, RelationSettings, arm_runs, relation_job, model_of, run_scores, relation_spec,
                             main_settings, main_runs, detection_runs, ablation_runs, job_work)

@@ -175,7 +175,13 @@ def arm_runs(params: dict, records_folder, arms: Sequence[Arm], fold_folders=(),
     arm's seeds (``runs``, when given, for every arm: the RGB-D rows, notebook 09's model runs), with
     learning curves where the arm records them and ``curves`` allows, from the detector job whose
     folder is ``records_folder``; an arm that learns from detections reads the fold detectors' jobs
-    ``fold_folders``."""
+    ``fold_folders``. Jobs run in the order they appear here: family by family, and within a family
+    the GN's arms first (for notebook 03's main runs the order it always had)."""
+    names = [a.name for a in arms]
+    if len(set(names)) != len(names):
+        raise ValueError(f"arms must name each arm once; got {', '.join(names)}")
+    if any(a.learns_from_detections for a in arms) and not fold_folders:
+        raise ValueError("fold_folders: an arm that learns from detections needs the fold detectors' job folders")
     planned: dict[str, dict[str, list]] = {}
     for arm in sorted(arms, key=lambda a: a.model != "gn"):
         flat = main_runs(params, records_folder, arm.seeds(params) if runs is None else runs,

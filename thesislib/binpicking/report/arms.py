@@ -29,7 +29,11 @@ def family_arms(family: str, *runs) -> dict:
     """A family's arms, ``{arm name: arm_scores}``, in the order of
     :data:`~thesislib.binpicking.relations.arms.ARMS`, from the
     :class:`~thesislib.binpicking.pipeline.ArmRuns` ``runs`` (the main runs, those on detections):
-    every arm of the table that ran on ``family``."""
+    every arm of the table that ran on ``family``. Two sets of runs that hold the same arm (the RGB-D
+    rows beside the main runs) are refused."""
+    held = [name for r in runs for name in r.scores.get(family, {})]
+    if len(set(held)) != len(held):
+        raise ValueError(f"runs must hold each arm once; got {', '.join(held)} on {family}")
     scores = {name: s for r in runs for name, s in r.scores.get(family, {}).items()}
     return {a.name: arm_scores(scores[a.name]) for a in arm_table.ARMS if scores.get(a.name)}
 

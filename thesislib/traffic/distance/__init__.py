@@ -26,6 +26,10 @@ Its public names are those of its modules:
   :mod:`thesislib.jobs`;
 - :mod:`thesislib.traffic.distance.report` -- what notebook 06 reports from its trained modules (not
   re-exported here: ``from thesislib.traffic.distance import report``).
+
+The names here are the modules' own objects, bound once: a test that sets a module's setting (say
+``RESUME_EVERY_S``) or replaces a function patches the module that reads it,
+``thesislib.traffic.distance.training``, not this package.
 """
 
 from .batches import frame_batch

@@ -10,6 +10,8 @@ Its modules:
   06 and 07; thesis Sections 4.1-4.2);
 - :mod:`thesislib.traffic.sim.movements` -- Traffic through the simulated crossing over time:
   turning movements, yielding and close calls (beyond the thesis, notebook 08);
+- :mod:`thesislib.traffic.sim.pose_vectors` -- A camera's pose as the five numbers a shard of frames
+  stores, and the camera back from them (shared by frames and poses);
 - :mod:`thesislib.traffic.sim.poses` -- Cameras whose pose changes from frame to frame (notebook
   07), in pose sets that never overlap;
 - :mod:`thesislib.traffic.sim.scene` -- Simulated wide-angle intersections (thesis Sections 4.1-4.2,
