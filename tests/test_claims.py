@@ -109,7 +109,7 @@ def test_the_thesis_effect_judges_only_the_thesiss_own_contrast():
     # the claim's earlier declaration (Δ on the control contrast) is read on the same data beside it
     before = control["earlier"][-1]
     assert before["declaration"].thesis_effect == 0.2435 and before["decisive"].verdict == "smaller"
-    assert "as declared until issue 45" in control["verdict"] and ": smaller (effect +0.1" in control["verdict"]
+    assert "as declared until 3e1f0ec" in control["verdict"] and ": smaller (effect +0.1" in control["verdict"]
     # every claim that carries a Δ: only Table 4.2's, on its own contrast
     with_delta = {c.key: c for c in all_claims() if c.thesis_effect is not None}
     assert set(with_delta) == {"pixels_help_distance"}
@@ -276,8 +276,8 @@ def test_every_revision_names_what_it_declared_and_the_commit_that_revised_it():
     assert [(d.revised_in, d.smallest_effect) for d in ahead] == [("1a270e9", 0.05)] and "AP difference" in ahead[0].measured
     assert [d.revised_in for d in revised["better_graph_picks_better"].revisions] == ["05e1f4e", "c441913"]
     assert [d.revised_in for d in revised["views_under_unseen_cameras"].revisions] == ["05e1f4e", "e4028f4"]
-    assert [d.revised_in for d in revised["pixels_help_distance"].revisions] == ["242fa5d", "05e1f4e", "issue 45"]
-    assert [d.revised_in for d in revised["gap_not_only_detector"].revisions] == ["issue 45"]
+    assert [d.revised_in for d in revised["pixels_help_distance"].revisions] == ["242fa5d", "05e1f4e", "3e1f0ec"]
+    assert [d.revised_in for d in revised["gap_not_only_detector"].revisions] == ["3e1f0ec"]
     # every primary that had intervals before 2026-12-16 says that its δ came after them ("no δ" → δ at 05e1f4e)
     no_delta_first = {key for key, c in revised.items()
                       if any(d.revised_in == "05e1f4e" and d.smallest_effect is None for d in c.revisions)}
@@ -362,7 +362,7 @@ def test_a_direction_by_construction_is_judged_on_its_size_alone():
     metrics["detection_trained"]["table"] = metrics["detection_trained"]["bin"]
     row = {r["key"]: r for r in comparison_rows({"03_relationship_models": _record(metrics)}, {})}["gap_not_only_detector"]
     assert row["primary"].verdict == "inconclusive" and row["earlier"][0]["decisive"].verdict == "agrees"
-    assert row["direction_by_construction"] and row["post_hoc"] == "issue 45"
+    assert row["direction_by_construction"] and row["post_hoc"] == "3e1f0ec"
     with pytest.raises(ValueError, match="direction_by_construction"):
         from thesislib.claims import Claim
         Claim(key="k", where="§", statement="s", thesis="t", direction_by_construction=True)

@@ -58,7 +58,7 @@ DECLARED_WHEN = (
     "which rests on how rare onsets are in our sequences. Later revisions are listed with "
     "each claim and dated by their commits: three were made after book runs had computed the comparison they "
     "replaced (notebook 08's anticipation scale and δ, 1a270e9; notebook 07's primary, e4028f4; notebook 09's, "
-    "c441913), and two in issue 45 (notebook 06's Table 4.2 contrast, notebook 03's by-construction rule). "
+    "c441913), and two at 3e1f0ec (issue 45: notebook 06's Table 4.2 contrast, notebook 03's by-construction rule). "
     "A revised claim's verdict is marked post hoc, and each earlier declaration's verdict on the same data is "
     "shown beside it.")
 
@@ -190,25 +190,33 @@ def _no_delta(what: tuple[str, str], since: str, primary=None, reason: str = "δ
                        primary=primary)
 
 
+REFEREE = "3e1f0ec"  # issue 45's first part: Table 4.2's contrast, the by-construction rule (DECLARED_WHEN)
+_CONTROL_READ = _reads("comparisons", "pixels_vs_control")
+# notebook 06's D_d − control before any δ, the first declaration of both of its claims
+_CONTROL_NO_DELTA = _no_delta(_CONTROL, "242fa5d", _CONTROL_READ, "δ = 5 cm and Δ " + _SIGN_ALONE)
+
+
+def _control_with_table_4_2(reason: str) -> Declaration:
+    """D_d − control as declared at :data:`FIRST_DELTAS` (δ = 5 cm, Table 4.2's Δ), revised at
+    :data:`REFEREE` for ``reason``."""
+    return Declaration(measured=_CONTROL[0], comparator=_CONTROL[1], since=FIRST_DELTAS, revised_in=REFEREE,
+                       reason=reason, primary=_CONTROL_READ, smallest_effect=_CM, smallest_effect_reason=_CM_REASON,
+                       thesis_effect=_TABLE_4_2)
+
+
 REVISIONS: dict[str, tuple[Declaration, ...]] = {
     "pixels_help_distance": (
         Declaration(measured="D_d − D_d^no-pixel, each run's best validation error (runs unpaired)",
                     comparator="the no-pixel runs", since="387860c", revised_in="242fa5d", reason="the validation "
                     "errors chose each run's best epoch: moved to test frames, against a control arm given D_d's "
                     "further training without pixels"),
-        _no_delta(_CONTROL, "242fa5d", _reads("comparisons", "pixels_vs_control"), "δ = 5 cm and Δ " + _SIGN_ALONE),
-        Declaration(measured=_CONTROL[0], comparator=_CONTROL[1], since=FIRST_DELTAS, revised_in="issue 45",
-                    reason="Δ is Table 4.2's no-pixel mean minus its D_d mean, a contrast with D_d^no-pixel: the "
-                    "primary became D_d − no-pixel, and D_d − control a claim of its own with δ only",
-                    primary=_reads("comparisons", "pixels_vs_control"), smallest_effect=_CM,
-                    smallest_effect_reason=_CM_REASON, thesis_effect=_TABLE_4_2)),
+        _CONTROL_NO_DELTA,
+        _control_with_table_4_2("Δ is Table 4.2's no-pixel mean minus its D_d mean, a contrast with D_d^no-pixel: "
+                                "the primary became D_d − no-pixel, and D_d − control a claim of its own with δ only")),
     "pixels_beyond_training": (
-        _no_delta(_CONTROL, "242fa5d", _reads("comparisons", "pixels_vs_control"), "δ = 5 cm and Δ " + _SIGN_ALONE),
-        Declaration(measured=_CONTROL[0], comparator=_CONTROL[1], since=FIRST_DELTAS, revised_in="issue 45",
-                    reason="Δ (Table 4.2's no-pixel mean minus its D_d mean) includes the further training this "
-                    "contrast holds equal, so it is no size of it: δ only; Δ judges D_d − no-pixel",
-                    primary=_reads("comparisons", "pixels_vs_control"), smallest_effect=_CM,
-                    smallest_effect_reason=_CM_REASON, thesis_effect=_TABLE_4_2)),
+        _CONTROL_NO_DELTA,
+        _control_with_table_4_2("Δ (Table 4.2's no-pixel mean minus its D_d mean) includes the further training "
+                                "this contrast holds equal, so it is no size of it: δ only; Δ judges D_d − no-pixel")),
     "pixels_help_under_noise": (
         _no_delta(("D_d − control at each box-noise level, test frames, each at 95 %, agreeing where every level "
                    "agrees", _CONTROL[1]), "242fa5d", reason="one primary, the error averaged over the levels, with "
@@ -240,7 +248,7 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
     "gap_not_only_detector": (
         Declaration(measured="perfect module − GN trained on ground truth, F1 with the detector's boxes, `bin`",
                     comparator="a perfect relationship module on the same boxes", since=FIRST_DELTAS,
-                    revised_in="issue 45", reason="no module beats a perfect one, so an interval above 0 is no "
+                    revised_in=REFEREE, reason="no module beats a perfect one, so an interval above 0 is no "
                     "evidence: judged on its size alone, agreeing only when the interval's low end exceeds δ",
                     primary=_reads("comparisons", "bin", "ceiling_vs_gn_pred_boxes"), smallest_effect=0.03,
                     smallest_effect_reason=_F1_REASON),),
@@ -448,3 +456,27 @@ def comparison_rows(results: Mapping[str, Mapping[str, Any]], full: Mapping[str,
                      "runs_to_decide": None if decisive is None else runs_to_decide(decisive),
                      "secondary": secondary, "family_size": family_size(secondary)})
     return rows
+
+
+def _chapter_of_notebook() -> dict[str, str]:
+    """Each notebook's number (``"06"``) -> its thesis chapter as the book names it (``"Chapter 4"``),
+    from the chapter objects (:attr:`thesislib.profiles.Chapter.thesis_chapter_name`)."""
+    return {name[:2]: ch.thesis_chapter_name for name, ch in chapters().items()}
+
+
+# names removed from this module, still readable with a DeprecationWarning: name -> (what replaces it, its value)
+_DEPRECATED = {"CHAPTER_OF_NOTEBOOK": ("a chapter object's thesis_chapter_name "
+                                       "(thesislib.profiles.chapters()[notebook].thesis_chapter_name)",
+                                       _chapter_of_notebook)}
+
+
+def __getattr__(name: str):
+    """Deprecated names (PEP 562): ``CHAPTER_OF_NOTEBOOK``, the mapping of a notebook's number to its
+    thesis chapter that the chapter objects replaced, computed from them, with a DeprecationWarning."""
+    if name in _DEPRECATED:
+        import warnings
+
+        instead, value = _DEPRECATED[name]
+        warnings.warn(f"thesislib.claims.{name} is deprecated: read {instead}", DeprecationWarning, stacklevel=2)
+        return value()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -89,7 +89,13 @@ one worse than a trivial predictor's on validation), for notebooks to flag, neve
 :func:`compare_f1` score a run; :func:`sign_flip_p` is the exact sign-flip (permutation) test of their
 mean over the 2^n sign assignments, distribution-free but unable to go below ``2^-n`` (1/32 at 5
 seeds: no distribution-free test reaches 2.5 % there), and :func:`seeds_agree` says, from
-:data:`SEED_TEST_MIN_RUNS` paired seeds on, whether it and the interval agree on excluding 0.
+:data:`SEED_TEST_MIN_RUNS` paired seeds on, whether it and the interval agree on excluding 0. Every
+paired comparison of :func:`compare`, :func:`compare_f1` and :func:`compare_successes` carries its
+seeds' differences (``Comparison.run_differences``, one per seed, even with one) and its failed runs
+(``Comparison.failed_runs``: a compared score that is not finite is refused, naming its run; the
+optional hook ``validation=(better, worse)``, with ``trivial``, flags runs whose validation score is
+not finite or worse than the trivial predictor's, and keeps them); :func:`estimate` with
+``run_mean`` records each run's value (``Estimate.run_values``) for a comparison built from it.
 """
 
 from __future__ import annotations
@@ -152,7 +158,15 @@ class Comparison:
     project to other numbers of runs and items (``None`` where not computed). A file written before
     ``interaction_variance`` was recorded reads it as ``None``; its ``run_variance`` and
     ``item_variance`` are then the two one-way jackknifes (each holding a share of the interaction),
-    projected as they were then."""
+    projected as they were then.
+
+    ``run_differences``: one number per paired seed, that run's difference of the two arms' scores
+    over all items (:func:`per_run_differences`; their mean is ``effect``), for the page's strip of
+    seeds and the sign-flip test over them (:func:`sign_flip_p`, :func:`seeds_agree`); ``None`` for
+    unpaired runs and in a file written before they were recorded. ``failed_runs``: the runs that
+    failed by the one rule of :func:`failed_runs`, each ``(arm, run, reason)`` with ``arm``
+    ``"expected_better"`` or ``"expected_worse"``; ``()`` when none did, ``None`` in a file written
+    before they were recorded. A failed run stays in the comparison, flagged, never dropped."""
 
     effect: float
     low: float
@@ -168,27 +182,41 @@ class Comparison:
     run_variance: float | None = None
     item_variance: float | None = None
     interaction_variance: float | None = None
+    run_differences: tuple[float, ...] | None = None
+    failed_runs: tuple[tuple[str, int, str], ...] | None = None
+
+    def __post_init__(self):
+        if self.run_differences is not None:
+            object.__setattr__(self, "run_differences", tuple(float(d) for d in self.run_differences))
+        if self.failed_runs is not None:
+            object.__setattr__(self, "failed_runs", tuple((str(a), int(r), str(why)) for a, r, why in self.failed_runs))
 
     def as_dict(self) -> dict:
         return {"effect": self.effect, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
                 "verdict": self.verdict, "method": self.method, "confidence": self.confidence,
                 "smallest_effect": self.smallest_effect, "thesis_effect": self.thesis_effect, "dof": self.dof,
                 "run_variance": self.run_variance, "item_variance": self.item_variance,
-                "interaction_variance": self.interaction_variance}
+                "interaction_variance": self.interaction_variance,
+                "run_differences": None if self.run_differences is None else list(self.run_differences),
+                "failed_runs": None if self.failed_runs is None else
+                [{"arm": a, "run": r, "reason": why} for a, r, why in self.failed_runs]}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Comparison":
         """The inverse of :meth:`as_dict` after a results file's round trip, where an unbounded
         interval's ``-inf`` / ``+inf`` were written as ``None`` (JSON has no infinities); a file
-        written before δ, Δ, the degrees of freedom or the variance parts were recorded reads them as
-        ``None``."""
+        written before δ, Δ, the degrees of freedom, the variance parts, the per-seed differences or
+        the failed runs were recorded reads them as ``None``."""
         n = d["n"] if isinstance(d["n"], int) else tuple(d["n"])
         low = -np.inf if d["low"] is None else float(d["low"])
         high = np.inf if d["high"] is None else float(d["high"])
         optional = lambda key: None if d.get(key) is None else float(d[key])
+        differences = None if d.get("run_differences") is None else tuple(float(x) for x in d["run_differences"])
+        failed = None if d.get("failed_runs") is None else tuple((f["arm"], int(f["run"]), f["reason"])
+                                                                 for f in d["failed_runs"])
         return cls(float(d["effect"]), low, high, n, int(d["items"]), d["verdict"], d["method"], float(d["confidence"]),
                    optional("smallest_effect"), optional("thesis_effect"), optional("dof"), optional("run_variance"),
-                   optional("item_variance"), optional("interaction_variance"))
+                   optional("item_variance"), optional("interaction_variance"), differences, failed)
 
     def judged(self, smallest_effect: float | None, thesis_effect: float | None) -> "Comparison":
         """The same interval judged with these δ and Δ (an exploratory row stays exploratory)."""
@@ -379,8 +407,35 @@ def _as_runs_items(values, name: str, width: int) -> np.ndarray:
     if arr.shape[0] < 1 or arr.shape[1] < 1:
         raise ValueError(f"{name} needs at least one run and one item, got shape {arr.shape[:2]}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} holds a NaN or an infinite value")
+        failed = [int(r) for r in np.flatnonzero(~np.isfinite(arr).all(axis=(1, 2)))]
+        raise ValueError(f"{name} holds a NaN or an infinite value in run{'s' if len(failed) > 1 else ''} "
+                         f"{', '.join(map(str, failed))}: a failed run (thesislib.stats.failed_runs), which a "
+                         "comparison never drops silently; flag it, and compare the other runs as a comparison "
+                         "that says so")
     return arr
+
+
+def _flag_failed(validation, trivial, lower_is_better: bool, runs: tuple[int, int]) -> tuple:
+    """The comparison's ``failed_runs``: the rule of :func:`failed_runs` on each arm's per-run
+    ``validation`` scores (``(better, worse)``, each ``(runs,)`` or ``(runs, items)``), against
+    ``trivial`` (the trivial predictor's validation score) where given. The compared scores
+    themselves are finite (a non-finite one is refused, naming its run), so without ``validation``
+    no run has failed: ``()``."""
+    if validation is None:
+        if trivial is not None:
+            raise ValueError("trivial is compared with each run's validation score: pass validation=(better, worse)")
+        return ()
+    if not isinstance(validation, (tuple, list)) or len(validation) != 2:
+        raise ValueError("validation must be a pair (expected_better's, expected_worse's) of per-run validation "
+                         "scores")
+    flagged = []
+    for arm, values, n in zip(("expected_better", "expected_worse"), validation, runs):
+        if np.shape(values)[:1] != (n,):
+            raise ValueError(f"validation scores of {arm} must have one row per run ({n}), got shape "
+                             f"{np.shape(values)}")
+        flagged += [(arm, run, f"validation {why}") for run, why in
+                    failed_runs(values, trivial, lower_is_better=lower_is_better).items()]
+    return tuple(flagged)
 
 
 def _check_options(paired, confidence, n_boot, method, dof_rule):
@@ -457,7 +512,7 @@ def _three_parts(run_jack: float, item_jack: float, both_jack: float, run_dof: i
 
 
 def _compare(better, worse, score, width, lower_is_better, paired, confidence, n_boot, seed, method,
-             dof_rule, smallest_effect, thesis_effect, single_run) -> Comparison:
+             dof_rule, smallest_effect, thesis_effect, single_run, validation=None, trivial=None) -> Comparison:
     _check_options(paired, confidence, n_boot, method, dof_rule)
     _check_single_run(single_run)
     delta = _effect_size("smallest_effect", smallest_effect)
@@ -469,9 +524,12 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
     if paired and a.shape[0] != b.shape[0]:
         raise ValueError(f"paired arms need as many runs each (the same seeds): {a.shape[0]} and {b.shape[0]}; "
                          "pass paired=False for independent runs")
+    failed = _flag_failed(validation, trivial, lower_is_better, (a.shape[0], b.shape[0]))
     sign = -1.0 if lower_is_better else 1.0
     items = a.shape[1]
     sums_a, sums_b = a.sum(axis=1), b.sum(axis=1)  # (runs, width)
+    # each paired seed's difference of the two arms' scores over all items (per_run_differences)
+    differences = tuple(float(x) for x in sign * (score(sums_a, items) - score(sums_b, items))) if paired else None
     full = lambda sa, sb, n: sign * (score(sa, n).mean(-1) - score(sb, n).mean(-1))
     effect = float(full(sums_a, sums_b, items))
     runs = a.shape[0] if paired else (a.shape[0], b.shape[0])
@@ -535,13 +593,14 @@ def _compare(better, worse, score, width, lower_is_better, paired, confidence, n
     if run_part is None:
         item_part = None
     return Comparison(effect, float(low), float(high), runs, items, said, method, float(confidence), delta, thesis, dof,
-                      run_part, item_part, both_part)
+                      run_part, item_part, both_part, differences, failed)
 
 
 def compare(expected_better, expected_worse, *, lower_is_better: bool = False, paired: bool = True,
             confidence: float = 0.95, n_boot: int = 10_000, seed: int = 0, method: str = "jackknife",
             dof: str = "runs", weights=None, smallest_effect: float | None = None,
-            thesis_effect: float | None = None, single_run: str = EXPLORATORY) -> Comparison:
+            thesis_effect: float | None = None, single_run: str = EXPLORATORY, validation=None,
+            trivial=None) -> Comparison:
     """How much ``expected_better`` beats ``expected_worse``, with an interval and a verdict.
 
     Parameters
@@ -575,14 +634,22 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
         With one run per arm the interval is over the items, conditional on that run. For a trained
         model (one seed) that is no verdict: ``"exploratory"`` (the default) labels it so; an arm
         without seeds (a rule, an oracle, a closed-form estimator) is ``"judged"``.
+    validation, trivial : optional
+        The hook of :func:`failed_runs`: ``validation`` is ``(better, worse)``, each arm's per-run
+        validation scores (``(runs,)`` or ``(runs, items)``, in the metric's direction), and
+        ``trivial`` a trivial predictor's validation score (one number, or one per run); a run whose
+        validation score is not finite, or worse than ``trivial``, is flagged in ``failed_runs``
+        and kept. A non-finite score among the compared ones is refused, naming its run.
 
     Returns
     -------
     Comparison
-        ``effect``, ``low``, ``high``, ``n`` (runs per arm), ``items`` and ``verdict``.
+        ``effect``, ``low``, ``high``, ``n`` (runs per arm), ``items`` and ``verdict``; paired, also
+        ``run_differences`` (one per seed), and ``failed_runs``.
     """
     options = dict(confidence=confidence, n_boot=n_boot, seed=seed, method=method, dof_rule=dof,
-                   smallest_effect=smallest_effect, thesis_effect=thesis_effect, single_run=single_run)
+                   smallest_effect=smallest_effect, thesis_effect=thesis_effect, single_run=single_run,
+                   validation=validation, trivial=trivial)
     if weights is None:
         return _compare(expected_better, expected_worse, _mean_score, 1, lower_is_better, paired, **options)
     a = _as_runs_items(expected_better, "expected_better", 1)[..., 0]
@@ -599,12 +666,14 @@ def compare(expected_better, expected_worse, *, lower_is_better: bool = False, p
 def compare_f1(expected_better, expected_worse, *, paired: bool = True, confidence: float = 0.95,
                n_boot: int = 10_000, seed: int = 0, method: str = "jackknife", dof: str = "runs",
                smallest_effect: float | None = None, thesis_effect: float | None = None,
-               single_run: str = EXPLORATORY) -> Comparison:
+               single_run: str = EXPLORATORY, validation=None, trivial=None) -> Comparison:
     """:func:`compare` for F1 from counts: each arm is ``(runs, items, 3)`` of ``tp, fp, fn`` per
     item (scene), and a run's F1 is that of its counts summed over items (the thesis's data-set F1;
-    0/0 counts as 1, nothing to find and nothing claimed), never a mean of per-scene F1."""
+    0/0 counts as 1, nothing to find and nothing claimed), never a mean of per-scene F1.
+    ``validation`` and ``trivial``: the failed-run hook of :func:`compare` (per-run validation F1)."""
     options = dict(confidence=confidence, n_boot=n_boot, seed=seed, method=method, dof_rule=dof,
-                   smallest_effect=smallest_effect, thesis_effect=thesis_effect, single_run=single_run)
+                   smallest_effect=smallest_effect, thesis_effect=thesis_effect, single_run=single_run,
+                   validation=validation, trivial=trivial)
     a, b = np.asarray(expected_better, dtype=float), np.asarray(expected_worse, dtype=float)
     if a.ndim == 4 or b.ndim == 4:  # several variants per run: the mean of their data-set F1s
         if a.ndim != 4 or b.ndim != 4 or a.shape[2:] != b.shape[2:] or a.shape[3] != 3:
@@ -643,7 +712,8 @@ def _cluster_sums(x: np.ndarray, clusters) -> tuple[np.ndarray, np.ndarray]:
 
 def compare_successes(expected_better, expected_worse, *, paired: bool = True, clusters=None,
                       smallest_effect: float | None = None, thesis_effect: float | None = None,
-                      confidence: float = 0.95, single_run: str = EXPLORATORY) -> Comparison:
+                      confidence: float = 0.95, single_run: str = EXPLORATORY, validation=None,
+                      trivial=None) -> Comparison:
     """The difference of two arms' success rates, from 0/1 outcomes of shape ``(runs, items)``
     (episodes, the same for both arms), with an interval and a verdict.
 
@@ -666,6 +736,9 @@ def compare_successes(expected_better, expected_worse, *, paired: bool = True, c
       for arms without seeds; a single trained model stays ``"exploratory"`` (the default).
     - **Several runs**: :func:`compare`'s jackknife on the rates at ``runs - 1`` degrees of freedom,
       each cluster an item weighted by its size (resampled whole).
+
+    Paired, the comparison carries each seed's difference of success rates (``run_differences``;
+    one value with one run); ``validation`` and ``trivial``: the failed-run hook of :func:`compare`.
     """
     number("confidence", confidence, low=0, high=1, open_low=True, open_high=True)
     _check_single_run(single_run)
@@ -679,7 +752,8 @@ def compare_successes(expected_better, expected_worse, *, paired: bool = True, c
         sums_a, sizes = _cluster_sums(a, labels)
         sums_b, _ = _cluster_sums(b, labels)
         return compare(sums_a / sizes, sums_b / sizes, paired=paired, confidence=confidence, weights=sizes,
-                       smallest_effect=delta, thesis_effect=thesis)
+                       smallest_effect=delta, thesis_effect=thesis, validation=validation, trivial=trivial)
+    failed = _flag_failed(validation, trivial, False, (1, 1))
     diff, _ = _cluster_sums(a[0] - b[0], labels)
     items = a.shape[1]
     effect = float(diff.sum() / items)
@@ -708,7 +782,8 @@ def compare_successes(expected_better, expected_worse, *, paired: bool = True, c
             high = max(high, 0.0)
     said = EXPLORATORY if single_run == EXPLORATORY else verdict(low, high, delta, thesis)
     method = "exact sign test" if clusters is None else "exact sign test on clusters, jackknife interval"
-    return Comparison(effect, float(low), float(high), 1, items, said, method, float(confidence), delta, thesis, None)
+    return Comparison(effect, float(low), float(high), 1, items, said, method, float(confidence), delta, thesis, None,
+                      run_differences=(effect,) if paired else None, failed_runs=failed)
 
 
 def _clopper_pearson(successes: int, trials: int, tail: float) -> tuple[float, float]:
@@ -738,8 +813,10 @@ class Estimate:
     """One arm's statistic with its confidence interval (``value``, ``low``, ``high``), over ``n``
     runs and ``items`` items, by the two-way jackknife of :func:`compare`; ``run_variance``,
     ``item_variance`` and ``interaction_variance`` as in :class:`Comparison` (with ``run_mean``; else
-    the one-way jackknifes and ``None``; all ``None`` for an unbounded interval). The parts are not
-    part of :meth:`as_dict`."""
+    the one-way jackknifes and ``None``; all ``None`` for an unbounded interval); ``run_values``: with
+    ``run_mean``, each run's value on all items (for an estimate of a paired difference, the
+    per-seed differences a :class:`Comparison` made from it carries as ``run_differences``), else
+    ``None``. The parts and the run values are not part of :meth:`as_dict`."""
 
     value: float
     low: float
@@ -750,6 +827,7 @@ class Estimate:
     run_variance: float | None = None
     item_variance: float | None = None
     interaction_variance: float | None = None
+    run_values: tuple[float, ...] | None = None
 
     def as_dict(self) -> dict:
         return {"value": self.value, "low": self.low, "high": self.high, "n": self.n, "items": self.items,
@@ -774,18 +852,19 @@ def estimate(statistic, runs: int, items: int, confidence: float = 0.95, *, run_
     each run's value is taken once on all items and once without each item (``runs · (items + 1)``
     calls on one run each, the cost of the delete-one-item jackknife), from which the leave-outs
     and the delete-both values follow, and the estimate records the three variance parts of the
-    module's doc (run, item, run x item). Without it, the parts recorded are the two one-way
-    jackknifes and no interaction.
+    module's doc (run, item, run x item) and each run's value (``run_values``). Without it, the
+    parts recorded are the two one-way jackknifes and no interaction.
     """
     for name, value in (("runs", runs), ("items", items)):
         integer(name, value, low=1)
     number("confidence", confidence, low=0, high=1, open_low=True, open_high=True)
     all_runs, all_items = np.arange(runs), np.arange(items)
     value = float(statistic(all_runs, all_items))
-    unbounded = Estimate(value, -np.inf, np.inf, int(runs), int(items), float(confidence))
     per_item = None  # with run_mean: each run's value without item i, (runs, items)
+    run_values = None
     if run_mean:
         per_run = np.array([statistic(np.array([r]), all_items) for r in range(runs)], dtype=float)
+        run_values = tuple(float(x) for x in per_run)
         if items > 1:
             per_item = np.array([[statistic(np.array([r]), np.delete(all_items, i)) for i in range(items)]
                                  for r in range(runs)], dtype=float)
@@ -796,6 +875,7 @@ def estimate(statistic, runs: int, items: int, confidence: float = 0.95, *, run_
                                                       for i in range(items)], dtype=float)
         run_outs = None if runs < 2 else np.array([statistic(np.delete(all_runs, r), all_items)
                                                    for r in range(runs)], dtype=float)
+    unbounded = Estimate(value, -np.inf, np.inf, int(runs), int(items), float(confidence), run_values=run_values)
     leave_outs = [x for x in (item_outs, run_outs) if x is not None]
     if not np.isfinite(value) or any(not np.all(np.isfinite(x)) for x in leave_outs) or \
             (per_item is not None and not np.all(np.isfinite(per_item))):
@@ -813,7 +893,7 @@ def estimate(statistic, runs: int, items: int, confidence: float = 0.95, *, run_
     else:
         parts = _three_parts(run_jack, item_jack, _both_jackknife(per_item), runs - 1, items - 1)
     half = _scipy_stats.t.ppf(0.5 + confidence / 2, dof) * np.sqrt(variance)
-    return Estimate(value, value - half, value + half, int(runs), int(items), float(confidence), *parts)
+    return Estimate(value, value - half, value + half, int(runs), int(items), float(confidence), *parts, run_values)
 
 
 def verdict_of(estimate_of_difference: Estimate, smallest_effect: float | None = None,

@@ -14,13 +14,17 @@
   run: a compact overview table (claim, verdict word, effect [interval]), then one block per claim
   (:mod:`companion.blocks`): statement, the thesis's figure, ours at each profile (development at
   ``book``, confirmatory at ``full``), the verdict as a coloured word with its effect and interval,
-  the power at δ and the runs per arm to decide; δ, Δ, the secondary family and the claim's
-  revisions folded in a dropdown (sphinx-design's). The colours and the blocks' layout are
-  ``book/_static/companion.css``, which :func:`setup` adds to the HTML build.
+  each seed's paired difference and any failed run (:mod:`companion.seeds`: a strip of dots with its
+  values in words; from six paired seeds on, the exact sign-flip p beside the interval, and a
+  sentence where the two disagree), the power at δ and the runs per arm to decide; δ, Δ, the
+  secondary family and the claim's revisions folded in a dropdown (sphinx-design's). The colours
+  and the blocks' layout are ``book/_static/companion.css``, which :func:`setup` adds to the HTML
+  build.
 - :mod:`companion.forest` -- **the forest plot** (directive ``forest-plot``) that leads that page:
   every comparative claim's effect and interval in units of its δ, coloured by verdict, this
-  build's reading (circle) and the committed full run's (square) (:func:`forest_figure`, a pure
-  function of the rows); its caption names the profiles it plots (:func:`forest_caption`).
+  build's reading (circle) and the committed full run's (square), each seed a tick on its line
+  (:func:`forest_figure`, a pure function of the rows); its caption names the profiles it plots
+  (:func:`forest_caption`).
 - :mod:`companion.scale` -- **what scale would decide** (directive ``scale-to-decide``, option
   ``:chapter:`` or ``:notebooks:``): each comparative claim's runs per arm, half-width, δ and the
   runs per arm that would bring the half-width below δ/2.

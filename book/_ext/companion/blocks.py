@@ -1,6 +1,8 @@
 """One claim's block on the thesis-vs-reproduction page (:func:`claim_block`): its statement and
 where in the thesis, the thesis's figure, ours at each profile, the verdict as a coloured word with
-its effect and interval, the power at δ and the runs per arm that would decide, and, folded in a
+its effect and interval (and, from six paired seeds on, the sign-flip test over seeds beside it), each
+seed's paired difference and any failed run (:mod:`companion.seeds`), the power at δ and the runs
+per arm that would decide, and, folded in a
 dropdown (sphinx-design's), δ and Δ with their reasons, the secondary family with its m and, for a
 revised claim, *post hoc* with the revising commit and each earlier declaration's verdict."""
 
@@ -14,6 +16,7 @@ from docutils import nodes
 from .rows import (FULL_LABEL, _build_label, _decisive, _delta, _fewest_runs, _has_full, _interval, _is_comparative,
                    _primary_label, _readings, _runs, _size, _thesis_delta, _with_unit)
 from .scale import _decide_cell
+from .seeds import seeds_disagree_text, seeds_paragraph, sign_flip_text
 from .tables import _field_list, _name_nodes, _para, _small, inline_nodes, verdict_badge
 
 
@@ -31,13 +34,16 @@ def _confidence(c) -> str:
     return f"{100 * c.confidence:.3g} %"
 
 
-def _reading_line(c, unit: str | None, label: str | None = None, note: str = "") -> nodes.paragraph:
-    """``[verdict] effect [low, high] unit, n runs per arm, 95 % interval`` (``label``: whose reading
-    it is; ``note``: after it). A "smaller" whose interval includes 0 says that the direction is not
-    established."""
+def _reading_line(c, unit: str | None, label: str | None = None, note: str = "",
+                  beside: str | None = None) -> nodes.paragraph:
+    """``[verdict] effect [low, high] unit, n runs per arm, 95 % interval`` (``beside``: after the
+    interval, such as the sign-flip test over seeds; ``label``: whose reading it is; ``note``: after
+    it). A "smaller" whose interval includes 0 says that the direction is not established."""
     from thesislib.claims import direction_open
 
     text = f" {_interval(c, unit)}, {_runs_per_arm(c)}, {_confidence(c)} interval"
+    if beside:
+        text += f"; {beside}"
     if direction_open(c):
         text += "; the direction is not established (the interval includes 0)"
     para = nodes.paragraph("", "", verdict_badge(c.verdict), *inline_nodes(text), classes=["companion-reading"])
@@ -82,16 +88,20 @@ def _per_reading(row, profile: str, text) -> list[nodes.Node]:
 
 def _verdict_body(row, profile: str) -> list[nodes.Node]:
     """The verdict's field: each reading's coloured word with its effect and interval (the one that
-    gives the verdict marked when there are two), provisional and post hoc where they hold."""
+    gives the verdict marked when there are two) and, from six paired seeds on, the sign-flip test
+    over seeds beside it, with a sentence where the two disagree; provisional and post hoc where
+    they hold."""
     readings = _readings(row, profile)
     if not readings:  # no results file, or one made before this claim's numbers existed
         return [_para(row.get("verdict") or "—")]
     unit = row.get("unit")
-    body = []
+    body, notes = [], []
     for _, label, c in readings:
         gives = len(readings) > 1 and c is _decisive(row)
-        body.append(_reading_line(c, unit, label, "gives the verdict" if gives else ""))
-    notes = []
+        body.append(_reading_line(c, unit, label, "gives the verdict" if gives else "", sign_flip_text(c)))
+        disagree = seeds_disagree_text(c)
+        if disagree:
+            notes.append(f"{label}: {disagree}" if len(readings) > 1 else disagree)
     if str(row.get("verdict", "")).startswith("provisional:"):
         notes.append("provisional: the full results file was made by older code (rerun its notebook)")
     if row.get("post_hoc"):
@@ -105,6 +115,14 @@ def _plain_verdict(row) -> list[nodes.Node]:
     text = row.get("verdict") or "—"
     head, sep, rest = text.partition(" (")
     return [nodes.paragraph("", "", nodes.strong("", "", *inline_nodes(head)), *inline_nodes(sep + rest))]
+
+
+def _seeds_body(row, profile: str) -> list[nodes.Node]:
+    """The seeds' field: per reading (labelled where there are two), each paired seed's difference as
+    a strip of dots on the δ axis and in words, and its failed runs (:mod:`companion.seeds`)."""
+    readings = _readings(row, profile)
+    return [seeds_paragraph(c, row.get("unit"), _delta(row), label if len(readings) > 1 else None)
+            for _, label, c in readings]
 
 
 def _earlier_items(row, profile: str) -> nodes.bullet_list:
@@ -220,6 +238,7 @@ def claim_block(row, profile: str) -> nodes.container:
         fields.append(("Primary comparison", _primary_label(row)))
     fields.append(("Verdict", _verdict_body(row, profile)))
     if _readings(row, profile):
+        fields.append(("Each seed", _seeds_body(row, profile)))
         fields.append(("Power at δ", _per_reading(row, profile, _power_text)))
         fields.append(("Runs to decide", _per_reading(row, profile, _decide_text)))
     block += _field_list(fields)

@@ -2,7 +2,8 @@
 generated from the results files at build time, after every notebook has run: a compact overview
 table (:func:`overview_table`: each claim, its verdict as a coloured word and its effect with its
 interval, short cells only), then one block per claim (:func:`companion.blocks.claim_block`): its
-statement, the thesis's figure, ours at each profile, the verdict with its numbers, the power at δ,
+statement, the thesis's figure, ours at each profile, the verdict with its numbers (and the sign-flip
+test over seeds from six paired seeds on), each seed's paired difference, the power at δ,
 the runs per arm that would decide, and δ, Δ, the secondary family and the claim's revisions folded
 in a dropdown."""
 

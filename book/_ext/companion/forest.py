@@ -89,7 +89,8 @@ def _axis_span(layout) -> float:
 
 def _plot_reading(ax, y, key, which, c, scale, span):
     """One reading's interval (an arrow where it leaves the axis) and effect, in its verdict's colour
-    and its profile's marker."""
+    and its profile's marker, and each seed's paired difference as a short black tick on the line
+    (where the comparison stored them)."""
     colour = VERDICT_COLOURS.get(c.verdict, "#000000")
     gid = GID_SUFFIX[which]
     clip = lambda v: max(-span, min(span, v / scale))
@@ -100,6 +101,10 @@ def _plot_reading(ax, y, key, which, c, scale, span):
             ax.plot([end], [y], marker=marker, color=colour, ms=9, clip_on=False, gid=f"arrow{gid}:{key}", zorder=4)
     ax.plot([clip(c.effect)], [y], MARKERS[which], color=colour, ms=7, mec="black", mew=0.6,
             gid=f"effect{gid}:{key}", zorder=5)
+    seeds = getattr(c, "run_differences", None)
+    if seeds:
+        ax.plot([clip(d) for d in seeds], [y] * len(seeds), ls="none", marker="|", color="black", ms=6, mew=1.0,
+                alpha=0.8, gid=f"seeds{gid}:{key}", zorder=4)
 
 
 def _reading_role(which: str, profile: str | None) -> str:
@@ -159,6 +164,7 @@ def forest_figure(rows, profile: str | None = None):
     by its role where the figure plots both profiles). Each plotted artist has a ``gid``
     (``interval:<key>``, ``effect:<key>``, ``arrow:<key>`` for this build's reading,
     ``interval-full:<key>``, ``effect-full:<key>``, ``arrow-full:<key>`` for the full run's,
+    ``seeds:<key>`` and ``seeds-full:<key>`` for each seed's paired difference (a tick on the line),
     ``thesis:<key>``, ``verdict:<key>``, ``delta-band``) so that a test can find it."""
     import matplotlib as mpl
     from matplotlib.figure import Figure
@@ -239,7 +245,15 @@ def forest_caption(rows, profile: str | None) -> str:
     return (f"Every comparative claim at {which}: our effect ({marker}) and its 95 % interval (bar; an arrow "
             "where it is unbounded or leaves the axis) in units of the claim's smallest effect that matters δ "
             "(shaded: ±δ), the thesis's own effect Δ (open diamond) where it states one, coloured by verdict; "
-            "the verdict and the numbers in the claim's unit are written beside each line. " + _counts_text(rows))
+            "the verdict and the numbers in the claim's unit are written beside each line. "
+            + ("Short black ticks on a line: each seed's paired difference. " if _has_seeds(rows) else "")
+            + _counts_text(rows))
+
+
+def _has_seeds(rows) -> bool:
+    """Whether any plotted reading carries its seeds' differences."""
+    return any(getattr(c, "run_differences", None) for _, r in _forest_layout(rows) if not isinstance(r, str)
+               for _, _, c in _readings(r))
 
 
 def forest_alt_text(rows, profile: str | None = None) -> str:
