@@ -238,3 +238,12 @@ def test_compare_pooled_records_the_three_parts_of_its_variance():
     # one run: exploratory, no run x sequence part to tell apart
     single = compare_pooled(better[:1], worse[:1], average_precision)
     assert single.verdict == "exploratory" and single.interaction_variance in (0.0, None)
+
+
+def test_compare_pooled_stores_each_runs_difference():
+    rng = np.random.default_rng(3)
+    arm = lambda noise: [[{"scores": rng.normal(0, noise, 6) + np.arange(6)[::-1] * (noise < 1),
+                           "labels": np.arange(6) < 2} for _ in range(4)] for _ in range(3)]
+    c = compare_pooled(arm(0.5), arm(1.5), average_precision)
+    assert c.run_differences is not None and len(c.run_differences) == 3
+    assert np.mean(c.run_differences) == pytest.approx(c.effect)

@@ -305,4 +305,5 @@ def compare_pooled(better, worse, measure, *, smallest_effect: float | None = No
     said = verdict(e.low, e.high, smallest_effect, thesis_effect) if runs > 1 else EXPLORATORY
     dof = float(runs - 1) if runs > 1 and np.isfinite(e.low) else None
     return Comparison(e.value, e.low, e.high, runs, items, said, "jackknife", float(confidence), smallest_effect,
-                      thesis_effect, dof, e.run_variance, e.item_variance, e.interaction_variance)
+                      thesis_effect, dof, e.run_variance, e.item_variance, e.interaction_variance,
+                      run_differences=e.run_values)
