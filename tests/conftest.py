@@ -19,6 +19,10 @@ ACROSS_MODULES = {
     "notebook_setup": "thesislib.notebook.start, the setup call every notebook makes",
     "picking_steps": "notebook 09's steps across binpicking.picking's episodes, report and figures",
     "seed_blocks": "every notebook's seed rules: full's seeds disjoint from book's and smoke's, all within range",
+    "claims_revisions": "claims.REVISIONS across the chapters' claims: the commits they name, shared declarations",
+    "stats_seeds": "each paired seed's difference, from thesislib.stats through the typed results files",
+    "workers": "every notebook's parallel parts, equal at workers 1 and 2",
+    "workers_default": "the machine's workers, through thesislib.machine, profiles, the chapters and results files",
 }
 
 

@@ -44,6 +44,7 @@ from dataclasses import KW_ONLY, dataclass, field, replace
 from typing import Any, Callable, Mapping
 
 from .arguments import counts_ok, integer, names_ok, number, parse_counts  # noqa: F401 (the chapters' checks)
+from .machine import WORKERS_HELP, FromMachine, Threads, Workers
 from .options import EXECUTOR_OPTIONS, EXECUTORS, Option, check_executor, non_empty_path  # noqa: F401
 
 PROFILES = ("smoke", "book", "full")
@@ -66,6 +67,10 @@ class Param:
     meaning in ``help``), which an explicit value overrides. ``help`` is one short line (at most
     :data:`HELP_WIDTH` characters): it is what ``papermill --help-notebook`` and the parameters
     cell's comment show; a parameter's reasons and history go in its chapter module's docstring.
+
+    A profile's value may be a :class:`~thesislib.machine.FromMachine` rule, decided by this
+    machine when the parameters resolve (:meth:`workers`, :meth:`threads`): an explicit value
+    still wins, and is checked as any other.
     """
 
     kind: type
@@ -89,10 +94,40 @@ class Param:
                              f"chapter module's docstring); got {len(str(self.help))} characters: {self.help!r}")
         if "=" in self.help:  # papermill --help-notebook skips a parameters-cell line with two '=' signs
             raise ValueError(f"help may not contain '=' (papermill could not read the parameter); got {self.help!r}")
+        if self.kind is not int and any(isinstance(getattr(self, p), FromMachine) for p in PROFILES):
+            raise TypeError("only an int parameter may take its value from the machine")
 
-    def default(self, profile: str) -> Any:
-        """The value of ``profile``."""
-        return getattr(self, check_profile(profile))
+    @classmethod
+    def workers(cls, *, smoke_mib: float, book_mib: float, full_mib: float, help: str = WORKERS_HELP) -> "Param":
+        """A chapter's ``workers``: the cores, capped so that as many workers of ``<profile>_mib`` MiB
+        (one worker's measured peak) fit in the memory available (:class:`~thesislib.machine.Workers`)."""
+        return cls(int, smoke=Workers(smoke_mib), book=Workers(book_mib), full=Workers(full_mib), low=1, high=64,
+                   help=help)
+
+    @classmethod
+    def threads(cls, *, jobs: Callable[[Mapping[str, Any]], int], smoke: int, book: int, full: int, help: str):
+        """Torch threads of each of ``jobs(resolved)`` jobs side by side: the cores, at most ``workers``
+        shared out among them, at most the profile's count (:class:`~thesislib.machine.Threads`)."""
+        return cls(int, smoke=Threads(jobs, smoke), book=Threads(jobs, book), full=Threads(jobs, full), low=1,
+                   high=64, help=help)
+
+    def from_machine(self, profile: str) -> bool:
+        """Whether this machine decides the value of ``profile``."""
+        return isinstance(getattr(self, check_profile(profile)), FromMachine)
+
+    def default(self, profile: str, resolved: Mapping[str, Any] | None = None) -> Any:
+        """The value of ``profile``; one that this machine decides, from the parameters
+        ``resolved`` so far (``workers`` for :meth:`threads`), kept within ``low`` and ``high``."""
+        value = getattr(self, check_profile(profile))
+        if not isinstance(value, FromMachine):
+            return value
+        value = value.value(resolved or {})
+        value = value if self.high is None else min(value, int(self.high))
+        return value if self.low is None else max(value, int(self.low))
+
+    def shown(self, profile: str) -> str:
+        """The value of ``profile`` as the tables show it (a machine's rule by its name)."""
+        return str(getattr(self, check_profile(profile)))
 
     def check(self, name: str, value: Any) -> Any:
         """``value`` converted to the parameter's type, or a ``ValueError`` naming ``name``."""
@@ -208,10 +243,12 @@ class Chapter:
                 return c
         raise ValueError(f"claim must be one of {', '.join(c.key for c in self.claims)}; got {key!r}")
 
-    def defaults(self, profile: str) -> dict[str, Any]:
-        """Every parameter's value at ``profile``."""
+    def defaults(self, profile: str, given: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """Every parameter's value at ``profile``, those that this machine decides among them; with
+        ``given`` (a run's resolved parameters), a value that follows from others (``detector_threads``
+        from ``workers``) is the one that follows from the run's own."""
         check_profile(profile)
-        return {name: p.default(profile) for name, p in self.params.items()}
+        return _defaults(profile, self.params, given or {})
 
     def __post_init__(self):
         if type(self.thesis_chapter) is not int or self.thesis_chapter not in THESIS_CHAPTERS:
@@ -310,6 +347,7 @@ class Chapter:
                   for name, o in self.all_options.items()]
         for name, p in self.params.items():
             suffix = "" if p.optional else "; None: the profile's default"
+            suffix = "; None: from this machine" if any(p.from_machine(q) for q in PROFILES) else suffix
             lines.append(f"{name}: Optional[{p.kind.__name__}] = None  # {p.help}{suffix}")
         return "\n".join(lines)
 
@@ -428,10 +466,24 @@ def resolve(
             f"unknown parameter(s) {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(params))}"
         )
     resolved: dict[str, Any] = {"profile": profile, "seed": seed, "device": device, "results_dir": str(results_dir)}
+    given = {name: param.check(name, value) for name, param in params.items()
+             if (value := overrides.get(name)) is not None}  # an explicit value wins, checked as any other
+    values = _defaults(profile, params, given)
     for name, param in params.items():
-        value = overrides.get(name)
-        resolved[name] = param.check(name, param.default(profile) if value is None else value)
+        resolved[name] = given[name] if name in given else param.check(name, values[name])
     return resolved
+
+
+def _defaults(profile: str, params: Mapping[str, Param], given: Mapping[str, Any]) -> dict[str, Any]:
+    """Each parameter's ``given`` value, else its profile's: the fixed ones first, then those that
+    this machine decides, in their rules' stage order (``workers`` before what follows from it),
+    each from those before it; in the parameters' order."""
+    values = {name: given[name] if name in given else p.default(profile)
+              for name, p in params.items() if name in given or not p.from_machine(profile)}
+    ruled = [name for name in params if name not in values]
+    for name in sorted(ruled, key=lambda n: getattr(params[n], profile).stage):
+        values[name] = params[name].default(profile, {**given, **values})
+    return {name: values[name] for name in params}
 
 
 def resolve_notebook(notebook: str, profile: str, **params: Any) -> dict[str, Any]:
@@ -443,6 +495,6 @@ def describe(params: Mapping[str, Param]) -> str:
     """A Markdown table of a notebook's profile values (for the book and the README)."""
     lines = ["| parameter | meaning | " + " | ".join(PROFILES) + " |", "|---|---|" + "---|" * len(PROFILES)]
     for name, p in params.items():
-        cells = " | ".join(f"`{p.default(profile)}`" for profile in PROFILES)
+        cells = " | ".join(f"`{p.shown(profile)}`" for profile in PROFILES)
         lines.append(f"| `{name}` | {p.help} | {cells} |")
     return "\n".join(lines)

@@ -234,11 +234,14 @@ def changed_code(record: Mapping[str, Any], root: str | os.PathLike | None = Non
 def custom_changes(notebook: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """The parameters of a run that differ from its profile's defaults (``seed`` from the profile's
     block, :data:`thesislib.profiles.SEED_BLOCKS`), as ``{name: value}``; empty for a run of the
-    profile itself."""
+    profile itself. A default that this machine decides from another parameter (``detector_threads``
+    from ``workers``) is the one that follows from the run's own, so that ``workers`` given by hand
+    makes no run custom."""
     from .profiles import chapters, seed_block
 
     base = notebook.split("-")[0]
-    table = chapters()[base].defaults(params["profile"]) if base in chapters() else {}
+    where = {k: v for k, v in params.items() if k in _NOT_CUSTOM}  # workers among them
+    table = chapters()[base].defaults(params["profile"], given=where) if base in chapters() else {}
     defaults = {"seed": seed_block(params["profile"]), **table}
     return {k: v for k, v in params.items() if k not in _NOT_CUSTOM and k in defaults and v != defaults[k]}
 
@@ -431,6 +434,10 @@ class Run:
         moved = sorted(p for p, h in self._start["code"].items() if now.get(p) != h)
         if moved:  # edited while the run went on: the hashes are the run's, and the file says so
             prov["changed_during_run"] = moved
+        from .machine import record as machine_record
+
+        # the cores and memory it had, and the workers (and detector_threads) it used, which change no result
+        prov["machine"] = machine_record(self.params)
         stored = jsonable(metrics)
         if base is not None:
             mark_primary(stored, base, self.name)

@@ -127,8 +127,10 @@ SPHERICAL_DISKS = Chapter(
                         help="test caps, the same for every run: every reported error"),
         "extra_c": Param(int, smoke=3, book=3, full=3, low=1, high=13,
                          help="c of both models in the experiments beyond the thesis"),
-        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
-                         help="runs trained side by side, one thread each (the budget is one core's seconds)"),
+        # one worker's peak memory (MiB), about twice what was measured: one rpn_run at c = 13 with book's
+        # caps (1 s, 1 epoch) peaks at 583 MiB in a forked child (os.wait4's ru_maxrss), with full's 629 MiB
+        "workers": Param.workers(smoke_mib=1200, book_mib=1200, full_mib=1300,
+                                 help="runs trained side by side (default: the cores this process may use, capped by memory)"),
         "reading": Param(str, smoke="diameter", book="diameter", full="diameter", choices=("diameter", "radius"),
                          help="what the cap's size d is: diameter (arc length across) | radius (angular)"),
     },

@@ -168,8 +168,8 @@ VEHICLE_DISTANCES = Chapter(
                              help="noise per box corner, or one draw for both corners (a translation)"),
         "crop_size": Param(int, smoke=32, book=32, full=32, low=8, high=128,
                            help="side of the roi_align crop fed to D_pixels"),
-        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
-                         help="processes simulating frames and training the runs in parallel"),
+        # peak MiB per worker: a shard of 8 frames, 148 MiB in a forked child (ru_maxrss); runs train in the notebook
+        "workers": Param.workers(smoke_mib=300, book_mib=300, full_mib=300),
     },
     constraints=(
         Constraint(lambda p: p["runs_pixels"] <= p["runs_no_pixel"],
@@ -288,8 +288,8 @@ CLOSE_CALLS = Chapter(
                                  help="vehicles per hour per lane of the main road (the side road: 0.6 of it)"),
         "risky_rate": Param(float, smoke=0.3, book=0.3, full=0.3, low=0.0, high=1.0,
                             help="share of drivers who accept short gaps and headways"),
-        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
-                         help="processes simulating sequences and training the distance modules in parallel"),
+        # peak MiB per worker: a 60 s sequence, 132 MiB in a forked child (ru_maxrss); a module's job (a split): not measured
+        "workers": Param.workers(smoke_mib=1000, book_mib=1000, full_mib=1500),
     },
     metrics={
         "device": Field(str, "where the distance modules trained and predicted"),
@@ -439,8 +439,8 @@ SPHERICAL_DISTANCES = Chapter(
         "spherical_readout": Param(str, smoke="identity", book="identity", full="identity",
                                    choices=("identity", "roll", "integral"), help="spherical features: identity "
                                    "(nearest rotations) | roll (about the ray) | integral (SO(3))"),
-        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
-                         help="processes simulating frames and training the runs in parallel"),
+        # peak MiB per worker: 8 posed frames, 148 MiB in a forked child (ru_maxrss); runs train in the notebook
+        "workers": Param.workers(smoke_mib=300, book_mib=300, full_mib=300),
     },
     constraints=(
         Constraint(lambda p: p["crop_size"] % 8 == 0, "crop_size must be a multiple of 8 (the spherical grid's bandwidth, halved "
