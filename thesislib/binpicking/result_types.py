@@ -99,6 +99,43 @@ class EndToEnd(Record):
 
 
 @dataclass(frozen=True)
+class ThresholdScores(Record):
+    """The detector's boxes kept from one score threshold (``metrics["graph_threshold"][family][rule]``):
+    the ground-truth-trained GN runs' mean end-to-end F1 on validation and test (and per run), the
+    detector's box F1 on validation and test, the test scenes' obstructed recall and kept boxes per image."""
+
+    threshold: float = field(number)
+    val_end_to_end_f1: float = field(number)
+    end_to_end_f1: float = field(number)
+    end_to_end_f1_runs: list = field(numbers)
+    val_box_f1: float | None = field(number)
+    box_f1: float | None = field(number)
+    obstructed_recall: float | None = field(number)
+    kept_per_image: float = field(number)
+
+
+@dataclass(frozen=True)
+class GraphThreshold(Record):
+    """A family's detector score threshold for the relationship modules (``metrics["graph_threshold"][family]``):
+    the ``rule`` asked (``end_to_end`` or ``box_f1``), the one ``chosen`` (or ``given``) and its
+    ``threshold``, each rule's :class:`ThresholdScores` (``given``: ``None`` unless a score threshold
+    was given), the ``grid`` and the GN runs' validation F1 at each of its thresholds (mean and per
+    run), the number of ``runs`` and their ``arm``."""
+
+    rule: str
+    chosen: str
+    threshold: float = field(number)
+    box_f1: ThresholdScores = field(ThresholdScores.from_dict)
+    end_to_end: ThresholdScores = field(ThresholdScores.from_dict)
+    given: ThresholdScores | None = field(_optional(ThresholdScores.from_dict))
+    grid: list = field(numbers)
+    val_f1_by_threshold: list = field(numbers)
+    val_f1_by_threshold_runs: list
+    runs: int
+    arm: str
+
+
+@dataclass(frozen=True)
 class StepScore(Record):
     f1: float = field(number)
     f1_runs: list = field(numbers)

@@ -1,7 +1,7 @@
 """Notebook 03's experiment as jobs (:mod:`thesislib.jobs`), shared with notebook 09, which picks
 with the very models notebook 03 trained and reports on.
 
-Three kinds of job, each a module-level function of a small JSON spec whose content key names its
+Kinds of job, each a module-level function of a small JSON spec whose content key names its
 output folder under ``<data_dir>/jobs/`` (so a later build, notebook 09, or a cluster node reads a
 finished job instead of running it again):
 
@@ -16,7 +16,12 @@ finished job instead of running it again):
 - :func:`~.relation_jobs.relation_job` -- one seed of one relationship model variant
   (:class:`~.relation_jobs.RelationSettings`: the baseline or the GN with the ablation's switches)
   on one family of a detector job's records, trained on the boxes its arm names, its decision
-  thresholds chosen on the validation scenes, scored on the test scenes with both kinds of box.
+  thresholds chosen on the validation scenes, scored on the test scenes with both kinds of box
+  (the detector's kept from the spec's ``score_threshold``, or the detector job's own);
+- :func:`~.relation_jobs.threshold_sweep_job` and :func:`~.relation_jobs.rescore_job` -- a finished
+  run read back: its validation F1 with the detector's boxes at each detector score threshold of a
+  grid (what the graph's threshold is chosen from), and its held-out scores again at another
+  threshold (the ground-truth-trained runs at the chosen one, :meth:`~.relation_jobs.ArmRuns.at_threshold`).
 
 Its modules: :mod:`~.data` (the splits and the specs of a family's data), :mod:`~.detector_jobs`
 and :mod:`~.relation_jobs` (the jobs, their specs from the notebooks' resolved parameters, and the
@@ -31,7 +36,7 @@ from .data import (data_summary, load_families, split_family, fragment_masks, de
                    load_family)
 from .detector_jobs import (plan_detectors, plan_fold_detectors, NMS_CHOICES, set_nms, detector_precision, chapter_detector, DETECTOR_PARAMS,
                             detector_spec, fold_detector_specs, detector_of, trained_detector, detector_job,
-                            fold_detector_job, records_of, detected_training_records, fragments_in_test)
+                            fold_detector_job, records_of, records_at, detected_training_records, fragments_in_test)
 from ..relations.arms import TRAINING_BOXES  # noqa: F401 (its name here before the arms had a module)
-from .relation_jobs import (ArmRuns, RelationSettings, arm_runs, relation_job, model_of, run_scores, relation_spec,
-                            main_settings, main_runs, detection_runs, ablation_runs, job_work)
+from .relation_jobs import (ArmRuns, RelationSettings, arm_runs, relation_job, rescore_job, threshold_sweep_job, model_of,
+                            run_scores, relation_spec, main_settings, main_runs, detection_runs, ablation_runs, job_work)

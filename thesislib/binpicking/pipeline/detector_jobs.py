@@ -227,13 +227,15 @@ def _labels(values: list[dict]) -> list[dict]:
     return out
 
 
-def records_of(output: dict, family: str) -> dict[str, Any]:
+def records_of(output: dict, family: str, score_threshold: float | None = None) -> dict[str, Any]:
     """A family's records from a :func:`detector_job`'s output: ``{"train", "val", "test"}`` lists of
     :class:`~thesislib.binpicking.relations.training.SceneRecord` (the held-out ones with the
-    detector's boxes kept from its score threshold), ``"detections"`` (``{"val", "test"}``: the
-    ``(boxes, scores)`` of each scene), ``"labels"`` and the slices ``"slices"``."""
+    detector's boxes kept from ``score_threshold``, by default the detector's own, the box-F1 rule's
+    or the given one), ``"detections"`` (``{"val", "test"}``: the ``(boxes, scores)`` of each scene),
+    ``"labels"``, the slices ``"slices"`` and the ``"score_threshold"`` the boxes were kept from."""
     n_train, n_val, n = output["splits"][family]
-    labels, threshold = _labels(output["labels"][family]), output["info"]["score_threshold"]
+    labels = _labels(output["labels"][family])
+    threshold = float(output["info"]["score_threshold"] if score_threshold is None else score_threshold)
     maps = torch.from_numpy(np.asarray(output[f"maps_{family}"]))
     found = _found_of(output, f"{family}_")
     slices = {"train": slice(0, n_train), "val": slice(n_train, n_val), "test": slice(n_val, n)}
@@ -241,26 +243,40 @@ def records_of(output: dict, family: str) -> dict[str, Any]:
     out = {"train": make_records(maps[slices["train"]], labels[slices["train"]])}
     for split in ("val", "test"):
         out[split] = make_records(maps[slices[split]], labels[slices[split]], detections[split], threshold)
-    return out | {"detections": detections, "labels": labels, "slices": slices}
+    return out | {"detections": detections, "labels": labels, "slices": slices, "score_threshold": threshold}
 
 
-def detected_training_records(output: dict, folds: list[dict], family: str) -> list:
+def records_at(records: dict, score_threshold: float) -> dict[str, Any]:
+    """A family's :func:`records_of` with the validation and test scenes' detector boxes kept again
+    from ``score_threshold`` (the training scenes keep their ground-truth boxes): what
+    :func:`records_of` gives at that threshold, without reading the detector job again."""
+    from ..relations.training import with_detections
+
+    return records | {split: with_detections(records[split], records["detections"][split], score_threshold)
+                      for split in ("val", "test")} | {"score_threshold": float(score_threshold)}
+
+
+def detected_training_records(output: dict, folds: list[dict], family: str,
+                              score_threshold: float | None = None) -> list:
     """The training scenes of ``family`` as the detector sees them (cross-fitted): each scene's
     boxes are those of a detector that never trained on it -- a :func:`fold_detector_job` of
     ``folds`` for the detector's training scenes, the headline detector (``output``, a
-    :func:`detector_job`'s) for the scenes held out from it -- kept from that detector's own score
-    threshold, on the headline detector's maps (the ones the modules crop at test time), and
-    labelled by :func:`~thesislib.binpicking.relations.training.detection_records`."""
+    :func:`detector_job`'s) for the scenes held out from it -- kept from ``score_threshold`` when it
+    is given (the threshold the test scenes' boxes are kept from, so that the training boxes look
+    like the test boxes), else from that detector's own score threshold, on the headline detector's
+    maps (the ones the modules crop at test time), and labelled by
+    :func:`~thesislib.binpicking.relations.training.detection_records`."""
     n_train = output["splits"][family][0]
     labels = _labels(output["labels"][family])[:n_train]
     maps = torch.from_numpy(np.asarray(output[f"maps_{family}"]))
     found, kept = [None] * n_train, [None] * n_train
     held = _found_of(output, f"held_{family}_")
+    own = lambda info: info["score_threshold"] if score_threshold is None else score_threshold
     for k, f in zip(range(n_train - len(held), n_train), held):
-        found[k], kept[k] = f, output["info"]["score_threshold"]
+        found[k], kept[k] = f, own(output["info"])
     for fold in folds:
         for k, f in zip(fold[f"scenes_{family}"].tolist(), _found_of(fold, f"{family}_")):
-            found[k], kept[k] = f, fold["info"]["score_threshold"]
+            found[k], kept[k] = f, own(fold["info"])
     missing = [k for k, f in enumerate(found) if f is None]
     if missing:
         raise ValueError(f"{len(missing)} training scenes of {family} have no cross-fitted detections (first {missing[0]})")

@@ -16,7 +16,7 @@ from ...results import from_repo_root
 from ...training import resume_for
 from ..relations.arms import MODEL_KINDS, TRAINING_BOXES, Arm, arm_name, detection_arms, make_model
 from ..relations.models import EDGE_BOXES, PAIR_SETS
-from ..relations.protocol import fragment_free_scores, held_out_scores, train_with_curves
+from ..relations.protocol import fragment_free_scores, held_out_scores, train_with_curves, validation_sweep
 from ..relations.training import IMBALANCE, train_relations
 from .detector_jobs import detected_training_records, fragments_in_test, records_of
 
@@ -72,24 +72,30 @@ class RelationSettings:
 def relation_job(spec: dict) -> dict:
     """One relationship run (module doc): ``spec["records"]`` the folder of a :func:`detector_job`
     (relative to the repository root, or absolute), ``spec["family"]``, ``spec["settings"]`` (the
-    fields of :class:`RelationSettings`), ``spec["fragment_pixels"]``, ``spec["device"]`` and, for a
-    run that learns from detections, ``spec["folds"]``, the folders of the fold detectors' jobs
-    (:func:`fold_detector_job`).
+    fields of :class:`RelationSettings`), ``spec["fragment_pixels"]``, ``spec["device"]``, optionally
+    ``spec["score_threshold"]`` (the detector score from which the validation and test scenes' boxes
+    are kept; absent: the detector job's own, :func:`records_of`) and, for a run that learns from
+    detections, ``spec["folds"]``, the folders of the fold detectors' jobs
+    (:func:`fold_detector_job`), whose boxes on the training scenes are kept from the same
+    ``score_threshold`` when it is given (so that the training boxes look like the test boxes;
+    without it, from each detector's own).
 
     Returns the weights ``model``; the values ``seconds``, ``pos_weight``, ``loss``, ``curves``
-    and ``final`` (with a curve) and ``held_out`` (for ``"pred"`` and ``"gt"`` boxes, and
-    ``"pred_no_fragments"`` where fragments are known: the threshold chosen on the validation
-    scenes, its validation F1, the test F1 and, with ground-truth boxes, the test AP); and the
-    per-scene test counts ``counts_<boxes>`` (tp, fp, fn)."""
+    and ``final`` (with a curve), ``score_threshold`` (the one the held-out boxes were kept from)
+    and ``held_out`` (for ``"pred"`` and ``"gt"`` boxes, and ``"pred_no_fragments"`` where fragments
+    are known: the threshold chosen on the validation scenes, its validation F1, the test F1 and,
+    with ground-truth boxes, the test AP); and the per-scene test counts ``counts_<boxes>`` (tp, fp,
+    fn)."""
     from ...jobs import read_output
     from ...reproducibility import choose_device
 
     settings, device = RelationSettings(**spec["settings"]), choose_device(spec["device"])
     output = read_output(from_repo_root(spec["records"]))
-    records = records_of(output, spec["family"])
+    given = spec.get("score_threshold")
+    records = records_of(output, spec["family"], given)
     if settings.training != "gt":
         detected = detected_training_records(output, [read_output(from_repo_root(f)) for f in spec["folds"]],
-                                             spec["family"])
+                                             spec["family"], given)
         records["train"] = detected + (records["train"] if settings.training == "mix" else [])
     size = spec["image_size"]
     torch.manual_seed(settings.seed)
@@ -103,13 +109,65 @@ def relation_job(spec: dict) -> dict:
         trained = train_relations(model, records["train"], size, settings.iterations, seed=settings.seed,
                                   imbalance=settings.imbalance, progress=False, device=device, resume=resume)
         out = {k: trained[k] for k in ("seconds", "pos_weight", "loss")}
-    held = {boxes: held_out_scores(model, records["val"], records["test"], size, boxes) for boxes in ("pred", "gt")}
-    fragments = fragments_in_test(records, spec["fragment_pixels"], size)
-    if fragments is not None:  # the same model and threshold, the fragments left out of the test scenes
-        held["pred_no_fragments"] = fragment_free_scores(model, records["test"], size, held["pred"]["threshold"],
+    held = _held_out(model, records, size, spec["fragment_pixels"])
+    return {"model": model.state_dict(), **out, "score_threshold": records["score_threshold"], **held}
+
+
+def _held_out(model, records: dict, image_size: int, fragment_pixels, boxes=("pred", "gt")) -> dict:
+    """A trained model's ``held_out`` scores with each kind of ``boxes`` (and ``"pred_no_fragments"``
+    with the detector's where fragments are known) and their per-scene test counts ``counts_<boxes>``,
+    as :func:`relation_job` returns them."""
+    held = {b: held_out_scores(model, records["val"], records["test"], image_size, b) for b in boxes}
+    fragments = fragments_in_test(records, fragment_pixels, image_size)
+    if "pred" in held and fragments is not None:  # the same model and threshold, without the fragments
+        held["pred_no_fragments"] = fragment_free_scores(model, records["test"], image_size, held["pred"]["threshold"],
                                                          fragments)
     counts = {f"counts_{b}": np.asarray(h.pop("counts"), np.int64) for b, h in held.items()}
-    return {"model": model.state_dict(), **out, "held_out": held, **counts}
+    return {"held_out": held, **counts}
+
+
+def _trained_run(spec: dict):
+    """The trained model of the :func:`relation_job` whose spec is ``spec["run"]`` and whose folder
+    is ``spec["model"]``, on the run's device, with the detector job's output it read."""
+    from ...jobs import read_output
+    from ...reproducibility import choose_device
+
+    run, device = spec["run"], choose_device(spec["run"]["device"])
+    output = read_output(from_repo_root(run["records"]))
+    trained = read_output(from_repo_root(spec["model"]))
+    channels = int(np.asarray(output[f"maps_{run['family']}"]).shape[1])
+    return model_of(trained, run["settings"], device, channels), trained, output
+
+
+def rescore_job(spec: dict) -> dict:
+    """A finished :func:`relation_job` (``spec["run"]``: its spec; ``spec["model"]``: its folder)
+    scored again with the detector's boxes kept from another score threshold,
+    ``spec["score_threshold"]``: its trained model, read back, predicts on the validation and test
+    scenes at that threshold, its edge threshold is chosen on validation again, and the test scenes
+    are scored, as the run itself would have scored them had its spec held that threshold (the
+    training of a run on ground-truth boxes does not depend on it). Returns what
+    :func:`relation_job` returns besides its weights and training: ``score_threshold``,
+    ``held_out`` and ``counts_<boxes>``; the ground-truth boxes' scores are the run's own (they do
+    not depend on the detector's threshold)."""
+    if spec["run"]["settings"].get("training", "gt") != "gt":
+        raise ValueError("only a run trained on ground-truth boxes can be scored at another threshold: a run on "
+                         "detections trains on boxes kept from its own (plan it with score_threshold)")
+    model, trained, output = _trained_run(spec)
+    records = records_of(output, spec["run"]["family"], spec["score_threshold"])
+    held = _held_out(model, records, spec["run"]["image_size"], spec["run"]["fragment_pixels"], boxes=("pred",))
+    held["held_out"]["gt"] = trained["held_out"]["gt"]
+    return {"score_threshold": records["score_threshold"], **held, "counts_gt": np.asarray(trained["counts_gt"])}
+
+
+def threshold_sweep_job(spec: dict) -> dict:
+    """A finished :func:`relation_job` (``spec["run"]``, ``spec["model"]``, as :func:`rescore_job`
+    reads them) on the validation scenes with the detector's boxes kept from each score threshold of
+    ``spec["grid"]``: the values ``val_f1`` and ``edge_threshold``, one per threshold
+    (:func:`~thesislib.binpicking.relations.protocol.validation_sweep`)."""
+    model, _, output = _trained_run(spec)
+    records = records_of(output, spec["run"]["family"])
+    return validation_sweep(model, records["val"], records["detections"]["val"], spec["run"]["image_size"],
+                            spec["grid"])
 
 
 def model_of(output: dict, settings: dict | RelationSettings, device, in_channels: int = 256) -> torch.nn.Module:
@@ -125,14 +183,28 @@ def run_scores(output: dict) -> dict:
     return {b: {**h, "counts": output[f"counts_{b}"]} for b, h in output["held_out"].items()}
 
 
-def relation_spec(params: dict, records_folder, family: str, settings: RelationSettings, folds=()) -> dict:
+def relation_spec(params: dict, records_folder, family: str, settings: RelationSettings, folds=(),
+                  score_threshold: float | None = None) -> dict:
+    """The spec of :func:`relation_job`: ``score_threshold``, when given, is the detector score from
+    which the run's validation and test boxes (and, learning from detections, its training boxes)
+    are kept; ``None`` leaves it out of the spec (the detector job's own threshold, and the key the
+    run always had)."""
     from ...jobs import relative
 
     if (settings.training != "gt") != bool(folds):
         raise ValueError("a run that learns from detections needs the fold detectors' folders (folds), and only it")
     return {"records": relative(records_folder), "family": family, "settings": asdict(settings),
             "image_size": int(params["image_size"]), "fragment_pixels": params["fragment_pixels"],
-            "device": params["device"]} | ({"folds": [relative(f) for f in folds]} if folds else {})
+            "device": params["device"]} | ({"folds": [relative(f) for f in folds]} if folds else {}) | \
+        ({"score_threshold": float(score_threshold)} if score_threshold is not None else {})
+
+
+def _threshold_of(score_threshold, family: str) -> float | None:
+    """``score_threshold`` for ``family``: one number for every family, ``{family: threshold}``, or
+    ``None``."""
+    if isinstance(score_threshold, Mapping):
+        return score_threshold.get(family)
+    return score_threshold
 
 
 def main_settings(params: dict, kind: str, k: int, curves: bool = True, training: str = "gt") -> RelationSettings:
@@ -143,18 +215,21 @@ def main_settings(params: dict, kind: str, k: int, curves: bool = True, training
 
 
 def main_runs(params: dict, records_folder, runs: int | None = None, curves: bool = True, training: str = "gt",
-              folds=(), kinds=MODEL_KINDS) -> dict:
+              folds=(), kinds=MODEL_KINDS, score_threshold=None) -> dict:
     """Notebook 03's main runs as jobs, ``{(family, kind, k): Job}``, the GN's first (they are longer):
     ``runs`` seeds (default ``params["runs"]``) of each model of ``kinds`` on each family, from the
     detector job whose folder is ``records_folder`` (the RGB-D runs: the RGB-D detector's, without
     ``curves``), learning from the boxes ``training`` names (with the fold detectors' job ``folds``
-    where those are detections). Notebook 09 reads the same jobs."""
+    where those are detections), with the detector's boxes kept from ``score_threshold`` (one
+    number, ``{family: threshold}`` or ``None``: :func:`relation_spec`). Notebook 09 reads the same
+    jobs."""
     from ...jobs import Job
 
     runs = params["runs"] if runs is None else runs
     kinds = sorted(kinds, key=lambda m: m != "gn")
     return {(f, kind, k): Job(relation_job, relation_spec(params, records_folder, f,
-                                                          main_settings(params, kind, k, curves, training), folds))
+                                                          main_settings(params, kind, k, curves, training), folds,
+                                                          _threshold_of(score_threshold, f)))
             for f in params["families"].split(",") for kind in kinds for k in range(runs)}
 
 
@@ -169,14 +244,17 @@ def detection_runs(params: dict, records_folder, fold_folders) -> dict:
 
 
 def arm_runs(params: dict, records_folder, arms: Sequence[Arm], fold_folders=(), runs: int | None = None,
-             curves: bool = True) -> dict[str, dict[str, list]]:
+             curves: bool = True, score_threshold=None) -> dict[str, dict[str, list]]:
     """The runs of ``arms`` (rows of :data:`~thesislib.binpicking.relations.arms.ARMS`) as jobs,
     ``{family: {arm name: [Job of seed 0, 1, ...]}}``, the GN's arms first (they are longer): each
     arm's seeds (``runs``, when given, for every arm: the RGB-D rows, notebook 09's model runs), with
     learning curves where the arm records them and ``curves`` allows, from the detector job whose
     folder is ``records_folder``; an arm that learns from detections reads the fold detectors' jobs
     ``fold_folders``. Jobs run in the order they appear here: family by family, and within a family
-    the GN's arms first (for notebook 03's main runs the order it always had)."""
+    the GN's arms first (for notebook 03's main runs the order it always had). ``score_threshold``
+    (one number, ``{family: threshold}``, or ``None`` for the detector job's own): the detector score
+    from which every run's validation and test boxes, and the training boxes of an arm that learns
+    from detections, are kept (:func:`relation_spec`)."""
     names = [a.name for a in arms]
     if len(set(names)) != len(names):
         raise ValueError(f"arms must name each arm once; got {', '.join(names)}")
@@ -186,7 +264,8 @@ def arm_runs(params: dict, records_folder, arms: Sequence[Arm], fold_folders=(),
     for arm in sorted(arms, key=lambda a: a.model != "gn"):
         flat = main_runs(params, records_folder, arm.seeds(params) if runs is None else runs,
                          curves=curves and arm.curves, training=arm.training,
-                         folds=fold_folders if arm.learns_from_detections else (), kinds=(arm.model,))
+                         folds=fold_folders if arm.learns_from_detections else (), kinds=(arm.model,),
+                         score_threshold=score_threshold)
         for family in params["families"].split(","):
             planned.setdefault(family, {})[arm.name] = [job for (f, _, _), job in flat.items() if f == family]
     return planned
@@ -242,6 +321,65 @@ class ArmRuns:
         """How many runs, and how many of them were read from their job folders."""
         flags = [c for arms in self.cached.values() for runs in arms.values() for c in runs]
         return len(flags), sum(flags)
+
+    def score_threshold(self, family: str, arm: str, k: int = 0) -> float | None:
+        """The detector score from which run ``k``'s held-out boxes were kept (``None``: not recorded)."""
+        value = self.outputs[family][arm][k].get("score_threshold")
+        return None if value is None else float(value)
+
+    def _arms(self, arms) -> dict:
+        return {f: [a for a in table if arms is None or a in arms] for f, table in self.outputs.items()}
+
+    def rescoring(self, thresholds: Mapping[str, float], root, arms: Sequence[str] | None = None) -> dict:
+        """The :func:`rescore_job`\\ s that score the runs of ``arms`` (default: every arm held; each
+        must be trained on ground-truth boxes) with the detector's boxes kept from ``thresholds``
+        (``{family: score threshold}``), ``{family: {arm: {k: Job}}}``: one per run whose held-out
+        boxes were kept from another threshold (a run already there needs none). ``root``: the
+        folder of the runs' jobs (``nb.jobs``)."""
+        from ...jobs import Job, relative
+
+        planned = {}
+        for family, names in self._arms(arms).items():
+            if family not in thresholds:
+                continue
+            t = float(thresholds[family])
+            for arm in names:
+                for k, job in enumerate(self.jobs[family][arm]):
+                    own = self.score_threshold(family, arm, k)
+                    if own is not None and abs(own - t) < 1e-9:
+                        continue
+                    planned.setdefault(family, {}).setdefault(arm, {})[k] = Job(rescore_job, {
+                        "run": dict(job.spec), "model": relative(job.folder(root)), "score_threshold": t})
+        return planned
+
+    def rescored(self, outputs: Mapping, arms: Sequence[str] | None = None) -> "ArmRuns":
+        """The runs of ``arms`` (default: every arm held) with the held-out scores of ``outputs`` (the
+        :func:`rescore_job` outputs of :meth:`rescoring`, ``{family: {arm: {k: output}}}``) in place
+        of theirs where a run has one: what :attr:`scores` and the report read is then at the
+        rescoring's threshold. The weights, curves and training seconds stay the runs' own (a
+        learning curve's validation F1 with the detector's boxes stays at the threshold the run was
+        trained with)."""
+        kept = self._arms(arms)
+        new = {f: {a: [{**o, **outputs.get(f, {}).get(a, {}).get(k, {})} for k, o in enumerate(self.outputs[f][a])]
+                   for a in names} for f, names in kept.items()}
+        return ArmRuns(jobs={f: {a: self.jobs[f][a] for a in names} for f, names in kept.items()}, outputs=new,
+                       scores={f: {a: [run_scores(o) for o in outs] for a, outs in arms_.items()}
+                               for f, arms_ in new.items()},
+                       cached={f: {a: self.cached[f][a] for a in names} for f, names in kept.items()})
+
+    def at_threshold(self, thresholds: Mapping[str, float], nb, arms: Sequence[str] | None = None) -> "ArmRuns":
+        """:meth:`rescored` after running the jobs of :meth:`rescoring` on the notebook ``nb``'s
+        executor (each read back from its folder when it is done: cached and resumable like the runs)."""
+        return self.rescored(nb.run_jobs(self.rescoring(thresholds, nb.jobs, arms)), arms)
+
+    def sweeps(self, grids: Mapping[str, Sequence[float]], root, arm: str = "gn/gt") -> dict:
+        """The :func:`threshold_sweep_job` of every run of ``arm`` on each family of ``grids``
+        (``{family: detector score thresholds}``), ``{family: [Job per seed]}``."""
+        from ...jobs import Job, relative
+
+        return {f: [Job(threshold_sweep_job, {"run": dict(job.spec), "model": relative(job.folder(root)),
+                                              "grid": [float(t) for t in grid]}) for job in self.jobs[f][arm]]
+                for f, grid in grids.items() if self.has(f, arm)}
 
 
 def ablation_runs(params: dict, records_folder, variants, runs: dict) -> dict:

@@ -13,7 +13,7 @@ with the detector's boxes, under the thesis's metric
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
 
 import numpy as np
@@ -61,6 +61,22 @@ def make_records(features: torch.Tensor, scenes: Sequence[dict], detections=None
                                np.asarray(s["edges"], np.int64).reshape(-1, 2), pred, s.get("tags", {}),
                                None if physical is None else np.asarray(physical, np.int64).reshape(-1, 2)))
     return out
+
+
+def kept_detections(detections, score_threshold: float) -> list[np.ndarray]:
+    """Per scene, the boxes of the detector's ``(boxes, scores)`` whose score is at least
+    ``score_threshold`` (as :func:`make_records` keeps them)."""
+    return [np.asarray(boxes, np.float32).reshape(-1, 4)[np.asarray(scores) >= score_threshold]
+            for boxes, scores in detections]
+
+
+def with_detections(records: Sequence[SceneRecord], detections, score_threshold: float) -> list[SceneRecord]:
+    """``records`` with their detector boxes kept again from ``score_threshold`` out of the
+    detector's ``(boxes, scores)`` of each scene (``detections``, one per record): the records
+    :func:`make_records` would have made at that threshold, sharing the maps and labels."""
+    if len(detections) != len(records):
+        raise ValueError(f"detections need one entry per record: {len(detections)} and {len(records)}")
+    return [replace(r, pred_boxes=kept) for r, kept in zip(records, kept_detections(detections, score_threshold))]
 
 
 def _reindexed(edges: np.ndarray, keep: np.ndarray) -> np.ndarray:

@@ -93,17 +93,20 @@ COMPARISON_NAMES = {"f1_pred_boxes": "GN − baseline: F1, detector's boxes",
 def detection_table(trained: dict, families: list[str]) -> str:
     """Every arm's F1 (means over runs) and each detection-trained arm against its model's
     ground-truth-trained arm (``metrics["detection_trained"]``)."""
-    rows = []
+    rows, scales = [], set()
     for family in families:
         arms, comparisons = trained[family]["arms"], trained[family]["comparisons"]
         for arm, a in arms.items():
             kind, training = arm.split("/")
             c = comparisons.get(f"{kind}_{training}_vs_gt")
+            scales |= {c.get("scale", "difference")} if c is not None else set()
             rows.append([family, arm, len(a["test_pred_boxes"]), f"{np.mean(a['val_pred_boxes']):.3f}",
                          f"{np.mean(a['test_pred_boxes']):.3f}", f"{np.mean(a['test_gt_boxes']):.3f}",
                          "—" if c is None else f"{c['effect']:+.3f} [{c['low']:+.3f}, {c['high']:+.3f}]: {c['verdict']}"])
+    against = ("ln(test F1 / the ground-truth-trained arm's), pred. boxes" if scales == {"log_ratio"} else
+               "− ground-truth-trained, test F1 (pred. boxes)")
     return _md(["family", "arm (model/training boxes)", "runs", "validation F1 (pred. boxes)", "test F1 (pred. boxes)",
-                "test F1 (GT boxes)", "− ground-truth-trained, test F1 (pred. boxes)"], rows)
+                "test F1 (GT boxes)", against], rows)
 
 
 def error_table(errors: dict) -> str:
