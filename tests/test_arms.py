@@ -13,7 +13,7 @@ from thesislib.binpicking.relations.arms import ARMS, Arm, arm, detection_arms, 
 
 PARAMS = {"families": "bin,table", "ablation_family": "bin", "width": 4, "margin": 2.0, "iterations": 3,
           "ablation_iterations": 3, "imbalance": "ratio", "seed": 0, "checkpoints": 1, "runs": 3,
-          "detection_runs": 2, "mix_runs": 1, "image_size": 64, "fragment_pixels": 100, "device": "cpu"}
+          "detection_runs": 2, "mix_runs": 1, "baseline_detection_runs": 2, "image_size": 64, "fragment_pixels": 100, "device": "cpu"}
 
 
 def test_the_table_names_each_arm_once_and_counts_its_seeds_with_a_parameter_of_notebook_03():

@@ -195,7 +195,8 @@ def test_relationship_claims_follow_the_numbers():
     assert ceiling["verdict"].startswith("perfect module − GN, `bin`: agrees") and set(ceiling["secondary"]) == {"`table`"}
     assert verdict(_relationship_metrics(3), "§3.6, Figs 3.9–3.10")["kind"] == "design"
     trained = verdict(_relationship_metrics(-3), "§3.6, the gap's causes: training boxes")
-    assert trained["verdict"].startswith("GN trained on detections − on ground truth, `bin`: differs")
+    # an F1 difference of -0.09 read on the ln-ratio scale (δ = ln 1.25): within ±δ
+    assert trained["verdict"].startswith("ln(F1 of the GN trained on detections / on ground truth), `bin`: negligible")
     assert "trained on detections vs" in trained["ours"] and trained["kind"] == "beyond"
     assert set(trained["secondary"]) == {"`table`"}
     row = verdict(_relationship_metrics(3), "§3.6, Fig 3.10")
@@ -285,7 +286,7 @@ def test_every_revision_names_what_it_declared_and_the_commit_that_revised_it():
                               "spherical_beats_planar", "pixels_help_distance", "pixels_beyond_training",
                               "pixels_help_under_noise", "views_under_unseen_cameras", "module_counts_close_calls",
                               "better_graph_picks_better"}
-    assert {c.key for c in all_claims() if c.primary is not None} - set(revised) == {"detections_close_gap"}
+    assert {c.key for c in all_claims() if c.primary is not None} - set(revised) == {"mix_closes_gap"}
     assert "05e1f4e" in DECLARED_WHEN and "before any full run" in DECLARED_WHEN and "post hoc" in DECLARED_WHEN
     named = {d.revised_in for c in revised.values() for d in c.revisions} | \
         {d.since for c in revised.values() for d in c.revisions if d.since}
@@ -319,7 +320,7 @@ def test_a_revised_claims_row_gives_both_readings_on_the_same_data():
     assert row["verdict"].endswith("negligible (effect +0.002 AP points, 95 % interval [+0.001, +0.003], 5 runs)") \
         or ": negligible (effect +0.002" in row["verdict"]
     # a claim never revised is not marked
-    unrevised = {r["key"]: r for r in comparison_rows({}, {})}["detections_close_gap"]
+    unrevised = {r["key"]: r for r in comparison_rows({}, {})}["mix_closes_gap"]
     assert unrevised["post_hoc"] is None and unrevised["earlier"] == []
 
 

@@ -34,7 +34,7 @@ def test_the_plan_lists_every_full_job_of_a_notebook(notebook, capsys):
     n03 = chapter("03_relationship_models").defaults("full")
     ablation = 9 * n03["ablation_runs"] - n03["runs"] * (n03["ablation_iterations"] == n03["iterations"])
     # two detectors, the fold detectors, both models' runs on ground truth and on detections, the GN's mix runs
-    trained = full["detector_folds"] + 4 * full["detection_runs"] + 2 * full["mix_runs"] if notebook[:2] == "03" else 0
+    trained = full["detector_folds"] + 2 * (full["detection_runs"] + full["mix_runs"] + full["baseline_detection_runs"]) if notebook[:2] == "03" else 0
     expected = {"03": lambda: 2 + 4 * full["runs"] + ablation + 4 * full["rgbd_runs"] + trained,
                 "05": lambda: 2 * full["runs"] * (len(full["channels"].split(",")) + 2),  # every c, two extra settings
                 "06": lambda: full["runs_no_pixel"] + 2 * full["extra_runs"] + 2 * full["runs_pixels"],

@@ -105,9 +105,9 @@ def test_the_end_to_end_arm_is_chosen_on_validation_and_compared_with_its_models
 
 
 def test_arms_without_enough_runs_are_exploratory():
-    assert report.exploratory_arms({"mix_runs": 1, "detection_runs": 5}) == ("gn/mix",)
-    assert report.exploratory_arms({"mix_runs": 5, "detection_runs": 5}) == ()
-    assert set(report.exploratory_arms({"mix_runs": 1, "detection_runs": 1})) == {"gn/mix", "baseline/detections",
+    assert report.exploratory_arms({"mix_runs": 1, "detection_runs": 5, "baseline_detection_runs": 5}) == ("gn/mix",)
+    assert report.exploratory_arms({"mix_runs": 5, "detection_runs": 5, "baseline_detection_runs": 5}) == ()
+    assert set(report.exploratory_arms({"mix_runs": 1, "detection_runs": 1, "baseline_detection_runs": 1})) == {"gn/mix", "baseline/detections",
                                                                                   "gn/detections"}
 
 
@@ -122,7 +122,7 @@ def test_only_the_first_familys_gn_is_primary_and_the_others_are_one_bonferroni_
     runs = lambda arms: ArmRuns(jobs={}, outputs={}, cached={},
                                 scores={f: {a: [run(scores()) for _ in range(3)] for a in arms} for f in ("bin", "table")})
     main, detected = runs(("gn/gt", "baseline/gt")), runs(("gn/detections", "baseline/detections"))
-    params = {"runs": 3, "detection_runs": 3, "mix_runs": 0}
+    params = {"runs": 3, "detection_runs": 3, "mix_runs": 0, "baseline_detection_runs": 3}
     metrics = {"trivial": {f: {"pred": {"oracle": {"f1": 0.5}}} for f in ("bin", "table")},
                "detector": {"rgb": {f: {"obstructed_recall": 0.5, "ap50": 0.7} for f in ("bin", "table")}}}
     trained, headline = report.end_to_end_metrics(["bin", "table"], [main, detected], params,

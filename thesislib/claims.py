@@ -252,6 +252,14 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     "evidence: judged on its size alone, agreeing only when the interval's low end exceeds δ",
                     primary=_reads("comparisons", "bin", "ceiling_vs_gn_pred_boxes"), smallest_effect=0.03,
                     smallest_effect_reason=_F1_REASON),),
+    "detections_close_gap": (
+        Declaration(measured="GN trained on detections − on ground truth, F1 difference with the detector's boxes, "
+                    "`bin` (runs and scenes paired)", comparator="the GN trained on ground truth", since=FIRST_DELTAS,
+                    revised_in="issue 46", reason="revised after book runs had computed it: one δ in F1 points is a "
+                    "different share of the score under different detectors, so the ln F1 ratio (δ = ln 1.25), with "
+                    "fold detectors at the headline's iterations and the score threshold chosen for the graph",
+                    primary=_reads("detections_first_declared"), smallest_effect=0.03,
+                    smallest_effect_reason=_F1_REASON),),
     "better_graph_picks_better": (
         _no_delta(_UNMATCHED, "726ea1b", _reads("comparisons", "gn_vs_baseline_success"), "the claim and its δ "
                   "declared after the notebook had shown this comparison (2026-12-15), judged until then by its sign"),

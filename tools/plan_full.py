@@ -91,7 +91,7 @@ def _jobs_03(params, data):
     runs = {None: params["ablation_runs"], "all": params["ablation_runs"]}
     ablation = pipeline.ablation_runs(params, folder("rgb"), ABLATION_VARIANTS, runs)
     rgbd = pipeline.main_runs(params, folder("rgbd"), params["rgbd_runs"], curves=False) if "rgbd" in detectors else {}
-    learns = params["detection_runs"] + params["mix_runs"] > 0
+    learns = params["detection_runs"] + params["mix_runs"] + params["baseline_detection_runs"] > 0
     folds = [Job(pipeline.fold_detector_job, s) for s in pipeline.fold_detector_specs(params, data)] if learns else []
     trained = pipeline.detection_runs(params, folder("rgb"), [j.folder(data / "jobs") for j in folds]) if learns else {}
     unique = {job.key(): job for job in [*detectors.values(), *folds, *main.values(), *trained.values(),

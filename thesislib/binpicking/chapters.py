@@ -16,9 +16,11 @@ Parameters of notebook 03, in more words:
 - ``detector_precision``: ``fp32`` gives the same numbers on every CPU of a kind; ``bf16`` (mixed
   precision) is faster where the CPU has AVX-512 BF16 or AMX, and gives different numbers;
   ``auto`` takes bf16 where the device computes it natively.
-- ``detector_threads``: a fixed number, part of the detector's cache key, so that a run's numbers
-  do not depend on the machine; the detectors train side by side, so this times the detectors
-  trained may not exceed ``workers``.
+- ``detector_threads``: part of the detector's cache key, since a detector's float32 sums depend
+  on how its threads split them. The default is the cores this process may use, at most
+  ``workers`` shared out among the detectors that train side by side, and at most the profile's
+  own count (1 at smoke, 2 at book, 1 at full), so that a machine with more cores trains the same
+  detector; a machine with fewer trains it with fewer threads, and its results file says so.
 - ``detector_holdout``: these training scenes give the detector's learning curve and its score
   threshold.
 - ``detector_nms``: the IoU of the detector's non-maximum suppression of boxes. None: the best mean
@@ -27,19 +29,30 @@ Parameters of notebook 03, in more words:
 - ``detector_folds``: a detector per fold trains on the detector's training scenes outside the fold
   and finds the boxes that the detection-trained relationship modules learn from on the fold's
   scenes.
-- ``fold_iterations``: book: half the headline detector's, the same epochs over half the scenes
-  with two folds; full: the headline detector's.
+- ``fold_iterations``: the headline detector's at every profile (issue 46): each fold detector sees
+  only the other folds' scenes, so it may stay weaker than the headline, and notebook 03 shows its
+  held-out AP beside the headline's.
 - ``detection_runs``: seeds of each relationship model; 0: none; run k pairs with the
   ground-truth-trained run k.
 - ``mix_runs``: exploratory below ``detection_runs``' count.
+- ``baseline_detection_runs``: the baseline trained on detections, a secondary arm that no primary
+  reads; 0 at ``book``, whose minutes go to the primaries first (issue 46), 5 at ``full``.
 - ``fragment_pixels``: objects with fewer visible pixels (at 256 x 256) are ignored regions of the
   detector's loss; 0: none.
+- ``ablation_runs``: no primary reads the ablation, so at ``book`` its minutes go to the primaries
+  first (issue 46): one seed per variant, whose rows are exploratory (numbers, no verdict); five at
+  ``full``.
 - ``ablation_iterations``: equal to ``iterations``, so that the full model's runs are reused as the
   ablation's first seeds.
 - ``rgbd_runs``: beyond the thesis; 0: no RGB-D rows; fewer than ``runs``: exploratory.
 - ``width``: the thesis's modules have 256 channels there.
 - ``score_threshold``: the detector score from which a box is an object for the relationship
-  modules. None: the best box F1 on the held-out training scenes.
+  modules. None: chosen by ``graph_threshold``.
+- ``graph_threshold``: ``end_to_end`` (issue 46): the threshold of a grid (every other value of the
+  detector's grid, and the box-F1 one) at which the ground-truth-trained GN's runs reach the best
+  mean edge F1 with the detector's boxes on the validation scenes, the quantity the chapter
+  reports; ``box_f1``: the best box F1 on the held-out training scenes, the rule of earlier builds.
+  Both thresholds are recorded, with the end-to-end F1 and the obstructed recall at each.
 - ``workers``: processes that simulate the scenes, and train the detectors and the relationship
   runs side by side, one thread each.
 
@@ -53,16 +66,18 @@ Parameters of notebook 09, in more words:
 
 from __future__ import annotations
 
-from typing import Callable
-
-from ..claims import REVISIONS, Claim, stated
+from ..claims import REVISIONS, Claim
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
 from ..typed_results import comparisons, mapping
 from ..stats import Comparison
-from ..style import span
 from .picking.policies import POLICIES
+# what notebook 03's claims read, and their δ
+from .relationship_claims import (box_gap_ours, box_gap_verdict, ceiling, ceiling_ours, ceiling_secondary,
+                                  detections_ours, gn_ours, gn_primary, gn_secondary, mix_ours, trained_on,
+                                  trained_secondary, DETECTORS_NOTE, F1_DELTA, F1_DELTA_REASON, RATIO_DELTA,
+                                  RATIO_DELTA_REASON)
 # the typed views of their metrics, importable from here too (some only re-exported)
-from .result_types import (ArmScores, DetectionTrained, EndToEnd, GapSteps, PolicyScores,  # noqa: F401
+from .result_types import (ArmScores, DetectionTrained, EndToEnd, GapSteps, GraphThreshold, PolicyScores,  # noqa: F401
                            PredictorScores, RunScores, SceneStatistics, StepScore, TransferShare)
 
 
@@ -95,7 +110,10 @@ BIN_SCENES = Chapter(
         "image_size": Param(int, smoke=128, book=256, full=256, low=64, high=1024, help="rendered image side in pixels"),
         "n_physical": Param(int, smoke=2, book=12, full=200, low=0,
                             help="scenes per family also labelled by lifting each object"),
-        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64, help="processes simulating scenes in parallel"),
+        # one worker's peak memory (MiB), about twice what was measured: a shard of 8 scenes simulated in a
+        # forked child peaks at 109 MiB (128 px) and 141 MiB (256 px) resident (os.wait4's ru_maxrss)
+        "workers": Param.workers(smoke_mib=300, book_mib=300, full_mib=300,
+                                 help="processes simulating scenes (default: the cores this process may use, capped by memory)"),
     },
     options={"data_dir": DATA_DIR},
     metrics={
@@ -122,83 +140,10 @@ BIN_SCENES = Chapter(
 
 # --------------------------------------------------------------------------- 03: relationship models
 
-def _mean(values) -> float:
-    return sum(values) / len(values)
-
-
-def _box_gap_ours(m) -> str:
-    f = m.f1
-    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn'].test_gt_boxes):.3f} with GT boxes vs "
-                     f"{_mean(f[family]['gn'].test_pred_boxes):.3f} with predicted boxes" for family in f)
-
-
-def _box_gap_verdict(m) -> str:
-    return "; ".join(f"`{family}`: " + stated(c["gn_gt_vs_pred_boxes"], "F1")
-                     for family, c in m.comparisons.items())
-
-
-def _gn_ours(family: str) -> Callable:
-    def ours(m) -> str:
-        gn, baseline, c = m.f1[family]["gn"], m.f1[family]["baseline"], m.comparisons[family]
-        return (f"`{family}`, test F1 with predicted boxes: GN {span(gn.test_pred_boxes)} vs baseline "
-                f"{span(baseline.test_pred_boxes)}; with GT boxes {span(gn.test_gt_boxes)} vs "
-                f"{span(baseline.test_gt_boxes)}, {stated(c['f1_gt_boxes'], 'F1')}; "
-                f"AP (GT boxes) {span(gn.test_ap_gt_boxes)} vs {span(baseline.test_ap_gt_boxes)}")
-    return ours
-
-
-def _gn_primary(family: str) -> Callable:
-    # run k of both models shares seed k and the test scenes: paired by run and by scene
-    return lambda m: m.comparisons[family]["f1_pred_boxes"]
-
-
-def _gn_secondary(family: str) -> Callable:
-    return lambda m: {"GN − baseline, ground-truth boxes": m.comparisons[family]["f1_gt_boxes"]}
-
-
-def _ceiling_ours(m) -> str:
-    f = m.f1
-    return "; ".join(f"`{family}`: GN {_mean(f[family]['gn'].test_pred_boxes):.3f} against a perfect module's "
-                     f"{m.trivial[family]['pred']['oracle'].f1:.3f} on the same detector boxes" for family in f)
-
-
-def _ceiling(family: str) -> Callable:
-    return lambda m: m.comparisons[family]["ceiling_vs_gn_pred_boxes"]
-
-
-def _ceiling_secondary(m) -> dict:
-    return {f"`{family}`": c["ceiling_vs_gn_pred_boxes"] for family, c in m.comparisons.items() if family != "bin"}
-
-
-def _detections_ours(m) -> str:
-    def arm(family: str, name: str) -> str:
-        return f"{_mean(m.detection_trained[family].arms[name].test_pred_boxes):.3f}"
-    return "; ".join(f"`{family}`: GN {arm(family, 'gn/detections')} trained on detections vs "
-                     f"{arm(family, 'gn/gt')} on ground truth, both with the detector's boxes"
-                     for family in m.detection_trained)
-
-
-def _detections(family: str) -> Callable:
-    return lambda m: m.detection_trained[family].comparisons["gn_detections_vs_gt"]
-
-
-def _detections_secondary(m) -> dict:
-    return {f"`{family}`" + ("" if name.startswith("gn_detections") else f", {name.split('_')[0]}, "
-                             f"{name.split('_')[1]}"): c
-            for family, t in m.detection_trained.items() for name, c in t.comparisons.items()
-            if (family, name) != ("bin", "gn_detections_vs_gt") and c.verdict != "exploratory"}
-
-
 def _prepare_source(params: dict) -> dict:
     from .sources import prepare_run  # the chapter object stays light: no torch at import
 
     return prepare_run(params)
-
-
-# δ of every F1 claim of notebook 03, declared on 2026-12-16 with a reason that cites no result (claims.DECLARED_WHEN)
-F1_DELTA = 0.03
-F1_DELTA_REASON = ("3 F1 points: about one edge decision in thirty, the smallest gain that would change the "
-                   "picking order of a typical cluttered scene of 10-20 edges")
 
 
 RELATIONSHIP_MODELS = Chapter(
@@ -206,12 +151,12 @@ RELATIONSHIP_MODELS = Chapter(
     title="The VMRN-like baseline against the graph network (Sections 3.4-3.6)",
     thesis_chapter=3,
     params={
-        "n_scenes": Param(int, smoke=16, book=240, full=5000, low=8, high=999_999,
+        "n_scenes": Param(int, smoke=16, book=300, full=5000, low=8, high=999_999,
                           help="scenes per family (the data sets of notebook 02); the last n_val + n_test are held out"),
         "image_size": Param(int, smoke=128, book=256, full=256, low=64, high=1024, help="rendered image side in pixels"),
         "n_val": Param(int, smoke=3, book=40, full=500, low=1, high=999_999,
                        help="validation scenes per family (before the test scenes): curves and decision thresholds"),
-        "n_test": Param(int, smoke=3, book=40, full=500, low=1, high=999_999,
+        "n_test": Param(int, smoke=3, book=100, full=500, low=1, high=999_999,
                         help="test scenes per family (the last ones): every reported score; nothing is chosen on them"),
         "families": Param(str, smoke="bin,table", book="bin,table", full="bin,table",
                           help="families trained and compared, bin and/or table, separated by commas (the thesis: two)"),
@@ -225,8 +170,9 @@ RELATIONSHIP_MODELS = Chapter(
                              help="the detector's peak learning rate at batch 4 (SGD, warm-up, cosine)"),
         "detector_precision": Param(str, smoke="fp32", book="fp32", full="fp32", choices=("auto", "bf16", "fp32"),
                                     help="arithmetic of the detector's training: fp32 | bf16 (mixed precision) | auto"),
-        "detector_threads": Param(int, smoke=1, book=2, full=1, low=1, high=64,
-                                  help="torch threads of each detector's training (part of its cache key)"),
+        "detector_threads": Param.threads(jobs=lambda p: 1 + (p["rgbd_runs"] > 0),  # the detectors trained
+                                          smoke=1, book=2, full=1, help="torch threads of each detector (default: "
+                                          "cores, ≤ workers / detectors, ≤ the profile's)"),
         "detector_holdout": Param(int, smoke=2, book=16, full=200, low=1, high=999_999,
                                   help="training scenes per family held out from "
                                   "the detector: its curve and score threshold"),
@@ -234,12 +180,14 @@ RELATIONSHIP_MODELS = Chapter(
                               help="IoU of the detector's box NMS (None: the best held-out AP of 0.5, 0.6, 0.7)"),
         "detector_folds": Param(int, smoke=2, book=2, full=2, low=2, high=10,
                                 help="cross-fitting folds: a detector per fold finds the boxes of the fold's scenes"),
-        "fold_iterations": Param(int, smoke=4, book=750, full=20000, low=1,
-                                 help="training batches of each fold detector (book: half the headline detector's)"),
+        "fold_iterations": Param(int, smoke=4, book=1500, full=20000, low=1,
+                                 help="training batches of each fold detector (the headline detector's)"),
         "detection_runs": Param(int, smoke=1, book=5, full=5, low=0, high=50,
                                 help="seeds of each model trained on the cross-fitted detections, per family (0: none)"),
-        "mix_runs": Param(int, smoke=1, book=1, full=5, low=0, high=50, help="seeds of the GN trained on ground-truth "
+        "mix_runs": Param(int, smoke=1, book=5, full=5, low=0, high=50, help="seeds of the GN trained on ground-truth "
                           "and detected boxes together, per family (0: none)"),
+        "baseline_detection_runs": Param(int, smoke=1, book=0, full=5, low=0, high=50,
+                                         help="seeds of the baseline trained on the cross-fitted detections (0: none)"),
         "fragment_pixels": Param(int, smoke=100, book=100, full=100, low=0, high=65_536,
                                  help="objects under this many visible pixels (256 "
                                  "x 256): ignored in the detector loss (0: none)"),
@@ -249,8 +197,8 @@ RELATIONSHIP_MODELS = Chapter(
                                      "ablation variant (equal to iterations: runs reused)"),
         "runs": Param(int, smoke=1, book=5, full=5, low=1, high=50,
                       help="seeds of each relationship model per family (the thesis: 3 and 2)"),
-        "ablation_runs": Param(int, smoke=2, book=5, full=5, low=1, high=50,
-                               help="seeds of each of the 2^3 ablation variants"),
+        "ablation_runs": Param(int, smoke=2, book=1, full=5, low=1, high=50,
+                               help="seeds of each of the 2^3 ablation variants (one seed: exploratory rows)"),
         "rgbd_runs": Param(int, smoke=1, book=0, full=5, low=0, high=50, help="seeds of each model on the RGB-D "
                            "detector's maps, beyond the thesis (0: no RGB-D rows)"),
         "checkpoints": Param(int, smoke=2, book=5, full=20, low=1, high=1000,
@@ -262,14 +210,20 @@ RELATIONSHIP_MODELS = Chapter(
         "imbalance": Param(str, smoke="ratio", book="ratio", full="ratio", choices=("ratio", "sqrt", "none"),
                            help="loss weight of positive pairs: the negative/positive ratio, its square root, or 1"),
         "score_threshold": Param(float, smoke=None, book=None, full=None, low=0.0, high=1.0, optional=True,
-                                 help="detector score from which a box is an object (None: the best held-out box F1)"),
+                                 help="detector score from which a box is an object (None: chosen by graph_threshold)"),
+        "graph_threshold": Param(str, smoke="end_to_end", book="end_to_end", full="end_to_end",
+                                 choices=("end_to_end", "box_f1"), help="rule of the detector's score threshold: "
+                                 "end_to_end (validation edge F1) | box_f1"),
         "timing_objects": Param(str, smoke="2,4", book="2,4,8,12,16,20,25,30", full="2,4,8,12,16,20,25,30",
                                 help="object counts of the prediction-time scenes, "
                                 "integers in [2, 60] separated by commas"),
         "n_physical": Param(int, smoke=1, book=8, full=100, low=0, high=10_000,
                             help="held-out scenes per family also labelled by lifting each object"),
-        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
-                         help="processes simulating scenes and training the detectors and models, one thread each"),
+        # one worker's peak memory (MiB): the detector's training step at book (256 px, width 48, batch 4,
+        # one thread) peaks at 652 MiB in a forked child (os.wait4's ru_maxrss), a scene shard at 141 MiB;
+        # declared above it for the scenes a job holds (book: about 0.4 GB of images a family; full: 20 x)
+        "workers": Param.workers(smoke_mib=1000, book_mib=1500, full_mib=4000,
+                                 help="processes side by side (default: the cores this process may use, capped by memory)"),
     },
     constraints=(
         Constraint(lambda p: p["n_val"] + p["n_test"] + p["detector_holdout"] <= p["n_scenes"] - 4,
@@ -279,12 +233,13 @@ RELATIONSHIP_MODELS = Chapter(
         Constraint(lambda p: p["ablation_family"] in p["families"].split(","), "ablation_family must be one of families", ('ablation_family', 'families')),
         Constraint(lambda p: p["checkpoints"] <= p["iterations"], "checkpoints must be at most iterations", ('checkpoints', 'iterations')),
         Constraint(lambda p: counts_ok(p["timing_objects"], 2, 60), "timing_objects must be integers in [2, 60] separated by commas", ('timing_objects',)),
-        Constraint(lambda p: p["detector_threads"] * (1 + (p["rgbd_runs"] > 0)) <= p["workers"],
-         "detector_threads times the detectors trained (2 with rgbd_runs > 0, else 1) may not exceed workers: two "
-         "torch processes that share cores slow each other many times over", ('detector_threads', 'rgbd_runs', 'workers')),
-        Constraint(lambda p: max(p["detection_runs"], p["mix_runs"]) <= p["runs"], "detection_runs and mix_runs must be "
-                   "at most runs (each is paired with the ground-truth-trained run of its seed)",
-                   ('detection_runs', 'mix_runs', 'runs')),
+        Constraint(lambda p: p["detector_threads"] * min(1 + (p["rgbd_runs"] > 0), p["workers"]) <= p["workers"],
+         "detector_threads times the detectors trained side by side (2 with rgbd_runs > 0, else 1; at most workers) "
+         "may not exceed workers: two torch processes that share cores slow each other many times over",
+         ('detector_threads', 'rgbd_runs', 'workers')),
+        Constraint(lambda p: max(p["detection_runs"], p["mix_runs"], p["baseline_detection_runs"]) <= p["runs"],
+                   "detection_runs, mix_runs and baseline_detection_runs must be at most runs (each is paired with "
+                   "the ground-truth-trained run of its seed)", ('detection_runs', 'mix_runs', 'baseline_detection_runs', 'runs')),
         Constraint(lambda p: p["rgbd_runs"] <= p["runs"], "rgbd_runs must be at most runs (each RGB-D run is paired with the RGB run of its seed)", ('rgbd_runs', 'runs')),
     ),
     options={
@@ -317,6 +272,12 @@ RELATIONSHIP_MODELS = Chapter(
         "by_difficulty": Field(dict, "F1 on the edges of each difficulty tag, per family and model"),
         "physical": Field(dict, "per family: the models' scores against the lift label"),
         "inference_time_vs_n": Field(dict, "prediction time against the object count, and its power-law fit"),
+        "graph_threshold": Field(dict, "per family: the detector score threshold the relationship modules receive boxes "
+                                 "from (the GT-trained GN's best validation edge F1, the best held-out box F1, or "
+                                 "given), and at each rule's threshold the GN's end-to-end F1 on validation and test, "
+                                 "the box F1, the obstructed recall and the boxes kept", parse=mapping(GraphThreshold.from_dict)),
+        "detections_first_declared": Field((dict, type(None)), "the GN trained on detections − on ground truth as "
+                                           "first declared (F1 difference, `bin`; None: not run)"),
         "fold_detectors": Field(dict, "the cross-fitting detectors: training scenes, iterations, seconds, held-out AP, "
                                 "NMS and score threshold"),
         "detection_trained": Field(dict, "per family and arm (model/training boxes): test F1 of every run with both "
@@ -335,7 +296,7 @@ RELATIONSHIP_MODELS = Chapter(
         Claim(key="pred_boxes_lower_f1", where="§3.6, Figs 3.9–3.10", statement="F1 with predicted boxes lies far "
               "below F1 with ground-truth boxes (ours: the graph network on the test scenes, both kinds of boxes). The "
               "metric counts the detector's misses as edge errors, so this holds by construction (notebook 01).",
-              thesis="large gap between GT-box and predicted-box F1", ours=_box_gap_ours, verdict=_box_gap_verdict,
+              thesis="large gap between GT-box and predicted-box F1", ours=box_gap_ours, verdict=box_gap_verdict,
               kind="design"),
         Claim(key="gap_not_only_detector", where="§3.6, the gap's causes", statement="The gap is not the detector's "
               "alone: on the same detector boxes the graph network trained on ground-truth boxes stays below a perfect "
@@ -343,36 +304,49 @@ RELATIONSHIP_MODELS = Chapter(
               "primary, `table` secondary). No module beats a perfect one, so the direction holds by construction and "
               "the size alone is judged: agrees only when the whole interval lies above δ; negligible would mean the "
               "GN reaches the ceiling within δ.",
-              thesis="one cause among several", ours=_ceiling_ours, short="perfect module − GN, detector's boxes",
-              primary=_ceiling("bin"), primary_label="perfect module − GN, `bin`", secondary=_ceiling_secondary,
+              thesis="one cause among several", ours=ceiling_ours, short="perfect module − GN, detector's boxes",
+              primary=ceiling("bin"), primary_label="perfect module − GN, `bin`", secondary=ceiling_secondary,
               unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON,
               direction_by_construction=True, revisions=REVISIONS["gap_not_only_detector"]),
         Claim(key="detections_close_gap", where="§3.6, the gap's causes: training boxes",
               statement="Training the relationship modules on the boxes the detector finds on the training scenes "
               "(cross-fitted: by a detector that never saw them) instead of ground-truth boxes raises the GN's F1 with "
               "the detector's boxes on the test scenes, since the thesis names the mismatch between training and test "
-              "boxes as one cause of the gap (ours: `bin` primary; `table` and the baseline secondary).",
-              thesis="named as a cause, not tested", ours=_detections_ours, kind="beyond",
-              short="GN, detection- − GT-trained, detector's boxes", primary=_detections("bin"),
-              primary_label="GN trained on detections − on ground truth, `bin`", secondary=_detections_secondary,
-              unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON),
+              "boxes as one cause of the gap (ours: ln of the ratio of the two F1s, `bin` primary; `table` and the "
+              "baseline secondary). " + DETECTORS_NOTE,
+              thesis="named as a cause, not tested", ours=detections_ours, kind="beyond",
+              short="GN, detection- / GT-trained, detector's boxes", primary=trained_on("gn_detections_vs_gt", "bin"),
+              primary_label="ln(F1 of the GN trained on detections / on ground truth), `bin`",
+              secondary=trained_secondary("gn_detections_vs_gt"), unit="ln F1 ratio", smallest_effect=RATIO_DELTA,
+              smallest_effect_reason=RATIO_DELTA_REASON, revisions=REVISIONS["detections_close_gap"]),
+        Claim(key="mix_closes_gap", where="§3.6, the gap's causes: training boxes (mix)",
+              statement="Training the GN on the ground-truth boxes and the cross-fitted detections of the training "
+              "scenes together raises its F1 with the detector's boxes on the test scenes over training on "
+              "ground-truth boxes alone: the same question as training on detections only, without removing the "
+              "positive labels of the pairs the detector misses (ours: ln of the ratio of the two F1s, `bin` "
+              "primary, `table` secondary). " + DETECTORS_NOTE,
+              thesis="named as a cause, not tested", ours=mix_ours, kind="beyond",
+              short="GN, mix- / GT-trained, detector's boxes", primary=trained_on("gn_mix_vs_gt", "bin"),
+              primary_label="ln(F1 of the GN trained on ground truth and detections / on ground truth), `bin`",
+              secondary=trained_secondary("gn_mix_vs_gt"), unit="ln F1 ratio", smallest_effect=RATIO_DELTA,
+              smallest_effect_reason=RATIO_DELTA_REASON),
         Claim(key="gn_beats_baseline_bin", where="§3.6, Fig 3.9", statement="The graph network beats the VMRN-like "
               "baseline in F1 with predicted boxes on synthetic bins (ours: on test scenes, thresholds chosen on "
-              "validation).", thesis="GN above baseline over 10^5 iterations", ours=_gn_ours("bin"),
-              short="GN − baseline (bin)", primary=_gn_primary("bin"), primary_label="predicted boxes",
-              secondary=_gn_secondary("bin"), unit="F1", smallest_effect=F1_DELTA,
+              "validation).", thesis="GN above baseline over 10^5 iterations", ours=gn_ours("bin"),
+              short="GN − baseline (bin)", primary=gn_primary("bin"), primary_label="predicted boxes",
+              secondary=gn_secondary("bin"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON, revisions=REVISIONS["gn_beats_baseline_bin"]),
         Claim(key="gn_beats_baseline_table", where="§3.6, Fig 3.10", statement="On the second data set (VMRD) the "
               "graph network is at least modestly better (our stand-in: the table family).",
-              thesis="modest improvement", ours=_gn_ours("table"), short="GN − baseline (table)",
-              primary=_gn_primary("table"), primary_label="predicted boxes", secondary=_gn_secondary("table"),
+              thesis="modest improvement", ours=gn_ours("table"), short="GN − baseline (table)",
+              primary=gn_primary("table"), primary_label="predicted boxes", secondary=gn_secondary("table"),
               unit="F1", smallest_effect=F1_DELTA, smallest_effect_reason=F1_DELTA_REASON,
               revisions=REVISIONS["gn_beats_baseline_table"]),
         Claim(key="gn_beats_baseline_vmrd", where="§3.6, Fig 3.10 (VMRD)", statement="On VMRD itself (a researcher's "
               "run of notebook 03 with data_source = vmrd) the graph network is at least modestly better.",
-              thesis="modest improvement", notebook="03_relationship_models-vmrd", ours=_gn_ours("vmrd"),
-              short="GN − baseline (VMRD)", primary=_gn_primary("vmrd"), primary_label="predicted boxes",
-              secondary=_gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
+              thesis="modest improvement", notebook="03_relationship_models-vmrd", ours=gn_ours("vmrd"),
+              short="GN − baseline (VMRD)", primary=gn_primary("vmrd"), primary_label="predicted boxes",
+              secondary=gn_secondary("vmrd"), unit="F1", smallest_effect=F1_DELTA,
               smallest_effect_reason=F1_DELTA_REASON, revisions=REVISIONS["gn_beats_baseline_vmrd"], optional=True),
     ),
     jobs=True,  # the detectors and every relationship run are jobs of thesislib.jobs
@@ -424,8 +398,10 @@ PICKING_ORDER = Chapter(
                               help="simulation steps (240 a second) the scene settles after each removal"),
         "max_picks": Param(int, smoke=30, book=30, full=30, low=0, high=1000,
                            help="removals before the target is lifted, at most"),
-        "workers": Param(int, smoke=2, book=2, full=2, low=1, high=64,
-                         help="episode jobs played side by side, one thread each"),
+        # one worker's peak memory (MiB), not measured as a whole episode job: a job holds notebook 03's
+        # detector and models (its training step peaks at 652 MiB) and one scene's simulation (141 MiB)
+        "workers": Param.workers(smoke_mib=1000, book_mib=1500, full_mib=1500,
+                                 help="episode jobs side by side (default: the cores this process may use, capped by memory)"),
     },
     constraints=(
         Constraint(lambda p: p["n_scenes"] <= _notebook_03(p["profile"], "n_test"),

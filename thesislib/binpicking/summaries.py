@@ -110,6 +110,19 @@ def _gap_line(family: str, arm: str, g: dict, ceiling: float, gt_box_f1: float) 
             + ("is within reach" if of_ceiling >= 0.6 else "needs a better module on ground-truth boxes") + ".")
 
 
+def _graph_threshold_line(family: str, g: dict) -> str:
+    """Where the relationship modules receive the detector's boxes from: the chosen score threshold,
+    and both rules' thresholds with the GN's end-to-end F1 on validation (the choice) and on test,
+    and the obstructed recall on test."""
+    at = lambda e: (f"{e['threshold']:g} (end-to-end F1 {e['val_end_to_end_f1']:.3f} on validation, "
+                    f"{e['end_to_end_f1']:.3f} on test; obstructed recall "
+                    + ("—" if e["obstructed_recall"] is None else f"{e['obstructed_recall']:.0%}") + ")")
+    how = {"end_to_end": "the best end-to-end F1 of the GN on validation", "box_f1": "the best box F1 on held-out "
+           "training scenes", "given": "given"}[g["chosen"]]
+    return (f"- `{family}`: the relationship modules receive the detector's boxes from score {g['threshold']:g} "
+            f"({how}); by end-to-end F1 {at(g['end_to_end'])}, by box F1 {at(g['box_f1'])}.")
+
+
 def _scale_line(family: str, curves: list[dict]) -> str:
     """What the GN's learning curves say of scale: its training and validation F1 (ground-truth
     boxes, means over runs) at the first checkpoint after the start and at the end. A validation F1
@@ -165,6 +178,8 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
                round(np.mean(f1['gn']['test_pred_boxes_no_fragments']), 3) != round(mean_of(family, 'gn', 'test_pred_boxes'), 3)
                else "leaving the fragments out would not change it." if fragments
                else "fragments are not known for this source."))
+        if family in metrics.get("graph_threshold", {}):
+            lines.append(_graph_threshold_line(family, metrics["graph_threshold"][family]))
         if family in metrics.get("end_to_end", {}):
             e, c = metrics["end_to_end"][family], metrics["detection_trained"][family]["comparisons"]
             share = lambda x, target: "—" if x is None else f"{x:.0%} (target {target:.0%}: {'met' if x >= target else 'not met'})"
@@ -173,8 +188,11 @@ def relationship_models(metrics: dict, params: dict, fragments: bool, device: st
                 f"{e['pred_box_f1']:.3f} with the detector's boxes: {share(e['share_of_gt_box_f1'], 0.5)} of the GN's "
                 f"{e['gt_box_f1']:.3f} with ground-truth boxes and {share(e['share_of_ceiling'], 0.6)} of the perfect "
                 f"module's {e['ceiling']:.3f}; the detector's kept boxes find {share(e['obstructed_recall'], 0.65)} of "
-                "the obstructed objects. Trained on the cross-fitted detections instead of ground truth, the GN "
-                + (_stated(c["gn_detections_vs_gt"]) if "gn_detections_vs_gt" in c else "was not trained") + ".")
+                "the obstructed objects. Against the GN trained on ground truth, ln of the ratio of their F1s "
+                "with the detector's boxes: trained on the cross-fitted detections instead, "
+                + (_stated(c["gn_detections_vs_gt"]) if "gn_detections_vs_gt" in c else "not trained")
+                + "; on both kinds of boxes, "
+                + (_stated(c["gn_mix_vs_gt"]) if "gn_mix_vs_gt" in c else "not trained") + ".")
         lines.append(_scale_line(family, metrics["curves"][family]["gn"]))
         gaps = metrics.get("gap_steps", {}).get(family, {})
         for arm, g in gaps.items():  # the target's denominator: the ground-truth-trained GN with ground-truth boxes

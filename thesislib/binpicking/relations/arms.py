@@ -70,7 +70,7 @@ class Arm:
 ARMS: tuple[Arm, ...] = (
     Arm("baseline", curves=True),  # the thesis's two models, on ground-truth boxes
     Arm("gn", curves=True),
-    Arm("baseline", "detections", runs="detection_runs", exploratory_below=(2,)),
+    Arm("baseline", "detections", runs="baseline_detection_runs", exploratory_below=(2,)),
     Arm("gn", "detections", runs="detection_runs", exploratory_below=(2,)),
     Arm("gn", "mix", runs="mix_runs", exploratory_below=(2, "detection_runs")),
 )

@@ -5,6 +5,8 @@ one module per idea:
   and the comparisons of the ground-truth-trained models (no model is run);
 - :mod:`~thesislib.binpicking.report.arms` -- the arms of
   :data:`~thesislib.binpicking.relations.arms.ARMS` compared, and the end-to-end headline;
+- :mod:`~thesislib.binpicking.report.graph_threshold` -- the detector score threshold chosen for the
+  graph (end-to-end F1 on validation) and both thresholds' numbers;
 - :mod:`~thesislib.binpicking.report.tables` and :mod:`~thesislib.binpicking.report.figures` -- what
   the notebook shows.
 
@@ -23,8 +25,11 @@ from ..relations.gap import (gap_analysis, GAP_STEPS, GAP_STEP_NAMES, gap_record
 from .scores import (Detected, ablation_results, detector_results, fold_metrics, main_run_metrics, parameter_counts,
                      rgbd_results, trivial_and_coverage, visibility_recall, BOX_KINDS, data_summary, detector_scores, obstructed_recall, visibility_bins,
                      recall_by_visibility, run_metrics, family_comparisons, rgbd_metrics)
-from .arms import (PRIMARY_ARM, comparison_key, arm_scores, family_arms, exploratory_arms, detection_comparisons, end_to_end,
-                   end_to_end_metrics)
+from .arms import (PRIMARY_ARM, PRIMARY_ARMS, SCALES, comparison_key, arm_scores, family_arms, exploratory_arms,
+                   detection_comparisons, compare_f1_log_ratio, end_to_end, end_to_end_metrics,
+                   first_declared_detections)
+from .graph_threshold import (GRAPH_RULES, GRAPH_ARM, ChosenThreshold, graph_thresholds, threshold_entry,
+                              graph_threshold_table, graph_threshold_lines)
 from .tables import (MODEL_NAMES, input_name, detector_table, detector_line, fold_line, runs_table,
                      COMPARISON_NAMES, detection_table, error_table, gap_table, transfer_table,
                      unassigned_table, comparisons_table, rgbd_table, ablation_tables, metric_rows,
