@@ -255,7 +255,7 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
     "detections_close_gap": (
         Declaration(measured="GN trained on detections − on ground truth, F1 difference with the detector's boxes, "
                     "`bin` (runs and scenes paired)", comparator="the GN trained on ground truth", since=FIRST_DELTAS,
-                    revised_in="issue 46", reason="revised after book runs had computed it: one δ in F1 points is a "
+                    revised_in="435f823", reason="revised after book runs had computed it: one δ in F1 points is a "
                     "different share of the score under different detectors, so the ln F1 ratio (δ = ln 1.25), with "
                     "fold detectors at the headline's iterations and the score threshold chosen for the graph",
                     primary=_reads("detections_first_declared"), smallest_effect=0.03,
