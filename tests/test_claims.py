@@ -278,7 +278,7 @@ def test_every_revision_names_what_it_declared_and_the_commit_that_revised_it():
     assert [d.revised_in for d in revised["better_graph_picks_better"].revisions] == ["05e1f4e", "c441913"]
     assert [d.revised_in for d in revised["views_under_unseen_cameras"].revisions] == ["05e1f4e", "e4028f4"]
     assert [d.revised_in for d in revised["pixels_help_distance"].revisions] == ["242fa5d", "05e1f4e", "3e1f0ec"]
-    assert [d.revised_in for d in revised["gap_not_only_detector"].revisions] == ["3e1f0ec"]
+    assert [d.revised_in for d in revised["gap_not_only_detector"].revisions] == ["3e1f0ec", "fb20d8c"]
     # every primary that had intervals before 2026-12-16 says that its δ came after them ("no δ" → δ at 05e1f4e)
     no_delta_first = {key for key, c in revised.items()
                       if any(d.revised_in == "05e1f4e" and d.smallest_effect is None for d in c.revisions)}

@@ -252,11 +252,16 @@ def test_the_glue_records_both_thresholds_and_rebuilds_every_run_and_record_at_t
     for rule in ("end_to_end", "box_f1"):
         graph = report.graph_thresholds(main, detected, {"score_threshold": None, "graph_threshold": rule}, nb)
         g = graph.info["bin"]
-        assert g["end_to_end"]["threshold"] == choose_graph_threshold(g["grid"], g["val_f1_by_threshold_runs"],
-                                                                      0.5)["threshold"]
-        assert g["end_to_end"]["val_end_to_end_f1"] == pytest.approx(max(g["val_f1_by_threshold"]))
+        # chosen from both models on ground-truth boxes, each model's mean over its runs weighted equally
+        assert g["chosen_from"] == ["gn/gt", "baseline/gt"] and set(g["val_f1_by_threshold_runs"]) == set(g["chosen_from"])
+        per_model = [np.mean(v, axis=0) for v in g["val_f1_by_threshold_runs"].values()]
+        assert g["end_to_end"]["threshold"] == choose_graph_threshold(g["grid"], per_model, 0.5)["threshold"]
+        assert g["val_f1_by_threshold"] == pytest.approx(list(np.mean(per_model, axis=0)))
+        best = g["grid"].index(g["end_to_end"]["threshold"])
+        assert g["val_f1_by_threshold"][best] == pytest.approx(max(g["val_f1_by_threshold"]))
         assert g["box_f1"]["threshold"] == 0.5 and g["runs"] == 2 and g["arm"] == "gn/gt"
-        assert g["box_f1"]["val_end_to_end_f1"] == pytest.approx(g["val_f1_by_threshold"][g["grid"].index(0.5)])
+        gn_at_half = np.mean([r[g["grid"].index(0.5)] for r in g["val_f1_by_threshold_runs"]["gn/gt"]])
+        assert g["box_f1"]["val_end_to_end_f1"] == pytest.approx(gn_at_half)  # the record shows the GN's numbers
         assert g["chosen"] == rule and graph.thresholds["bin"] == g[rule]["threshold"] == g["threshold"]
         t = graph.thresholds["bin"]
         assert graph.records["bin"]["score_threshold"] == t

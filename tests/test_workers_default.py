@@ -82,7 +82,9 @@ def test_workers_make_no_run_custom(notebook, monkeypatch):
     ch = chapter(notebook)
     for workers in (None, 1, 3):
         params = ch.resolve("book", workers=workers)
-        assert custom_changes(notebook, params) == {}, workers
+        # one worker leaves notebook 03's detector one thread, below book's 2: another detector, a custom run
+        fewer_threads = {"detector_threads": 1} if workers == 1 and "detector_threads" in params else {}
+        assert custom_changes(notebook, params) == fewer_threads, workers
 
 
 def test_the_results_file_records_the_workers_and_detector_threads_used(tmp_path, monkeypatch):

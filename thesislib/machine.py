@@ -11,9 +11,12 @@ resident memory of one worker at each profile, measured (its chapter module says
 the detectors that train side by side, at most the profile's own count (so that more cores never
 change a detector).
 
-How many workers run never changes a result (the workers tests, ``tests/test_workers*.py``):
-``workers`` is no part of what makes a run custom nor of any cache key, and every results file
-records the workers it used (``provenance["machine"]``).
+How many workers run never changes a result of the runs they share out (the workers tests,
+``tests/test_workers*.py``): ``workers`` is no part of what makes a run custom nor of any cache key,
+and every results file records the workers it used (``provenance["machine"]``). A detector's
+threads do change its numbers, so ``detector_threads`` below the profile's own count (a machine
+with fewer cores, fewer ``workers``, less memory) makes the run custom
+(:func:`thesislib.results.custom_changes`).
 """
 
 from __future__ import annotations

@@ -206,15 +206,19 @@ class Comparison:
         """The inverse of :meth:`as_dict` after a results file's round trip, where an unbounded
         interval's ``-inf`` / ``+inf`` were written as ``None`` (JSON has no infinities); a file
         written before δ, Δ, the degrees of freedom, the variance parts, the per-seed differences or
-        the failed runs were recorded reads them as ``None``."""
+        the failed runs were recorded reads them as ``None``; a non-finite effect (written as ``None``)
+        reads as ``nan``."""
         n = d["n"] if isinstance(d["n"], int) else tuple(d["n"])
         low = -np.inf if d["low"] is None else float(d["low"])
         high = np.inf if d["high"] is None else float(d["high"])
         optional = lambda key: None if d.get(key) is None else float(d[key])
-        differences = None if d.get("run_differences") is None else tuple(float(x) for x in d["run_differences"])
+        # a non-finite effect or difference (a log ratio with one score 0) was written as None too: nan
+        differences = None if d.get("run_differences") is None else tuple(np.nan if x is None else float(x)
+                                                                          for x in d["run_differences"])
         failed = None if d.get("failed_runs") is None else tuple((f["arm"], int(f["run"]), f["reason"])
                                                                  for f in d["failed_runs"])
-        return cls(float(d["effect"]), low, high, n, int(d["items"]), d["verdict"], d["method"], float(d["confidence"]),
+        effect = np.nan if d["effect"] is None else float(d["effect"])
+        return cls(effect, low, high, n, int(d["items"]), d["verdict"], d["method"], float(d["confidence"]),
                    optional("smallest_effect"), optional("thesis_effect"), optional("dof"), optional("run_variance"),
                    optional("item_variance"), optional("interaction_variance"), differences, failed)
 

@@ -93,6 +93,9 @@ def _jobs_03(params, data):
     rgbd = pipeline.main_runs(params, folder("rgbd"), params["rgbd_runs"], curves=False) if "rgbd" in detectors else {}
     learns = params["detection_runs"] + params["mix_runs"] + params["baseline_detection_runs"] > 0
     folds = [Job(pipeline.fold_detector_job, s) for s in pipeline.fold_detector_specs(params, data)] if learns else []
+    # the runs on detections take the score threshold chosen for the graph, which the main runs decide
+    # (report.graph_thresholds): planned here at the detector's own, so their keys, and whether they are
+    # done, are only known after the main runs; the short sweep and rescore jobs are not listed
     trained = pipeline.detection_runs(params, folder("rgb"), [j.folder(data / "jobs") for j in folds]) if learns else {}
     unique = {job.key(): job for job in [*detectors.values(), *folds, *main.values(), *trained.values(),
                                          *ablation.values(), *rgbd.values()]}

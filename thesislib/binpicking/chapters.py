@@ -34,7 +34,7 @@ Parameters of notebook 03, in more words:
   held-out AP beside the headline's.
 - ``detection_runs``: seeds of each relationship model; 0: none; run k pairs with the
   ground-truth-trained run k.
-- ``mix_runs``: exploratory below ``detection_runs``' count.
+- ``mix_runs``: the primary of ``mix_closes_gap``; exploratory below two seeds.
 - ``baseline_detection_runs``: the baseline trained on detections, a secondary arm that no primary
   reads; 0 at ``book``, whose minutes go to the primaries first (issue 46), 5 at ``full``.
 - ``fragment_pixels``: objects with fewer visible pixels (at 256 x 256) are ignored regions of the
@@ -66,7 +66,8 @@ Parameters of notebook 09, in more words:
 
 from __future__ import annotations
 
-from ..claims import REVISIONS, Claim
+from ..claims import Claim
+from ..declarations import REVISIONS
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, counts_ok, names_ok, non_empty_path
 from ..typed_results import comparisons, mapping
 from ..stats import Comparison
@@ -312,8 +313,8 @@ RELATIONSHIP_MODELS = Chapter(
               statement="Training the relationship modules on the boxes the detector finds on the training scenes "
               "(cross-fitted: by a detector that never saw them) instead of ground-truth boxes raises the GN's F1 with "
               "the detector's boxes on the test scenes, since the thesis names the mismatch between training and test "
-              "boxes as one cause of the gap (ours: ln of the ratio of the two F1s, `bin` primary; `table` and the "
-              "baseline secondary). " + DETECTORS_NOTE,
+              "boxes as one cause of the gap (ours: ln of the ratio of the two F1s, `bin` primary; `table` and, where "
+              "baseline_detection_runs > 0, the baseline secondary). " + DETECTORS_NOTE,
               thesis="named as a cause, not tested", ours=detections_ours, kind="beyond",
               short="GN, detection- / GT-trained, detector's boxes", primary=trained_on("gn_detections_vs_gt", "bin"),
               primary_label="ln(F1 of the GN trained on detections / on ground truth), `bin`",

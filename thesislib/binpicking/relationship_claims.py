@@ -101,9 +101,10 @@ RATIO_DELTA_REASON = ("a quarter more F1 than the ground-truth-trained GN on the
                       "costs two more detectors, which a smaller gain would not repay")
 DETECTORS_NOTE = ("It rests on one headline detector and one pair of fold detectors: the interval covers the "
                   "relationship runs' seeds and the test scenes, not the detectors' own training. Each fold "
-                  "detector trains on half the detector's scenes, so the boxes it finds on training scenes are "
-                  "worse than the headline's on test scenes; that biases the comparison against the "
-                  "detection-trained arm.")
+                  "detector trains on half the detector's scenes; where its held-out AP is below the headline's "
+                  "(the notebook shows both), the boxes the arm learns from are worse than the test boxes, which "
+                  "biases the comparison against it; and the score threshold is chosen with the comparator among "
+                  "the models trained on ground truth, which, if anything, favours the comparator.")
 
 
 # δ of every F1 claim of notebook 03, declared on 2026-12-16 with a reason that cites no result (claims.DECLARED_WHEN)

@@ -118,9 +118,11 @@ class ThresholdScores(Record):
 class GraphThreshold(Record):
     """A family's detector score threshold for the relationship modules (``metrics["graph_threshold"][family]``):
     the ``rule`` asked (``end_to_end`` or ``box_f1``), the one ``chosen`` (or ``given``) and its
-    ``threshold``, each rule's :class:`ThresholdScores` (``given``: ``None`` unless a score threshold
-    was given), the ``grid`` and the GN runs' validation F1 at each of its thresholds (mean and per
-    run), the number of ``runs`` and their ``arm``."""
+    ``threshold``, each rule's :class:`ThresholdScores` of the GN (``arm``; ``given``: ``None`` unless
+    a score threshold was given), the ``grid``, the ground-truth-trained models the choice averaged
+    (``chosen_from``) and their validation F1 at each threshold of the grid (``val_f1_by_threshold``:
+    the mean of the models' means, what the choice read; ``val_f1_by_threshold_runs``: per model, each
+    run's), the number of ``runs`` per model."""
 
     rule: str
     chosen: str
@@ -130,9 +132,10 @@ class GraphThreshold(Record):
     given: ThresholdScores | None = field(_optional(ThresholdScores.from_dict))
     grid: list = field(numbers)
     val_f1_by_threshold: list = field(numbers)
-    val_f1_by_threshold_runs: list
+    val_f1_by_threshold_runs: dict
     runs: int
     arm: str
+    chosen_from: list
 
 
 @dataclass(frozen=True)

@@ -72,7 +72,7 @@ ARMS: tuple[Arm, ...] = (
     Arm("gn", curves=True),
     Arm("baseline", "detections", runs="baseline_detection_runs", exploratory_below=(2,)),
     Arm("gn", "detections", runs="detection_runs", exploratory_below=(2,)),
-    Arm("gn", "mix", runs="mix_runs", exploratory_below=(2, "detection_runs")),
+    Arm("gn", "mix", runs="mix_runs", exploratory_below=(2,)),  # a primary of its own: its own seeds decide
 )
 
 

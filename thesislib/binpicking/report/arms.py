@@ -59,9 +59,15 @@ def compare_f1_log_ratio(expected_better, expected_worse, *, confidence: float =
     e = estimate(effect, runs, items, confidence, run_mean=True)
     said = verdict(e.low, e.high, smallest_effect, thesis_effect) if runs > 1 else EXPLORATORY
     dof = float(runs - 1) if runs > 1 and np.isfinite(e.low) else None
+    # a run whose F1 is 0 in one arm only has no finite log ratio: flagged as failed (kept, never dropped)
+    everything = np.arange(items)
+    fa, fb = _pooled_f1(a, np.arange(runs), everything), _pooled_f1(b, np.arange(runs), everything)
+    failed = tuple((arm, int(r), "F1 0 on the test scenes, so the log ratio is infinite")
+                   for r in range(runs) for arm, mine, other in (("expected_better", fa, fb), ("expected_worse", fb, fa))
+                   if mine[r] == 0 and other[r] > 0)
     return Comparison(e.value, e.low, e.high, runs, items, said, "jackknife", float(confidence), smallest_effect,
                       thesis_effect, dof, e.run_variance, e.item_variance, e.interaction_variance,
-                      run_differences=e.run_values)
+                      run_differences=e.run_values, failed_runs=failed)
 
 
 def first_declared_detections(trained: Mapping[str, dict], family: str) -> dict | None:
@@ -70,7 +76,7 @@ def first_declared_detections(trained: Mapping[str, dict], family: str) -> dict 
     *difference* with the detector's boxes on ``family``'s test scenes (runs and scenes paired,
     95 %); ``None`` where the arm did not run. Stored beside today's log-ratio reading, so that the
     page shows both."""
-    from ...claims import REVISIONS
+    from ...declarations import REVISIONS
 
     declared = REVISIONS["detections_close_gap"][-1]
     effects = {"smallest_effect": declared.smallest_effect, "thesis_effect": declared.thesis_effect}
@@ -107,12 +113,12 @@ def family_arms(family: str, *runs) -> dict:
 def exploratory_arms(params: dict) -> tuple[str, ...]:
     """The arms of :data:`~thesislib.binpicking.relations.arms.ARMS` with fewer seeds than their
     comparisons need for a verdict (:meth:`~thesislib.binpicking.relations.arms.Arm.exploratory`):
-    the mix below ``detection_runs`` seeds, any arm on detections with a single run."""
+    any arm on detections with a single run."""
     return tuple(a.name for a in arm_table.ARMS if a.exploratory(params))
 
 
 def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] = (), primary: bool = True,
-                          confidence: float = 0.95, scale: str = "difference",
+                          confidence: float | Mapping[str, float] = 0.95, scale: str = "difference",
                           effects_by_key: Mapping[str, dict] | None = None) -> dict:
     """Each arm that learned from detections against the ground-truth-trained arm of its model,
     F1 with the detector's boxes on the test scenes, runs paired by seed and scenes paired
@@ -123,7 +129,8 @@ def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] 
     :func:`compare_f1_log_ratio`); each comparison records it under ``scale``. With ``primary``, the
     comparisons of :data:`PRIMARY_ARMS` (the GN on detections, the mix) are primaries of their own
     claims (95 % each); every other comparison is at ``confidence`` (the secondary family's
-    Bonferroni level). The arms named in ``exploratory`` keep their numbers but get no verdict."""
+    Bonferroni level; a mapping gives each kind of training boxes its own, since each claim has its
+    own family). The arms named in ``exploratory`` keep their numbers but get no verdict."""
     if scale not in SCALES:
         raise ValueError(f"scale must be one of {', '.join(SCALES)}; got {scale!r}")
     out = {}
@@ -133,7 +140,8 @@ def detection_comparisons(arms: dict, effects: dict, exploratory: Sequence[str] 
             continue
         key = comparison_key(row)
         counts = np.array(a["counts_pred"])
-        level = 0.95 if primary and name in PRIMARY_ARMS else confidence
+        family_level = confidence.get(row.training, 0.95) if isinstance(confidence, Mapping) else confidence
+        level = 0.95 if primary and name in PRIMARY_ARMS else family_level
         reference = np.array(arms[arm_name(row.model, "gt")]["counts_pred"])[:len(counts)]
         judged = dict((effects_by_key or {}).get(key, effects))
         compared = compare_f1 if scale == "difference" else compare_f1_log_ratio
@@ -175,13 +183,16 @@ def end_to_end_metrics(families: list[str], runs: Sequence, params: dict, effect
     F1 in ``metrics["trivial"]`` and the detector's scores in ``metrics["detector"]``, its obstructed
     recall at the graph's threshold where ``metrics["graph_threshold"]`` records one). The first
     family's comparisons of :data:`PRIMARY_ARMS` are primaries, each at 95 %; the other comparisons
-    with a verdict are one secondary family (Bonferroni)."""
+    with a verdict are the secondary families of the two claims (Bonferroni), one per kind of
+    training boxes (those on detections alone with ``detections_close_gap``, the mix with
+    ``mix_closes_gap``)."""
     exploratory, trained, headline = exploratory_arms(params), {}, {}
     arms = {family: family_arms(family, *runs) for family in families}
     judged = [(family, name) for family, a in arms.items() for name in a
               if arm_table.arm(name).learns_from_detections and name not in exploratory]
-    secondary = [x for x in judged if not (families and x[0] == families[0] and x[1] in PRIMARY_ARMS)]
-    level = family_confidence(max(1, len(secondary)))
+    secondary = [arm_table.arm(name).training for family, name in judged
+                 if not (families and family == families[0] and name in PRIMARY_ARMS)]
+    level = {training: family_confidence(max(1, secondary.count(training))) for training in set(secondary)}
     for k, family in enumerate(families):
         trained[family] = {"arms": arms[family], "comparisons": detection_comparisons(
             arms[family], effects, exploratory, primary=k == 0, confidence=level, scale=scale,

@@ -1,9 +1,10 @@
 """The detector score threshold from which notebook 03's relationship modules receive the detector's
 boxes, chosen for the graph: per family, on the validation scenes, by the end-to-end relationship F1
-of the ground-truth-trained GN runs (the quantity the chapter reports), rather than by the box F1 on
+of the ground-truth-trained runs of both models (the quantity the chapter reports; both, so that the
+threshold favours neither side of the GN − baseline comparison), rather than by the box F1 on
 held-out training scenes (the detector's own rule, :func:`~thesislib.binpicking.detection.detector.choose_score_threshold`).
 
-- :func:`graph_thresholds` -- the glue: each GN run on ground-truth boxes swept over the grid
+- :func:`graph_thresholds` -- the glue: each run on ground-truth boxes swept over the grid
   (:func:`~thesislib.binpicking.pipeline.threshold_sweep_job`), the choice
   (:func:`~thesislib.binpicking.relations.protocol.choose_graph_threshold`, pure), every
   ground-truth-trained run scored again at the chosen threshold
@@ -32,7 +33,10 @@ from .scores import obstructed_recall
 GRAPH_RULES = ("end_to_end", "box_f1")  # the values of notebook 03's graph_threshold
 RULE_NAMES = {"end_to_end": "end-to-end F1 (validation)", "box_f1": "box F1 (held-out training scenes)",
               "given": "given (score_threshold)"}
-GRAPH_ARM = "gn/gt"  # the runs the threshold is chosen from: trained on ground truth, whatever the threshold
+GRAPH_ARM = "gn/gt"  # the runs whose numbers the record shows at each rule's threshold
+# the runs the threshold is chosen from: trained on ground truth, whatever the threshold, both models
+# with equal weight, so that the choice favours neither side of GN − baseline
+CHOSEN_FROM = ("gn/gt", "baseline/gt")
 
 
 def _box_f1(labels: Sequence[dict], detections, threshold: float) -> float | None:
@@ -77,16 +81,19 @@ class ChosenThreshold:
     records: dict
 
 
-def graph_thresholds(main, detected, params: Mapping, nb, arm: str = GRAPH_ARM) -> ChosenThreshold:
+def graph_thresholds(main, detected, params: Mapping, nb, arm: str = GRAPH_ARM,
+                     chosen_from: Sequence[str] = CHOSEN_FROM) -> ChosenThreshold:
     """The graph's score threshold of every family of ``main`` (the ground-truth-trained runs,
     :class:`~thesislib.binpicking.pipeline.ArmRuns`, scored at the detector's own threshold) from the
     RGB detector of ``detected`` (:class:`~.scores.Detected`), on the notebook ``nb``'s executor:
 
-    1. each run of ``arm`` (the GN on ground-truth boxes) on the validation scenes at every
-       threshold of :func:`~thesislib.binpicking.relations.protocol.graph_grid` (0.1, ..., 0.9 and
-       the box-F1 rule's threshold), with its own edge threshold chosen there, one job per run;
-    2. the end-to-end threshold: the best mean over the runs, ties to the one nearest the box-F1
-       rule's (:func:`~thesislib.binpicking.relations.protocol.choose_graph_threshold`);
+    1. each run of the arms ``chosen_from`` (both models on ground-truth boxes) on the validation
+       scenes at every threshold of :func:`~thesislib.binpicking.relations.protocol.graph_grid`
+       (0.1, ..., 0.9 and the box-F1 rule's threshold), with its own edge threshold chosen there,
+       one job per run;
+    2. the end-to-end threshold: the best mean of the arms' means over their runs (each arm
+       weighted equally), ties to the one nearest the box-F1 rule's
+       (:func:`~thesislib.binpicking.relations.protocol.choose_graph_threshold`);
     3. the chosen one: ``params["score_threshold"]`` when given, else the rule
        ``params.get("graph_threshold", "end_to_end")`` names (``"end_to_end"`` or ``"box_f1"``,
        the detector's held-out box F1, 0.5 when no held-out scene holds an object);
@@ -97,8 +104,9 @@ def graph_thresholds(main, detected, params: Mapping, nb, arm: str = GRAPH_ARM) 
     ``info[family]``: ``rule`` (the parameter), ``chosen`` (``"end_to_end"``, ``"box_f1"`` or
     ``"given"``), ``threshold`` (the chosen one), ``box_f1`` and ``end_to_end`` (and ``given``, else
     ``None``): :func:`threshold_entry` at each rule's threshold; ``grid``,
-    ``val_f1_by_threshold`` (the runs' mean validation F1 at each threshold of the grid, what the
-    choice read) and ``val_f1_by_threshold_runs``, ``runs`` and ``arm``."""
+    ``val_f1_by_threshold`` (the arms' mean validation F1 at each threshold of the grid, what the
+    choice read) and ``val_f1_by_threshold_runs`` (per arm, each run's), ``runs`` (the GN's),
+    ``arm`` and ``chosen_from``."""
     rule = params.get("graph_threshold", "end_to_end")
     if rule not in GRAPH_RULES:
         raise ValueError(f"graph_threshold must be one of {', '.join(GRAPH_RULES)}; got {rule!r}")
@@ -107,9 +115,11 @@ def graph_thresholds(main, detected, params: Mapping, nb, arm: str = GRAPH_ARM) 
     held = detector.get("held_out_box_f1")
     box_rule = float(held["threshold"]) if held else 0.5
     families = [f for f in main.scores if main.has(f, arm)]
+    sources = [a for a in chosen_from if all(main.has(f, a) for f in families)] or [arm]
     grids = {f: graph_grid(box_rule) for f in families}
-    swept = nb.run_jobs(main.sweeps(grids, nb.jobs, arm))
-    choice = {f: choose_graph_threshold(grids[f], [s["val_f1"] for s in swept[f]], box_rule) for f in families}
+    swept = nb.run_jobs({a: main.sweeps(grids, nb.jobs, a) for a in sources})
+    by_arm = {f: [np.mean([s["val_f1"] for s in swept[a][f]], axis=0) for a in sources] for f in families}
+    choice = {f: choose_graph_threshold(grids[f], by_arm[f], box_rule) for f in families}
     at = {"box_f1": {f: box_rule for f in families}, "end_to_end": {f: choice[f]["threshold"] for f in families}}
     if given is not None:
         at["given"] = {f: float(given) for f in families}
@@ -126,16 +136,16 @@ def graph_thresholds(main, detected, params: Mapping, nb, arm: str = GRAPH_ARM) 
         info[f] = {"rule": rule, "chosen": chosen, "threshold": float(at[chosen][f]), "box_f1": entries["box_f1"],
                    "end_to_end": entries["end_to_end"], "given": entries.get("given"), "grid": grids[f],
                    "val_f1_by_threshold": choice[f]["val_f1_by_threshold"],
-                   "val_f1_by_threshold_runs": [list(map(float, s["val_f1"])) for s in swept[f]],
-                   "runs": len(swept[f]), "arm": arm}
+                   "val_f1_by_threshold_runs": {a: [list(map(float, s["val_f1"])) for s in swept[a][f]]
+                                                for a in sources},
+                   "runs": len(swept[arm][f]) if arm in swept else 0, "arm": arm, "chosen_from": list(sources)}
     return ChosenThreshold(info=info, thresholds={f: float(at[chosen][f]) for f in families}, main=scored[chosen],
                           records=records)
 
 
 def graph_threshold_table(info: Mapping[str, dict]) -> str:
     """``metrics["graph_threshold"]`` as a table: per family, each rule's threshold (the chosen one
-    marked), the GN runs' mean end-to-end F1 on validation (what the end-to-end rule maximises) and
-    on test, the detector's box F1 on validation and test, the test scenes' obstructed recall and kept
+    marked), the GN runs' mean end-to-end F1 on validation and on test, the detector's box F1 on validation and test, the test scenes' obstructed recall and kept
     boxes per image."""
     from ...style import markdown_table
 
@@ -156,7 +166,7 @@ def graph_threshold_table(info: Mapping[str, dict]) -> str:
 
 
 def graph_threshold_lines(info: Mapping[str, dict]) -> str:
-    """Per family, the GN runs' mean validation F1 with the detector's boxes at each threshold of the
-    grid (what the end-to-end rule chose from)."""
-    return "\n".join(f"- `{family}` ({g['runs']} GN run(s) on ground-truth boxes): " + ", ".join(
+    """Per family, the mean validation F1 with the detector's boxes at each threshold of the grid of
+    the models the end-to-end rule chose from (each model's mean over its runs, then their mean)."""
+    return "\n".join(f"- `{family}` ({g['runs']} run(s) each of {', '.join(g['chosen_from'])}): " + ", ".join(
         f"{t:g}: {v:.3f}" for t, v in zip(g["grid"], g["val_f1_by_threshold"])) for family, g in info.items())
