@@ -262,7 +262,8 @@ def test_every_revision_names_what_it_declared_and_the_commit_that_revised_it():
     import re
     import subprocess
 
-    from thesislib.claims import DECLARED_WHEN, REVISIONS, Declaration
+    from thesislib.claims import DECLARED_WHEN, Declaration
+    from thesislib.declarations import REVISIONS
 
     commit = re.compile(r"^([0-9a-f]{7}|issue \d+)$")
     revised = {c.key: c for c in all_claims() if c.revisions}
@@ -363,7 +364,7 @@ def test_a_direction_by_construction_is_judged_on_its_size_alone():
     metrics["detection_trained"]["table"] = metrics["detection_trained"]["bin"]
     row = {r["key"]: r for r in comparison_rows({"03_relationship_models": _record(metrics)}, {})}["gap_not_only_detector"]
     assert row["primary"].verdict == "inconclusive" and row["earlier"][0]["decisive"].verdict == "agrees"
-    assert row["direction_by_construction"] and row["post_hoc"] == "3e1f0ec"
+    assert row["direction_by_construction"] and row["post_hoc"] == "fb20d8c"  # its latest revision: the threshold
     with pytest.raises(ValueError, match="direction_by_construction"):
         from thesislib.claims import Claim
         Claim(key="k", where="§", statement="s", thesis="t", direction_by_construction=True)

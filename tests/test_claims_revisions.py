@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_every_revision_names_its_commit_and_repeated_declarations_are_shared():
-    from thesislib.claims import REFEREE, REVISIONS
+    from thesislib.declarations import REFEREE, REVISIONS
 
     assert REFEREE == "3e1f0ec"
     named = [d.revised_in for ds in REVISIONS.values() for d in ds]

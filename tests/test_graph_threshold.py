@@ -161,8 +161,10 @@ def test_the_mix_is_a_primary_of_its_own_on_the_first_family_and_each_claim_brin
                                                   effects_by_key={"gn_mix_vs_gt": mix_delta})
     bin_, table = trained["bin"]["comparisons"], trained["table"]["comparisons"]
     assert bin_["gn_detections_vs_gt"]["confidence"] == bin_["gn_mix_vs_gt"]["confidence"] == 0.95
-    secondary = [bin_["baseline_detections_vs_gt"], *table.values()]  # four: one Bonferroni family
-    assert all(c["confidence"] == pytest.approx(1 - 0.05 / 4) for c in secondary)
+    # each claim its own Bonferroni family: three on detections alone, one mix (at 95 %)
+    on_detections = [bin_["baseline_detections_vs_gt"], table["gn_detections_vs_gt"], table["baseline_detections_vs_gt"]]
+    assert all(c["confidence"] == pytest.approx(1 - 0.05 / 3) for c in on_detections)
+    assert table["gn_mix_vs_gt"]["confidence"] == pytest.approx(0.95)
     assert bin_["gn_mix_vs_gt"]["smallest_effect"] == 0.1 and bin_["gn_detections_vs_gt"]["smallest_effect"] == 0.22
     assert all(c["scale"] == "log_ratio" for c in (*bin_.values(), *table.values()))
     expected = report.compare_f1_log_ratio(np.array(arms["gn/mix"]["counts_pred"]),

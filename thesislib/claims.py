@@ -25,7 +25,8 @@ row's thesis chapter is that chapter object's ``thesis_chapter``.
 
 **Revisions.** A claim whose primary comparison, δ, Δ or rule was changed lists what it declared
 before, each a :class:`Declaration` naming the commit that revised it and why (``revisions``,
-oldest first; :data:`REVISIONS` holds them, from the chapters modules' history). Its row then
+oldest first; :data:`thesislib.declarations.REVISIONS` holds them, from the chapters modules'
+history). Its row then
 gives both readings: today's verdict, marked *post hoc* with the revising commit, and each earlier
 declaration's verdict on the same results file, where that file still holds the comparison it read.
 
@@ -373,19 +374,9 @@ _DEPRECATED = {"CHAPTER_OF_NOTEBOOK": ("a chapter object's thesis_chapter_name "
                                        _chapter_of_notebook)}
 
 
-# names that live in thesislib.declarations, read from here too (imported when first asked for: that
-# module imports this one)
-_MOVED = ("REVISIONS", "FIRST_DELTAS", "REFEREE", "GRAPH_THRESHOLD")
-
-
 def __getattr__(name: str):
-    """The names of :mod:`thesislib.declarations` (:data:`_MOVED`), and deprecated names (PEP 562):
-    ``CHAPTER_OF_NOTEBOOK``, the mapping of a notebook's number to its thesis chapter that the
-    chapter objects replaced, computed from them, with a DeprecationWarning."""
-    if name in _MOVED:
-        from . import declarations
-
-        return getattr(declarations, name)
+    """Deprecated names (PEP 562): ``CHAPTER_OF_NOTEBOOK``, the mapping of a notebook's number to its
+    thesis chapter that the chapter objects replaced, computed from them, with a DeprecationWarning."""
     if name in _DEPRECATED:
         import warnings
 

@@ -1,8 +1,8 @@
 """The claims' earlier declarations (:data:`REVISIONS`): what each revised claim declared before a
 revision, oldest first, with the commit that revised it, and the commits the page dates them by
 (:data:`FIRST_DELTAS`, :data:`REFEREE`, :data:`GRAPH_THRESHOLD`). :mod:`thesislib.claims` defines
-:class:`~thesislib.claims.Declaration` and reads these names from here (``claims.REVISIONS`` works
-too); the chapters modules pass them to their claims as ``Claim(revisions=REVISIONS[key])``."""
+:class:`~thesislib.claims.Declaration`; the chapters modules pass these to their claims as
+``Claim(revisions=REVISIONS[key])``."""
 
 from __future__ import annotations
 
