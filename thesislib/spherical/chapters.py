@@ -13,7 +13,8 @@ Parameters of notebook 05, in more words:
 
 from __future__ import annotations
 
-from ..claims import REVISIONS, Claim, stated
+from ..claims import Claim, stated
+from ..declarations import REVISIONS
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
 from ..typed_results import comparisons, mapping, number
 from ..stats import Comparison

@@ -37,11 +37,11 @@ Parameters of notebook 08, in more words:
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 
 from ..arguments import number_list
-from ..claims import REVISIONS, Claim
+from ..claims import Claim
+from ..declarations import REVISIONS
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
 from ..typed_results import Record, comparisons, field, mapping, number, numbers
 from ..stats import Comparison
