@@ -7,9 +7,9 @@ SHELL := /bin/bash
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
-# The install stamp is named after the content of the files that define the environment,
-# so editing either file (or checking out another version) reinstalls, and nothing else does.
-ENV_HASH := $(shell cat environment.txt pyproject.toml | sha256sum | cut -c1-16)
+# The install stamp is named after the content of the files that define the environment (the lock
+# included), so editing one of them (or checking out another version) reinstalls, and nothing else does.
+ENV_HASH := $(shell cat environment.txt environment.lock pyproject.toml | sha256sum | cut -c1-16)
 STAMP := $(VENV)/.installed-$(ENV_HASH)
 # Tests run in a network namespace with loopback only, where the machine allows it,
 # which proves that nothing downloads at run time.
@@ -35,40 +35,66 @@ NB ?= 01_graph_metrics
 PROFILE ?= smoke
 ARGS ?=
 
-.PHONY: help setup book test test-cluster plan-full unit stage-smoke execute-smoke notebooks after-notebooks book-smoke smoke-book-build lab rerun publish-full bench strip clean
+.PHONY: help setup lock book test test-cluster plan-full unit stage-smoke execute-smoke notebooks after-notebooks book-smoke smoke-book-build lab rerun publish-full bench strip clean
 
 help:
-	@echo "make book    set up, execute every notebook at the book profile, build _build/html"
-	@echo "             (ISA=avx2: every CPU kernel limited to AVX2, the same kernels on every machine of this kind)"
-	@echo "make test    set up, run unit/property tests, nbmake at the smoke profile, smoke book build (-W)"
-	@echo "make lab     set up and open JupyterLab on notebooks/"
-	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill re-run of one notebook"
-	@echo "             (other parameters than the profile's go to results/custom/<hash>/, full runs to results/unpublished/)"
-	@echo "make publish-full NB=01_graph_metrics   run one notebook at full and write results/full/ (clean tree only)"
+	@echo "make help              this list: every target, one line each"
+	@echo "make setup             create .venv from environment.lock (hashes required) and install thesislib (skipped when nothing changed)"
+	@echo "make lock              regenerate environment.lock, every distribution pinned with hashes, from environment.txt's pins"
+	@echo "make book              set up, execute every notebook at the book profile, build _build/html (ISA=avx2: AVX2 kernels only)"
+	@echo "make test              set up, unit/property tests and every notebook at smoke in one session, then the smoke book (-W): what CI runs"
+	@echo "make book-smoke        every notebook at smoke, their results files checked, and the smoke book (-W): the whole book in minutes"
+	@echo "make unit              the unit and property tests alone"
+	@echo "make notebooks         every notebook at smoke (nbmake, copies under .executed/), then their results files checked"
+	@echo "make stage-smoke       copy the notebooks to .executed/ and empty results/smoke (a step of test, notebooks, book-smoke)"
+	@echo "make execute-smoke     every notebook at smoke under nbmake, on the copies under .executed/ (a step of notebooks, book-smoke)"
+	@echo "make after-notebooks   check results/smoke's files against each chapter's metrics schema and claims"
+	@echo "make smoke-book-build  build the smoke book from the executed copies under .executed/ (-W, then check_book_html.py)"
+	@echo "make test-cluster      the notebooks' results on the local and the submitit-local executors, compared (slow)"
 	@echo "make plan-full NB=06_vehicle_distances   the notebook's full jobs: which are done, the hours of the rest (DATA=<data_dir>)"
-	@echo "make test-cluster  the notebooks' results on the local and the submitit-local executors, compared (slow)"
-	@echo "make bench   install the benchmark extras and run the benchmarks/bench_*.py scripts"
-	@echo "make strip   remove outputs from the notebooks before committing (nbstripout)"
-	@echo "make clean   remove the build and generated data (keeps results/full, results/custom, results/unpublished)"
+	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill rerun of one notebook (custom runs: results/custom/<hash>/)"
+	@echo "make publish-full NB=01_graph_metrics   run one notebook at full and write results/full/ (clean tree only)"
+	@echo "make lab               set up and open JupyterLab on notebooks/"
+	@echo "make bench             install the benchmark extras and run the benchmarks/bench_*.py scripts"
+	@echo "make strip             remove outputs from the notebooks before committing (nbstripout)"
+	@echo "make clean             remove the build and generated data (keeps results/full, results/custom, results/unpublished)"
 
 setup: $(STAMP)
 
-# uv (its version pinned in environment.txt) installs the rest with pip's own package sources
-# (tools/uv_flags.py): about 20 s here, where pip took 114 s for the same versions; where uv
+# The install is environment.lock (every distribution of .venv pinned with the sha256 of its files,
+# made from environment.txt by make lock) with hashes required, once tools/check_lock.py has checked
+# that the lock holds environment.txt's pins; then thesislib itself, editable, without dependencies.
+# uv (the lock's entry, installed by pip with its hashes) does it with pip's own package sources
+# (tools/uv_flags.py; not its constraint files, which make lock resolved under): about 20 s here, where pip took 114 s for the same versions; where uv
 # cannot be had, pip does it.
-$(STAMP): environment.txt pyproject.toml
+$(STAMP): environment.txt environment.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	@$(BIN)/python -m pip install --quiet --disable-pip-version-check "$$(grep -m1 '^uv==' environment.txt)" || true
+	@$(BIN)/python tools/check_lock.py --pins-only
+	@$(BIN)/python tools/check_lock.py --entry uv > $(VENV)/.uv-requirement.txt
+	@$(BIN)/python -m pip install --quiet --disable-pip-version-check --require-hashes -r $(VENV)/.uv-requirement.txt || true
 	if test -x $(BIN)/uv; then \
-	  mapfile -t flags < <($(BIN)/python tools/uv_flags.py) && \
-	  $(BIN)/uv pip install --quiet --python $(BIN)/python "$${flags[@]}" -r environment.txt && \
+	  mapfile -t flags < <($(BIN)/python tools/uv_flags.py --no-constraints) && \
+	  $(BIN)/uv pip install --quiet --python $(BIN)/python "$${flags[@]}" --require-hashes -r environment.lock && \
 	  $(BIN)/uv pip install --quiet --python $(BIN)/python --no-deps --no-build-isolation -e .; \
 	else \
-	  $(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.txt && \
+	  $(BIN)/python -m pip install --quiet --disable-pip-version-check --require-hashes -r environment.lock && \
 	  $(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .; \
 	fi
-	@rm -f $(VENV)/.installed-*
+	@rm -f $(VENV)/.installed-* $(VENV)/.uv-requirement.txt
 	@touch $@
+
+# environment.lock from environment.txt: every distribution resolved for Linux x86-64 and the venv's
+# CPython 3.11 with pip's package sources (tools/uv_flags.py), each pinned with the sha256 of its
+# files. A version already in the lock stays where environment.txt allows it (uv keeps an output
+# file's pins); LOCK_UPGRADE=1 resolves every one afresh. Commit the lock; make setup installs it.
+lock:
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@test -x $(BIN)/uv || $(BIN)/python -m pip install --quiet --disable-pip-version-check "$$(grep -m1 '^uv==' environment.txt)"
+	mapfile -t flags < <($(BIN)/python tools/uv_flags.py) && \
+	$(BIN)/uv pip compile --quiet "$${flags[@]}" environment.txt --generate-hashes --python $(BIN)/python \
+	  --python-platform x86_64-manylinux_2_28 --custom-compile-command "make lock" $(if $(LOCK_UPGRADE),--upgrade) \
+	  -o environment.lock
+	$(BIN)/python tools/check_lock.py --pins-only
 
 book: setup
 	THESISLIB_PROFILE=book $(BIN)/jupyter-book build . --path-output _build/book

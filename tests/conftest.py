@@ -23,6 +23,9 @@ ACROSS_MODULES = {
     "stats_seeds": "each paired seed's difference, from thesislib.stats through the typed results files",
     "workers": "every notebook's parallel parts, equal at workers 1 and 2",
     "workers_default": "the machine's workers, through thesislib.machine, profiles, the chapters and results files",
+    "citation": "how to cite: CITATION.cff, the cite page's and the README's BibTeX, the changelog, pyproject's version",
+    "makefile": "the Makefile's targets: make help lists each one",
+    "lock": "environment.lock against environment.txt and the running environment (tools/check_lock.py)",
 }
 
 

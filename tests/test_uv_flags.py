@@ -24,3 +24,6 @@ def test_pip_config_becomes_uv_flags_once_each(tmp_path):
                                 "--extra-index-url", "file:///a/simple", "--extra-index-url", "file:///b/simple",
                                 "--constraint", str(constraints), "--index-url", "https://mirror/simple"]
     assert _flags()("") == ["--index-strategy", "unsafe-best-match"]  # no configuration: uv's defaults
+    # make setup's install of the hashed lock: the constraint files left out (uv refuses them there)
+    assert "--constraint" not in _flags()(listed, constraints=False)
+    assert _flags()(listed, constraints=False)[-2:] == ["--index-url", "https://mirror/simple"]

@@ -24,8 +24,11 @@ _ROOT = Path(__file__).resolve().parent.parent  # the folder that holds the pack
 
 # Modules that write, name and check results and data but compute nothing in them: an edit there
 # (a provenance field, a docstring) neither remakes the data sets nor marks results as older.
+# environment.py names the libraries and kernels in the cache keys (the keys change with them, not
+# with its source).
 INFRASTRUCTURE = ("thesislib/__init__.py", "thesislib/results.py", "thesislib/shards.py", "thesislib/codehash.py",
-                  "thesislib/profiles.py", "thesislib/options.py", "thesislib/style.py", "thesislib/jobs.py")
+                  "thesislib/profiles.py", "thesislib/options.py", "thesislib/style.py", "thesislib/jobs.py",
+                  "thesislib/environment.py")
 
 
 def _module_file(name: str, root: Path) -> Path | None:

@@ -1,10 +1,11 @@
 """Independent runs as jobs whose outputs are folders: on this machine, or on a SLURM cluster.
 
 A **job** is a module-level function of a small spec (:class:`Job`): ``function(spec) -> dict``.
-Its content key (:meth:`Job.key`) hashes the function's name, the spec and the source of every
+Its content key (:meth:`Job.key`) hashes the function's name, the spec, the source of every
 thesislib module that a call of the function runs: its module's imports (the rule of the data
 caches, :func:`thesislib.codehash.source_digest`) and those of its own body
-(:func:`thesislib.codehash.call_digest`), and names the job's output folder under a root. :func:`run` drops the
+(:func:`thesislib.codehash.call_digest`), and the environment (the lock and the CPU kernels'
+instruction set, :mod:`thesislib.environment`), and names the job's output folder under a root. :func:`run` drops the
 jobs whose folder is complete, runs the rest on an executor, and reads every result back from the
 folders, never from the processes' returns, so that a rerun after a killed, preempted or timed-out
 job runs only the jobs that are missing. A folder is written whole or not at all: the outputs go to
@@ -54,6 +55,7 @@ import numpy as np
 
 from .arguments import integer
 from .codehash import call_digest
+from .environment import environment_key
 from .profiles import EXECUTORS, check_executor
 from .results import cpu_record, jsonable
 
@@ -95,12 +97,16 @@ class Job:
         digest = hashlib.sha256(json.dumps({"function": self.name, "spec": jsonable(dict(self.spec))},
                                            sort_keys=True).encode())
         digest.update(call_digest(self.function).encode())
+        digest.update(environment_key().encode())
         return digest.hexdigest()[:16]
 
     def key(self) -> str:
-        """16 hex digits of the function, the spec and the code a call of the function runs (its
-        module's imports and those of its own body: :func:`thesislib.codehash.call_digest`), taken
-        once per job (an edit made later does not move its folder)."""
+        """16 hex digits of the function, the spec, the code a call of the function runs (its
+        module's imports and those of its own body: :func:`thesislib.codehash.call_digest`) and the
+        environment (the lock's hash and the CPU kernels' instruction set:
+        :func:`thesislib.environment.environment_key`, so that an output made under other libraries
+        or kernels is run again, never read back), taken once per job (an edit made later does not
+        move its folder)."""
         return self._key
 
     def folder(self, root) -> Path:

@@ -234,14 +234,23 @@ def changed_code(record: Mapping[str, Any], root: str | os.PathLike | None = Non
 def custom_changes(notebook: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """The parameters of a run that differ from its profile's defaults (``seed`` from the profile's
     block, :data:`thesislib.profiles.SEED_BLOCKS`), as ``{name: value}``; empty for a run of the
-    profile itself. A default that this machine decides from another parameter (``detector_threads``
-    from ``workers``) is the one that follows from the run's own, so that ``workers`` given by hand
-    makes no run custom."""
+    profile itself. ``workers`` never makes a run custom. A thread count whose value changes the
+    numbers (``detector_threads``: a detector's float32 sums) is custom unless it is the profile's
+    own count (:class:`~thesislib.machine.Threads`' ``most``): a machine with fewer cores, or a run
+    given fewer ``workers``, trains another detector, and its results file goes to
+    ``results/custom/``."""
     from .profiles import chapters, seed_block
+
+    from .machine import Threads
 
     base = notebook.split("-")[0]
     where = {k: v for k, v in params.items() if k in _NOT_CUSTOM}  # workers among them
     table = chapters()[base].defaults(params["profile"], given=where) if base in chapters() else {}
+    if base in chapters():  # threads whose count changes the numbers: custom below the profile's own count
+        for name, p in chapters()[base].params.items():
+            rule = getattr(p, params["profile"])
+            if isinstance(rule, Threads) and name in table:
+                table[name] = rule.most
     defaults = {"seed": seed_block(params["profile"]), **table}
     return {k: v for k, v in params.items() if k not in _NOT_CUSTOM and k in defaults and v != defaults[k]}
 
@@ -257,20 +266,33 @@ def params_key(params: Mapping[str, Any]) -> str:
 ISA_LIMITS = ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "MKL_ENABLE_INSTRUCTIONS", "ONEDNN_MAX_CPU_ISA")
 
 
+def kernels_isa(load: bool = False) -> dict[str, Any]:
+    """The instruction set of the CPU kernels: torch's (``torch.backends.cpu.get_cpu_capability()``,
+    ``"kernels"``; torch is imported for it only with ``load``, else read where it is loaded already,
+    ``None`` otherwise) and the limits set on torch's, MKL's and oneDNN's (:data:`ISA_LIMITS`)."""
+    torch = sys.modules.get("torch")
+    if torch is None and load:
+        try:
+            import torch
+        except ImportError:
+            torch = None
+    return {"kernels": None if torch is None else torch.backends.cpu.get_cpu_capability(),
+            "limits": {name: os.environ[name] for name in ISA_LIMITS if name in os.environ}}
+
+
 def cpu_record() -> dict[str, Any]:
     """The CPU that computed a result: its model, its cores, the instruction set torch's kernels
-    use (when torch is loaded) and any limits set on it (:data:`ISA_LIMITS`)."""
+    use (when torch is loaded) and any limits set on it (:func:`kernels_isa`)."""
     model = None
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as handle:
             model = next((line.split(":", 1)[1].strip() for line in handle if line.startswith("model name")), None)
     except OSError:
         pass
-    record = {"model": model, "cores": os.cpu_count(),
-              "limits": {name: os.environ[name] for name in ISA_LIMITS if name in os.environ}}
-    torch = sys.modules.get("torch")
-    if torch is not None:
-        record["kernels"] = torch.backends.cpu.get_cpu_capability()
+    isa = kernels_isa()
+    record = {"model": model, "cores": os.cpu_count(), "limits": isa["limits"]}
+    if isa["kernels"] is not None:
+        record["kernels"] = isa["kernels"]
     return record
 
 

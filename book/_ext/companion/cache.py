@@ -1,7 +1,8 @@
 """The notebooks' execution cache, which never serves old results: it is keyed by the content of
-every file of ``thesislib`` and by the run profile, so that changing either selects a new cache
-folder (every notebook re-executes) and a new config value (Sphinx re-reads every page). Old cache
-folders are removed."""
+every file of ``thesislib``, by the run profile and by the environment (the lock's hash and the CPU
+kernels' instruction set, :func:`thesislib.environment.environment_key`), so that changing any of
+them selects a new cache folder (every notebook re-executes) and a new config value (Sphinx re-reads
+every page). Old cache folders are removed."""
 
 from __future__ import annotations
 
@@ -10,10 +11,12 @@ from pathlib import Path
 
 
 def code_hash(root: Path, profile: str) -> str:
-    """The execution cache's key: every file of ``thesislib`` and the profile."""
+    """The execution cache's key: every file of ``thesislib``, the profile and the environment
+    (``make book ISA=avx2`` after ``make book``, or another lock, executes every notebook again)."""
     from thesislib.codehash import tree_hash
+    from thesislib.environment import environment_key
 
-    return tree_hash(root, f"profile={profile}")
+    return tree_hash(root, f"profile={profile}\nenvironment={environment_key()}")
 
 
 def _profile() -> str:
