@@ -1,12 +1,12 @@
 # Jupyter Book 1.x configuration of the companion.
 title: "Object relationships, reproduced"
 author: the thesislib contributors
+# shown in the footer beside the author, as LICENSE states it
 copyright: "2026"
-logo: ""
 only_build_toc_files: true
 # Hidden files and folders (".*", "**/.*") are never sources: make test leaves executed copies of the
 # notebooks under .executed/, which Sphinx's own file search would read as extra documents.
-exclude_patterns: [_build, .venv, data, results, "**.ipynb_checkpoints", README.md, CONTRIBUTING.md, ".*", "**/.*"]
+exclude_patterns: [_build, .venv, data, results, "**.ipynb_checkpoints", README.md, CONTRIBUTING.md, CHANGELOG.md, ".*", "**/.*"]
 
 execute:
   # Notebooks run at build time; the cache is keyed by thesislib's code and the profile
@@ -28,16 +28,6 @@ html:
   home_page_in_navbar: true
   extra_footer: "Every number in this book is computed by thesislib when the book is built."
 
-launch_buttons:
-  notebook_interface: jupyterlab
-  binderhub_url: ""
-  colab_url: ""
-  thebe: false
-
-latex:
-  latex_documents:
-    targetname: book.tex
-
 sphinx:
   extra_extensions:
     - sphinx_proof
@@ -55,5 +45,4 @@ sphinx:
     nb_execution_raise_on_error: true
     nb_merge_streams: true
     nb_render_markdown_format: myst
-    html_show_copyright: false
     language: en

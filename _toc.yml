@@ -26,3 +26,4 @@ parts:
       - file: book/contributing
       - file: book/api
       - file: book/bibliography
+      - file: book/cite
