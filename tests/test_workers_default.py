@@ -99,3 +99,17 @@ def test_the_results_file_records_the_workers_and_detector_threads_used(tmp_path
     assert record["params"]["workers"] == 1
     assert record["provenance"]["machine"]["workers"] == 1 and record["provenance"]["machine"]["cores"] == 2
     assert machine.record({"workers": 2, "detector_threads": 1, "seed": 0})["detector_threads"] == 1
+
+
+def test_every_parameter_of_every_chapter_can_be_shown_at_every_profile():
+    """The Reproduce page's profile tables show a value the machine decides by its rule: no
+    parameter needs another's value to be shown (a Threads default would, to be computed)."""
+    from thesislib.profiles import PROFILES, chapters
+
+    for name, ch in chapters().items():
+        for key, p in ch.params.items():
+            for profile in PROFILES:
+                shown = p.shown(profile)
+                assert isinstance(shown, str) and shown, (name, key, profile)
+    threads = chapters()["03_relationship_models"].params["detector_threads"]
+    assert "workers" in threads.shown("book") and "2" in threads.shown("book")

@@ -26,7 +26,7 @@ class ProfileTable(Directive):
         if name not in chapters():
             raise self.error(f"unknown notebook {name!r}; known: {', '.join(chapters())}")
         params = chapters()[name].params
-        rows = [[key, p.help, *(str(p.default(profile)) for profile in PROFILES)] for key, p in params.items()]
+        rows = [[key, p.help, *(p.shown(profile) for profile in PROFILES)] for key, p in params.items()]
         return [_table(["parameter", "meaning", *PROFILES], rows, [14, 40, 10, 10, 10])]
 
 
