@@ -22,6 +22,7 @@ from thesislib.binpicking.relations.training import SceneRecord, with_detections
 from thesislib.binpicking.report.scores import Detected
 from thesislib.binpicking.result_types import GraphThreshold
 from thesislib.results import jsonable
+from test_report import _LeftOfOverlapping  # the stand-in relationship module of the report tests
 
 torch.set_num_threads(1)
 
@@ -52,22 +53,6 @@ def test_ties_go_to_the_threshold_nearest_the_box_f1_one_then_to_the_lower():
     assert choose_graph_threshold(grid, noisy, reference=0.4)["threshold"] == 0.4
     assert graph_grid(0.35) == [0.1, 0.2, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
     assert graph_grid(0.3) == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
-
-
-class _LeftOfOverlapping(torch.nn.Module):
-    """A stand-in relationship module: a -> b exactly when box a starts left of box b and their
-    x-extents overlap (logits ±10), on any boxes it is given."""
-
-    def forward(self, features, boxes, image_size):
-        out = []
-        for b in boxes:
-            pairs = torch.tensor([(i, j) for i in range(len(b)) for j in range(len(b)) if i != j],
-                                 dtype=torch.int64).reshape(-1, 2)
-            left = b[pairs[:, 0], 0] < b[pairs[:, 1], 0]
-            overlap = torch.minimum(b[pairs[:, 0], 2], b[pairs[:, 1], 2]) > torch.maximum(b[pairs[:, 0], 0],
-                                                                                          b[pairs[:, 1], 0])
-            out.append((pairs, torch.where(left & overlap, 10.0, -10.0)))
-        return out
 
 
 def _validation_scene():

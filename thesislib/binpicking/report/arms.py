@@ -9,7 +9,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ...stats import EXPLORATORY, Comparison, compare_f1, estimate, family_confidence, verdict
+from ...stats import EXPLORATORY, Comparison, compare_f1, estimate, f1_from_counts, family_confidence, verdict
 from ..relations import arms as arm_table  # read when called: the one table of arms
 from ..relations.arms import Arm, arm_name
 
@@ -22,10 +22,8 @@ SCALES = ("difference", "log_ratio")
 
 
 def _pooled_f1(counts: np.ndarray, runs, items) -> np.ndarray:
-    """Each run's F1 of its counts pooled over ``items`` (0/0: 1, as :func:`thesislib.stats.compare_f1`)."""
-    tp, fp, fn = np.moveaxis(counts[np.ix_(np.asarray(runs), np.asarray(items))].sum(1), -1, 0)
-    denominator = 2 * tp + fp + fn
-    return np.where(denominator > 0, 2 * tp / np.where(denominator > 0, denominator, 1), 1.0)
+    """Each of ``runs``' F1 of its counts pooled over ``items`` (:func:`thesislib.stats.f1_from_counts`)."""
+    return f1_from_counts(counts[np.ix_(np.asarray(runs), np.asarray(items))])
 
 
 def compare_f1_log_ratio(expected_better, expected_worse, *, confidence: float = 0.95,
