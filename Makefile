@@ -41,15 +41,15 @@ help:
 	@echo "make help              this list: every target, one line each"
 	@echo "make setup             create .venv from environment.lock (hashes required) and install thesislib (skipped when nothing changed)"
 	@echo "make lock              regenerate environment.lock, every distribution pinned with hashes, from environment.txt's pins"
-	@echo "make book              set up, execute every notebook at the book profile, build _build/html (ISA=avx2: AVX2 kernels only)"
+	@echo "make book              set up, execute every notebook at book into .executed/book (each kept while current), render _build/html (ISA=avx2: AVX2 kernels only)"
 	@echo "make test              set up, unit/property tests and every notebook at smoke in one session, then the smoke book (-W): what CI runs"
 	@echo "make book-smoke        every notebook at smoke, their results files checked, and the smoke book (-W): the whole book in minutes"
 	@echo "make unit              the unit and property tests alone"
-	@echo "make notebooks         every notebook at smoke (nbmake, copies under .executed/), then their results files checked"
-	@echo "make stage-smoke       copy the notebooks to .executed/ and empty results/smoke (a step of test, notebooks, book-smoke)"
-	@echo "make execute-smoke     every notebook at smoke under nbmake, on the copies under .executed/ (a step of notebooks, book-smoke)"
+	@echo "make notebooks         every notebook executed at smoke into .executed/smoke, then their results files checked"
+	@echo "make stage-smoke       empty .executed/smoke and results/smoke (a step of test, notebooks, book-smoke)"
+	@echo "make execute-smoke     every notebook executed at smoke into .executed/smoke, two side by side (a step of notebooks, book-smoke)"
 	@echo "make after-notebooks   check results/smoke's files against each chapter's metrics schema and claims"
-	@echo "make smoke-book-build  build the smoke book from the executed copies under .executed/ (-W, then check_book_html.py)"
+	@echo "make smoke-book-build  render the smoke book from the executed copies under .executed/smoke (-W, then check_book_html.py)"
 	@echo "make test-cluster      the notebooks' results on the local and the submitit-local executors, compared (slow)"
 	@echo "make plan-full NB=06_vehicle_distances   the notebook's full jobs: which are done, the hours of the rest (DATA=<data_dir>)"
 	@echo "make rerun NB=01_graph_metrics PROFILE=smoke ARGS='-p seed 7'   papermill rerun of one notebook (custom runs: results/custom/<hash>/)"
@@ -96,21 +96,30 @@ lock:
 	  -o environment.lock
 	$(BIN)/python tools/check_lock.py --pins-only
 
+# Every build executes the notebooks the same way (tools/execute_notebooks.py: papermill, one after
+# the other in _toc.yml's order, into .executed/<profile>/, each copy served again only while its key
+# (the notebook, thesislib's code, the profile, the lock and the kernels) and its results file hold),
+# then Jupyter Book renders those copies with execution off (tools/stage_book.py links them in).
 book: setup
-	THESISLIB_PROFILE=book $(BIN)/jupyter-book build . --path-output _build/book
+	THESISLIB_PROFILE=book $(NONET) $(BIN)/python tools/execute_notebooks.py --profile book --out .executed/book
+	$(BIN)/python tools/stage_book.py .executed/book/notebooks _build/book-src
+	THESISLIB_PROFILE=book $(BIN)/jupyter-book build _build/book-src --path-output _build/book
 	@rm -rf _build/html && cp -r _build/book/_build/html _build/html
+	$(BIN)/python tools/check_book_html.py _build/html --strict
 	@echo "The book is built: open $(abspath _build/html/index.html)"
 
-# make test runs the unit and property tests and nbmake's notebooks in one session of two workers
-# (the unit tests see THESISLIB_PROFILE=smoke too; none reads it), the notebooks first and longest
-# first (SMOKE_ORDER), each worker keeping two tests queued (--maxschedchunk 1), so that the short
-# tests fill in around the long notebooks and both workers end together. Notebook 09 may start
-# while 03 still trains the models it reads: a job that another process runs is waited for, not
-# run twice (thesislib.jobs). The after_notebooks tests wait for nbmake's results files (run alone,
-# make unit makes its own); they and the smoke book's build (one process each) then run side by side.
+# make test runs the unit and property tests and every notebook's execution at smoke
+# (tests/test_execute_notebooks.py with --execute-notebooks: tools/execute_notebooks.py, as every
+# build executes them) in one session of two workers (the unit tests see THESISLIB_PROFILE=smoke too;
+# none reads it), the notebooks first and longest first, each worker keeping two tests queued
+# (--maxschedchunk 1), so that the short tests fill in around the long notebooks and both workers
+# end together. Notebook 09 may start while 03 still trains the models it reads: a job that another
+# process runs is waited for, not run twice (thesislib.jobs). The after_notebooks tests wait for the
+# notebooks' results files (run alone, make unit makes its own); they and the smoke book's build
+# (one process each, rendering the copies executed here) then run side by side.
 test: setup stage-smoke
 	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --maxschedchunk 1 --durations=12 \
-	  -m "not cluster and not after_notebooks" --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS) tests
+	  -m "not cluster and not after_notebooks" --execute-notebooks .executed/smoke tests/test_execute_notebooks.py tests
 	$(MAKE) --no-print-directory -j 2 --output-sync=target after-notebooks smoke-book-build
 	@echo "All checks passed."
 
@@ -132,22 +141,17 @@ plan-full: setup
 test-cluster: setup
 	$(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -v -m cluster tests
 
-# Every notebook executes once: nbmake runs copies under .executed/ (git-ignored; nbmake skips any
-# path through a _build folder) and keeps their outputs there, never in the committed notebooks,
-# and the smoke book renders those copies without executing them again.
-# Their results files (results/smoke/, emptied first so that none is left from an older run) are then
-# checked against each chapter's metrics schema and claims.
-# The notebooks go to the two workers longest first (their smoke times: 03 about 110 s, 07 60 s,
-# the others 20-40 s), so that neither worker is left with a long one at the end; 09, which reads
-# 03's models, comes last. Any notebook not named here follows, in name order.
-SMOKE_ORDER := 03 07 05 06 04 02 01 08 09
-SMOKE_FIRST := $(foreach n,$(SMOKE_ORDER),$(wildcard notebooks/$(n)_*.ipynb))
-SMOKE_NOTEBOOKS := $(patsubst %,.executed/%,$(SMOKE_FIRST) $(filter-out $(SMOKE_FIRST),$(sort $(wildcard notebooks/*.ipynb))))
+# Every notebook executes once, at smoke, into .executed/smoke/ (git-ignored; the committed notebooks
+# never get outputs), longest first on two workers (tests/test_execute_notebooks.py's order), and the
+# smoke book renders those copies without executing them again. Their results files (results/smoke/,
+# emptied first so that none is left from an older run) are then checked against each chapter's
+# metrics schema and claims.
 stage-smoke:
-	@rm -rf .executed results/smoke && mkdir -p .executed && cp -r notebooks .executed/
+	@rm -rf .executed/smoke results/smoke && mkdir -p .executed/smoke
 
 execute-smoke: setup stage-smoke
-	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --nbmake --nbmake-timeout=600 --overwrite $(SMOKE_NOTEBOOKS)
+	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --maxschedchunk 1 -m notebooks \
+	  --execute-notebooks .executed/smoke tests/test_execute_notebooks.py
 
 notebooks: execute-smoke
 	$(MAKE) --no-print-directory after-notebooks
@@ -159,7 +163,7 @@ book-smoke: execute-smoke
 	$(MAKE) --no-print-directory -j 2 --output-sync=target after-notebooks smoke-book-build
 
 smoke-book-build: setup
-	$(BIN)/python tools/stage_smoke_book.py .executed/notebooks _build/smoke-src
+	$(BIN)/python tools/stage_book.py .executed/smoke/notebooks _build/smoke-src
 	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/jupyter-book build _build/smoke-src -W --keep-going --path-output _build/smoke
 	$(BIN)/python tools/check_book_html.py _build/smoke/_build/html --strict
 	@echo "Smoke book: $(abspath _build/smoke/_build/html/index.html)"

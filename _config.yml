@@ -9,12 +9,10 @@ only_build_toc_files: true
 exclude_patterns: [_build, .venv, data, results, "**.ipynb_checkpoints", README.md, CONTRIBUTING.md, CHANGELOG.md, ".*", "**/.*"]
 
 execute:
-  # Notebooks run at build time; the cache is keyed by thesislib's code and the profile
-  # (book/_ext/companion/cache.py), so it never serves results made by older code.
-  execute_notebooks: cache
-  timeout: 3600
-  allow_errors: false
-  stderr_output: show
+  # Nothing executes at build time: tools/execute_notebooks.py runs every notebook first (papermill,
+  # into .executed/<profile>/, each copy keyed by the notebook, thesislib's code, the profile and the
+  # environment), and the book renders those copies (tools/stage_book.py links them in).
+  execute_notebooks: "off"
 
 parse:
   myst_enable_extensions: [amsmath, dollarmath, colon_fence, deflist]

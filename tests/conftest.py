@@ -33,3 +33,19 @@ ACROSS_MODULES = {
 def repo() -> Path:
     """The repository's root folder."""
     return ROOT
+
+
+def pytest_addoption(parser):
+    parser.addoption("--execute-notebooks", metavar="DIR", default=None,
+                     help="execute every notebook at THESISLIB_PROFILE into DIR with tools/execute_notebooks.py "
+                          "(the tests marked notebooks; make test passes .executed/smoke). Without it they are deselected.")
+
+
+def pytest_collection_modifyitems(config, items):
+    # The notebooks' executions run only when asked for (make test, make notebooks): `pytest tests`
+    # stays the unit and property tests.
+    if config.getoption("--execute-notebooks") is None:
+        dropped = [item for item in items if item.get_closest_marker("notebooks")]
+        if dropped:
+            config.hook.pytest_deselected(items=dropped)
+            items[:] = [item for item in items if not item.get_closest_marker("notebooks")]

@@ -2,10 +2,12 @@
 overview and claim blocks, and the scale-to-decide lines (the package ``book/_ext/companion/``,
 imported by path; no Sphinx build)."""
 
+import json
 import math
 import sys
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from docutils import nodes
@@ -389,3 +391,26 @@ def test_the_book_reads_exactly_the_documents_of_its_toc(tmp_path):
     assert companion.extra_documents(found, listed) == []
     assert set(found) == listed
     assert companion.extra_documents({"a", "b"}, {"a"}) == ["b"]
+
+
+def test_a_notebook_not_executed_by_the_tool_or_at_another_profile_stops_the_build(tmp_path, monkeypatch):
+    from sphinx.errors import ExtensionError
+
+    def notebook(name, stamp):
+        path = tmp_path / f"{name}.ipynb"
+        metadata = {"kernelspec": {"name": "python3"}} if stamp is None else {"thesislib": {"execution": stamp}}
+        path.write_text(json.dumps({"cells": [], "metadata": metadata, "nbformat": 4, "nbformat_minor": 5}))
+        return path
+
+    bare = notebook("bare", None)
+    smoke = notebook("smoke", {"key": "k", "profile": "smoke"})
+    assert companion.execution_problem(bare, "book") == "was not executed by tools/execute_notebooks.py"
+    assert companion.execution_problem(smoke, "book") == "was executed at smoke, and this build is at book"
+    assert companion.execution_problem(smoke, "smoke") is None
+    env = SimpleNamespace(doc2path=lambda doc: tmp_path / f"{doc}.ipynb" if doc != "page" else tmp_path / "page.md")
+    monkeypatch.setattr(companion.executed, "_profile", lambda: "smoke")
+    companion.check_executed(None, env, ["smoke", "page"])  # a rendered copy and a Markdown page pass
+    with pytest.raises(ExtensionError, match="bare was not executed.*Build the book with make book"):
+        companion.check_executed(None, env, ["smoke", "bare", "page"])
+    # the committed notebooks carry no outputs and no stamp: a book built from them directly is refused
+    assert companion.execution_problem(ROOT / "notebooks" / "01_graph_metrics.ipynb", "book") is not None

@@ -1,11 +1,12 @@
 """The environment key (thesislib.environment): the lock's hash and the CPU kernels' instruction set
-in every job's key and in the book's execution cache key, so that an output made under another
+in every job's key and in the key of every executed notebook (tools/execute_notebooks.py), so that an output made under another
 lock or other kernels is refused and made again, never served."""
 
+import importlib.util
+import json
 import subprocess
 import sys
 from importlib import metadata
-from types import SimpleNamespace
 
 import pytest
 
@@ -13,8 +14,9 @@ from conftest import ROOT
 from thesislib import environment, results
 from thesislib.jobs import Job, probe, run
 
-sys.path.insert(0, str(ROOT / "book" / "_ext"))
-from companion import cache  # noqa: E402
+spec = importlib.util.spec_from_file_location("execute_notebooks", ROOT / "tools" / "execute_notebooks.py")
+execute_notebooks = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(execute_notebooks)
 
 AVX512 = {"kernels": "AVX512", "limits": {}}
 AVX2 = {"kernels": "AVX2", "limits": {"ATEN_CPU_CAPABILITY": "avx2"}}
@@ -70,24 +72,25 @@ def test_a_job_made_under_another_lock_or_other_kernels_is_run_again(tmp_path, m
     assert runs("lock:a", AVX512) == (3, first[1])  # back under the first: its own output again
 
 
-def test_the_books_cache_under_another_lock_or_other_kernels_executes_again(tmp_path, made_under, monkeypatch):
-    monkeypatch.setattr(cache, "_profile", lambda: "book")
-    base = tmp_path / ".jupyter_cache"
+def test_the_books_executed_copy_under_another_lock_or_other_kernels_executes_again(tmp_path, made_under):
+    name, out = "01_graph_metrics", tmp_path / "executed"
 
-    def folder(lock, kernels):
+    def current(lock, kernels, stamp_it=False):
         made_under(lock, kernels)
-        config = SimpleNamespace(nb_execution_cache_path=str(base))
-        cache.on_config_inited(SimpleNamespace(srcdir=str(ROOT), outdir=str(tmp_path / "html")), config)
-        path = base / f"thesislib-{config.companion_code_hash}"
-        path.mkdir(parents=True, exist_ok=True)  # what jupyter-cache would fill
-        (path / "executed").write_text("an output made under this key")
-        return path
+        key = execute_notebooks.execution_key(name, "book", ROOT)
+        if stamp_it:  # what tools/execute_notebooks.py writes after a run under this environment
+            copy = out / "notebooks" / f"{name}.ipynb"
+            copy.parent.mkdir(parents=True, exist_ok=True)
+            results_file = execute_notebooks.results_file(name, "book", ROOT)
+            digest = execute_notebooks._sha256(results_file)
+            copy.write_text(json.dumps({"cells": [], "metadata": {"thesislib": {"execution": {
+                "key": key, "profile": "book", "results_sha256": digest}}}, "nbformat": 4, "nbformat_minor": 5}))
+        return execute_notebooks.is_current(name, "book", key, out, ROOT)
 
-    first = folder("lock:a", AVX512)
-    assert folder("lock:a", AVX512) == first and (first / "executed").is_file()  # served under the same key
-    for lock, kernels in (("lock:b", AVX512), ("lock:a", AVX2)):
-        other = folder(lock, kernels)
-        assert other != first and not first.exists()  # refused: another folder, the old one removed
-        assert sorted(p.name for p in base.iterdir()) == [other.name]
-        first = other
-    assert cache.code_hash(ROOT, "book") != cache.code_hash(ROOT, "smoke")  # the profile still counts
+    assert current("lock:a", AVX512, stamp_it=True)  # served under the same environment
+    assert not current("lock:b", AVX512)  # another lock: refused, executed again
+    assert not current("lock:a", AVX2)  # other kernels too
+    assert current("lock:a", AVX512)
+    made_under("lock:a", AVX512)
+    assert (execute_notebooks.execution_key(name, "book", ROOT)
+            != execute_notebooks.execution_key(name, "smoke", ROOT))  # the profile still counts

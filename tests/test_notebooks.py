@@ -1,4 +1,4 @@
-"""Checks of the committed notebooks and of the book's wiring (they are executed by nbmake)."""
+"""Checks of the committed notebooks and of the book's wiring (tests/test_execute_notebooks.py executes them)."""
 
 import ast
 import json

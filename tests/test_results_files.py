@@ -2,7 +2,8 @@
 nothing undeclared was written, and every claim reads its numbers from the file.
 
 Without ``THESISLIB_RESULTS`` this runs notebooks 01 and 04 at ``smoke`` (seconds each) and checks
-their files; ``make notebooks`` sets it to the folder that nbmake's runs of every notebook wrote,
+their files; ``make notebooks`` sets it to the folder that the notebooks' runs at smoke wrote
+(tools/execute_notebooks.py),
 so each chapter is checked against a file its notebook really made.
 """
 

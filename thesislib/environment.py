@@ -1,7 +1,7 @@
 """The environment key: what made a cached output besides the code and its inputs.
 
-A cached output (a job's folder, :meth:`thesislib.jobs.Job.key`; the book's execution cache,
-``book/_ext/companion/cache.py``) is served only to a run under the same libraries and the same CPU
+A cached output (a job's folder, :meth:`thesislib.jobs.Job.key`; an executed copy of a notebook,
+``tools/execute_notebooks.py``) is served only to a run under the same libraries and the same CPU
 kernels, since float32 sums in another order under another instruction set and a trained model
 amplifies the last bits. The key holds:
 

@@ -51,7 +51,8 @@ def repo_root(start: str | os.PathLike | None = None) -> Path:
 def from_repo_root(path: str | os.PathLike) -> Path:
     """``path`` (a results or data folder) as an absolute path: a relative one is taken from the
     repository root, so a notebook writes to the same place whether it runs from ``notebooks/``
-    (the book, nbmake) or from the root (papermill)."""
+    (an executed copy under ``.executed/<profile>/notebooks/``, which tools/execute_notebooks.py runs
+    in its own folder) or from the root (``make rerun``)."""
     path = Path(path)
     return path if path.is_absolute() else repo_root() / path
 

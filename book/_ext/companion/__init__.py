@@ -1,12 +1,13 @@
 """Sphinx extension of the companion book (``companion``, loaded from ``book/_ext`` by
 ``_config.yml``'s ``local_extensions``). Its modules, one idea each:
 
-- :mod:`companion.cache` -- **a cache that never serves old results.** The notebooks' execution
-  cache is keyed by the content of every file of ``thesislib`` and by the run profile: changing
-  either selects a new cache folder (so every notebook re-executes) and a new config value (so
-  Sphinx re-reads every page). Old cache folders are removed.
+- :mod:`companion.executed` -- **the book renders what was executed before it.** Every notebook is
+  executed by ``tools/execute_notebooks.py`` into ``.executed/<profile>/`` and stamped; a notebook
+  without the stamp, or stamped at another profile than this build's, stops the build. A config
+  value keyed by every file of ``thesislib`` and the profile makes Sphinx re-read every page when
+  either changes.
 - :mod:`companion.documents` -- which documents are read: exactly those of ``_toc.yml``, and the
-  pages that read the results files last, in every build.
+  pages that read the results files in every build.
 - :mod:`companion.tables` -- docutils tables and the cells' inline Markdown.
 - :mod:`companion.rows` -- this build's claims' rows and their numbers as the pages write them.
 - :mod:`companion.comparison` -- **the thesis-vs-reproduction claims** (directive
@@ -42,7 +43,7 @@ from pathlib import Path
 
 from .api import ThesislibApi
 from .blocks import claim_block, claim_id
-from .cache import code_hash, on_config_inited
+from .executed import check_executed, code_hash, execution_problem, on_config_inited
 from .comparison import DeclaredWhen, ThesisComparison, comparison_blocks, overview_table, comparison_table  # noqa: F401 (deprecated)
 from .documents import (CHAPTER_DOCS, COMPARISON_DOC, REPRODUCE_DOC, RESULTS_DOCS, extra_documents,
                         on_env_before_read_docs, on_env_get_outdated)
@@ -54,8 +55,8 @@ from .tables import inline_nodes, verdict_badge
 
 __all__ = ["AXIS_CAP", "CHAPTER_DOCS", "COMPARISON_DOC", "CSS_FILE", "GENERATED", "MARKERS", "REPRODUCE_DOC",
            "RESULTS_DOCS", "STATIC", "VERDICT_COLOURS", "ForestPlot", "ProfileTable", "RunTime", "RunTimes",
-           "ScaleToDecide", "ThesisComparison", "ThesislibApi", "claim_block", "claim_id", "code_hash",
-           "comparison_blocks", "extra_documents", "forest_alt_text", "forest_caption", "forest_figure",
+           "ScaleToDecide", "ThesisComparison", "ThesislibApi", "check_executed", "claim_block", "claim_id", "code_hash",
+           "comparison_blocks", "execution_problem", "extra_documents", "forest_alt_text", "forest_caption", "forest_figure",
            "inline_nodes", "on_config_inited", "on_env_before_read_docs", "on_env_get_outdated", "overview_table",
            "scale_rows", "setup", "verdict_badge", "verdict_counts"]
 
@@ -75,6 +76,7 @@ def setup(app):
     app.add_css_file(CSS_FILE)
     app.connect("env-get-outdated", on_env_get_outdated)
     app.connect("env-before-read-docs", on_env_before_read_docs)
+    app.connect("env-before-read-docs", check_executed)
     app.add_directive("thesis-comparison", ThesisComparison)
     app.add_directive("declared-when", DeclaredWhen)
     app.add_directive("forest-plot", ForestPlot)

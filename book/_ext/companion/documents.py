@@ -1,6 +1,5 @@
-"""Which documents the book reads, and in what order: exactly those of ``_toc.yml``, and the pages
-that read the results files (which the notebooks rewrite) re-read in every build, after every
-notebook has run."""
+"""Which documents the book reads: exactly those of ``_toc.yml``, and the pages that read the
+results files (which the notebooks rewrite before the build) re-read in every build."""
 
 from __future__ import annotations
 
@@ -18,8 +17,8 @@ def on_env_get_outdated(app, env, added, changed, removed):
 
 
 def extra_documents(found, toc) -> list[str]:
-    """The documents Sphinx found that the table of contents does not list (each would be read,
-    and a notebook among them executed, a second time)."""
+    """The documents Sphinx found that the table of contents does not list (each would be read
+    as a page of its own, a notebook among them a second time)."""
     return sorted(set(found) - set(toc))
 
 
@@ -31,8 +30,3 @@ def on_env_before_read_docs(app, env, docnames):
     if extra:
         raise ExtensionError(f"documents outside _toc.yml would be read: {', '.join(extra)}; add their folder "
                              "to exclude_patterns in _config.yml")
-    # Read those pages last, once every notebook of this build has written its results.
-    for doc in RESULTS_DOCS:
-        if doc in docnames:
-            docnames.remove(doc)
-            docnames.append(doc)

@@ -10,7 +10,7 @@ from pathlib import Path
 from docutils import nodes
 from docutils.parsers.rst import Directive
 
-from .cache import _profile
+from .executed import _profile
 from .tables import _table
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .cache import _profile
+from .executed import _profile
 
 
 def _load_rows(env, kind: str | None = None):

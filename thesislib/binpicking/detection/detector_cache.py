@@ -9,8 +9,8 @@ defines the trained weights: the training images, boxes and ignored marks (their
 :class:`DetectorSettings`, the source of the detector code (:mod:`thesislib.codehash`) and the
 torch version. Both files are written atomically, ``info.json`` last, so a folder without it is
 incomplete; a checkpoint whose size or checksum disagrees with ``info.json`` is trained again.
-A process that finds another one training the same detector (nbmake runs notebooks 03 and 09 side
-by side) waits for it on the folder's lock, then reads what it wrote. A detector trains on one
+A process that finds another one training the same detector (``make test`` runs notebooks 03 and 09
+side by side) waits for it on the folder's lock, then reads what it wrote. A detector trains on one
 thread (:func:`thesislib.parallel.single_thread`), so that notebook 03 can train the RGB and the
 RGB-D detector side by side with the same numbers as one after the other; a lone detector may
 take ``threads`` = 2 (notebook 03's ``detector_threads``), which is part of its key, since its

@@ -1,0 +1,183 @@
+"""Execute the book's notebooks into an executed tree: the one way every build executes them.
+
+``make book`` and the smoke book (``make test``, ``make book-smoke``) both execute the committed
+notebooks here, with papermill (no parameters injected: the profile is ``THESISLIB_PROFILE``, which
+this tool sets for the kernel), each in the folder of its executed copy, one after the other in
+the order of ``_toc.yml``; Jupyter Book then renders the executed tree with execution off
+(``tools/stage_book.py``). Usage::
+
+    python tools/execute_notebooks.py --profile book --out .executed/book [--force] [NAME ...]
+
+An executed copy ``<out>/notebooks/<name>.ipynb`` records in its metadata (``thesislib.execution``)
+the key it was made under and the sha256 of the results file it wrote. It is served again, not
+re-executed, only while both still hold: the key is the committed notebook's bytes, every file of
+``thesislib``, the profile and the environment (the lock's hash and the CPU kernels' instruction
+set, :func:`thesislib.environment.environment_key`); the results file is
+``results/<profile>/<name>.json`` (``results/unpublished/full/`` at ``full``). ``--force`` executes
+every named notebook whatever it finds. A copy is written to a temporary name and renamed into
+place, so an interrupted or failed run leaves no copy that a later build trusts; a failed run's
+notebook, with its traceback, goes to ``<out>/failed/<name>.ipynb``.
+
+Each notebook prints one line, ``executed <name> at <profile> in <s> s`` or ``current <name> at
+<profile>: served, key <key>``, which is how a build's log shows that each notebook ran once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+STAMP = "thesislib"  # the executed copy's metadata entry: {"execution": {...}}
+PROFILES = ("smoke", "book", "full")
+TIMEOUT_S = {"smoke": 600, "book": 3600, "full": None}  # per cell
+
+
+def toc_notebooks(root: Path = ROOT) -> list[str]:
+    """The notebooks' names in the order ``_toc.yml`` lists them (the book's reading order, in
+    which a notebook comes after those whose jobs it reads: 09 after 03), then any other notebook of
+    ``notebooks/`` in name order."""
+    import yaml
+
+    found: list[str] = []
+
+    def walk(entry):
+        if isinstance(entry, dict):
+            name = entry.get("file", "")
+            if name.startswith("notebooks/"):
+                found.append(name.removeprefix("notebooks/"))
+            for value in entry.values():
+                walk(value)
+        elif isinstance(entry, list):
+            for item in entry:
+                walk(item)
+
+    toc = root / "_toc.yml"
+    if toc.is_file():
+        walk(yaml.safe_load(toc.read_text(encoding="utf-8")))
+    rest = sorted(p.stem for p in (root / "notebooks").glob("*.ipynb") if p.stem not in found)
+    return [name for name in found if (root / "notebooks" / f"{name}.ipynb").is_file()] + rest
+
+
+def execution_key(name: str, profile: str, root: Path = ROOT, environment: str | None = None) -> str:
+    """16 hex digits of what an executed copy of notebook ``name`` is made from: the committed
+    notebook's bytes, every file of ``thesislib``, the profile and the environment key
+    (:func:`thesislib.environment.environment_key`, computed here unless given)."""
+    from thesislib.codehash import tree_hash
+
+    if environment is None:
+        from thesislib.environment import environment_key
+
+        environment = environment_key(root)
+    source = hashlib.sha256((root / "notebooks" / f"{name}.ipynb").read_bytes()).hexdigest()
+    return tree_hash(root, f"notebook={name}:{source}\nprofile={profile}\nenvironment={environment}")
+
+
+def results_file(name: str, profile: str, root: Path = ROOT) -> Path:
+    """The results file notebook ``name`` writes at ``profile`` (:func:`thesislib.results.build_results`'s rule)."""
+    base = root / "results" / ("unpublished" if profile == "full" else "")
+    return base / profile / f"{name}.json"
+
+
+def _sha256(path: Path) -> str | None:
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+
+
+def stamp_of(path: Path) -> dict | None:
+    """The ``thesislib.execution`` entry of an executed copy (``None``: no copy, or one not made here)."""
+    try:
+        notebook = json.loads(path.read_text(encoding="utf-8"))
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+    return notebook.get("metadata", {}).get(STAMP, {}).get("execution")
+
+
+def is_current(name: str, profile: str, key: str, out: Path, root: Path = ROOT) -> bool:
+    """Whether ``out``'s copy of ``name`` was made under ``key`` and its results file is still the
+    one it wrote (a results file removed or rewritten since, by another run, makes it stale)."""
+    stamp = stamp_of(out / "notebooks" / f"{name}.ipynb")
+    return (stamp is not None and stamp.get("key") == key and stamp.get("profile") == profile
+            and stamp.get("results_sha256") == _sha256(results_file(name, profile, root)))
+
+
+def execute(name: str, profile: str, out: Path, root: Path = ROOT, force: bool = False,
+            environment: str | None = None) -> tuple[str, float]:
+    """Execute notebook ``name`` at ``profile`` into ``out/notebooks/`` unless its copy is current
+    (:func:`is_current`); returns ``("executed" | "current", seconds)``. A failure raises
+    ``RuntimeError`` naming the notebook and the copy that holds its traceback."""
+    import nbformat
+    import papermill
+
+    if profile not in PROFILES:
+        raise ValueError(f"profile must be one of {', '.join(PROFILES)}; got {profile!r}")
+    source = root / "notebooks" / f"{name}.ipynb"
+    if not source.is_file():
+        known = ", ".join(toc_notebooks(root))
+        raise ValueError(f"notebook must be one of {known}; got {name!r}")
+    key = execution_key(name, profile, root, environment)
+    folder = out / "notebooks"
+    target = folder / f"{name}.ipynb"
+    if not force and is_current(name, profile, key, out, root):
+        return "current", 0.0
+    folder.mkdir(parents=True, exist_ok=True)
+    partial = folder / f".{name}.{os.getpid()}.partial.ipynb"
+    os.environ["THESISLIB_PROFILE"] = profile  # the kernel inherits it: the notebook's profile
+    started = time.perf_counter()
+    try:
+        papermill.execute_notebook(str(source), str(partial), parameters=None, cwd=str(folder),
+                                   progress_bar=False, log_output=False, kernel_name="python3",
+                                   execution_timeout=TIMEOUT_S[profile])
+    except Exception as error:  # papermill's execution error, a timeout, a dead kernel
+        failed = out / "failed" / f"{name}.ipynb"
+        failed.parent.mkdir(parents=True, exist_ok=True)
+        if partial.is_file():
+            os.replace(partial, failed)
+        raise RuntimeError(f"notebook {name} failed at {profile}: {type(error).__name__}: "
+                           f"{str(error).strip()[-2000:]}\n(its executed copy, with the traceback: {failed})") from error
+    elapsed = time.perf_counter() - started
+    notebook = nbformat.read(partial, as_version=4)
+    notebook.metadata.pop("papermill", None)  # its paths and times, which the book need not carry
+    notebook.metadata[STAMP] = {"execution": {
+        "key": key, "profile": profile, "elapsed_s": round(elapsed, 1),
+        "results_sha256": _sha256(results_file(name, profile, root))}}
+    nbformat.write(notebook, partial)
+    os.replace(partial, target)
+    return "executed", elapsed
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--profile", required=True, choices=PROFILES, help="the run profile of every notebook")
+    parser.add_argument("--out", required=True, type=Path, help="the executed tree (its notebooks/ folder)")
+    parser.add_argument("--force", action="store_true", help="execute even a copy that is current")
+    parser.add_argument("names", nargs="*", help="notebooks to execute (default: every one, in _toc.yml's order)")
+    args = parser.parse_args(argv)
+    names = args.names or toc_notebooks()
+    unknown = sorted(set(names) - set(toc_notebooks()))
+    if unknown:
+        parser.error(f"names must be notebooks of notebooks/ ({', '.join(toc_notebooks())}); got {', '.join(unknown)}")
+    from thesislib.environment import environment_key
+
+    os.environ["THESISLIB_PROFILE"] = args.profile  # before the key: the kernels' limits are read from here
+    environment = environment_key(ROOT)
+    for name in names:
+        try:
+            what, seconds = execute(name, args.profile, args.out.resolve(), force=args.force, environment=environment)
+        except RuntimeError as error:
+            print(error, file=sys.stderr)
+            return 1
+        if what == "executed":
+            print(f"executed {name} at {args.profile} in {seconds:.0f} s", flush=True)
+        else:
+            print(f"current {name} at {args.profile}: served, key {execution_key(name, args.profile, environment=environment)}",
+                  flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
