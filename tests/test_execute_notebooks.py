@@ -91,8 +91,7 @@ def test_a_failure_names_the_notebook_and_leaves_no_copy_a_build_would_trust(tmp
     out = tmp_path / "executed"
     with pytest.raises(RuntimeError, match=r"(?s)notebook a failed at smoke: .*seed must be an integer"):
         tool.execute("a", "smoke", out, root, environment="e")
-    assert not (out / "notebooks" / "a.ipynb").exists()
-    assert (out / "failed" / "a.ipynb").is_file()
+    assert not (out / "notebooks" / "a.ipynb").exists() and not list(out.rglob("*.ipynb"))
 
 
 def test_bad_arguments_are_refused_before_anything_runs(tmp_path):

@@ -16,7 +16,7 @@ set, :func:`thesislib.environment.environment_key`); the results file is
 ``results/<profile>/<name>.json`` (``results/unpublished/full/`` at ``full``). ``--force`` executes
 every named notebook whatever it finds. A copy is written to a temporary name and renamed into
 place, so an interrupted or failed run leaves no copy that a later build trusts; a failed run's
-notebook, with its traceback, goes to ``<out>/failed/<name>.ipynb``.
+error names the notebook and holds the failing cell's traceback.
 
 Each notebook prints one line, ``executed <name> at <profile> in <s> s`` or ``current <name> at
 <profile>: served, key <key>``, which is how a build's log shows that each notebook ran once.
@@ -109,7 +109,7 @@ def execute(name: str, profile: str, out: Path, root: Path = ROOT, force: bool =
             environment: str | None = None) -> tuple[str, float]:
     """Execute notebook ``name`` at ``profile`` into ``out/notebooks/`` unless its copy is current
     (:func:`is_current`); returns ``("executed" | "current", seconds)``. A failure raises
-    ``RuntimeError`` naming the notebook and the copy that holds its traceback."""
+    ``RuntimeError`` naming the notebook, with the failing cell's traceback."""
     import nbformat
     import papermill
 
@@ -128,19 +128,14 @@ def execute(name: str, profile: str, out: Path, root: Path = ROOT, force: bool =
     partial = folder / f".{name}.{os.getpid()}.partial.ipynb"
     os.environ["THESISLIB_PROFILE"] = profile  # the kernel inherits it: the notebook's profile
     started = time.perf_counter()
-    try:
-        papermill.execute_notebook(str(source), str(partial), parameters=None, cwd=str(folder),
-                                   progress_bar=False, log_output=False, kernel_name="python3",
-                                   execution_timeout=TIMEOUT_S[profile])
-    except Exception as error:  # papermill's execution error, a timeout, a dead kernel
-        failed = out / "failed" / f"{name}.ipynb"
-        failed.parent.mkdir(parents=True, exist_ok=True)
-        if partial.is_file():
-            os.replace(partial, failed)
+    try:  # no output path: papermill would write the whole notebook twice per cell; it is written once, below
+        notebook = papermill.execute_notebook(str(source), None, parameters=None, cwd=str(folder),
+                                              progress_bar=False, log_output=False, kernel_name="python3",
+                                              execution_timeout=TIMEOUT_S[profile])
+    except Exception as error:  # papermill's execution error (with the cell's traceback), a timeout, a dead kernel
         raise RuntimeError(f"notebook {name} failed at {profile}: {type(error).__name__}: "
-                           f"{str(error).strip()[-2000:]}\n(its executed copy, with the traceback: {failed})") from error
+                           f"{str(error).strip()[-3000:]}") from error
     elapsed = time.perf_counter() - started
-    notebook = nbformat.read(partial, as_version=4)
     notebook.metadata.pop("papermill", None)  # its paths and times, which the book need not carry
     notebook.metadata[STAMP] = {"execution": {
         "key": key, "profile": profile, "elapsed_s": round(elapsed, 1),
