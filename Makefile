@@ -16,6 +16,11 @@ STAMP := $(VENV)/.installed-$(ENV_HASH)
 NONET := tools/nonet
 export PATH := $(abspath $(BIN)):$(PATH)
 export PYTHONHASHSEED := 0
+# Python keeps the bytecode it compiles (in __pycache__ folders, git-ignored): a shell that sets
+# PYTHONDONTWRITEBYTECODE makes every process compile torch, torchvision, scipy and sympy again
+# from source: importing thesislib's two chapter packages took 12 s so and 5 s from the kept bytecode
+# here, for each of the fifteen or so Python processes of make test.
+unexport PYTHONDONTWRITEBYTECODE
 
 # The instruction set of the CPU kernels (torch's, MKL's, oneDNN's). float32 sums in another order
 # under another set, so a book built with AVX-512 kernels has other numbers than one built where
@@ -102,7 +107,7 @@ lock:
 # then Jupyter Book renders those copies with execution off (tools/stage_book.py links them in).
 book: setup
 	THESISLIB_PROFILE=book $(NONET) $(BIN)/python tools/execute_notebooks.py --profile book --out .executed/book
-	$(BIN)/python tools/stage_book.py .executed/book/notebooks _build/book-src
+	$(BIN)/python tools/stage_book.py book .executed/book _build/book-src
 	THESISLIB_PROFILE=book $(BIN)/jupyter-book build _build/book-src --path-output _build/book
 	@rm -rf _build/html && cp -r _build/book/_build/html _build/html
 	$(BIN)/python tools/check_book_html.py _build/html --strict
@@ -111,15 +116,17 @@ book: setup
 # make test runs the unit and property tests and every notebook's execution at smoke
 # (tests/test_execute_notebooks.py with --execute-notebooks: tools/execute_notebooks.py, as every
 # build executes them) in one session of two workers (the unit tests see THESISLIB_PROFILE=smoke too;
-# none reads it), the notebooks first and longest first, each worker keeping two tests queued
+# none reads it), the notebooks first and longest first (tests/conftest.py puts them first; pytest
+# 9 reads `tests/test_execute_notebooks.py tests` as `tests`), each worker keeping two tests queued
 # (--maxschedchunk 1), so that the short tests fill in around the long notebooks and both workers
-# end together. Notebook 09 may start while 03 still trains the models it reads: a job that another
+# end together (notebook 05 runs beside other tests here: at smoke its numbers are not meaningful;
+# make book runs it alone). Notebook 09 may start while 03 still trains the models it reads: a job that another
 # process runs is waited for, not run twice (thesislib.jobs). The after_notebooks tests wait for the
 # notebooks' results files (run alone, make unit makes its own); they and the smoke book's build
 # (one process each, rendering the copies executed here) then run side by side.
 test: setup stage-smoke
 	THESISLIB_PROFILE=smoke $(ONE_THREAD) $(NONET) $(BIN)/python -m pytest -n 2 --maxschedchunk 1 --durations=12 \
-	  -m "not cluster and not after_notebooks" --execute-notebooks .executed/smoke tests/test_execute_notebooks.py tests
+	  -m "not cluster and not after_notebooks" --execute-notebooks .executed/smoke tests
 	$(MAKE) --no-print-directory -j 2 --output-sync=target after-notebooks smoke-book-build
 	@echo "All checks passed."
 
@@ -163,7 +170,7 @@ book-smoke: execute-smoke
 	$(MAKE) --no-print-directory -j 2 --output-sync=target after-notebooks smoke-book-build
 
 smoke-book-build: setup
-	$(BIN)/python tools/stage_book.py .executed/smoke/notebooks _build/smoke-src
+	$(ONE_THREAD) $(BIN)/python tools/stage_book.py smoke .executed/smoke _build/smoke-src
 	THESISLIB_PROFILE=smoke $(NONET) $(BIN)/jupyter-book build _build/smoke-src -W --keep-going --path-output _build/smoke
 	$(BIN)/python tools/check_book_html.py _build/smoke/_build/html --strict
 	@echo "Smoke book: $(abspath _build/smoke/_build/html/index.html)"

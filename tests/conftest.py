@@ -43,9 +43,25 @@ def pytest_addoption(parser):
 
 def pytest_collection_modifyitems(config, items):
     # The notebooks' executions run only when asked for (make test, make notebooks): `pytest tests`
-    # stays the unit and property tests.
+    # stays the unit and property tests. When asked for, they go first, in their own order (longest
+    # first, tests/test_execute_notebooks.py), so that the short tests fill in around them.
+    notebooks = [item for item in items if item.get_closest_marker("notebooks")]
     if config.getoption("--execute-notebooks") is None:
-        dropped = [item for item in items if item.get_closest_marker("notebooks")]
-        if dropped:
-            config.hook.pytest_deselected(items=dropped)
+        if notebooks:
+            config.hook.pytest_deselected(items=notebooks)
             items[:] = [item for item in items if not item.get_closest_marker("notebooks")]
+    else:
+        items[:] = notebooks + [item for item in items if not item.get_closest_marker("notebooks")]
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    # One line per executed notebook, from the copies' stamps: the log shows what ran, once
+    out = config.getoption("--execute-notebooks")
+    if out is None or hasattr(config, "workerinput"):
+        return
+    import json
+
+    for copy in sorted((Path(out) / "notebooks").glob("*.ipynb")):
+        stamp = json.loads(copy.read_text(encoding="utf-8")).get("metadata", {}).get("thesislib", {}).get("execution")
+        if stamp:
+            terminalreporter.write_line(f"executed {copy.stem} at {stamp['profile']} in {stamp['elapsed_s']:.0f} s")

@@ -81,10 +81,10 @@ def test_the_books_executed_copy_under_another_lock_or_other_kernels_executes_ag
         if stamp_it:  # what tools/execute_notebooks.py writes after a run under this environment
             copy = out / "notebooks" / f"{name}.ipynb"
             copy.parent.mkdir(parents=True, exist_ok=True)
-            results_file = execute_notebooks.results_file(name, "book", ROOT)
-            digest = execute_notebooks._sha256(results_file)
+            written = "results/full/01_graph_metrics.json"  # a committed file stands for the run's
             copy.write_text(json.dumps({"cells": [], "metadata": {"thesislib": {"execution": {
-                "key": key, "profile": "book", "results_sha256": digest}}}, "nbformat": 4, "nbformat_minor": 5}))
+                "key": key, "profile": "book", "results": {written: execute_notebooks._sha256(ROOT / written)}}}},
+                "nbformat": 4, "nbformat_minor": 5}))
         return execute_notebooks.is_current(name, "book", key, out, ROOT)
 
     assert current("lock:a", AVX512, stamp_it=True)  # served under the same environment

@@ -30,16 +30,18 @@ def _longest_first(names):
 def test_notebook_executes(name, request):
     out = Path(request.config.getoption("--execute-notebooks")).resolve()
     profile = os.environ.get("THESISLIB_PROFILE", "smoke")
-    what, _ = tool.execute(name, profile, out, force=True)
-    assert what == "executed"
-    assert tool.stamp_of(out / "notebooks" / f"{name}.ipynb")["profile"] == profile
+    tool.execute(name, profile, out, force=True)
+    stamp = tool.stamp_of(out / "notebooks" / f"{name}.ipynb")
+    assert stamp["profile"] == profile and stamp["results"]  # a copy that names the results files its run wrote
+    for path, digest in stamp["results"].items():
+        assert Path(path).name.startswith(name) and tool._sha256(tool.ROOT / path) == digest
 
 
 def test_the_order_is_the_books_reading_order_and_09_comes_after_03():
     names = tool.toc_notebooks()
     assert sorted(names) == sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
     assert names.index("09_picking_order") > names.index("03_relationship_models")
-    assert sorted(_longest_first(names)) == sorted(names)
+    assert sorted(n[:2] for n in names) == sorted(SMOKE_ORDER)  # every notebook has its place in the smoke order
 
 
 def _root(tmp_path, code):
@@ -54,12 +56,15 @@ def _root(tmp_path, code):
     return root
 
 
-def test_the_key_changes_with_the_notebook_the_code_the_profile_and_the_environment(tmp_path):
+def test_the_key_changes_with_the_notebook_the_code_the_profile_the_threads_and_the_environment(tmp_path, monkeypatch):
     root = _root(tmp_path, "1 + 1")
     first = tool.execution_key("a", "book", root, environment="env-1")
     assert tool.execution_key("a", "book", root, environment="env-1") == first
     assert tool.execution_key("a", "smoke", root, environment="env-1") != first
     assert tool.execution_key("a", "book", root, environment="env-2") != first
+    monkeypatch.setenv("OMP_NUM_THREADS", "7")  # another count of threads sums in another order
+    assert tool.execution_key("a", "book", root, environment="env-1") != first
+    monkeypatch.undo()
     (root / "thesislib" / "m.py").write_text("x = 2\n")
     second = tool.execution_key("a", "book", root, environment="env-1")
     assert second != first
@@ -81,8 +86,11 @@ def test_a_copy_is_served_only_while_its_key_and_its_results_file_hold(tmp_path)
     assert not list((out / "notebooks").glob(".*partial*"))  # the temporary name is gone
     assert tool.execute("a", "book", out, root, environment="e")[0] == "current"  # served, not run
     assert tool.execute("a", "book", out, root, environment="other")[0] == "executed"  # another environment
+    assert stamp["results"] == {"results/book/a.json": tool._sha256(results)}
     results.write_text('{"n": 2}')  # another run rewrote the results file the copy came with
     assert tool.execute("a", "book", out, root, environment="other")[0] == "executed"
+    results.unlink()  # or removed it
+    assert not tool.is_current("a", "book", tool.execution_key("a", "book", root, environment="other"), out, root)
     assert tool.execute("a", "book", out, root, environment="other", force=True)[0] == "executed"
 
 
@@ -92,6 +100,15 @@ def test_a_failure_names_the_notebook_and_leaves_no_copy_a_build_would_trust(tmp
     with pytest.raises(RuntimeError, match=r"(?s)notebook a failed at smoke: .*seed must be an integer"):
         tool.execute("a", "smoke", out, root, environment="e")
     assert not (out / "notebooks" / "a.ipynb").exists() and not list(out.rglob("*.ipynb"))
+
+
+def test_a_run_that_writes_no_results_file_is_an_error_and_the_profile_is_restored(tmp_path, monkeypatch):
+    root = _root(tmp_path, "import os\nprint(os.environ['THESISLIB_PROFILE'])")
+    monkeypatch.setenv("THESISLIB_PROFILE", "smoke")
+    with pytest.raises(RuntimeError, match=r"notebook a ran at book but wrote no results file a\*\.json"):
+        tool.execute("a", "book", tmp_path / "executed", root, environment="e")
+    assert os.environ["THESISLIB_PROFILE"] == "smoke"  # the caller's, not the notebook's
+    assert not (tmp_path / "executed" / "notebooks" / "a.ipynb").exists()
 
 
 def test_bad_arguments_are_refused_before_anything_runs(tmp_path):

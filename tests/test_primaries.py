@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from thesislib import claims, results
-from thesislib.stats import Comparison, power_at_delta
+from thesislib.stats import Comparison, power_at_delta, runs_to_decide
 
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("primaries", ROOT / "tools" / "primaries.py")
@@ -36,7 +36,8 @@ def test_one_line_per_primary_with_its_power_and_runs_to_decide(monkeypatch):
     assert first[6] == "agrees" and first[7] == f"{power_at_delta(decided):.2f}"
     revised = [line for line in table if "learned_predictor" in line]
     assert len(revised) == 2 and all("post hoc, declared at abc1234" in line for line in revised)
-    assert " | full | " in revised[1] and revised[0].endswith("| none: only more test items |")  # the items bind
+    assert " | full (committed) | " in revised[1] and revised[0].endswith("| none: only more test items |")  # the items bind
+    assert first[-1].strip(" |") == primaries._runs_to_decide(runs_to_decide(decided))
 
 
 def test_a_bad_profile_is_refused():

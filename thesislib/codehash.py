@@ -156,7 +156,8 @@ def notebook_code_hash(notebook) -> str:
 
 def tree_hash(root: str | Path, salt: str = "") -> str:
     """sha256 (16 hex digits) of every file under ``root/thesislib`` (paths and contents) and
-    ``salt``: the book's execution cache key, which any change of the package must change."""
+    ``salt``: the executed notebooks' key (tools/execute_notebooks.py), which any change of the package
+    must change."""
     root = Path(root)
     digest = hashlib.sha256(salt.encode() + b"\n")
     for path in sorted((root / PACKAGE).rglob("*")):

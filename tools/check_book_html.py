@@ -2,10 +2,10 @@
 every image says what it shows.
 
 A rendered page holds results, figures and deliberate messages only: no warning that prints where
-the book was built (a package's path under the virtual environment) and no tqdm bar. Run by
-``make book-smoke`` (part of ``make test``) on the smoke book:
-``python tools/check_book_html.py _build/smoke/_build/html --strict``. A build path always fails
-the check; progress bars are listed, and fail it with ``--strict`` (which ``make book-smoke``
+the book was built (a package's path under the virtual environment) and no tqdm bar. Run with ``--strict`` as
+the last step of ``make book`` (``_build/html``) and of the smoke book (``make test``, ``make
+book-smoke``: ``python tools/check_book_html.py _build/smoke/_build/html --strict``). A build path always fails
+the check; progress bars are listed, and fail it with ``--strict`` (which every build
 passes: tqdm bars are drawn on terminals only, ``disable=None``).
 
 Every ``<img>`` of every page needs alt text that describes it (issue 47): an image whose alt is

@@ -56,7 +56,9 @@ def lines(profile: str = "book", root: Path = ROOT) -> list[str]:
             runs = c.n if isinstance(c.n, int) else f"{c.n[0]} and {c.n[1]}"
             unit = f" {row['unit']}" if row.get("unit") else ""
             key = row["key"] + (f" (post hoc, declared at {row['post_hoc']})" if row.get("post_hoc") else "")
-            out.append(f"| {key} | {row['notebook']} | {profile if which == 'build' else 'full'} | "
+            reading = {"build": "full (this build, unpublished)" if profile == "full" else profile,
+                       "full": "full (committed)"}[which]
+            out.append(f"| {key} | {row['notebook']} | {reading} | "
                        f"{_num(c.effect)} [{_num(c.low)}, {_num(c.high)}]{unit} | {runs} | "
                        f"{'—' if c.smallest_effect is None else f'{c.smallest_effect:.3g}'} | {c.verdict} | "
                        f"{'—' if power is None else f'{power:.2f}'} | {_runs_to_decide(runs_to_decide(c))} |")

@@ -38,7 +38,10 @@ def on_config_inited(app, config):
 
 def execution_problem(path: Path, profile: str) -> str | None:
     """Why the notebook at ``path`` cannot be rendered by a build at ``profile`` (``None`` where it can)."""
-    notebook = json.loads(Path(path).read_text(encoding="utf-8"))
+    try:
+        notebook = json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        return f"is not a notebook that JSON can read ({error})"
     stamp = notebook.get("metadata", {}).get(STAMP, {}).get("execution")
     if stamp is None:
         return "was not executed by tools/execute_notebooks.py"
