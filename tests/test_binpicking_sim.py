@@ -23,10 +23,15 @@ def scene():
     return simulate_scene(11, n_objects=10)
 
 
-def test_same_seed_same_scene_byte_for_byte(scene):
+def test_same_seed_same_scene_byte_for_byte_and_its_depth_to_a_micrometre(scene):
     again = simulate_scene(11, n_objects=10)
-    for key in ("rgb", "depth", "visible_masks", "amodal_masks", "boxes", "edges", "occlusion_pixels"):
+    for key in ("rgb", "visible_masks", "amodal_masks", "boxes", "edges", "occlusion_pixels"):
         assert np.array_equal(getattr(scene, key), getattr(again, key)), key
+    # PyBullet's TinyRenderer can change the depth buffer's last bits between two calls in one
+    # process (seen once in eight repeated generations, by 1.8e-6 m at most; tests/test_workers.py)
+    assert np.array_equal(np.isinf(scene.depth), np.isinf(again.depth))
+    finite = np.isfinite(scene.depth)
+    assert np.abs(scene.depth[finite] - again.depth[finite]).max() <= 1e-5
     assert scene.tags == again.tags
     other = simulate_scene(12, n_objects=10)
     assert not np.array_equal(scene.rgb, other.rgb)

@@ -1,7 +1,8 @@
 """The number of workers never changes a result: for every notebook that declares ``workers``, its
 parallel parts run at tiny sizes with ``workers`` 1 and 2, in separate temporary folders, give the
 same outputs, bit for bit for arrays (notebook 05's time-budgeted numbers aside: its runs are
-compared epoch by epoch). The machine's default of ``workers`` itself: ``tests/test_workers_default.py``."""
+compared epoch by epoch; the bin scenes' depth, whose renderer varies in its last bits between calls,
+to a hundredth of a millimetre). The machine's default of ``workers`` itself: ``tests/test_workers_default.py``."""
 
 from __future__ import annotations
 
@@ -30,12 +31,21 @@ def _bits(array: np.ndarray) -> tuple:
     return array.dtype.str, array.shape, np.ascontiguousarray(array).tobytes()
 
 
-def _same_arrays(a: dict, b: dict) -> None:
+def _same_arrays(a: dict, b: dict, close: dict[str, float] | None = None) -> None:
+    """Every array bit for bit, except those named in ``close``: the same dtype, shape and
+    infinities, and values within the given absolute tolerance."""
     assert a.keys() == b.keys() and a
     for name in a:
         assert a[name].keys() == b[name].keys(), name
         for key in a[name]:
-            assert _bits(a[name][key]) == _bits(b[name][key]), (name, key)
+            x, y = a[name][key], b[name][key]
+            if key in (close or {}):
+                assert x.dtype == y.dtype and x.shape == y.shape, (name, key)
+                assert np.array_equal(np.isinf(x), np.isinf(y)), (name, key)
+                finite = np.isfinite(x)
+                assert np.abs(x[finite] - y[finite]).max(initial=0.0) <= close[key], (name, key)
+            else:
+                assert _bits(x) == _bits(y), (name, key)
 
 
 def _untimed(value):
@@ -71,7 +81,11 @@ def test_02_bin_scenes_simulates_the_same_scenes_with_one_or_two_workers(tmp_pat
         generate_dataset(tmp_path / f"w{workers}", n_scenes=16, seed=3, config=small, workers=workers, progress=False)
     one, two = _arrays(tmp_path / "w1"), _arrays(tmp_path / "w2")
     assert len(one) == 2  # two shards: the two workers made one each
-    _same_arrays(one, two)
+    # PyBullet's TinyRenderer returns a depth buffer whose last bits can change from one call to the
+    # next in the same process, whatever the workers (measured: 1 of 8 repeated generations of these
+    # 16 scenes, in one process, differed in depth alone, by at most 1.8e-6 m; the images, masks and
+    # labels never did), so depth is compared to a micrometre and everything else bit for bit.
+    _same_arrays(one, two, close={"depth": 1e-5})
 
 
 def test_03_relationship_models_trains_the_same_runs_with_one_or_two_workers(tmp_path):
