@@ -103,8 +103,9 @@ lock:
 
 # Every build executes the notebooks the same way (tools/execute_notebooks.py: papermill, one after
 # the other in _toc.yml's order, into .executed/<profile>/, each copy served again only while its key
-# (the notebook, thesislib's code, the profile, the lock and the kernels) and its results file hold),
-# then Jupyter Book renders those copies with execution off (tools/stage_book.py links them in).
+# (the notebook, thesislib's code, the tool, the profile, the threads, the lock and the kernels) and
+# the results files its run wrote hold), then Jupyter Book renders those copies with execution off
+# (tools/stage_book.py refuses a missing or stale copy and links them in).
 book: setup
 	THESISLIB_PROFILE=book $(NONET) $(BIN)/python tools/execute_notebooks.py --profile book --out .executed/book
 	$(BIN)/python tools/stage_book.py book .executed/book _build/book-src
@@ -120,8 +121,8 @@ book: setup
 # 9 reads `tests/test_execute_notebooks.py tests` as `tests`), each worker keeping two tests queued
 # (--maxschedchunk 1), so that the short tests fill in around the long notebooks and both workers
 # end together (notebook 05 runs beside other tests here: at smoke its numbers are not meaningful;
-# make book runs it alone). Notebook 09 may start while 03 still trains the models it reads: a job that another
-# process runs is waited for, not run twice (thesislib.jobs). The after_notebooks tests wait for the
+# make book runs it alone). Notebook 09 may start while 03 still trains the models it reads: a job
+# that another process runs is waited for, not run twice (thesislib.jobs). The after_notebooks tests wait for the
 # notebooks' results files (run alone, make unit makes its own); they and the smoke book's build
 # (one process each, rendering the copies executed here) then run side by side.
 test: setup stage-smoke
