@@ -7,7 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from thesislib.binpicking.detection.detector import average_precision, detect, feature_maps, make_detector, train_detector
-from thesislib.binpicking.relations.pair_boxes import box_grid, crop_to_box, intersection_margin_boxes, union_boxes
+from thesislib.binpicking.relations.pair_boxes import (box_grid, crop_by_grid_sample, crop_to_box,
+                                                       intersection_margin_boxes, union_boxes)
 from thesislib.binpicking.relations.models import GraphNetwork, VmrnBaseline, ordered_pairs, pair_targets
 from thesislib.binpicking.relations.training import (SceneRecord, choose_threshold, difficulty_scores,
                                                      edge_average_precision, edge_box_coverage, edge_probabilities,
@@ -108,6 +109,30 @@ def test_crop_to_box_zero_outside_and_border_inside():
     inside = box_grid(T([[2, 2, 10, 10]]), 8)[0]
     expected = ((inside <= 4).all(-1)).float()
     assert torch.allclose(out[0], expected.expand(3, 8, 8))
+
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(0, 6), channels=st.integers(1, 3), s=st.integers(1, 6),
+       size=st.integers(1, 7))
+def test_crop_to_box_equals_grid_sample_in_values_and_gradients(seed, n, channels, s, size):
+    gen = torch.Generator().manual_seed(seed)
+    low = torch.rand(n, 2, generator=gen) * 50
+    map_boxes = torch.cat([low, low + 1 + torch.rand(n, 2, generator=gen) * 30], 1)
+    shift = (torch.rand(n, 2, generator=gen) - 0.5) * 40  # targets partly or wholly outside the map's box
+    target_boxes = torch.cat([low + shift, low + shift + 1 + torch.rand(n, 2, generator=gen) * 30], 1)
+    if n:
+        target_boxes[0] = map_boxes[0]  # the same box: grid points on the map's own cell centres
+    maps = torch.randn(n, channels, s, s, generator=gen, requires_grad=True)
+    ours, reference = crop_to_box(maps, map_boxes, target_boxes, size), crop_by_grid_sample(
+        maps, map_boxes, target_boxes, size)
+    assert ours.shape == reference.shape == (n, channels, size, size)
+    assert torch.allclose(ours, reference, atol=1e-5)
+    if n:
+        weights = torch.randn(ours.shape, generator=gen)
+        mine, = torch.autograd.grad((ours * weights).sum(), maps)
+        theirs, = torch.autograd.grad((reference * weights).sum(), maps)
+        assert torch.allclose(mine, theirs, atol=1e-5)
 
 
 # --------------------------------------------------------------------------- models

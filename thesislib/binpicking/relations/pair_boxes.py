@@ -11,7 +11,13 @@ corners as a 2 x 2 matrix; the equations are symmetric in the two axes, so the i
   inside the image). ``margin=0`` gives the plain intersection, eqs (3.7)-(3.8).
 - :func:`crop_to_box` -- eqs (3.11)-(3.12): a map sampled on the grid of box ``B(v)``, read at
   the grid of box ``B(e)`` by bilinear interpolation (the "cont" of the thesis), and zero at grid
-  points outside ``B(v)``.
+  points outside ``B(v)``. Both grids are axis-aligned, so the reading is separable: a target
+  row's weights depend only on its ``y`` and a column's only on its ``x``, and the crop is two
+  batched matrix products, ``Wy @ map @ Wx^T`` (:func:`axis_weights`). These are the numbers of
+  torch's ``grid_sample`` (bilinear, border padding, ``align_corners=False``) times the inside
+  mask, to float32 rounding (``tests/test_relations_models.py`` checks values and gradients against
+  it), at about half its forward-plus-backward time on one CPU thread
+  (``benchmarks/bench_crop_to_box.py``). :func:`crop_by_grid_sample` is that reference reading.
 """
 
 from __future__ import annotations
@@ -67,6 +73,21 @@ def box_grid(boxes: torch.Tensor, size: int) -> torch.Tensor:
     return torch.stack(torch.broadcast_tensors(x[:, None, :], y[:, :, None]), dim=-1)
 
 
+def axis_weights(coords: torch.Tensor, low: torch.Tensor, high: torch.Tensor, size: int) -> torch.Tensor:
+    """``(N, T, size)`` linear-interpolation weights of the ``T`` points ``coords`` (``(N, T)``, one
+    axis) on the ``size`` cell centres of the intervals ``[low, high]`` (``(N,)``): a point's
+    position in cell units clamped to the outer centres (``grid_sample``'s border padding with
+    ``align_corners=False``), and all weights zero for a point outside its interval."""
+    u = (coords - low[:, None]) / (high - low).clamp_min(1e-6)[:, None] * size - 0.5
+    u = u.clamp(0, size - 1)
+    left = u.floor().clamp(max=size - 2) if size > 1 else torch.zeros_like(u)
+    frac = (u - left)[..., None]
+    cells = torch.arange(size, dtype=coords.dtype, device=coords.device)
+    w = (cells == left[..., None]) * (1 - frac) + (cells == left[..., None] + 1) * frac
+    inside = (coords >= low[:, None]) & (coords <= high[:, None])
+    return w * inside[..., None].to(coords.dtype)
+
+
 def crop_to_box(maps: torch.Tensor, map_boxes: torch.Tensor, target_boxes: torch.Tensor,
                 size: int | None = None) -> torch.Tensor:
     """Eqs (3.11)-(3.12): each map, defined over its box, read on the grid of a target box.
@@ -83,6 +104,21 @@ def crop_to_box(maps: torch.Tensor, map_boxes: torch.Tensor, target_boxes: torch
     if not len(maps) == len(map_boxes) == len(target_boxes):
         raise ValueError(f"maps, map_boxes and target_boxes need one row each; got {len(maps)}, "
                          f"{len(map_boxes)}, {len(target_boxes)}")
+    n, channels, s = maps.shape[:3]
+    size = s if size is None else size
+    points = box_grid(target_boxes, size)  # (N, size, size, 2): the columns' x, the rows' y
+    wx = axis_weights(points[:, 0, :, 0], map_boxes[:, 0], map_boxes[:, 2], s)  # (N, size, S)
+    wy = axis_weights(points[:, :, 0, 1], map_boxes[:, 1], map_boxes[:, 3], s)
+    across = torch.bmm(maps.reshape(n, channels * s, s), wx.transpose(1, 2))  # (N, C*S, size)
+    across = across.reshape(n, channels, s, size).transpose(1, 2).reshape(n, s, channels * size)
+    return torch.bmm(wy, across).reshape(n, size, channels, size).transpose(1, 2)
+
+
+def crop_by_grid_sample(maps: torch.Tensor, map_boxes: torch.Tensor, target_boxes: torch.Tensor,
+                        size: int | None = None) -> torch.Tensor:
+    """:func:`crop_to_box` through torch's ``grid_sample`` (bilinear, border padding,
+    ``align_corners=False``) times the inside mask: the reference the tests and the benchmark hold
+    the separable crop to (the library's path until issue 46; no model uses it)."""
     size = maps.shape[-1] if size is None else size
     points = box_grid(target_boxes, size)  # (N, size, size, 2)
     low, high = map_boxes[:, None, None, :2], map_boxes[:, None, None, 2:]
