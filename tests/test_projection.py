@@ -336,3 +336,25 @@ def test_rotation_plane_coordinates_along_m_and_i():
     np.testing.assert_allclose(x ** 2 + y ** 2, 1.0)  # on the unit circle of that plane
     with pytest.raises(ValueError, match="orthogonal"):
         rotation_plane_coordinates([1.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+
+
+def test_points_in_rotation_plane_are_read_back_and_the_rotation_adds_its_angle():
+    from thesislib.projection import points_in_rotation_plane, rotation_plane_coordinates
+
+    n = np.radians(30.0) * np.array([0.0, 0.6, 0.8])  # orthogonal to î
+    angles = np.radians([20.0, 45.0])
+    b, c = points_in_rotation_plane(n, angles, radius=2.0)
+    x, y = rotation_plane_coordinates(np.stack([b, c]), n)
+    np.testing.assert_allclose(np.arctan2(y, x), angles)
+    np.testing.assert_allclose(np.hypot(x, y), 2.0)
+    R = rotation_matrix(n)
+    turned = points_in_rotation_plane(n, angles + np.radians(30.0), radius=2.0)
+    np.testing.assert_allclose(np.stack([R @ b, R @ c]), turned, atol=1e-12)
+    # Proposition 4.2's premise holds (both still on the m side after the turn): the gap shrinks
+    assert projected_distance(R @ b, R @ c) < projected_distance(b, c)
+    # by Δ(ε) = D / tan ε along m
+    assert projected_distance(b, c) == pytest.approx(1 / np.tan(angles[0]) - 1 / np.tan(angles[1]))
+    with pytest.raises(ValueError, match="orthogonal"):
+        points_in_rotation_plane([0.3, 0.0, 0.0], angles)
+    with pytest.raises(ValueError, match="radius"):
+        points_in_rotation_plane(n, angles, radius=0.0)

@@ -131,6 +131,23 @@ def prop43_counterexample(rotvec, D: float = 1.0, radius: float = 1.0):
     return point(eps1 - eps2), point(eps1), point(eps1 + eps2)
 
 
+
+def points_in_rotation_plane(rotvec, angles, radius: float = 1.0) -> np.ndarray:
+    """Points ``radius (cos ε m + sin ε î)`` ``(len(angles), 3)`` at the angles ``ε`` (radians) from
+    ``m = î × n / |n|`` towards ``î``, in the plane orthogonal to the rotation vector ``n`` (which
+    must be orthogonal to ``î``): the parametrisation of the proofs of Propositions 4.2 and 4.3, in
+    which the rotation by ``n`` adds ``|n|`` to every angle (:func:`rotation_plane_coordinates` reads
+    the coordinates back)."""
+    n = np.asarray(rotvec, dtype=float)
+    theta = float(np.linalg.norm(n))
+    if n.shape != (3,) or not theta > 0 or abs(n @ I_HAT) > 1e-9 * theta:
+        raise ValueError(f"rotvec must be a non-zero 3-vector orthogonal to î, got {rotvec!r}")
+    if not radius > 0:
+        raise ValueError(f"radius must be positive, got {radius!r}")
+    m = np.cross(I_HAT, n / theta)
+    e = np.asarray(angles, dtype=float).reshape(-1, 1)
+    return radius * (np.cos(e) * m + np.sin(e) * I_HAT)
+
 def rotation_plane_coordinates(x, rotvec) -> tuple:
     """The coordinates ``(x · m, x · î)`` of ``x`` in the plane orthogonal to the rotation vector
     ``n`` (which must be orthogonal to ``î``): along ``m = î × n / |n|`` and along ``î`` (the depth),

@@ -86,6 +86,8 @@ PROJECTION_INVARIANCE = Chapter(
                          parse=Proposition41.from_dict),
         "prop_4_2": Field(dict, _PROPOSITION.format("Proposition 4.2"),
                          parse=Proposition42.from_dict),
+        "prop_4_2_figure": Field(dict, "the figure of Proposition 4.2: its rotation and point angles (degrees) and "
+                                       "d_P of the two points before and after the rotation"),
         "prop_4_3": Field(dict, _PROPOSITION.format("Proposition 4.3"),
                          parse=Proposition43.from_dict),
         "spherical": Field(dict, "the same checks for the spherical projection (every rotation preserves its distances)"),
