@@ -12,6 +12,8 @@ from thesislib.results import jsonable
 from thesislib.stats import Comparison, compare, compare_f1, f1_from_counts, verdict
 
 
+REVISED_49 = "issue 49"  # the commit that revised notebooks 08's and 09's claims (issue 49)
+
 def _record(metrics):
     """A results record as the page reads it: through the results file's JSON round trip, which
     writes an unbounded interval's infinities as null."""
@@ -275,8 +277,13 @@ def test_every_revision_names_what_it_declared_and_the_commit_that_revised_it():
             assert d.measured and d.comparator and d.reason and "\n" not in d.reason
     # the revisions found in the chapters modules' history
     ahead = revised["learned_anticipates_onsets"].revisions
-    assert [(d.revised_in, d.smallest_effect) for d in ahead] == [("1a270e9", 0.05)] and "AP difference" in ahead[0].measured
-    assert [d.revised_in for d in revised["better_graph_picks_better"].revisions] == ["05e1f4e", "c441913"]
+    assert [(d.revised_in, d.smallest_effect) for d in ahead] == [("1a270e9", 0.05), (REVISED_49, 0.2231)]
+    assert "AP difference" in ahead[0].measured and ahead[1].comparator == "the distance module's TTC rule"
+    counting = revised["module_counts_close_calls"].revisions
+    assert [(d.revised_in, d.smallest_effect) for d in counting] == [("05e1f4e", None), (REVISED_49, 0.05)]
+    assert "bottom-centre" in counting[1].measured and counting[1].primary is None  # today's files hold no such arm
+    assert [d.revised_in for d in revised["better_graph_picks_better"].revisions] == ["05e1f4e", "c441913", REVISED_49]
+    assert "matched on validation" in revised["better_graph_picks_better"].revisions[-1].measured
     assert [d.revised_in for d in revised["views_under_unseen_cameras"].revisions] == ["05e1f4e", "e4028f4"]
     assert [d.revised_in for d in revised["pixels_help_distance"].revisions] == ["242fa5d", "05e1f4e", "3e1f0ec"]
     assert [d.revised_in for d in revised["gap_not_only_detector"].revisions] == ["3e1f0ec", "fb20d8c"]
@@ -298,28 +305,31 @@ def test_every_revision_names_what_it_declared_and_the_commit_that_revised_it():
         assert {c for c in named if not c.startswith("issue")} <= known
 
 
-def test_a_revised_claims_row_gives_both_readings_on_the_same_data():
-    """Notebook 08's anticipation claim was first declared as an AP difference with δ = 0.05 and
-    revised to a ln AP ratio with δ = ln 1.25 after its first book run: the row says today's verdict
-    is post hoc, names the commit, and reads the first-declared comparison stored beside it."""
-    from thesislib.traffic.chapters import OnsetScores
+def test_a_revised_claims_row_gives_every_reading_on_the_same_data():
+    """Notebook 08's anticipation claim was first declared as an AP difference with δ = 0.05, revised
+    to a ln AP ratio with δ = ln 1.25 after its first book run (1a270e9), then to the tie-breaking
+    control as its comparator (issue 49): the row says today's verdict is post hoc, names the last
+    revising commit, and reads each earlier declaration's comparison stored beside it."""
+    from thesislib.traffic.result_types import OnsetScores
 
     onset = OnsetScores(0.8, 0.004, [0.7, 0.9], [0.003, 0.005]).as_dict()
-    now = _c(0.9, 0.5, 1.3)  # ln AP ratio: ×2.5
+    control = _c(0.1, -0.2, 0.4)  # against TTC-then-distance: not distinguished
+    rule = _c(0.9, 0.5, 1.3)  # ln AP ratio against the TTC rule alone: ×2.5
     first = _c(0.002, 0.001, 0.003)  # AP points: far below 5 points
     metrics = {"anticipation": {"learned": {"1": onset}, "distance_module": {"1": onset}},
                "anticipation_base_rate": {"1": 0.001},
-               "anticipation_comparisons": {"learned_vs_distance_module_1": now.as_dict()},
+               "anticipation_comparisons": {"learned_vs_distance_module_1": rule.as_dict(),
+                                            "learned_vs_ttc_then_distance_1": control.as_dict()},
                "anticipation_first_declared": first.as_dict()}
     row = {r["key"]: r for r in comparison_rows({"08_close_calls": _record(metrics)}, {})}["learned_anticipates_onsets"]
-    assert row["primary"].verdict == "agrees" and row["post_hoc"] == "1a270e9"
-    (earlier,) = row["earlier"]
-    assert earlier["declaration"].smallest_effect == 0.05 and earlier["decisive"].verdict == "negligible"
-    assert earlier["decisive"].effect == first.effect  # the comparison the notebook stores as first declared
-    assert "post hoc (declared at 1a270e9)" in row["verdict"] and "as declared until 1a270e9" in row["verdict"]
-    assert row["verdict"].startswith("learned / the module's TTC rule, ln AP ratio at 1 s: agrees")
-    assert row["verdict"].endswith("negligible (effect +0.002 AP points, 95 % interval [+0.001, +0.003], 5 runs)") \
-        or ": negligible (effect +0.002" in row["verdict"]
+    assert row["primary"].verdict == "inconclusive" and row["post_hoc"] == REVISED_49
+    first_read, rule_read = row["earlier"]
+    assert first_read["declaration"].smallest_effect == 0.05 and first_read["decisive"].verdict == "negligible"
+    assert first_read["decisive"].effect == first.effect  # the comparison the notebook stores as first declared
+    assert rule_read["decisive"].verdict == "agrees" and rule_read["decisive"].effect == rule.effect
+    assert f"post hoc (declared at {REVISED_49})" in row["verdict"] and "as declared until 1a270e9" in row["verdict"]
+    assert row["verdict"].startswith("learned / the module's TTC then distance, ln AP ratio at 1 s: inconclusive")
+    assert ": negligible (effect +0.002" in row["verdict"] and f"as declared until {REVISED_49}" in row["verdict"]
     # a claim never revised is not marked
     unrevised = {r["key"]: r for r in comparison_rows({}, {})}["mix_closes_gap"]
     assert unrevised["post_hoc"] is None and unrevised["earlier"] == []

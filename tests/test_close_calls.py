@@ -212,6 +212,56 @@ def test_homography_is_exact_on_the_ground():
         ground_homography(camera, np.zeros((3, 2)))
 
 
+
+def _aligned_pairs(camera, gaps, length=4.0, shift_m=0.0):
+    """One frame per gap: two cars of ``length`` nose to tail along the camera's side axis, 14 m in
+    front of it, their true closest gap ``gap``; each box's bottom centre is the pixel of its car's
+    centre moved ``shift_m`` along that axis (0: the ground point is the centre itself)."""
+    forward = camera.rotation[0][:2] / np.linalg.norm(camera.rotation[0][:2])
+    side = np.array([forward[1], -forward[0]])
+    base = camera.position[:2] + 14.0 * forward
+    rows = {k: [] for k in ("frame", "box", "centroid", "size", "yaw")}
+    for f, gap in enumerate(gaps):
+        for k, along in enumerate((-(length + gap) / 2, (length + gap) / 2)):
+            centre = base + along * side
+            point = centre + (shift_m if k else -shift_m) * side
+            u, v = camera.project(np.array([*point, 0.0]))
+            rows["frame"].append(f)
+            rows["box"].append([u - 15, v - 25, u + 15, v])
+            rows["centroid"].append([*centre, 0.7])
+            rows["size"].append([length, 1.8, 1.5])
+            rows["yaw"].append(float(np.arctan2(side[1], side[0])))
+    return {k: np.asarray(v, float if k != "frame" else np.int64) for k, v in rows.items()}
+
+
+def test_the_homography_estimates_the_closest_gap_after_its_offset():
+    from thesislib.traffic.close_calls.pipeline import GapHomography, calibrate_homography, distances
+
+    camera = intersection_camera()
+    matrix = ground_homography(camera)
+    near, far = [1.0, 2.0, 3.5, 5.0, 8.0], [15.0, 20.0]
+    # near pairs: the bottom centres are the cars' centres, 4 m (one length) further apart than
+    # their gap; far pairs (beyond NEAR_M) are built 9 m off, and must not move the offset
+    det = {k: np.concatenate([a, b]) for (k, a), b in zip(_aligned_pairs(camera, near).items(),
+                                                         _aligned_pairs(camera, far, shift_m=2.5).values())}
+    det["frame"][len(near) * 2:] += len(near)
+    calibrated = calibrate_homography(matrix, [(None, det)])
+    assert calibrated.offset_m == pytest.approx(4.0, abs=0.01)
+    seen = {"pairs": frame_pairs(det["frame"]), "boxes": det["box"]}
+    truth, _ = distances("oracle", det, seen)
+    assert np.allclose(truth, near + far, atol=1e-6)
+    gap, xy = distances("homography", det, seen, homography=calibrated)
+    assert np.allclose(gap[:len(near)], near, atol=0.01)  # the closest gap itself, not the centres' distance
+    bare, _ = distances("homography", det, seen, homography=GapHomography(matrix))
+    assert np.allclose(bare[:len(near)] - gap[:len(near)], 4.0, atol=0.01)
+    assert xy.shape == (len(near) + len(far), 2, 2)
+    with pytest.raises(ValueError, match="GapHomography"):
+        distances("homography", det, seen, homography=matrix)
+    with pytest.raises(ValueError, match="near_m"):
+        calibrate_homography(matrix, [(None, det)], near_m=0)
+    assert calibrate_homography(matrix, [], near_m=5).offset_m == 0.0
+
+
 def test_traffic_is_deterministic_and_checked():
     a, b = simulate_traffic(4, seconds=5), simulate_traffic(4, seconds=5)
     for field in ("xy", "yaw", "speed", "size", "path"):

@@ -88,26 +88,28 @@ class _Pairs:
 
 
 def test_every_run_of_every_split_goes_through_its_estimators_with_its_own_module(monkeypatch):
-    from thesislib.traffic import intersection_camera
+    from thesislib.traffic.close_calls.pipeline import GapHomography
 
     calls = []
 
     def noisy(sequences, estimators, model, homography, k_noise, draws, seed, run, tag):
+        assert homography.offset_m == 2.5  # the calibrated estimator, the same for every run and split
         calls.append((len(sequences), tuple(estimators), model, k_noise, draws, seed, run, tag))
         return {est: f"{est} of run {run}, tag {tag}" for est in estimators}
 
     monkeypatch.setattr(experiment, "noisy_series", noisy)
     splits = _splits({"train": [[]], "validation": [[], []], "test": [[], [], []]})
-    series = experiment.split_series(splits, ["module 0", "module 1"], intersection_camera(), PARAMS)
-    assert set(series) == {"train", "validation", "test"} and list(series["train"]) == ["distance_module"]
+    homography = GapHomography(np.eye(3), 2.5)
+    series = experiment.split_series(splits, ["module 0", "module 1"], homography, PARAMS)
+    assert set(series) == {"validation", "test"}  # the train split only trains the modules
     assert series["test"]["oracle"] == ["oracle of run 0, tag 4", "oracle of run 1, tag 4"]
     assert series["validation"]["pixel_gap"][1] == "pixel_gap of run 1, tag 10"
-    assert series["train"]["distance_module"] == ["distance_module of run 0, tag 5", "distance_module of run 1, tag 5"]
-    # test first, then validation, then train; each run with its own module and the notebook's noise
+    assert series["validation"]["distance_module"] == ["distance_module of run 0, tag 10",
+                                                       "distance_module of run 1, tag 10"]
+    # test first, then validation; each run with its own module and the notebook's noise
     assert [(c[0], c[2], c[6], c[7]) for c in calls] == [(3, "module 0", 0, 4), (3, "module 1", 1, 4),
-                                                        (2, "module 0", 0, 10), (2, "module 1", 1, 10),
-                                                        (1, "module 0", 0, 5), (1, "module 1", 1, 5)]
-    assert calls[0][1] == ESTIMATORS and calls[-1][1] == ("distance_module",) and calls[0][3:6] == (0.1, 2, 2)
+                                                        (2, "module 0", 0, 10), (2, "module 1", 1, 10)]
+    assert all(c[1] == ESTIMATORS for c in calls) and calls[0][3:6] == (0.1, 2, 2)
 
 
 def test_the_data_table_counts_each_split_and_its_kinds_of_close_call():
@@ -126,6 +128,9 @@ def test_too_few_true_close_calls_are_said_but_at_smoke():
     assert "only 12 true close calls" in report.too_few_true_events(few, "book")
     assert report.too_few_true_events(few, "smoke") is None
     assert report.too_few_true_events({"test": {"true_events": 100}}, "full") is None
+    thin = {"test": {"true_events": 100}, "validation": {"true_events": 21}}
+    assert "only 21 true close calls in the validation sequences" in report.too_few_true_events(thin, "book")
+    assert report.too_few_true_events({**thin, "validation": {"true_events": 50}}, "book") is None
 
 
 def test_the_plan_extent_is_the_crossing_and_the_grid_steps_finely_below_a_quarter_second():
@@ -185,14 +190,16 @@ def test_the_onsets_are_nested_by_predictor_and_lead(monkeypatch):
     monkeypatch.setattr(report, "ttc_then_distance", lambda c: {**c, "tie_broken": True})
     draws = lambda name, est, r, i: [(f"{name}/{est}/{r}/{i}", None)]  # one draw per run and sequence
     series = {name: {est: [[draws(name, est, r, i) for i in range(2)] for r in range(2)] for est in ESTIMATORS}
-              for name in ("train", "test")}
-    splits = {name: [(SimpleNamespace(times=None), None)] * 2 for name in ("train", "test")}
-    onsets = report.onset_sets(series, {"train": [[], []], "test": [[], []]}, splits, 2, (0.5, 1.0))
+              for name in ("validation", "test")}
+    splits = {name: [(SimpleNamespace(times=None), None)] * 2 for name in ("validation", "test")}
+    onsets = report.onset_sets(series, {"validation": [[], []], "test": [[], []]}, splits, 2, (0.5, 1.0))
     assert list(onsets) == list(report.PREDICTORS) and all(list(by) == [0.5, 1.0] for by in onsets.values())
     assert onsets["oracle"][1.0][1][0] == {"from": "test/oracle/1/0", "lead": 1.0}
     assert onsets["learned"][0.5][0][1] == {"from": "test/distance_module/0/1", "lead": 0.5, "learned": "fitted on 2"}
     assert onsets["ttc_then_distance"][1.0][1][1]["tie_broken"]
-    assert ("train/distance_module/0/0", 0.5, True) in seen and ("test/homography/0/0", 0.5, False) in seen
+    # fitted on the validation sequences' estimates (a module that never trained on them)
+    assert ("validation/distance_module/0/0", 0.5, True) in seen and ("test/homography/0/0", 0.5, False) in seen
+    assert not any(s.startswith("train/") for s, _, _ in seen)
 
 
 def test_the_anticipation_metrics_and_the_first_declared_scale_read_the_nested_onsets():
@@ -210,6 +217,73 @@ def test_the_anticipation_metrics_and_the_first_declared_scale_read_the_nested_o
     assert isinstance(first, Comparison) and first.effect == pytest.approx(1.0 - 0.25)
     assert first.smallest_effect == report.FIRST_DECLARED_EFFECT
 
+
+
+def test_false_warnings_are_raised_at_negatives_when_a_warning_starts():
+    from thesislib.traffic.close_calls.anticipation import false_warnings, merge
+
+    # one pair over six frames: scores 5, 4, 1, 6, 6, 0; the onset is the candidate scoring 4
+    c = {"scores": np.array([5.0, 4.0, 1.0, 6.0, 6.0, 0.0]), "labels": np.array([0, 1, 0, 0, 0, 0], bool),
+         "previous": np.array([-1, 0, 1, 2, 3, 4])}
+    # recall 1: threshold 4; on at frames 0, 1, 3, 4; raised at 0 (negative) and 3 (negative)
+    assert false_warnings(c, recall=1.0) == (2, 4.0)
+    # the same frames with frame 3 no longer following frame 2 (a gap): no change, it was raised anyway
+    gap = {**c, "previous": np.array([-1, 0, 1, -1, 3, 4])}
+    assert false_warnings(gap, recall=1.0) == (2, 4.0)
+    # frame 4 cut from frame 3: raised again there
+    cut = {**c, "previous": np.array([-1, 0, 1, 2, -1, 4])}
+    assert false_warnings(cut, recall=1.0) == (3, 4.0)
+    # merged sets keep each one's previous within itself
+    both = merge([c, cut])
+    assert list(both["previous"]) == [-1, 0, 1, 2, 3, 4, -1, 6, 7, 8, -1, 10]
+    assert false_warnings(both, recall=1.0) == (5, 4.0)
+    assert false_warnings({**c, "labels": np.zeros(6, bool)}) == (0, pytest.approx(float("nan"), nan_ok=True))
+    with pytest.raises(ValueError, match="recall"):
+        false_warnings(c, recall=0.0)
+
+
+def test_the_warning_scores_count_per_hour_with_an_interval():
+    c = {"scores": np.array([5.0, 4.0, 1.0, 6.0]), "labels": np.array([0, 1, 0, 0], bool),
+         "previous": np.array([-1, 0, 1, 2])}
+    onsets = {p: {1.0: [[c, c, c], [c, c, c]]} for p in report.PREDICTORS}
+    out = report.warning_scores(onsets, 2, 3, hours_per_item=0.5, recall=1.0)
+    # every sequence: 2 false warnings (frames 0 and 3) in half an hour
+    assert out["learned"]["per_hour"] == pytest.approx(4.0) and out["learned"]["recall"] == 1.0
+    assert report.warning_rows(out)[0][0] == "learned"
+
+
+
+def test_false_warnings_per_hour_equals_merging_each_subset():
+    from thesislib.traffic.close_calls.anticipation import false_warnings, false_warnings_per_hour, merge
+
+    rng = np.random.default_rng(3)
+
+    def sequence(n):  # pairs of random length, each a chain of consecutive frames; ties in the scores
+        previous, k = [], 0
+        while k < n:
+            length = min(int(rng.integers(1, 8)), n - k)
+            previous += [-1] + list(range(k, k + length - 1))
+            k += length
+        return {"scores": rng.integers(0, 12, n).astype(float), "labels": rng.random(n) < 0.15,
+                "previous": np.array(previous)}
+
+    candidates = [[sequence(int(rng.integers(20, 60))) for _ in range(5)] for _ in range(2)]
+    statistic = false_warnings_per_hour(candidates, hours_per_item=0.25, recall=0.5)
+    for runs, items in (([0, 1], [0, 1, 2, 3, 4]), ([1], [0, 3]), ([0], [2])):
+        direct = np.mean([false_warnings(merge([candidates[r][i] for i in items]), 0.5)[0] / (0.25 * len(items))
+                          for r in runs])
+        assert statistic(runs, items) == pytest.approx(direct)
+
+def test_the_primary_anticipation_comparison_is_against_the_tie_breaking_control():
+    perfect = _candidates([True, False, False, False])
+    perfect["scores"] = perfect["scores"][::-1].copy()
+    blind = _candidates([True, False, False, False])
+    onsets = {p: {lead: [[perfect if p == "learned" else blind] * 2] * 3 for lead in (0.5, 1.0)}
+              for p in report.PREDICTORS}
+    ahead, family = report.ahead_comparisons(onsets, {"smallest_effect": 0.2}, (0.5, 1.0))
+    assert report.PRIMARY_AHEAD == "learned_vs_ttc_then_distance_1" and ahead[report.PRIMARY_AHEAD].confidence == 0.95
+    assert report.REVISED_AHEAD in ahead and ahead[report.REVISED_AHEAD].confidence == family
+    assert "learned_vs_ttc_then_distance_0.5" in ahead and "learned_vs_distance_module_0.5" not in ahead
 
 def test_the_figures_draw_what_they_are_given():
     import matplotlib

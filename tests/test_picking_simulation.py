@@ -237,6 +237,39 @@ def test_planned_removals_follow_the_edge_threshold_without_playing_the_episode(
     assert capped == [min(2, scene.scene.n - 1)]
 
 
+
+def test_at_the_oracles_budget_a_perfect_ranking_removes_the_oracles_objects_and_a_noisy_one_as_many():
+    """The budget policies: a perception whose true edges score 0.9 and every other pair less removes,
+    at the oracle's count, exactly the oracle's objects; one that ranks the pairs at random removes
+    as many objects as the oracle (or every candidate it has, if fewer), others."""
+    scene = PickingScene.make(4, SceneConfig(family="bin", image_size=128), n_objects=8)
+    target = choose_target(scene, np.random.default_rng(1))
+    perm = np.random.default_rng(2).permutation(scene.scene.n)
+    inverse = np.argsort(perm)
+    n = scene.scene.n
+    pairs = np.array([(a, b) for a in range(n) for b in range(n) if a != b])
+
+    class Scored:
+        def __init__(self, probabilities):
+            self.probabilities = probabilities
+
+        def scored(self, rgb):
+            return scene.scene.boxes[perm], pairs, self.probabilities
+
+    edges = {tuple(e) for e in scene.graph.relabel(inverse).edges.tolist()}
+    true = np.array([0.9 if tuple(q) in edges else 0.2 for q in pairs.tolist()])
+    oracle = run_episode(scene, target, "oracle")
+    perfect = run_episode(scene, target, "gn_budget", perception=Scored(true))
+    assert set(perfect.removed) == set(oracle.removed) and len(perfect.removed) == len(oracle.removed)
+    assert perfect.observations == 1 and perfect.target_missed == 0
+    noisy = run_episode(scene, target, "baseline_budget",
+                        perception=Scored(np.random.default_rng(3).random(len(pairs))))
+    assert len(noisy.removed) == len(oracle.removed)  # every pair is scored: every object is a candidate
+    nothing = type("Nothing", (), {"scored": lambda self, rgb: (np.zeros((0, 4), np.float32), np.zeros((0, 2), np.int64),
+                                                                np.zeros(0))})()
+    missed = run_episode(scene, target, "gn_budget", perception=nothing)
+    assert missed.removed == [] and missed.target_missed == 1
+
 def test_the_matched_threshold_removes_as_many_as_the_goal():
     removals = np.array([[3, 2, 1, 0], [5, 2, 2, 0]])  # two episodes, four thresholds
     grid = [0.2, 0.4, 0.6, 0.8]

@@ -10,6 +10,7 @@ import pytest
 import thesislib.jobs
 from thesislib.binpicking import pipeline
 from thesislib.binpicking.picking import episodes, figures, report
+from thesislib.binpicking.picking.policies import POLICIES
 from thesislib.binpicking.picking.simulation import Episode, PickingConfig
 from thesislib.jobs import Job, probe
 from thesislib.style import PALETTE
@@ -143,7 +144,8 @@ def test_the_figure_draws_every_policy_in_the_palette():
     import matplotlib.pyplot as plt
 
     assert figures.POLICY_COLOURS["direct"] == PALETTE["no_action"] and figures.POLICY_COLOURS["gn"] == PALETTE["ours"]
-    assert [figures.marker(p) for p in ("gn_closed", "baseline_matched", "oracle")] == ["s", "D", "o"]
+    assert [figures.marker(p) for p in ("gn_closed", "baseline_matched", "gn_budget", "oracle")] == ["s", "D", "^", "o"]
+    assert set(figures.POLICY_COLOURS) >= set(POLICIES)  # every policy has its colour
     assert figures.hatch("baseline_closed") == "//" and figures.hatch("gn") is None
     assert figures.success_bounds({"value": 0.9, "low": 0.7, "high": 1.2}) == (0.7, 1)
     assert figures.success_bounds({"value": 0.5, "low": -np.inf, "high": np.inf}) == (0.5, 0.5)

@@ -56,8 +56,13 @@ def _close_calls(v):
                "anticipation": {e: {"1": {"ap": 0.9 - 0.1 * i}} for i, e in enumerate(("learned", *estimators))},
                "anticipation_base_rate": {"1": 0.01},
                "anticipation_comparisons": {k: _comparison(v) for k in ("learned_vs_distance_module_1",
-                                                                        "learned_vs_ttc_then_distance_1")}}
-    return close_calls(metrics, {"ttc_s": 1.5})
+                                                                        "learned_vs_ttc_then_distance_1")},
+               "warnings": {p: {"per_hour": 40.0 + i, "interval": [30.0, 50.0 + i], "recall": 0.5, "lead_s": 1.0}
+                            for i, p in enumerate(("learned", "ttc_then_distance", *estimators))}}
+    said = close_calls(metrics, {"ttc_s": 1.5})
+    assert "at a recall of 0.5 of the onsets" in said[-1] and "TTC-then-distance 41 [30, 51]" in said[-1]
+    assert "the homography's TTC rule 43 [30, 53]" in said[-1]
+    return said
 
 
 def _spherical_disks(v):
@@ -71,16 +76,23 @@ def _spherical_disks(v):
 
 
 def _picking_order(v):
-    policies = ("oracle", "gn", "baseline", "gn_closed", "baseline_closed", "depth", "random", "direct")
+    policies = ("oracle", "gn_budget", "baseline_budget", "gn", "baseline", "gn_closed", "baseline_closed", "depth",
+                "random", "direct")
     metrics = {"policies": {p: {"success": 0.9 if p.startswith("gn") else 0.2, "removed": 2.0, "unnecessary": 0.5,
                                 "target_missed": 0.3} for p in policies},
                "comparisons": {k: _comparison(v) for k in ("oracle_vs_direct_success", "oracle_vs_random_success",
+                                                           "gn_budget_vs_baseline_budget_success",
                                                            "gn_vs_baseline_success",
                                                            "gn_closed_vs_baseline_closed_success",
-                                                           "gn_vs_depth_success")},
+                                                           "gn_vs_depth_success")}
+               | {"gn_budget_vs_baseline_budget_success_found": _comparison(v) | {"episodes": 21}},
                "episodes": [{"family": "bin"}, {"family": "table"}],
                "models": {"bin": {k: [{"test_f1_pred_boxes": 0.6 if k == "gn" else 0.2}] for k in LEARNED}}}
-    return picking_order(metrics, {"n_scenes": 12, "model_runs": 5}, skipped=1)
+    said = picking_order(metrics, {"n_scenes": 12, "model_runs": 5}, skipped=1)
+    primary = next(line for line in said if "the oracle's budget" in line)
+    assert "on the 21 episodes whose target the detector found" in primary and "on every episode" in primary
+    assert not any("matched removals" in line for line in said)  # the matched baseline was not played
+    return said
 
 
 def _relationship_models(v):

@@ -26,6 +26,11 @@ _GN_VALIDATION = Declaration(measured="GN − baseline, each run's validation F1
                              "chosen on the validation scenes: moved to the test scenes, by per-scene counts")
 _UNSEEN = ("spherical − planar view, distance error on unseen poses (today's arms)", "planar crops")
 _UNMATCHED = ("GN − baseline, open-loop success, each model's graph at its own F1 threshold", "the baseline's graph")
+_HOMOGRAPHY = ("distance module − homography, event F1 on the test sequences, the homography's distance between "
+               "the boxes' bottom-centre ground points", "the homography of the boxes' bottom centres")
+_LN_125 = 0.2231  # ln 1.25, rounded as the claim declares it
+_PICK_REASON = "one episode in twenty picked or failed: the smallest change in success a bin-picking cell would " \
+    "notice over a shift"
 _F1_REASON = ("3 F1 points: about one edge decision in thirty, the smallest gain that would change the picking order of "
               "a typical cluttered scene of 10-20 edges")
 
@@ -89,9 +94,15 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     primary=reads_comparison("comparisons", "spherical_vs_planar_unseen"), smallest_effect=_CM,
                     smallest_effect_reason=_CM_REASON)),
     "module_counts_close_calls": (
-        _no_delta(("distance module − homography, event F1 on the test sequences", "the homography"), "f97d6a0",
-                  reads_comparison("comparisons", "module_vs_homography"), "the claim and its δ declared after the notebook "
-                  "had shown this comparison (2026-12-15), judged until then by the interval's sign alone"),),
+        _no_delta(_HOMOGRAPHY, "f97d6a0", None, "the claim and its δ declared after the notebook had shown this "
+                  "comparison (2026-12-15), judged until then by the interval's sign alone"),
+        Declaration(measured=_HOMOGRAPHY[0], comparator=_HOMOGRAPHY[1], since=FIRST_DELTAS, revised_in="issue 49",
+                    reason="revised after book runs: the homography measured the distance between the boxes' "
+                    "bottom-centre ground points, a point on each vehicle's near side, while the truth and the module "
+                    "measure the closest gap; it now estimates that gap (the same distance less an offset fitted on "
+                    "the validation boxes), and the claim no longer says the module sees pixels", smallest_effect=0.05,
+                    smallest_effect_reason="5 F1 points: one close call in twenty found or missed, the smallest change "
+                    "a traffic-safety count would report")),
     "learned_anticipates_onsets": (
         Declaration(measured="learned − the module's TTC rule, AP difference at 1 s (AP points)",
                     comparator="the distance module's TTC rule", since="83c0903", revised_in="1a270e9",
@@ -99,7 +110,15 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     "number of AP points calls a several-fold gain negligible; the ln AP ratio, δ = ln 1.25",
                     primary=reads_comparison("anticipation_first_declared"), smallest_effect=0.05,
                     smallest_effect_reason="5 AP points: one warning in twenty right or wrong at the same recall, the "
-                    "smallest change an operator of a warning system would notice"),),
+                    "smallest change an operator of a warning system would notice"),
+        Declaration(measured="learned / the module's TTC rule, ln AP ratio at 1 s",
+                    comparator="the distance module's TTC rule", since="1a270e9", revised_in="issue 49",
+                    reason="revised after book runs: the comparator became the control that breaks the TTC rule's "
+                    "ties by distance (AUC 0.57 for the rule alone, whose candidates tie), so that a win is more than "
+                    "tie-breaking, and the predictor is fitted on the validation sequences instead of the module's "
+                    "in-sample estimates of its training sequences (read here with today's fit)",
+                    primary=reads_comparison("anticipation_comparisons", "learned_vs_distance_module_1"),
+                    smallest_effect=_LN_125, smallest_effect_reason="ln 1.25: a quarter more average precision")),
     "spherical_beats_planar": (
         _no_delta(("spherical − planar RPN, mean test error of the best c of each (chosen on validation) at the "
                    "budget", "the planar RPN"), "242fa5d", reads_comparison("comparisons", "best_at_budget")),),
@@ -129,6 +148,13 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     reason="revised after book runs had computed it: the baseline's edge threshold matched on "
                     "validation scenes to remove as many objects as the GN, so that a better graph is compared",
                     primary=reads_comparison("comparisons", "gn_vs_baseline_success"), smallest_effect=0.05,
-                    smallest_effect_reason="one episode in twenty picked or failed: the smallest change in success a "
-                    "bin-picking cell would notice over a shift")),
+                    smallest_effect_reason=_PICK_REASON),
+        Declaration(measured="GN − baseline, open-loop success, the baseline's edge threshold matched on validation "
+                    "scenes to the GN's mean removals, every episode", comparator="the baseline at the matched "
+                    "threshold", since="c441913", revised_in="issue 49", reason="revised after book runs: the match "
+                    "was degenerate on the bin family (both models plan 0-0.17 removals at any threshold there, so the "
+                    "matched threshold was the baseline's own) and left the test removals unequal; each model now "
+                    "removes its k likeliest ancestors of the target, k the oracle's removals in that episode, read on "
+                    "the episodes whose target the detector found (book and full no longer play the matched "
+                    "baseline)", smallest_effect=0.05, smallest_effect_reason=_PICK_REASON)),
 }

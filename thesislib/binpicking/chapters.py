@@ -61,7 +61,8 @@ Parameters of notebook 09, in more words:
 - ``policies``: names of :data:`thesislib.binpicking.picking.policies.POLICIES`, separated by
   commas (a name outside them is refused, naming them all).
 - ``calibration_scenes``: notebook 03's validation scenes of each family, on which the baseline's
-  edge threshold is matched to remove as many objects as the GN's.
+  edge threshold is matched to remove as many objects as the GN's; used only when
+  ``baseline_matched`` is among the policies played.
 """
 
 from __future__ import annotations
@@ -365,13 +366,15 @@ def _picking_ours(m) -> str:
     return ", ".join(f"{p.replace('_', ' ')} {v.success:.0%}" for p, v in pol.items()) + " success"
 
 
+PICKING_PRIMARY = "gn_budget_vs_baseline_budget_success_found"  # the claim's primary comparison (issue 49)
+
+
 def _picking_primary(m) -> Comparison:
-    return m.comparisons["gn_vs_baseline_matched_success"]
+    return m.comparisons[PICKING_PRIMARY]
 
 
 def _picking_secondary(m) -> dict:
-    return {m.comparisons.extra(k, "question", k): c for k, c in m.comparisons.items()
-            if k != "gn_vs_baseline_matched_success"}
+    return {m.comparisons.extra(k, "question", k): c for k, c in m.comparisons.items() if k != PICKING_PRIMARY}
 
 
 def _notebook_03(profile: str, name: str):
@@ -379,7 +382,10 @@ def _notebook_03(profile: str, name: str):
 
 
 # the policies notebook 09 plays at every profile
-POLICIES_PLAYED = "oracle,gn,baseline,gn_closed,baseline_closed,baseline_matched,depth,random,direct"
+# every policy at smoke (each code path runs); at book the ones the claim's comparisons read; full adds closed loop
+POLICIES_PLAYED = "oracle,gn_budget,baseline_budget,gn,baseline,gn_closed,baseline_closed,baseline_matched,depth,random,direct"
+POLICIES_BOOK = "oracle,gn_budget,baseline_budget,gn,baseline,depth,random,direct"
+POLICIES_FULL = "oracle,gn_budget,baseline_budget,gn,baseline,gn_closed,baseline_closed,depth,random,direct"
 
 PICKING_ORDER = Chapter(
     notebook="09_picking_order",
@@ -390,11 +396,10 @@ PICKING_ORDER = Chapter(
                           help="picking scenes per family: the first of notebook 03's test scenes (one target each)"),
         "model_runs": Param(int, smoke=1, book=5, full=5, low=1, high=50, help="seeds of each learned model (notebook "
                             "03's runs 0, 1, ...), each a run of its policies"),
-        "policies": Param(str, smoke=POLICIES_PLAYED, book=POLICIES_PLAYED, full=POLICIES_PLAYED,
+        "policies": Param(str, smoke=POLICIES_PLAYED, book=POLICIES_BOOK, full=POLICIES_FULL,
                           help="policies compared, separated by commas (names of picking.policies.POLICIES)"),
         "calibration_scenes": Param(int, smoke=2, book=12, full=200, low=1, high=999_999,
-                                    help="validation scenes per family on which the "
-                                    "baseline's threshold is matched to the GN's"),
+                                    help="validation scenes per family that match the baseline's threshold to the GN's"),
         "settle_steps": Param(int, smoke=120, book=240, full=240, low=0, high=10_000,
                               help="simulation steps (240 a second) the scene settles after each removal"),
         "max_picks": Param(int, smoke=30, book=30, full=30, low=0, high=1000,
@@ -437,12 +442,14 @@ PICKING_ORDER = Chapter(
     },
     claims=(
         Claim(key="better_graph_picks_better", where="§3.6, §5, beyond", statement="A relationship model with a better "
-              "F1 should also pick better: the graph network's predicted graph, cleared before lifting the target, "
-              "succeeds more often than the baseline's when both remove as many objects (ours: open-loop, the same "
-              "simulated episodes and seeds, the baseline's edge threshold matched to the GN's removals on validation "
-              "scenes).", thesis="not tested (the thesis scores graphs, not picks)", ours=_picking_ours,
+              "F1 should also pick better: cleared by the graph network's predicted graph before lifting the target, "
+              "the target is picked more often than by the baseline's when both remove as many objects (ours: "
+              "open-loop, the same simulated episodes and seeds, each model's k likeliest ancestors of the target with "
+              "k the oracle's removals in that episode, on the episodes whose target the shared detector found).",
+              thesis="not tested (the thesis scores graphs, not picks)", ours=_picking_ours,
               short="GN − baseline, picking success", primary=_picking_primary,
-              primary_label="GN − baseline, open-loop success at matched removals", secondary=_picking_secondary,
+              primary_label="GN − baseline, open-loop success at the oracle's budget, target found",
+              secondary=_picking_secondary,
               unit="success rate", smallest_effect=0.05, smallest_effect_reason="one episode in twenty picked or "
               "failed: the smallest change in success a bin-picking cell would notice over a shift", kind="beyond",
               revisions=REVISIONS["better_graph_picks_better"]),

@@ -12,7 +12,7 @@ from ..claims import in_words
 from ..stats import Comparison
 from .picking.policies import LEARNED, POLICY_NAMES, learned_model
 
-PRIMARY = "gn_vs_baseline_matched_success"
+PRIMARY = "gn_budget_vs_baseline_budget_success_found"  # notebook 09's primary (chapters.PICKING_PRIMARY)
 ALL_PAIRS = "union on all pairs vs on the B∩m pairs"  # notebook 03's ablation row beside its main effects  # the claim's primary comparison; the others are one family
 
 
@@ -36,23 +36,38 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
                      + (f" Against as many random removals: "
                         f"{_said(cmp, 'oracle_vs_random_success', 'the true graph', 'random removals')}."
                         if "random" in pol else ""))
+    if "gn_budget" in pol and "baseline_budget" in pol:
+        found = cmp.get(PRIMARY, {}).get("episodes")
+        lines.append(
+            "- The claim's primary comparison, open-loop picking at the oracle's budget (each model removes its k "
+            "likeliest ancestors of the target, k the oracle's removals), on the "
+            + (f"{found} episodes whose target the detector found: " if found is not None else "episodes whose target "
+               "the detector found: ")
+            + f"{_said(cmp, PRIMARY, 'the GN', 'the baseline')}; on every episode: "
+            + f"{_said(cmp, 'gn_budget_vs_baseline_budget_success', 'the GN', 'the baseline')} (success "
+            f"{pol['gn_budget']['success']:.0%} and {pol['baseline_budget']['success']:.0%}, "
+            f"{pol['gn_budget']['removed']:.2f} and {pol['baseline_budget']['removed']:.2f} objects removed per episode).")
     if "gn" in pol and "baseline" in pol:
         f1 = {kind: mean(m["test_f1_pred_boxes"] for fam in metrics["models"].values() for m in fam[kind])
               for kind in LEARNED}
         matching = metrics.get("matching", {})
         removals = {kind: mean(x for m in matching.values() for x in m[f"{kind}_removals"])
                     for kind in ("gn", "baseline", "matched")} if matching else None
-        other = "baseline_matched" if "baseline_matched" in pol else "baseline"
+        matched = ""
+        if "baseline_matched" in pol:
+            matched = (
+                f"Open-loop picking at matched removals (the primary until issue 49): "
+                f"{_said(cmp, 'gn_vs_baseline_matched_success', 'the GN', 'the baseline')} (success "
+                f"{pol['gn']['success']:.0%} and {pol['baseline_matched']['success']:.0%}, {pol['gn']['removed']:.2f} "
+                f"and {pol['baseline_matched']['removed']:.2f} objects removed per test episode"
+                + (f"; on the validation scenes the GN's plans remove {removals['gn']:.2f} objects, the baseline's "
+                   f"{removals['baseline']:.2f} at its F1 threshold and {removals['matched']:.2f} at the matched one"
+                   if removals else "") + "). ")
         lines.append(
-            f"- The claim's primary comparison, open-loop picking at matched removals: "
-            f"{_said(cmp, PRIMARY, 'the GN', 'the baseline')} (success {pol['gn']['success']:.0%} and "
-            f"{pol[other]['success']:.0%}, {pol['gn']['removed']:.2f} and {pol[other]['removed']:.2f} objects removed "
-            f"per test episode"
-            + (f"; on the validation scenes the GN's plans remove {removals['gn']:.2f} objects, the baseline's "
-               f"{removals['baseline']:.2f} at its F1 threshold and {removals['matched']:.2f} at the matched one"
-               if removals else "")
-            + f"). At each model's F1 threshold: {_said(cmp, 'gn_vs_baseline_success', 'the GN', 'the baseline')} "
-            f"(baseline {pol['baseline']['success']:.0%}; notebook 03's mean test F1 of these runs with the "
+            "- " + matched
+            + f"At each model's F1 threshold: {_said(cmp, 'gn_vs_baseline_success', 'the GN', 'the baseline')} "
+            f"(success {pol['gn']['success']:.0%} and {pol['baseline']['success']:.0%}, {pol['gn']['removed']:.2f} and "
+            f"{pol['baseline']['removed']:.2f} objects removed; notebook 03's mean test F1 of these runs with the "
             f"detector's boxes {f1['gn']:.3f} and {f1['baseline']:.3f}, means only)."
             + (f" Closed-loop: {_said(cmp, 'gn_closed_vs_baseline_closed_success', 'the GN', 'the baseline')}."
                if "gn_closed" in pol and "baseline_closed" in pol else ""))

@@ -28,49 +28,27 @@ Parameters of notebook 07, in more words:
 
 Parameters of notebook 08, in more words:
 
-- ``n_train_sequences``: their frames train the distance module, their onsets the learned
-  predictor.
+- ``n_train_sequences``: their frames train the distance module.
 - ``n_test_sequences``: 44 sequences of 60 s hold about 100 true close calls.
+- ``n_val_sequences``: from another seed; they choose the module's best epoch, the homography's
+  offset, each estimator's TTC threshold, and they fit the learned predictor (30 sequences hold
+  about 60 true close calls).
 - ``noise_draws``: a run's counts and onset candidates pool its draws.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from ..arguments import number_list
 from ..claims import Claim
 from ..declarations import REVISIONS
 from ..profiles import SUMMARY, Chapter, Constraint, Field, Option, Param, non_empty_path
-from ..typed_results import Record, comparisons, field, mapping, number, numbers
+from ..typed_results import comparisons, mapping, number, numbers
 from ..stats import Comparison
 from ..style import span
+from .result_types import EventScores, OnsetScores
 
-
-@dataclass(frozen=True)
-class EventScores(Record):
-    """One estimator's close calls on the test sequences (``metrics["events"][estimator]``):
-    precision, recall and count error per hour with their intervals (``Estimate`` dicts), the mean
-    event F1, the TTC threshold chosen on validation, and the runs that predicted nothing."""
-
-    precision: dict
-    recall: dict
-    count_error: dict
-    f1: float = field(number)
-    threshold_s: float = field(number)
-    runs_without_predictions: int
-
-
-@dataclass(frozen=True)
-class OnsetScores(Record):
-    """One predictor's onsets at one lead (``metrics["anticipation"][predictor][lead]``): AUC and
-    AP, and their intervals."""
-
-    auc: float | None = field(number)
-    ap: float | None = field(number)
-    auc_interval: list = field(numbers)
-    ap_interval: list = field(numbers)
 
 # The thesis's Table 4.2, quoted here once: per run, (validation distance error in metres, best epoch,
 # total epochs) of D_d^no-pixel and of D_d.
@@ -251,12 +229,12 @@ def _ahead_ours(m) -> str:
 
 
 def _ahead_primary(m) -> Comparison:
-    return m.anticipation_comparisons["learned_vs_distance_module_1"]
+    return m.anticipation_comparisons["learned_vs_ttc_then_distance_1"]
 
 
 def _ahead_secondary(m) -> dict:
     return {k.replace("_", " "): c for k, c in m.anticipation_comparisons.items()
-            if k != "learned_vs_distance_module_1"}
+            if k != "learned_vs_ttc_then_distance_1"}
 
 
 CLOSE_CALLS = Chapter(
@@ -265,9 +243,9 @@ CLOSE_CALLS = Chapter(
     thesis_chapter=4,
     params={
         "n_train_sequences": Param(int, smoke=2, book=10, full=40, low=1, high=999,
-                                   help="simulated sequences that train the distance module and the learned predictor"),
-        "n_val_sequences": Param(int, smoke=1, book=10, full=30, low=1, high=999, help="sequences from another seed: "
-                                 "the module's best epoch and each estimator's TTC threshold"),
+                                   help="simulated sequences that train the distance module"),
+        "n_val_sequences": Param(int, smoke=1, book=30, full=60, low=1, high=999, help="validation sequences (another seed): epoch, offset,"
+                                 " thresholds, learned predictor"),
         "n_test_sequences": Param(int, smoke=2, book=44, full=100, low=1, high=999,
                                   help="sequences from a third seed: every reported count, map and AP"),
         "seconds": Param(float, smoke=15.0, book=60.0, full=120.0, low=5.0, high=3600.0,
@@ -295,6 +273,8 @@ CLOSE_CALLS = Chapter(
         "device": Field(str, "where the distance modules trained and predicted"),
         "data": Field(dict, "per split: sequences, true close calls and simulated hours"),
         "module": Field(dict, "the distance modules: training pairs, validation errors, best epochs, seconds"),
+        "homography": Field(dict, "the homography estimator's offset (m) fitted on the validation boxes, and the "
+                                  "largest true gap (m) of the pairs it was fitted on"),
         "thresholds_s": Field(dict, "per estimator: the TTC threshold chosen on the validation sequences"),
         "thresholds_at_grid_end": Field(list, "the estimators whose threshold lies at an end of the grid"),
         "events": Field(dict, "per estimator: precision and recall of the close calls on test, with intervals", parse=mapping(EventScores.from_dict)),
@@ -306,15 +286,18 @@ CLOSE_CALLS = Chapter(
         "anticipation_no_ttc": Field(dict, "per estimator and lead: the share of candidates without a finite TTC"),
         "anticipation_comparisons": Field(dict, "the learned predictor against each TTC rule, ln of the AP ratio "
                                                 "(thesislib.stats)", parse=comparisons),
+        "warnings": Field(dict, "per predictor at 1 s: false warnings per hour of test traffic at a fixed recall of "
+                                "the onsets, with its interval"),
         "anticipation_first_declared": Field(dict, "the primary comparison on the scale first declared (AP points, "
                                                    "δ = 0.05), before the δ was revised"),
         "summary": SUMMARY,
     },
     claims=(
-        Claim(key="module_counts_close_calls", where="§4.5, §5, beyond", statement="The distance module's estimates, "
-              "with the boxes and pixels of a wide-angle camera, count close calls between vehicles better than a "
-              "ground-plane homography of the same boxes (ours: event F1 on test sequences, thresholds chosen on "
-              "validation).", thesis="not tested (the thesis stops at distances)", ours=_events_ours,
+        Claim(key="module_counts_close_calls", where="§4.5, §5, beyond", statement="The distance module's estimates "
+              "from the boxes of a wide-angle camera (D_d^no-pixel: no pixels) count close calls between vehicles "
+              "better than a ground-plane homography of the same boxes calibrated to the same closest gap (ours: "
+              "event F1 on test sequences; thresholds and the homography's offset chosen on validation).",
+              thesis="not tested (the thesis stops at distances)", ours=_events_ours,
               short="module − homography, close calls", primary=_events_primary,
               primary_label="distance module − homography", secondary=_events_secondary, unit="F1",
               smallest_effect=0.05, smallest_effect_reason="5 F1 points: one close call in twenty found or missed, "
@@ -322,10 +305,11 @@ CLOSE_CALLS = Chapter(
               revisions=REVISIONS["module_counts_close_calls"]),
         Claim(key="learned_anticipates_onsets", where="§5, beyond", statement="Learned from the recent history of the "
               "distance module's estimates, a predictor warns of a close call's onset a second ahead better than the "
-              "module's own TTC rule (ours: average precision over the onset candidates of the test sequences).",
+              "module's TTC rule with its ties broken by distance (ours: average precision over the onset candidates "
+              "of the test sequences, the predictor fitted on the validation sequences).",
               thesis="not tested (the thesis names anticipation as future work)", ours=_ahead_ours,
-              short="learned / TTC rule, onsets at 1 s", primary=_ahead_primary,
-              primary_label="learned / the module's TTC rule, ln AP ratio at 1 s", secondary=_ahead_secondary,
+              short="learned / TTC then distance, onsets at 1 s", primary=_ahead_primary,
+              primary_label="learned / the module's TTC then distance, ln AP ratio at 1 s", secondary=_ahead_secondary,
               unit="ln AP ratio", smallest_effect=round(math.log(1.25), 4),
               smallest_effect_reason="ln 1.25: a quarter more average precision (precision averaged over recall). "
               "Onsets are rare (about one candidate in a thousand), so every AP is a few times its floor, the base "

@@ -135,8 +135,8 @@ def close_calls(metrics: dict, params: dict) -> list[str]:
     cmp = {k: Comparison.from_dict(v) for k, v in metrics["comparisons"].items()}
     data = metrics["data"]["test"]
     name = lambda key: ESTIMATOR_NAMES.get(key, key.replace("_", " "))
-    ahead = Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_distance_module_1"])
     control = Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_ttc_then_distance_1"])
+    rule = Comparison.from_dict(metrics["anticipation_comparisons"]["learned_vs_distance_module_1"])
     ratio = lambda c: f"×{math.exp(c.effect):.2f} [×{math.exp(c.low):.2f}, ×{math.exp(c.high):.2f}]"
     ends = metrics.get("thresholds_at_grid_end", [])
     first = metrics.get("anticipation_first_declared")
@@ -157,11 +157,25 @@ def close_calls(metrics: dict, params: dict) -> list[str]:
         "- Warning of an onset one second ahead, average precision " + ", ".join(
             f"{v['1']['ap']:.3f} ({'the learned predictor' if p == 'learned' else name(p)})"
             for p, v in metrics["anticipation"].items()) + f" against a base rate of "
-        f"{metrics['anticipation_base_rate']['1']:.4f}; the claim's comparison: "
-        + in_words(ahead, "the learned predictor", "the module's TTC rule", "ln AP ratio")
-        + f", an AP ratio of {ratio(ahead)}; against the control that breaks the rule's ties by distance "
-        "without learning: " + in_words(control, "the learned predictor", "TTC-then-distance", "ln AP ratio")
-        + f", {ratio(control)}."
-        + (f" On the scale first declared (AP points, δ = 0.05) the claim's comparison reads "
+        f"{metrics['anticipation_base_rate']['1']:.4f}; the claim's comparison, against the control that breaks "
+        "the module's TTC rule's ties by distance without learning: "
+        + in_words(control, "the learned predictor", "TTC-then-distance", "ln AP ratio")
+        + f", an AP ratio of {ratio(control)}; against the module's TTC rule alone (the comparator until issue 49): "
+        + in_words(rule, "the learned predictor", "the module's TTC rule", "ln AP ratio") + f", {ratio(rule)}."
+        + (f" As first declared (against the TTC rule, AP points, δ = 0.05) it reads "
            f"{Comparison.from_dict(first).verdict}." if first else ""),
-    ]
+    ] + _warning_lines(metrics.get("warnings"), name)
+
+
+def _warning_lines(warnings: dict | None, name) -> list[str]:
+    """Notebook 08's false warnings per hour at the fixed recall, one line (none in older results files)."""
+    if not warnings:
+        return []
+    recall = next(iter(warnings.values()))["recall"]
+    shown = lambda w: f"{w['per_hour']:.0f} [{w['interval'][0]:.0f}, {w['interval'][1]:.0f}]"
+    return [f"- False warnings per hour of test traffic at a recall of {recall:g} of the onsets, one second ahead: "
+            + "; ".join(f"{_predictor(p, name)} {shown(w)}" for p, w in warnings.items()) + "."]
+
+
+def _predictor(key: str, name) -> str:
+    return {"learned": "the learned predictor", "ttc_then_distance": "TTC-then-distance"}.get(key, f"{name(key)}'s TTC rule")

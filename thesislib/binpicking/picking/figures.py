@@ -12,18 +12,20 @@ from .policies import POLICY_NAMES
 
 POLICY_COLOURS = {"oracle": PALETTE["gt"], "gn": PALETTE["ours"], "gn_closed": PALETTE["ours"],
                   "depth": PALETTE["error"], "baseline": PALETTE["pred"], "baseline_closed": PALETTE["pred"],
-                  "baseline_matched": PALETTE["pred"], "random": PALETTE["muted"], "direct": PALETTE["no_action"],
+                  "baseline_matched": PALETTE["pred"], "gn_budget": PALETTE["ours"], "baseline_budget": PALETTE["pred"],
+                  "random": PALETTE["muted"], "direct": PALETTE["no_action"],
                   "everything": PALETTE["muted"]}
 
 
 def marker(policy: str) -> str:
-    """The marker of ``policy``: a square closed-loop, a diamond at matched removals, else a circle."""
-    return "s" if "closed" in policy else "D" if "matched" in policy else "o"
+    """The marker of ``policy``: a square closed-loop, a diamond at matched removals, a triangle at the
+    oracle's budget, else a circle."""
+    return "s" if "closed" in policy else "D" if "matched" in policy else "^" if "budget" in policy else "o"
 
 
 def hatch(policy: str) -> str | None:
-    """The hatch of ``policy``'s bar: closed-loop policies are hatched."""
-    return "//" if "closed" in policy else None
+    """The hatch of ``policy``'s bar: closed-loop policies are hatched, the budget's dotted."""
+    return "//" if "closed" in policy else ".." if "budget" in policy else None
 
 
 def success_bounds(interval: dict) -> tuple[float, float]:

@@ -19,6 +19,7 @@ from .simulation import OUTCOMES, compare_policies, mean_interval, outcomes, sum
 
 # (first, second, outcome, the question): every comparison notebook 09 makes where both policies ran
 QUESTIONS = (
+    ("gn_budget", "baseline_budget", "success", "GN against the baseline at the oracle's budget, open-loop"),
     ("oracle", "direct", "success", "clearing what the ground truth says, against lifting at once"),
     ("oracle", "random", "success", "the ground truth's choice of objects, against as many at random"),
     ("gn", "baseline_matched", "success", "GN against the baseline at matched removals, open-loop"),
@@ -34,6 +35,9 @@ QUESTIONS = (
     ("gn", "baseline", "disturbance_m", "disturbance: baseline − GN (positive: the GN disturbs less)"),
     ("gn", "baseline", "unnecessary", "unnecessary removals: baseline − GN"),
 )
+# the comparisons also made on the episodes whose target the detector found (``<name>_found``): a missed
+# target is the detector's, the same for both models, and leaves nothing to compare
+FOUND_ONLY = (("gn_budget", "baseline_budget", "success"),)
 LOWER_IS_BETTER = ("disturbance_m", "unnecessary")
 INTERVALS = ("success", "removed", "unnecessary", "disturbance_m")  # the policies' means given with an interval
 MODEL_NAMES = {"gn": "GN", "baseline": "baseline"}  # the relationship models as the tables name them
@@ -100,21 +104,36 @@ def policy_rows(policies: dict, names: dict[str, str] = POLICY_NAMES) -> list[li
              f"{m['target_missed']:.0%}" if is_learned(p) else "—"] for p, m in policies.items()]
 
 
+def found_episodes(per_episode: Callable, *policies: str) -> np.ndarray:
+    """The episodes whose target every run of each of ``policies`` detected (``target_missed`` 0)."""
+    return np.flatnonzero(np.all([~per_episode(p, "target_missed").astype(bool).any(0) for p in policies], axis=0))
+
+
 def policy_comparisons(per_episode: Callable, policies: Sequence[str], primary: str,
                        smallest_effect: float) -> tuple[dict, list[list], float]:
     """Every comparison of :data:`QUESTIONS` whose two policies ran, keyed ``<a>_vs_<b>_<outcome>``
-    with its question: ``primary`` at 95 %, the others one Bonferroni family; ``smallest_effect``
-    (the claim's δ) for the success rates. Returns the comparisons, the table's rows and the
-    family's confidence."""
-    asked = [q for q in QUESTIONS if q[0] in policies and q[1] in policies]
-    family = family_confidence(max(1, sum(f"{a}_vs_{b}_{key}" != primary for a, b, key, _ in asked)))
+    with its question, and those of :data:`FOUND_ONLY` again on the episodes whose target was found
+    (:func:`found_episodes`), keyed ``<name>_found`` with their ``episodes``: ``primary`` at 95 %,
+    the others one Bonferroni family; ``smallest_effect`` (the claim's δ) for the success rates.
+    Returns the comparisons, the table's rows and the family's confidence."""
+    asked = [(a, b, key, question, None) for a, b, key, question in QUESTIONS if a in policies and b in policies]
+    for a, b, key in FOUND_ONLY:
+        if a in policies and b in policies:
+            asked.insert(0, (a, b, key, next(q for x, y, k, q in QUESTIONS if (x, y, k) == (a, b, key))
+                             + ", target found", found_episodes(per_episode, a, b)))
+    name_of = lambda a, b, key, found: f"{a}_vs_{b}_{key}" + ("_found" if found is not None else "")
+    family = family_confidence(max(1, sum(name_of(a, b, key, f) != primary for a, b, key, _, f in asked)))
     comparisons, rows = {}, []
-    for a, b, key, question in asked:
-        name = f"{a}_vs_{b}_{key}"
-        c = compare_policies(per_episode(a, key), per_episode(b, key), lower_is_better=key in LOWER_IS_BETTER,
-                             learned=is_learned(a) or is_learned(b), confidence=0.95 if name == primary else family,
+    for a, b, key, question, found in asked:
+        name = name_of(a, b, key, found)
+        pick = (lambda x: x) if found is None else (lambda x: x[:, found])
+        if found is not None and not len(found):
+            continue  # no episode's target was found: nothing to compare
+        c = compare_policies(pick(per_episode(a, key)), pick(per_episode(b, key)),
+                             lower_is_better=key in LOWER_IS_BETTER, learned=is_learned(a) or is_learned(b),
+                             confidence=0.95 if name == primary else family,
                              smallest_effect=smallest_effect if key == "success" else None)
-        comparisons[name] = c | {"question": question}
+        comparisons[name] = c | {"question": question} | ({} if found is None else {"episodes": int(len(found))})
         shown = f"[{c['low']:+.3f}, {c['high']:+.3f}]" if np.isfinite(c["low"]) else "no spread"
         rows.append([question, f"{c['effect']:+.3f}", shown, c["interval_over"], c["verdict"]])
     return comparisons, rows, family

@@ -23,12 +23,8 @@ picked or, for an object still there, at the end of the target's lift, summed. S
 pick drags along costs its displacement even when it is removed later, and the order of removals
 shows in the cost.
 
-**Planning from a graph** (:func:`removal_order`): everything that obstructs the target directly
-or through others (``ObstructionGraph.must_clear_before``), obstructors before what they
-obstruct: the strong components of that subgraph in topological order. A component with more
-than one member is a cycle, which no topological order resolves; the documented rule breaks it
-at the member with the most visible pixels (the easiest to grasp, and the one most likely on
-top), then orders the rest of the component by the same procedure. The target is never removed.
+**Planning from a graph**: :func:`~.removal.removal_order`, obstructors first, cycles broken
+at their most visible member.
 
 **Policies** (:data:`POLICIES`): ``oracle`` plans on the ground-truth graph; ``gn`` and
 ``baseline`` on the graph that notebook 03's models predict on the detector's boxes
@@ -38,7 +34,9 @@ object of the new plan removed); ``depth`` removes every object whose axis-align
 overlaps the target's in the horizontal plane and whose centre is higher than the target's,
 top-most first (a practitioner's rule, here with the simulator's exact geometry as its depth
 sensor); ``random`` removes as many objects as the oracle, drawn at random among the others;
-``direct`` lifts the target at once. ``everything`` removes every other visible object, top-most
+``direct`` lifts the target at once; ``gn_budget`` and ``baseline_budget`` remove, open-loop, each
+model's ``k`` likeliest ancestors of the target, ``k`` the oracle's count of removals in that
+episode (:mod:`~thesislib.binpicking.picking.budget`). ``everything`` removes every other visible object, top-most
 first: the most removals any policy makes, which succeeds unless an object too hidden to be seen
 (and so to be removed) rests on the target.
 
@@ -56,7 +54,6 @@ from dataclasses import asdict, dataclass, field
 from functools import partial
 from typing import Callable
 
-import networkx as nx
 import numpy as np
 from ...simulator import pybullet as pb
 import torch
@@ -67,7 +64,9 @@ from ...graphs.metrics import assign_vertices
 from ...stats import EXPLORATORY, compare, compare_successes, estimate
 from ...training import device_of
 from ..detection.detector import detect, feature_maps
-from .policies import POLICIES, learned_model
+from .budget import budget_plan
+from .policies import BUDGET, POLICIES, learned_model
+from .removal import removal_order
 from ..sim.scenes import (Scene, SceneConfig, build_scene, mask_boxes, positions, raise_body, render_and_label,
                           render_view)
 
@@ -91,31 +90,6 @@ class PickingConfig:
             raise ValueError(f"move_tolerance_m ({self.move_tolerance_m}) must be smaller than lift_m ({self.lift_m})")
         for name, low in (("lift_steps", 1), ("settle_steps", 0), ("max_picks", 0)):
             integer(name, getattr(self, name), low=low)
-
-
-def removal_order(graph: ObstructionGraph, target: int, visible_pixels) -> list[int]:
-    """The objects to remove before ``target``, in order (see the module's doc for the rule that
-    breaks cycles: the most visible member of a cycle first)."""
-    area = np.asarray(visible_pixels, dtype=float)
-    if area.shape != (graph.n,):
-        raise ValueError(f"visible_pixels must hold one count per object ({graph.n}), got shape {area.shape}")
-    need = graph.must_clear_before(target)
-    if not need:
-        return []
-
-    def order(sub: nx.DiGraph) -> list[int]:
-        out = []
-        components = nx.condensation(sub)
-        for c in nx.topological_sort(components):
-            members = components.nodes[c]["members"]
-            if len(members) == 1:
-                out += list(members)
-                continue
-            first = max(members - {target}, key=lambda v: (area[v], -v))
-            out += [first] + order(sub.subgraph(members - {first}))
-        return out
-
-    return [v for v in order(graph.to_networkx().subgraph(need | {target})) if v != target]
 
 
 def _footprints(client: int, bodies: list[int]) -> np.ndarray:
@@ -359,6 +333,13 @@ def run_episode(scene: PickingScene, target: int, policy: str, config: PickingCo
             if policy == "direct":
                 return []
             looks += 1
+            if policy in BUDGET:  # open-loop, the oracle's count of removals (picking.budget)
+                rgb, truth, shown = scene.observe(client, remaining + [target])
+                boxes, pairs, p = perception.scored(rgb)
+                k = len(removal_order(scene.graph, target, scene._visible))
+                out, found = budget_plan(boxes, pairs, p, _objects(truth, boxes, shown), target, k)
+                missed += not found
+                return out
             out, found = _learned_plan(scene, client, remaining, target, perception)
             missed += not found
             return out

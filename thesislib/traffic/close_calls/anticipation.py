@@ -21,10 +21,12 @@ negatives. So:
   among the candidates without a finite TTC by the module's smoothed distance: the control for a
   learned predictor that might win by breaking those ties alone;
 - the **learned predictor** (:func:`fit_logistic`) is a logistic regression on the recent history of
-  the distance module's estimates of the pair (:data:`FEATURES`), trained on the training
-  sequences, one per module seed and lead;
+  the distance module's estimates of the pair (:data:`FEATURES`), fitted on the validation
+  sequences (estimates of a module that never trained on them), one per module seed and lead;
 - **average precision** is the primary score (the positives are rare, and AP, unlike AUC, is not
-  inflated by easy negatives), with ROC AUC beside it and the base rate of onsets as AP's floor.
+  inflated by easy negatives), with ROC AUC beside it and the base rate of onsets as AP's floor;
+- **false warnings per hour** at a recall of onsets fixed before any run (:data:`WARNING_RECALL`,
+  :func:`false_warnings`) say what a score means to whoever hears the warnings.
 """
 
 from __future__ import annotations
@@ -77,7 +79,9 @@ def onset_candidates(series: list[dict], truth: list[dict], vehicle_of_track: np
     """The onset candidates of one sequence at lead ``lead_s`` through one estimator's ``series``
     (the module's doc): ``scores`` (``-TTC`` at ``t0``, the lowest value without a finite TTC),
     ``labels`` (an onset within the lead), ``defined`` (a finite TTC), ``key`` (track pair and
-    frame, the same for every estimator) and, with ``features``, the :data:`FEATURES` at ``t0``."""
+    frame, the same for every estimator), ``previous`` (the index of the same pair's candidate one
+    frame earlier, -1 where that frame is no candidate: :func:`false_warnings`) and, with
+    ``features``, the :data:`FEATURES` at ``t0``."""
     lead_s = number("lead_s", lead_s, low=0, open_low=True)
     step = float(np.median(np.diff(times))) if len(times) > 1 else 1.0
     shift = int(round(lead_s / step))
@@ -105,8 +109,16 @@ def onset_candidates(series: list[dict], truth: list[dict], vehicle_of_track: np
     ttc = np.concatenate([np.asarray(s["ttc"], float) for s in series]) if series else np.zeros(0)
     defined = np.isfinite(ttc[keep])
     tracks = np.array([s["tracks"] for s in series], np.int64).reshape(-1, 2)
+    # the candidate of the same series one frame before, where there is one (a warning that is on
+    # there is not raised again here)
+    position = np.cumsum(keep) - 1
+    before = np.concatenate([[False], (group[1:] == group[:-1]) & (frames[1:] == frames[:-1] + 1)]) if len(frames) \
+        else np.zeros(0, bool)
+    earlier = np.flatnonzero(keep) - 1
+    previous = np.where(before[keep] & keep[np.maximum(earlier, 0)], position[np.maximum(earlier, 0)], -1)
     out = {"scores": np.where(defined, -np.clip(ttc[keep], 0.0, _TTC_CAP_S), NO_TTC_SCORE), "labels": labels[keep],
-           "defined": defined, "key": np.column_stack([tracks[group[keep]], frames[keep]]).astype(np.int64)}
+           "defined": defined, "key": np.column_stack([tracks[group[keep]], frames[keep]]).astype(np.int64),
+           "previous": previous.astype(np.int64)}
     if features:
         d = np.concatenate([np.asarray(s["d"], float) for s in series]) if series else np.zeros(0)
         out["features"] = _history_features(d, ttc, t, group)[keep]
@@ -168,7 +180,15 @@ def merge(parts: list[dict]) -> dict:
     """Several candidate sets of one sequence (a run's noise draws) as one: every field stacked."""
     if not parts:
         raise ValueError("parts must hold at least one candidate set")
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return {k: _stacked(parts, k) for k in parts[0]}
+
+
+def _stacked(parts: list[dict], field: str) -> np.ndarray:
+    """``field`` of every candidate set of ``parts`` stacked; ``previous`` indices moved with their set."""
+    if field != "previous":
+        return np.concatenate([p[field] for p in parts])
+    starts = np.concatenate([[0], np.cumsum([len(p["labels"]) for p in parts])[:-1]])
+    return np.concatenate([np.where(p[field] >= 0, p[field] + start, -1) for p, start in zip(parts, starts)])
 
 
 def training_set(candidates: list[dict]) -> tuple[np.ndarray, np.ndarray]:
@@ -269,6 +289,74 @@ def no_ttc_share(candidates) -> float:
     """The share of candidates without a finite TTC (scored lowest)."""
     defined = np.concatenate([c["defined"] for run in candidates for c in run])
     return float(1 - defined.mean()) if len(defined) else float("nan")
+
+
+
+WARNING_RECALL = 0.5  # the recall of onsets at which false warnings are counted, fixed before any run
+
+
+def _warning_threshold(positive_scores: np.ndarray, recall: float) -> float:
+    """The ``ceil(recall * P)``-th highest of the ``P`` positive scores (``nan`` without one)."""
+    if not len(positive_scores):
+        return float("nan")
+    return float(np.sort(positive_scores)[::-1][int(np.ceil(recall * len(positive_scores))) - 1])
+
+
+def _raising_spans(candidates: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The negative candidates as the thresholds at which each raises a false warning: it does for
+    every threshold ``τ`` with ``earlier < τ <= score`` (``earlier``: the same pair's score one frame
+    before, ``-inf`` without one); ``(score, earlier)`` of those with such a ``τ``, each sorted."""
+    scores, labels = np.asarray(candidates["scores"], float), np.asarray(candidates["labels"], bool)
+    previous = np.asarray(candidates["previous"], np.int64)
+    earlier = np.where(previous >= 0, scores[np.maximum(previous, 0)], -np.inf)
+    can = ~labels & (earlier < scores)
+    return np.sort(scores[can]), np.sort(earlier[can])
+
+
+def _raised(spans: tuple[np.ndarray, np.ndarray], threshold: float) -> int:
+    """How many of the spans of :func:`_raising_spans` hold ``threshold``: scores at or above it less
+    earlier scores at or above it (an earlier score at or above it lies below its own score)."""
+    score, earlier = spans
+    return int((len(score) - np.searchsorted(score, threshold, "left"))
+               - (len(earlier) - np.searchsorted(earlier, threshold, "left")))
+
+
+def false_warnings(candidates: dict, recall: float = WARNING_RECALL) -> tuple[int, float]:
+    """A warning system run on one predictor's ``candidates`` (pooled over sequences and draws) at the
+    score threshold at which a share ``recall`` of the positive candidates scores at or above it (the
+    ``ceil(recall * P)``-th highest positive score, so ties may find more). A warning is **raised** at
+    a candidate that scores at or above the threshold while the same pair's candidate one frame
+    earlier did not (or there was none); it is **false** when no close call begins within the lead
+    there. Returns the false warnings raised and the threshold (``(0, nan)`` without a positive)."""
+    recall = number("recall", recall, low=0, high=1, open_low=True)
+    scores, labels = np.asarray(candidates["scores"], float), np.asarray(candidates["labels"], bool)
+    threshold = _warning_threshold(scores[labels], recall)
+    if threshold != threshold:
+        return 0, threshold
+    return _raised(_raising_spans(candidates), threshold), threshold
+
+
+def false_warnings_per_hour(candidates, hours_per_item: float, recall: float = WARNING_RECALL):
+    """``statistic(runs, items)`` for :func:`thesislib.stats.estimate`: the mean over ``runs`` of the
+    false warnings (:func:`false_warnings` at ``recall``, the threshold set on the positives of
+    ``items`` pooled) of the candidates of ``items`` (``candidates[r][i]``: run ``r``'s, sequence
+    ``i``'s, its draws merged) per hour of traffic (``hours_per_item``: one sequence's hours times
+    its draws). Each candidate set is reduced once to its positives' scores and its sorted raising
+    spans, so that a jackknife's hundreds of subsets cost searches, not merges (the test compares
+    both ways)."""
+    recall = number("recall", recall, low=0, high=1, open_low=True)
+    hours_per_item = number("hours_per_item", hours_per_item, low=0, open_low=True)
+    positives = [[np.asarray(c["scores"], float)[np.asarray(c["labels"], bool)] for c in run] for run in candidates]
+    spans = [[_raising_spans(c) for c in run] for run in candidates]
+
+    def one(r, items):
+        threshold = _warning_threshold(np.concatenate([positives[r][i] for i in items]), recall)
+        raised = 0 if threshold != threshold else sum(_raised(spans[r][i], threshold) for i in items)
+        return raised / (hours_per_item * len(items))
+
+    def statistic(runs, items):
+        return float(np.mean([one(r, items) for r in runs]))
+    return statistic
 
 
 SCALES = ("difference", "log_ratio")

@@ -3,9 +3,9 @@ calls (:func:`simulate_splits`), the distance module of each run (:func:`distanc
 every estimator's series on every run and split (:func:`split_series`). What it reports from them is
 :mod:`~thesislib.traffic.close_calls.report`'s.
 
-The splits come from three seeds: ``train`` (frames for the distance module, onsets for the learned
-predictor), ``validation`` (the module's best epoch and every estimator's threshold) and ``test``
-(everything reported); sequence ``k`` of the list ``SPLITS`` has seed ``3 * seed + k``.
+The splits come from three seeds: ``train`` (frames for the distance module), ``validation`` (the
+module's best epoch, the homography's offset, every estimator's threshold and the learned
+predictor's fit) and ``test`` (everything reported); sequence ``k`` of the list ``SPLITS`` has seed ``3 * seed + k``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from functools import partial
 from pathlib import Path
 
 from ...parallel import run_jobs
-from .pipeline import ESTIMATORS, module_of, noisy_series, planned_seeds, training_pairs
+from .pipeline import ESTIMATORS, calibrate_homography, module_of, noisy_series, planned_seeds, training_pairs
 
 SPLITS = ("train", "validation", "test")
 TRUTH_CHUNK = 8  # sequences whose true close calls one process cuts
@@ -112,22 +112,28 @@ def _series_of(splits: Splits, name: str, run: int, estimators, modules, homogra
                         params["noise_draws"], params["seed"], run, len(name))
 
 
-def split_series(splits: Splits, modules, camera, params: dict, device=None) -> dict:
-    """``series[split][estimator][run]``: run ``r``'s noisy draws of every sequence of the split
-    through the estimator (:func:`~.pipeline.noisy_series`, with ``modules[r]``, the ground-plane
-    homography of ``camera`` and the noise of ``params``; ``len(split)`` tells the splits' noise apart). The
-    test and validation splits go through every estimator, the train split through the distance
-    module only (the learned predictor's data); every run of every split is a process of
-    :func:`thesislib.parallel.run_jobs` (here in turn on a CUDA ``device``)."""
+def calibrated_homography(splits: Splits, camera):
+    """The homography estimator of notebook 08: the ground-plane homography of ``camera``
+    (:func:`thesislib.traffic.safety.ground_homography`) with its offset fitted on the validation
+    split's boxes without noise (:func:`~.pipeline.calibrate_homography`)."""
     from ..safety import ground_homography
 
-    runs, homography = params["runs"], ground_homography(camera)
-    passes = [(name, r, ESTIMATORS if name != "train" else ("distance_module",))
-              for name in ("test", "validation", "train") for r in range(runs)]
+    return calibrate_homography(ground_homography(camera), splits.sequences["validation"])
+
+
+def split_series(splits: Splits, modules, homography, params: dict, device=None) -> dict:
+    """``series[split][estimator][run]``: run ``r``'s noisy draws of every sequence of the split
+    through the estimator (:func:`~.pipeline.noisy_series`, with ``modules[r]``, the
+    :class:`~.pipeline.GapHomography` ``homography`` (:func:`calibrated_homography`) and the noise
+    of ``params``; ``len(split)`` tells the splits' noise apart) for the test and validation splits
+    (the train split only trains the modules: the thresholds and the learned predictor are fitted on
+    validation); every run of every split is a process of :func:`thesislib.parallel.run_jobs` (here
+    in turn on a CUDA ``device``)."""
+    runs = params["runs"]
+    passes = [(name, r, ESTIMATORS) for name in ("test", "validation") for r in range(runs)]
     done = run_jobs([partial(_series_of, splits, name, r, estimators, modules, homography, params)
                      for name, r, estimators in passes], params["workers"], device)
     series = {name: {est: [None] * runs for est in ESTIMATORS} for name in ("validation", "test")}
-    series["train"] = {"distance_module": [None] * runs}
     for (name, r, estimators), out in zip(passes, done):
         for est in estimators:
             series[name][est][r] = out[est]

@@ -7,7 +7,10 @@ of a frame gets a distance from one **estimator**:
 - ``distance_module``: D_d^no-pixel of Section 4.5 trained on the closest distance (notebook 06's
   extension), which also gives both vehicles' positions;
 - ``homography``: the distance between the ground points of the boxes' bottom centres under a
-  ground-plane homography (a practitioner's calibration, no learning);
+  ground-plane homography (a practitioner's calibration, no learning), less a length offset
+  chosen on the validation sequences (:func:`calibrate_homography`), so that it estimates the
+  same closest gap between the vehicles as the others, not the distance between two points on
+  their near sides (:class:`GapHomography`);
 - ``pixel_gap``: the gap between the two boxes in pixels (0 when they overlap);
 - ``oracle``: the true closest distance of the detected pairs, which measures what tracking,
   smoothing and the TTC rule lose on their own.
@@ -20,6 +23,8 @@ validation sequences. Events are matched one to one with the ground truth's
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -52,10 +57,60 @@ def observed(det: dict, k_noise: float, rng: np.random.Generator) -> dict:
     return {"boxes": boxes, "track": track_boxes(det["frame"], boxes), "pairs": frame_pairs(det["frame"])}
 
 
+NEAR_M = 10.0  # the offset is fitted on the pairs whose true closest gap is at most this: where close calls happen
+
+
+@dataclass(frozen=True)
+class GapHomography:
+    """The homography estimator: ``matrix`` (:func:`thesislib.traffic.safety.ground_homography`)
+    maps each box's bottom centre to the ground, and the pair's closest gap is estimated as the
+    distance between the two ground points less ``offset_m`` (clipped at 0)."""
+
+    matrix: np.ndarray
+    offset_m: float = 0.0
+
+    def ground_points(self, boxes: np.ndarray) -> np.ndarray:
+        """``(N, 2)`` ground points of the boxes' bottom centres."""
+        boxes = np.asarray(boxes, float).reshape(-1, 4)
+        return pixels_to_ground(self.matrix, np.column_stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]]))
+
+    def gaps(self, boxes: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per pair ``(i, j)`` of ``pairs``: the estimated closest gap ``(P,)`` and the two ground
+        points ``(P, 2, 2)``."""
+        ground = self.ground_points(boxes)
+        a, b = np.asarray(pairs, np.int64).reshape(-1, 2).T
+        centres = np.linalg.norm(ground[a] - ground[b], axis=1)
+        return np.maximum(centres - self.offset_m, 0.0), np.stack([ground[a], ground[b]], axis=1)
+
+
+def calibrate_homography(matrix: np.ndarray, sequences, near_m: float = NEAR_M) -> GapHomography:
+    """The :class:`GapHomography` of ``matrix`` whose offset is the median, over every pair of
+    boxes of every frame of ``sequences`` (``[(traffic, detections)]``: the validation split, its
+    boxes without noise) whose true closest gap is at most ``near_m``, of the ground points'
+    distance less that true gap: the length by which the bottom-centre distance overstates the
+    gap where close calls happen. With no such pair the offset is 0."""
+    near_m = float(near_m)
+    if not near_m > 0:
+        raise ValueError(f"near_m must be positive (metres), got {near_m!r}")
+    bare = GapHomography(np.asarray(matrix, float))
+    excess = []
+    for _, det in sequences:
+        pairs = frame_pairs(det["frame"])
+        if not len(pairs):
+            continue
+        truth, _ = distances("oracle", det, {"pairs": pairs, "boxes": det["box"]})
+        centres, _ = bare.gaps(det["box"], pairs)
+        near = truth <= near_m
+        excess.append(centres[near] - truth[near])
+    excess = np.concatenate(excess) if excess else np.zeros(0)
+    return GapHomography(bare.matrix, float(np.median(excess)) if len(excess) else 0.0)
+
+
 @torch.no_grad()
 def distances(estimator: str, det: dict, seen: dict, model=None, homography=None):
     """Per pair of ``seen["pairs"]``: the estimator's distance ``(P,)`` and the two vehicles' ground
-    positions ``(P, 2, 2)`` (``None`` for ``pixel_gap``, which has no place)."""
+    positions ``(P, 2, 2)`` (``None`` for ``pixel_gap``, which has no place); ``homography`` is a
+    :class:`GapHomography`."""
     if estimator not in ESTIMATORS:
         raise ValueError(f"estimator must be one of {', '.join(ESTIMATORS)}; got {estimator!r}")
     a, b = seen["pairs"].T
@@ -70,11 +125,10 @@ def distances(estimator: str, det: dict, seen: dict, model=None, homography=None
         xy = torch.stack([p_a[:, :2], p_b[:, :2]], dim=1).cpu().numpy()
         return np.maximum(d.cpu().numpy(), 0.0), xy
     if estimator == "homography":
-        if homography is None:
-            raise ValueError("the homography estimator needs homography (thesislib.traffic.safety.ground_homography)")
-        bottom = np.column_stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]])
-        ground = pixels_to_ground(homography, bottom)
-        return np.linalg.norm(ground[a] - ground[b], axis=1), np.stack([ground[a], ground[b]], axis=1)
+        if not isinstance(homography, GapHomography):
+            raise ValueError("the homography estimator needs homography, a GapHomography (calibrate_homography of "
+                             f"thesislib.traffic.safety.ground_homography); got {type(homography).__name__}")
+        return homography.gaps(boxes, seen["pairs"])
     if estimator == "pixel_gap":
         return box_gap_px(boxes[a], boxes[b]), None
     gap = ground_gaps(det["centroid"][a, :2], det["size"][a], det["yaw"][a], det["centroid"][b, :2], det["size"][b],

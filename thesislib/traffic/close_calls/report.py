@@ -18,15 +18,17 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ...stats import Comparison, Estimate, compare_f1, estimate, f1_from_counts, family_confidence
-from .anticipation import (LEADS_S, base_rate, compare_pooled, fit_logistic, learned, merge, no_ttc_share,
-                           onset_candidates, pooled, training_set, ttc_then_distance)
+from .anticipation import (LEADS_S, WARNING_RECALL, base_rate, compare_pooled, false_warnings_per_hour,
+                           fit_logistic, learned, merge, no_ttc_share, onset_candidates, pooled, training_set,
+                           ttc_then_distance)
 from .location import agreement_from_counts, error_at_closest_approach
 from .pipeline import (ESTIMATORS, average_precision, cell_counts, count_ratio, event_counts, roc_auc, run_counts,
                        smooth)
 
 # the predictors of the onsets: the learned one, its control, and each estimator's TTC rule
 PREDICTORS = ("learned", "ttc_then_distance", *ESTIMATORS)
-PRIMARY_AHEAD = "learned_vs_distance_module_1"  # the anticipation claim's primary comparison
+PRIMARY_AHEAD = "learned_vs_ttc_then_distance_1"  # the anticipation claim's primary comparison (issue 49)
+REVISED_AHEAD = "learned_vs_distance_module_1"  # its primary before issue 49: against the module's TTC rule
 LABELS = {"distance_module": "distance module", "homography": "homography", "pixel_gap": "pixel gap",
           "oracle": "oracle"}  # the estimators as the tables and figures name them
 KINDS = ("crossing", "same approach", "merging")  # the kinds of true close calls
@@ -35,6 +37,7 @@ TTC_GRID = np.round(np.concatenate([[0.1, 0.15, 0.2], np.arange(0.25, 4.01, 0.25
 LOCATED = tuple(e for e in ESTIMATORS if e != "pixel_gap")  # the pixel gap has no ground position
 PLAN_HALF_M = 30.0  # the maps cover the crossing's centre +- this, as far as the truth's zone reaches
 MIN_TEST_EVENTS = 100  # true close calls that an event F1's interval needs to tell 0.1 apart
+MIN_VALIDATION_EVENTS = 50  # true close calls that the thresholds and the learned predictor are fitted on
 
 
 def plan_extent() -> tuple[float, float, float, float]:
@@ -69,12 +72,20 @@ def data_rows(splits) -> list[list]:
 
 def too_few_true_events(data: dict, profile: str) -> str | None:
     """The warning when the test split of ``data`` (:func:`data_metrics`) holds fewer true close calls
-    than :data:`MIN_TEST_EVENTS`, at a profile but ``smoke``; ``None`` otherwise."""
-    n = data["test"]["true_events"]
-    if profile == "smoke" or n >= MIN_TEST_EVENTS:
+    than :data:`MIN_TEST_EVENTS`, or the validation split fewer than :data:`MIN_VALIDATION_EVENTS`, at
+    a profile but ``smoke``; ``None`` otherwise."""
+    if profile == "smoke":
         return None
-    return (f"only {n} true close calls in the test sequences, fewer than the {MIN_TEST_EVENTS} that an event F1's "
-            "interval needs to tell 0.1 apart: raise n_test_sequences")
+    said = []
+    n = data["test"]["true_events"]
+    if n < MIN_TEST_EVENTS:
+        said.append(f"only {n} true close calls in the test sequences, fewer than the {MIN_TEST_EVENTS} that an event "
+                    "F1's interval needs to tell 0.1 apart: raise n_test_sequences")
+    v = data.get("validation", {}).get("true_events")
+    if v is not None and v < MIN_VALIDATION_EVENTS:
+        said.append(f"only {v} true close calls in the validation sequences, fewer than the {MIN_VALIDATION_EVENTS} "
+                    "that the thresholds and the learned predictor are fitted on: raise n_val_sequences")
+    return "; ".join(said) or None
 
 
 def mean_f1(counts) -> float:
@@ -221,8 +232,9 @@ def _error(series, placed, truths, sequences) -> Callable:
 def onset_sets(series: dict, truths: dict, splits: dict, runs: int, leads: Sequence[float] = LEADS_S) -> dict:
     """``{predictor: {lead: candidates[run][sequence]}}`` on the test sequences for every predictor of
     :data:`PREDICTORS`: each estimator's TTC rule, the learned predictor (one logistic regression per
-    module seed and lead, fitted on the training sequences) and its control, the module's TTC with
-    ties broken by its distance (not learned). Each run's noise draws are pooled."""
+    module seed and lead, fitted on the validation sequences, whose estimates come from a module
+    that never trained on them) and its control, the module's TTC with ties broken by its distance
+    (not learned). Each run's noise draws are pooled."""
     def candidates(name, est, lead):
         def one(r, i):
             return merge([onset_candidates(s, truths[name][i], vt, splits[name][i][0].times, lead,
@@ -234,8 +246,8 @@ def onset_sets(series: dict, truths: dict, splits: dict, runs: int, leads: Seque
         for lead in leads:
             onsets[est][lead] = candidates("test", est, lead)
     for lead in leads:
-        train = candidates("train", "distance_module", lead)
-        fitted = [fit_logistic(*training_set(train[r])) for r in range(runs)]
+        fit_on = candidates("validation", "distance_module", lead)
+        fitted = [fit_logistic(*training_set(fit_on[r])) for r in range(runs)]
         module = onsets["distance_module"][lead]
         onsets["learned"][lead] = [[learned(c, fitted[r]) for c in module[r]] for r in range(runs)]
         onsets["ttc_then_distance"][lead] = [[ttc_then_distance(c) for c in run] for run in module]
@@ -267,14 +279,34 @@ def anticipation_metrics(onsets: dict, runs: int, items: int, leads: Sequence[fl
 
 def ahead_comparisons(onsets: dict, effects: dict, leads: Sequence[float] = LEADS_S) -> tuple[dict, float]:
     """The learned predictor against each rule, by the log of their APs' ratio: at 1 s against every
-    rule, at every lead against the distance module's TTC. :data:`PRIMARY_AHEAD` at 95 %, the others
-    one Bonferroni family. Returns the comparisons and the family's confidence."""
+    rule, at every lead against its control (the module's TTC, ties broken by its distance).
+    :data:`PRIMARY_AHEAD` at 95 %, the others one Bonferroni family. Returns the comparisons and the
+    family's confidence."""
     ahead = {f"learned_vs_{est}_{lead:g}": (est, lead) for lead in leads for est in ("ttc_then_distance", *ESTIMATORS)
-             if lead == 1.0 or est == "distance_module"}
+             if lead == 1.0 or est == "ttc_then_distance"}
     family = family_confidence(len(ahead) - 1)
     return {key: compare_pooled(onsets["learned"][lead], onsets[est][lead], average_precision,
                                 confidence=0.95 if key == PRIMARY_AHEAD else family, scale="log_ratio", **effects)
             for key, (est, lead) in ahead.items()}, family
+
+
+def warning_scores(onsets: dict, runs: int, items: int, hours_per_item: float, lead: float = 1.0,
+                   recall: float = WARNING_RECALL) -> dict:
+    """Per predictor, at ``lead``: the false warnings per hour of test traffic when its threshold finds
+    a share ``recall`` of the onsets (:func:`~.anticipation.false_warnings`), with its interval over
+    runs and sequences (:func:`thesislib.stats.estimate`); ``hours_per_item``: one test sequence's
+    hours times its noise draws."""
+    out = {}
+    for p in PREDICTORS:
+        e = estimate(false_warnings_per_hour(onsets[p][lead], hours_per_item, recall), runs, items)
+        out[p] = {"per_hour": e.value, "interval": [e.low, e.high], "recall": float(recall), "lead_s": float(lead)}
+    return out
+
+
+def warning_rows(warnings: dict, labels: dict[str, str] = LABELS) -> list[list]:
+    """Per predictor: false warnings per hour [interval] at the fixed recall."""
+    return [[_name(p, labels), f"{w['per_hour']:.1f} [{w['interval'][0]:.1f}, {w['interval'][1]:.1f}]"]
+            for p, w in warnings.items()]
 
 
 FIRST_DECLARED_EFFECT = 0.05  # the anticipation claim's δ as first declared: AP points, before it was revised
