@@ -12,7 +12,7 @@ from thesislib.results import jsonable
 from thesislib.stats import Comparison, compare, compare_f1, f1_from_counts, verdict
 
 
-REVISED_49 = "issue 49"  # the commit that revised notebooks 08's and 09's claims (issue 49)
+REVISED_49 = "9c7ab73"  # the commit that revised notebooks 08's and 09's claims (issue 49)
 
 def _record(metrics):
     """A results record as the page reads it: through the results file's JSON round trip, which

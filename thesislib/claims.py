@@ -63,7 +63,7 @@ DECLARED_WHEN = (
     "notebook 03's at fb20d8c and 435f823 (issue 46), after book runs: the detector's score threshold chosen for the "
     "graph (every F1 primary with the detector's boxes), and its end-to-end claim moved to the ln F1 ratio with "
     "δ = ln 1.25, a change prompted by book numbers (δ = 0.03 was a third of the end-to-end F1), with the mix arm's "
-    "claim new, its δ set after a one-seed exploratory mix reading had been shown. Three more came at REVISED_49 "
+    "claim new, its δ set after a one-seed exploratory mix reading had been shown. Three more came at 9c7ab73 "
     "(issue 49), after book runs: notebook 08's homography calibrated to the same closest gap as the module, its "
     "anticipation claim's comparator the rule that breaks the TTC rule's ties by distance (the predictor fitted on "
     "validation sequences), and notebook 09's primary read at the oracle's removal budget on the episodes whose "

@@ -96,7 +96,7 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
     "module_counts_close_calls": (
         _no_delta(_HOMOGRAPHY, "f97d6a0", None, "the claim and its δ declared after the notebook had shown this "
                   "comparison (2026-12-15), judged until then by the interval's sign alone"),
-        Declaration(measured=_HOMOGRAPHY[0], comparator=_HOMOGRAPHY[1], since=FIRST_DELTAS, revised_in="issue 49",
+        Declaration(measured=_HOMOGRAPHY[0], comparator=_HOMOGRAPHY[1], since=FIRST_DELTAS, revised_in="9c7ab73",
                     reason="revised after book runs: the homography measured the distance between the boxes' "
                     "bottom-centre ground points, a point on each vehicle's near side, while the truth and the module "
                     "measure the closest gap; it now estimates that gap (the same distance less an offset fitted on "
@@ -112,7 +112,7 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     smallest_effect_reason="5 AP points: one warning in twenty right or wrong at the same recall, the "
                     "smallest change an operator of a warning system would notice"),
         Declaration(measured="learned / the module's TTC rule, ln AP ratio at 1 s",
-                    comparator="the distance module's TTC rule", since="1a270e9", revised_in="issue 49",
+                    comparator="the distance module's TTC rule", since="1a270e9", revised_in="9c7ab73",
                     reason="revised after book runs: the comparator became the control that breaks the TTC rule's "
                     "ties by distance (AUC 0.57 for the rule alone, whose candidates tie), so that a win is more than "
                     "tie-breaking, and the predictor is fitted on the validation sequences instead of the module's "
@@ -151,7 +151,7 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     smallest_effect_reason=_PICK_REASON),
         Declaration(measured="GN − baseline, open-loop success, the baseline's edge threshold matched on validation "
                     "scenes to the GN's mean removals, every episode", comparator="the baseline at the matched "
-                    "threshold", since="c441913", revised_in="issue 49", reason="revised after book runs: the match "
+                    "threshold", since="c441913", revised_in="9c7ab73", reason="revised after book runs: the match "
                     "was degenerate on the bin family (both models plan 0-0.17 removals at any threshold there, so the "
                     "matched threshold was the baseline's own) and left the test removals unequal; each model now "
                     "removes its k likeliest ancestors of the target, k the oracle's removals in that episode, read on "

@@ -56,7 +56,7 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
         matched = ""
         if "baseline_matched" in pol:
             matched = (
-                f"Open-loop picking at matched removals (the primary until issue 49): "
+                f"Open-loop picking at matched removals (the primary until 9c7ab73): "
                 f"{_said(cmp, 'gn_vs_baseline_matched_success', 'the GN', 'the baseline')} (success "
                 f"{pol['gn']['success']:.0%} and {pol['baseline_matched']['success']:.0%}, {pol['gn']['removed']:.2f} "
                 f"and {pol['baseline_matched']['removed']:.2f} objects removed per test episode"

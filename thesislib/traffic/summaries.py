@@ -160,7 +160,7 @@ def close_calls(metrics: dict, params: dict) -> list[str]:
         f"{metrics['anticipation_base_rate']['1']:.4f}; the claim's comparison, against the control that breaks "
         "the module's TTC rule's ties by distance without learning: "
         + in_words(control, "the learned predictor", "TTC-then-distance", "ln AP ratio")
-        + f", an AP ratio of {ratio(control)}; against the module's TTC rule alone (the comparator until issue 49): "
+        + f", an AP ratio of {ratio(control)}; against the module's TTC rule alone (the comparator until 9c7ab73): "
         + in_words(rule, "the learned predictor", "the module's TTC rule", "ln AP ratio") + f", {ratio(rule)}."
         + (f" As first declared (against the TTC rule, AP points, δ = 0.05) it reads "
            f"{Comparison.from_dict(first).verdict}." if first else ""),
