@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from thesislib.stats import Comparison
-from thesislib.traffic.close_calls.anticipation import (FEATURES, compare_pooled, fit_logistic, logistic_scores, onset_candidates,
-                                                        pooled, ttc_then_distance)
+from thesislib.traffic.close_calls.anticipation import (FEATURES, compare_pooled, fit_logistic, logistic_scores, merge,
+                                                        onset_candidates, pooled, ttc_then_distance)
 from thesislib.traffic.close_calls.pipeline import average_precision, match_events, series_events
 from thesislib.traffic.close_calls.location import agreement_over_exposure, error_at_closest_approach
 from thesislib.traffic.safety import EVENT_RULE, EventRule, extract_events
@@ -160,9 +160,12 @@ def test_candidates_of_several_series_are_those_of_each_series_stacked():
     for lead in (0.5, 1.0, 2.0):
         whole = onset_candidates(series, truth, vehicles, T, lead, features=True)
         parts = [onset_candidates([s], truth, vehicles, T, lead, features=True) for s in series]
+        stacked = merge(parts)  # every field stacked, each set's ``previous`` moved by the rows before it
         for key in whole:
-            assert np.allclose(whole[key], np.concatenate([p[key] for p in parts]))
-        assert whole["labels"].any()
+            assert np.allclose(whole[key], stacked[key]), key
+            if key != "previous":
+                assert np.allclose(whole[key], np.concatenate([p[key] for p in parts])), key
+        assert whole["labels"].any() and (whole["previous"] >= 0).any()
 
 
 def test_pair_series_of_a_sequence_are_those_of_each_track_pair_alone():
