@@ -34,6 +34,17 @@ def test_only_the_questions_whose_policies_ran_are_asked_and_only_the_primary_is
     assert comparisons["gn_vs_baseline_disturbance_m"]["smallest_effect"] is None  # δ is a success rate's
 
 
+def test_the_found_only_primary_is_kept_inconclusive_when_no_target_was_found():
+    table = {"gn_budget": np.zeros((2, 6)), "baseline_budget": np.zeros((2, 6)), "target_missed": np.ones((2, 6))}
+    per_episode = lambda policy, key: table["target_missed" if key == "target_missed" else policy]
+    primary = "gn_budget_vs_baseline_budget_success_found"
+    comparisons, rows, _ = report.policy_comparisons(per_episode, ["gn_budget", "baseline_budget"], primary, 0.05)
+    c = comparisons[primary]
+    assert c["verdict"] == "inconclusive" and c["items"] == 0 and c["episodes"] == 0 and np.isnan(c["effect"])
+    assert c["confidence"] == 0.95 and c["smallest_effect"] == 0.05 and c["low"] == -np.inf
+    assert comparisons["gn_budget_vs_baseline_budget_success"]["items"] == 6  # on every episode it still reads
+
+
 def test_success_by_group_counts_each_episode_in_its_groups():
     info = [{"cycle": True, "occluded_boundary": False, "small_overlap": False, "movers_outside_graph": 0,
              "family": "bin"},

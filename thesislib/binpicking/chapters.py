@@ -63,6 +63,9 @@ Parameters of notebook 09, in more words:
 - ``calibration_scenes``: notebook 03's validation scenes of each family, on which the baseline's
   edge threshold is matched to remove as many objects as the GN's; used only when
   ``baseline_matched`` is among the policies played.
+- ``dose_rates``: the dose–response (:mod:`thesislib.binpicking.picking.dose`, no training) injects
+  each kind of graph error at each of these rates, per true edge of its region, on the picking
+  episodes; one draw per episode, condition and rate.
 """
 
 from __future__ import annotations
@@ -377,6 +380,16 @@ def _picking_secondary(m) -> dict:
     return {m.comparisons.extra(k, "question", k): c for k, c in m.comparisons.items() if k != PICKING_PRIMARY}
 
 
+def _rates_ok(text: str) -> bool:
+    from .picking.dose import parse_rates
+
+    try:
+        parse_rates(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _notebook_03(profile: str, name: str):
     return RELATIONSHIP_MODELS.params[name].default(profile)
 
@@ -400,6 +413,8 @@ PICKING_ORDER = Chapter(
                           help="policies compared, separated by commas (names of picking.policies.POLICIES)"),
         "calibration_scenes": Param(int, smoke=2, book=12, full=200, low=1, high=999_999,
                                     help="validation scenes per family that match the baseline's threshold to the GN's"),
+        "dose_rates": Param(str, smoke="1", book="0.25,0.5,1", full="0.1,0.25,0.5,0.75,1",
+                            help="rates of injected graph errors, per true edge, separated by commas, in (0, 1]"),
         "settle_steps": Param(int, smoke=120, book=240, full=240, low=0, high=10_000,
                               help="simulation steps (240 a second) the scene settles after each removal"),
         "max_picks": Param(int, smoke=30, book=30, full=30, low=0, high=1000,
@@ -417,6 +432,8 @@ PICKING_ORDER = Chapter(
          ('calibration_scenes', 'profile')),
         Constraint(lambda p: p["model_runs"] <= _notebook_03(p["profile"], "runs"),
          "model_runs must be at most notebook 03's runs at this profile (the learned policies use its trained models)", ('model_runs', 'profile')),
+        Constraint(lambda p: _rates_ok(p["dose_rates"]), "dose_rates must be distinct numbers in (0, 1] separated by "
+                   "commas", ("dose_rates",)),
         Constraint(lambda p: names_ok(p["policies"], POLICIES),
          "policies must be distinct values of " + ", ".join(POLICIES) + " separated by commas", ('policies',)),
     ),
@@ -436,6 +453,8 @@ PICKING_ORDER = Chapter(
         "comparisons": Field(dict, "the policies' comparisons (thesislib.stats): effect, interval, verdict",
                              parse=comparisons),
         "by_group": Field(dict, "success per policy by difficulty tag and by family"),
+        "dose_response": Field(dict, "the oracle's plan on the true graph with errors injected near and far from the "
+                                     "target at each rate: F1, success, removals, success against the oracle's"),
         "outcomes": Field(dict, "per policy: every episode's outcome"),
         "seconds": Field(dict, "seconds spent on the models (reading or training) and on the episodes"),
         "summary": SUMMARY,

@@ -43,7 +43,8 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
             "likeliest ancestors of the target, k the oracle's removals), on the "
             + (f"{found} episodes whose target the detector found: " if found is not None else "episodes whose target "
                "the detector found: ")
-            + f"{_said(cmp, PRIMARY, 'the GN', 'the baseline')}; on every episode: "
+            + (f"{_said(cmp, PRIMARY, 'the GN', 'the baseline')}" if found != 0 else "nothing to compare")
+            + "; on every episode: "
             + f"{_said(cmp, 'gn_budget_vs_baseline_budget_success', 'the GN', 'the baseline')} (success "
             f"{pol['gn_budget']['success']:.0%} and {pol['baseline_budget']['success']:.0%}, "
             f"{pol['gn_budget']['removed']:.2f} and {pol['baseline_budget']['removed']:.2f} objects removed per episode).")
@@ -92,9 +93,26 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
                      f"{pol['depth']['removed']:.1f} objects removed ({pol['depth']['unnecessary']:.1f} unnecessary); "
                      f"{_said(cmp, 'gn_vs_depth_success', 'the GN (open-loop)', 'the depth rule')}; "
                      f"{_said(cmp, 'oracle_vs_depth_success', 'the true graph', 'the depth rule')}.")
+    if dose := metrics.get("dose_response"):
+        lines.append(_dose_line(dose))
     lines.append(f"- The {len(cmp) - (PRIMARY in cmp)} other comparisons are one family, each interval at the Bonferroni "
                  "level, so that their verdicts hold together.")
     return lines
+
+
+def _dose_line(dose: dict) -> str:
+    """The dose–response at its highest rate: each kind of error's F1 and success against the
+    oracle's, worded from its comparison."""
+    top = dose["rates"][-1]
+    at = {k: next(r for r in dose[k] if r["rate"] == top) for k in ("near_fn", "near_fp", "far_fn", "far_fp")}
+    said = lambda k: (f"F1 {at[k]['f1']:.2f}, success {at[k]['success']['value']:.0%} "
+                      f"({at[k]['vs_oracle']['effect']:+.2f} against the oracle's, {at[k]['vs_oracle']['verdict']})")
+    return (f"- Errors injected into the true graph at rate {top:g} per true edge, on the same {dose['episodes']} "
+            f"episodes (the oracle {dose['oracle']['success']['value']:.0%}): missed edges near the target "
+            f"{said('near_fn')}, invented ones {said('near_fp')}, {at['near_fp']['removed']['value']:.2f} objects "
+            f"removed; far from it, missed {said('far_fn')} and invented {said('far_fp')}. Each far error costs F1 as "
+            "a near one does, and none can change a plan (by construction): that part of an F1 difference says "
+            "nothing about picking.")
 
 
 def _stated(c: dict | None) -> str:

@@ -29,7 +29,9 @@ from ...results import from_repo_root
 from ..pipeline import model_of, run_scores, trained_detector
 from ..sim.dataset import SEED_STRIDE
 from ..sim.scenes import SceneConfig
+from .dose import CONDITIONS, draw_seed, edge_f1, perturb
 from .policies import LEARNED, learned_model
+from .removal import removal_order
 from .simulation import (Episode, Perception, PickingConfig, PickingScene, choose_target, matched_threshold, movers,
                          outcomes, planned_removals, run_episode)
 
@@ -103,6 +105,38 @@ def episodes_job(spec: dict) -> dict:
     return {"episodes": played, "scenes": scenes}
 
 
+def dose_job(spec: dict) -> dict:
+    """The dose–response episodes (:mod:`~.dose`) of the scenes ``spec["scenes"]``, as
+    :func:`episodes_job` takes its spec, with ``spec["rates"]`` and no models: per scene, the
+    oracle's episode and, for each condition of :data:`~.dose.CONDITIONS` and each rate, ``[region,
+    error, rate, F1 of the perturbed graph, whether its plan differs from the oracle's, episode
+    fields]`` (``None`` where nothing is obstructed). A plan equal to the oracle's reuses the
+    oracle's episode: an episode is a function of its plan."""
+    from ...jobs import read_output
+
+    labels = read_output(from_repo_root(spec["records"]))["labels"]
+    picking, played = PickingConfig(**spec["picking"]), []
+    for family, index in spec["scenes"]:
+        scene, target = _picking_scene(spec, labels, family, index)
+        if target is None:
+            played.append(None)
+            continue
+        needed = movers(scene, target, picking)
+        oracle = run_episode(scene, target, "oracle", picking, needed=needed)
+        plan = removal_order(scene.graph, target, scene._visible)
+        rows = []
+        for c, (region, error) in enumerate(CONDITIONS):
+            for r, rate in enumerate(spec["rates"]):
+                graph = perturb(scene.graph, target, region, error, rate,
+                                np.random.default_rng(draw_seed(spec["seed"], scene.seed, c, r)))
+                changed = removal_order(graph, target, scene._visible) != plan
+                episode = run_episode(scene, target, "oracle", picking, needed=needed, graph=graph) if changed else oracle
+                rows.append([region, error, rate, edge_f1(scene.scene.boxes, scene.graph, graph), changed,
+                             episode.as_dict()])
+        played.append({"oracle": oracle.as_dict(), "doses": rows})
+    return {"dose": played}
+
+
 def calibration_job(spec: dict) -> dict:
     """The removals each learned model's open-loop plan would make at each edge threshold of
     ``spec["thresholds"]`` on the scenes ``spec["scenes"]`` (notebook 03's validation scenes), as
@@ -159,12 +193,13 @@ def match_removals(outputs: list[dict], scores: dict, thresholds, model_runs: in
 
 def episode_jobs(upstream: dict, detector_job, runs: dict, scenes: int, policies: list[str], picking: PickingConfig,
                  device: str, root, scenes_per_job: int = 6, split: str = "test", matched: dict | None = None,
-                 thresholds=None) -> list:
+                 thresholds=None, rates=None) -> list:
     """Notebook 09's episodes as jobs: the first ``scenes`` test scenes of each family of notebook
     03's resolved parameters ``upstream`` (``split="val"``: its validation scenes, as
     jobs of :func:`calibration_job` at the edge ``thresholds``), ``scenes_per_job`` to a job; ``runs``:
     notebook 03's main runs ``{(family, kind, k): Job}`` whose models perceive (the family's own);
-    ``matched``: per family, ``{kind: [threshold of run k]}`` of the matched policies."""
+    ``matched``: per family, ``{kind: [threshold of run k]}`` of the matched policies; ``rates``: the
+    dose–response's jobs (:func:`dose_job`) at those rates instead, with no models."""
     from ...jobs import Job, relative
 
     first = upstream["n_scenes"] - upstream["n_test"] - (upstream["n_val"] if split == "val" else 0)
@@ -179,9 +214,13 @@ def episode_jobs(upstream: dict, detector_job, runs: dict, scenes: int, policies
                     "seed": int(upstream["seed"]), "picking": asdict(picking), "device": device}
             if split == "val":
                 spec = {k: v for k, v in spec.items() if k != "policies"} | {"thresholds": [float(t) for t in thresholds]}
+            elif rates is not None:
+                spec = {k: v for k, v in spec.items() if k not in ("policies", "runs", "device")} | {
+                    "rates": [float(r) for r in rates]}
             elif matched:
                 spec["matched"] = matched[family]
-            jobs.append(Job(calibration_job if split == "val" else episodes_job, spec))
+            work = calibration_job if split == "val" else dose_job if rates is not None else episodes_job
+            jobs.append(Job(work, spec))
     return jobs
 
 
@@ -273,6 +312,20 @@ def calibrate(upstream: dict, models: UpstreamModels, params: dict, picking: Pic
     matched, summary = match_removals(run(planned, nb.jobs, nb.executor, nb.device), models.scores, THRESHOLDS,
                                       params["model_runs"])
     return matched, summary, round(time.perf_counter() - start, 1)
+
+
+def play_doses(upstream: dict, models: UpstreamModels, params: dict, picking: PickingConfig, rates, nb
+               ) -> tuple[list[dict], float]:
+    """The dose–response episodes (:func:`dose_job`) on the same test scenes and targets as
+    :func:`play`, as jobs on ``nb``'s executor: each played scene's output in scene order (scenes
+    without an obstructed object left out) and the seconds spent."""
+    from ...jobs import run
+
+    start = time.perf_counter()
+    planned = episode_jobs(upstream, models.detector_job, models.runs, params["n_scenes"], [], picking, params["device"],
+                           nb.jobs, rates=rates)
+    scenes = [s for out in run(planned, nb.jobs, nb.executor, nb.device) for s in out["dose"] if s is not None]
+    return scenes, round(time.perf_counter() - start, 1)
 
 
 @dataclass(frozen=True)

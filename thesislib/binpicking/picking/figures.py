@@ -54,3 +54,35 @@ def policies(scores: dict, names: dict[str, str] = POLICY_NAMES):
     bx.tick_params(axis="x", rotation=60, labelsize=7)
     fig.tight_layout()
     return fig
+
+
+DOSE_STYLES = {("near", "fn"): ("v", "-"), ("near", "fp"): ("^", "--"), ("far", "fn"): ("s", ":"),
+               ("far", "fp"): ("D", "-.")}  # marker and line per condition, readable without colour
+
+
+def dose_response(dose: dict):
+    """Notebook 09's dose–response (``dose``: ``metrics["dose_response"]``): left, success against
+    the injected rate per condition, with intervals; right, success against the perturbed graph's
+    mean F1 (the oracle's graph at F1 = 1)."""
+    import matplotlib.pyplot as plt
+
+    from .dose import CONDITION_NAMES
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    base = dose["oracle"]["success"]["value"]
+    for (region, error), (mark, line) in DOSE_STYLES.items():
+        rows = dose[f"{region}_{error}"]
+        colour = PALETTE["error"] if region == "near" else PALETTE["muted"]
+        rates, f1 = [0.0] + [r["rate"] for r in rows], [1.0] + [r["f1"] for r in rows]
+        y = [base] + [r["success"]["value"] for r in rows]
+        bounds = [(base, base)] + [success_bounds(r["success"]) for r in rows]
+        err = [[v - lo for v, (lo, _) in zip(y, bounds)], [hi - v for v, (_, hi) in zip(y, bounds)]]
+        ax.errorbar(rates, y, yerr=err, fmt=mark, linestyle=line, color=colour, capsize=3,
+                    label=CONDITION_NAMES[(region, error)])
+        bx.plot(f1, y, marker=mark, linestyle=line, color=colour)
+    ax.set(xlabel="injected rate (per true edge of the region)", ylabel="success rate", ylim=(-0.05, 1.05))
+    bx.set(xlabel="edge F1 of the perturbed graph (Section 3.5)")
+    bx.invert_xaxis()
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -13,9 +13,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ...stats import family_confidence
+from ...stats import Comparison, family_confidence
+from .dose import CONDITION_NAMES, CONDITIONS
 from .policies import POLICY_NAMES, learned_model
-from .simulation import OUTCOMES, compare_policies, mean_interval, outcomes, summarise
+from .simulation import OUTCOMES, Episode, compare_policies, mean_interval, outcomes, summarise
 
 # (first, second, outcome, the question): every comparison notebook 09 makes where both policies ran
 QUESTIONS = (
@@ -127,16 +128,26 @@ def policy_comparisons(per_episode: Callable, policies: Sequence[str], primary: 
     for a, b, key, question, found in asked:
         name = name_of(a, b, key, found)
         pick = (lambda x: x) if found is None else (lambda x: x[:, found])
-        if found is not None and not len(found):
-            continue  # no episode's target was found: nothing to compare
-        c = compare_policies(pick(per_episode(a, key)), pick(per_episode(b, key)),
-                             lower_is_better=key in LOWER_IS_BETTER, learned=is_learned(a) or is_learned(b),
-                             confidence=0.95 if name == primary else family,
-                             smallest_effect=smallest_effect if key == "success" else None)
+        confidence = 0.95 if name == primary else family
+        delta = smallest_effect if key == "success" else None
+        if found is not None and not len(found):  # no episode's target was found: nothing decides
+            c = no_episodes(len(per_episode(a, key)), confidence, delta)
+        else:
+            c = compare_policies(pick(per_episode(a, key)), pick(per_episode(b, key)),
+                                 lower_is_better=key in LOWER_IS_BETTER, learned=is_learned(a) or is_learned(b),
+                                 confidence=confidence, smallest_effect=delta)
         comparisons[name] = c | {"question": question} | ({} if found is None else {"episodes": int(len(found))})
         shown = f"[{c['low']:+.3f}, {c['high']:+.3f}]" if np.isfinite(c["low"]) else "no spread"
         rows.append([question, f"{c['effect']:+.3f}", shown, c["interval_over"], c["verdict"]])
     return comparisons, rows, family
+
+
+def no_episodes(runs: int, confidence: float, smallest_effect: float | None) -> dict:
+    """A comparison on no episodes (no target found, so the found-only rows have nothing to read):
+    no effect, an unbounded interval, ``inconclusive``, so that the claim still reads its row."""
+    c = Comparison(effect=float("nan"), low=-np.inf, high=np.inf, n=int(runs), items=0, verdict="inconclusive",
+                   method="no episodes", confidence=confidence, smallest_effect=smallest_effect)
+    return c.as_dict() | {"interval_over": "no episodes: the detector found no target"}
 
 
 def episode_groups(families: Sequence[str]) -> dict[str, Callable[[dict], bool]]:
@@ -164,4 +175,36 @@ def by_group(info: list[dict], per_episode: Callable, policies: Sequence[str], f
                             for k in ("success", "removed", "disturbance_m")}
         rows.append([name, len(chosen)] + [interval_text(out[name][p]["success"], 2, 0, 1) if chosen else "—"
                                            for p in policies])
+    return out, rows
+
+
+def dose_metrics(scenes: list[dict], rates: Sequence[float], smallest_effect: float, confidence: float
+                 ) -> tuple[dict, list[list]]:
+    """The results file's ``dose_response`` from :func:`~.episodes.play_doses`'s scenes: the
+    oracle's success, and per condition of :data:`~.dose.CONDITIONS` (``<region>_<error>``) and
+    rate, the episodes, the perturbed graph's mean F1, the share of plans changed, success,
+    removals and unnecessary removals with intervals, and success against the oracle's on the same
+    episodes (:func:`~.simulation.compare_policies`, at ``confidence`` and δ ``smallest_effect``).
+    Returns it and the table's rows."""
+    oracle = [Episode(**s["oracle"]) for s in scenes]
+    out = {"episodes": len(scenes), "rates": [float(r) for r in rates],
+           "oracle": {"success": mean_interval(outcomes([oracle], "success")[0])}}
+    rows = []
+    for region, error in CONDITIONS:
+        per_rate = []
+        for rate in rates:
+            hits = [next(d for d in s["doses"] if d[:3] == [region, error, rate]) for s in scenes]
+            played = [Episode(**h[5]) for h in hits]
+            success = outcomes([played], "success")[0]
+            c = compare_policies(success, outcomes([oracle], "success")[0], confidence=confidence,
+                                 smallest_effect=smallest_effect)
+            row = {"rate": float(rate), "f1": float(np.mean([h[3] for h in hits])),
+                   "plan_changed": float(np.mean([h[4] for h in hits])),
+                   **{k: mean_interval(outcomes([played], k)[0]) for k in ("success", "removed", "unnecessary")},
+                   "vs_oracle": c}
+            per_rate.append(row)
+            rows.append([CONDITION_NAMES[(region, error)], f"{rate:g}", f"{row['f1']:.2f}", f"{row['plan_changed']:.0%}",
+                         interval_text(row["success"], 2, 0, 1), interval_text(row["removed"], 2, 0),
+                         f"{c['effect']:+.3f}", c["verdict"]])
+        out[f"{region}_{error}"] = per_rate
     return out, rows

@@ -298,16 +298,22 @@ def movers(scene: PickingScene, target: int, config: PickingConfig = PickingConf
 
 
 def run_episode(scene: PickingScene, target: int, policy: str, config: PickingConfig = PickingConfig(),
-                perception: Perception | None = None, needed: set[int] | None = None) -> Episode:
+                perception: Perception | None = None, needed: set[int] | None = None,
+                graph: ObstructionGraph | None = None) -> Episode:
     """One episode of ``policy`` on ``scene`` and ``target`` (see the module's doc); the same
     arguments give the same episode. A removal is *unnecessary* when its object is not in
     ``needed`` (default: what the ground-truth graph says must be cleared first; notebook 09 passes
-    the physical :func:`movers`)."""
+    the physical :func:`movers`). ``graph``: the graph the ``oracle`` plans on instead of the ground
+    truth (notebook 09's dose–response passes it with errors injected, :mod:`~.dose`)."""
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     integer("target", target, low=0, high=scene.scene.n - 1, unit="(an object of the scene)")
     if learned_model(policy) and perception is None:
         raise ValueError(f"policy {policy!r} needs a perception (the detector and a relationship model)")
+    if graph is not None and (policy != "oracle" or graph.n != scene.scene.n):
+        raise ValueError(f"graph is the oracle's plan on {scene.scene.n} objects; got policy {policy!r} "
+                         f"and a graph on {graph.n}")
+    planned_on = scene.graph if graph is None else graph
     needed = scene.graph.must_clear_before(target) if needed is None else needed
     others = [v for v in range(scene.scene.n) if v != target]
     with scene.live() as (client, hidden):
@@ -319,7 +325,7 @@ def run_episode(scene: PickingScene, target: int, policy: str, config: PickingCo
         def plan() -> list[int]:
             nonlocal missed, looks
             if policy == "oracle":
-                return removal_order(scene.graph, target, scene._visible)
+                return removal_order(planned_on, target, scene._visible)
             if policy == "depth":
                 return above_target(client, scene.bodies, remaining, target)
             if policy == "everything":
