@@ -13,6 +13,7 @@ from thesislib.stats import Comparison, compare, compare_f1, f1_from_counts, ver
 
 
 REVISED_49 = "9c7ab73"  # the commit that revised notebooks 08's and 09's claims (issue 49)
+REVISED_GATE = "issue 49"  # the commit that gated notebook 07's gaps on beating rays only (issue 49)
 
 def _record(metrics):
     """A results record as the page reads it: through the results file's JSON round trip, which
@@ -284,7 +285,9 @@ def test_every_revision_names_what_it_declared_and_the_commit_that_revised_it():
     assert "bottom-centre" in counting[1].measured and counting[1].primary is None  # today's files hold no such arm
     assert [d.revised_in for d in revised["better_graph_picks_better"].revisions] == ["05e1f4e", "c441913", REVISED_49]
     assert "matched on validation" in revised["better_graph_picks_better"].revisions[-1].measured
-    assert [d.revised_in for d in revised["views_under_unseen_cameras"].revisions] == ["05e1f4e", "e4028f4"]
+    views = revised["views_under_unseen_cameras"].revisions
+    assert [d.revised_in for d in views] == ["05e1f4e", "e4028f4", REVISED_GATE]
+    assert "without a gate" in views[-1].measured and views[-1].smallest_effect == 0.05
     assert [d.revised_in for d in revised["pixels_help_distance"].revisions] == ["242fa5d", "05e1f4e", "3e1f0ec"]
     assert [d.revised_in for d in revised["gap_not_only_detector"].revisions] == ["3e1f0ec", "fb20d8c"]
     # every primary that had intervals before 2026-12-16 says that its δ came after them ("no δ" → δ at 05e1f4e)

@@ -113,7 +113,7 @@ def _judge(c, smallest_effect, thesis_effect, by_construction: bool):
     if not isinstance(c, Comparison):
         return None
     judged = c.judged(smallest_effect, thesis_effect)
-    if by_construction and judged.verdict != EXPLORATORY:
+    if by_construction and judged.verdict != EXPLORATORY and not c.gated:
         judged = replace(judged, verdict=size_verdict(c.low, c.high, smallest_effect))
     return judged
 
@@ -150,7 +150,8 @@ class Declaration:
             raise ValueError(f"a declaration judged on its size alone needs its δ ({self.measured})")
 
     def judge(self, c) -> Comparison | None:
-        """``c`` judged as this declaration judged it."""
+        """``c`` judged as this declaration judged it (a gate declared after it does not apply)."""
+        c = replace(c, gated=None) if isinstance(c, Comparison) else c
         return _judge(c, self.smallest_effect, self.thesis_effect, self.direction_by_construction)
 
     def described(self) -> str:
@@ -242,7 +243,8 @@ def stated(c, unit: str) -> str:
     whose interval includes 0 says that the direction is not established)."""
     runs = c.n if isinstance(c.n, int) else f"{c.n[0]} vs {c.n[1]}"
     return (f"{c.verdict} (effect {c.effect:+.3f} {unit}, {100 * c.confidence:.3g} % interval [{c.low:+.3f}, "
-            f"{c.high:+.3f}], {runs} run{'' if runs == 1 else 's'})" + (f": {DIRECTION_OPEN}" if direction_open(c) else ""))
+            f"{c.high:+.3f}], {runs} run{'' if runs == 1 else 's'})" + (f": {DIRECTION_OPEN}" if direction_open(c) else "")
+            + (f"; not tested: {c.gated}" if c.gated else ""))
 
 
 def in_words(c: Comparison, first: str, second: str, unit: str = "") -> str:
@@ -258,7 +260,8 @@ def in_words(c: Comparison, first: str, second: str, unit: str = "") -> str:
                     f"any advantage is below it ({shown}: smaller)"),
         "negligible": f"{first} and {second} differ by less than the smallest effect that matters ({shown}: negligible)",
         "differs": f"{second} does better than {first}, against the expected direction ({shown}: differs)",
-        "inconclusive": f"{first} and {second} are not distinguished at this scale ({shown}: inconclusive)",
+        "inconclusive": (f"{first} against {second} is not tested, {c.gated} ({shown}: inconclusive)" if c.gated
+                         else f"{first} and {second} are not distinguished at this scale ({shown}: inconclusive)"),
     }.get(c.verdict, f"{first} against {second}: {shown}, {c.verdict} (one run: no verdict)")
 
 

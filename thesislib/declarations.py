@@ -92,7 +92,14 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     reason="revised after a book run had computed it: asked as an interaction, planar's generalisation "
                     "gap minus the spherical view's on extrapolated poses, with a rays-only control",
                     primary=reads_comparison("comparisons", "spherical_vs_planar_unseen"), smallest_effect=_CM,
-                    smallest_effect_reason=_CM_REASON)),
+                    smallest_effect_reason=_CM_REASON),
+        Declaration(measured="planar's generalisation gap − the spherical view's, extrapolated poses, without a gate",
+                    comparator="planar crops", since="e4028f4", revised_in="issue 49",
+                    reason="revised after book runs in which no pixel arm had beaten the rays-only control: the gap is "
+                    "now tested only where both views beat rays only on seen poses (a view with nothing to lose has "
+                    "a small gap), and steeper (pitch only) and taller (height only) poses split the extrapolation",
+                    primary=reads_comparison("comparisons", "gap_spherical_vs_planar_extrapolated"),
+                    smallest_effect=_CM, smallest_effect_reason=_CM_REASON)),
     "module_counts_close_calls": (
         _no_delta(_HOMOGRAPHY, "f97d6a0", None, "the claim and its δ declared after the notebook had shown this "
                   "comparison (2026-12-15), judged until then by the interval's sign alone"),

@@ -166,7 +166,10 @@ class Comparison:
     unpaired runs and in a file written before they were recorded. ``failed_runs``: the runs that
     failed by the one rule of :func:`failed_runs`, each ``(arm, run, reason)`` with ``arm``
     ``"expected_better"`` or ``"expected_worse"``; ``()`` when none did, ``None`` in a file written
-    before they were recorded. A failed run stays in the comparison, flagged, never dropped."""
+    before they were recorded. A failed run stays in the comparison, flagged, never dropped.
+    ``gated``: why the comparison is not tested (a gate declared before it failed: notebook 07 tests
+    a view's generalisation gap only where the view beats the rays-only control); its interval is
+    kept and shown, and its verdict, however judged, is ``inconclusive``. ``None``: not gated."""
 
     effect: float
     low: float
@@ -184,6 +187,7 @@ class Comparison:
     interaction_variance: float | None = None
     run_differences: tuple[float, ...] | None = None
     failed_runs: tuple[tuple[str, int, str], ...] | None = None
+    gated: str | None = None
 
     def __post_init__(self):
         if self.run_differences is not None:
@@ -199,7 +203,7 @@ class Comparison:
                 "interaction_variance": self.interaction_variance,
                 "run_differences": None if self.run_differences is None else list(self.run_differences),
                 "failed_runs": None if self.failed_runs is None else
-                [{"arm": a, "run": r, "reason": why} for a, r, why in self.failed_runs]}
+                [{"arm": a, "run": r, "reason": why} for a, r, why in self.failed_runs], "gated": self.gated}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Comparison":
@@ -220,18 +224,24 @@ class Comparison:
         effect = np.nan if d["effect"] is None else float(d["effect"])
         return cls(effect, low, high, n, int(d["items"]), d["verdict"], d["method"], float(d["confidence"]),
                    optional("smallest_effect"), optional("thesis_effect"), optional("dof"), optional("run_variance"),
-                   optional("item_variance"), optional("interaction_variance"), differences, failed)
+                   optional("item_variance"), optional("interaction_variance"), differences, failed, d.get("gated"))
 
     def judged(self, smallest_effect: float | None, thesis_effect: float | None) -> "Comparison":
-        """The same interval judged with these δ and Δ (an exploratory row stays exploratory)."""
-        kept = self.verdict if self.verdict == EXPLORATORY else verdict(self.low, self.high, smallest_effect,
-                                                                        thesis_effect)
+        """The same interval judged with these δ and Δ (an exploratory row stays exploratory, a gated
+        one inconclusive)."""
+        kept = self.verdict if self.verdict == EXPLORATORY else "inconclusive" if self.gated else verdict(
+            self.low, self.high, smallest_effect, thesis_effect)
         return replace(self, verdict=kept, smallest_effect=smallest_effect, thesis_effect=thesis_effect)
+
+    def gate(self, passed: bool, reason: str) -> "Comparison":
+        """This comparison, gated with ``reason`` (verdict ``inconclusive``) unless ``passed``."""
+        return self if passed else replace(self, verdict="inconclusive" if self.verdict != EXPLORATORY
+                                           else self.verdict, gated=reason)
 
     def __str__(self) -> str:
         runs = self.n if isinstance(self.n, int) else f"{self.n[0]} and {self.n[1]}"
         return (f"{self.effect:+.3g} [{self.low:+.3g}, {self.high:+.3g}] ({100 * self.confidence:g} % interval, "
-                f"{runs} runs per arm): {self.verdict}")
+                f"{runs} runs per arm): {self.verdict}" + (f" (not tested: {self.gated})" if self.gated else ""))
 
 
 def run_spread_bounds(comparison: Comparison, coverage: float = 0.8) -> tuple[float, float] | None:

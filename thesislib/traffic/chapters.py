@@ -15,7 +15,7 @@ Parameters of notebook 07, in more words:
 - ``pool_frames``: run k draws its ``n_train_frames`` from the pool with seed + k.
 - ``n_val_frames``: drawn from the validation pool of its poses with seed + k; they choose the
   run's best epoch (and the learning-rate pilot's).
-- ``n_test_frames``: the three pose sets show the same scenes through other cameras.
+- ``n_test_frames``: the five pose sets show the same scenes through other cameras.
 - ``runs``: run k of every arm shares seed k, its frames, batches and noise.
 - ``whole_frame_runs``: the whole-frame arms put the frame on the sphere once, beside their planar
   comparator; 0: not run.
@@ -386,8 +386,8 @@ SPHERICAL_DISTANCES = Chapter(
                               help="validation frames of each run, from its poses' validation pool: its best epoch"),
         "val_pool_frames": Param(int, smoke=12, book=32, full=1200, low=1, high=99_999,
                                  help="frames of each validation pool (seen poses; all poses, another seed)"),
-        "n_test_frames": Param(int, smoke=8, book=32, full=1000, low=1, high=99_999,
-                               help="test frames of each pose set (seen, unseen, extrapolated): every reported error"),
+        "n_test_frames": Param(int, smoke=8, book=48, full=1000, low=1, high=99_999,
+                               help="test frames of each pose set (seen, unseen, extrapolated, steeper, taller)"),
         # full's runs and test frames: chosen from the sizing cell of notebook 07 at book (metrics["full_sizing"])
         "runs": Param(int, smoke=2, book=5, full=60, low=1, high=500,
                       help="seeds of the primary arms (rays only, planar, spherical) and the all-poses references"),
@@ -404,11 +404,11 @@ SPHERICAL_DISTANCES = Chapter(
                         help="the most epochs of every run (the same for every arm)"),
         "patience": Param(int, smoke=2, book=12, full=15, low=0, high=10_000,
                           help="early stopping: epochs without a lower validation error before a run stops"),
-        "lr_grid": Param(str, smoke="0.002,0.004", book="0.004,0.008", full="0.002,0.004,0.008",
+        "lr_grid": Param(str, smoke="0.002,0.004", book="0.002,0.004,0.008", full="0.002,0.004,0.008",
                          help="learning rates each arm's pilot tries, separated by commas; the best is then fixed"),
         "pilot_epochs": Param(int, smoke=1, book=12, full=60, low=1, high=10_000,
                               help="epochs of each pilot run (its own cosine period)"),
-        "pilot_seeds": Param(int, smoke=1, book=1, full=3, low=1, high=10,
+        "pilot_seeds": Param(int, smoke=1, book=2, full=3, low=1, high=10,
                              help="seeds of the pilot at each rate (their mean validation error decides)"),
         "k_noise": Param(float, smoke=0.2, book=0.2, full=0.2, low=0.0, high=1.0,
                          help="box noise for training, validation and test (the thesis: 0.2)"),
@@ -458,6 +458,8 @@ SPHERICAL_DISTANCES = Chapter(
         "off_axis": Field(dict, "per arm and pose set: bin edges in degrees and the distance error in each bin"),
         "comparisons": Field(dict, "the gaps, the views against rays only and against planar (thesislib.stats): "
                              "effect, interval, verdict", parse=comparisons),
+        "gates": Field(dict, "per view whose gap is compared: its gate (against rays only, seen poses), verdict, "
+                       "whether it passed"),
         "cost": Field(dict, "per arm: seconds per training epoch and milliseconds of prediction per pair"),
         "full_sizing": Field(dict, "what the full profile's runs would give the primary comparison if this build's "
                              "spread held: runs, power at the smallest effect that matters, runs to decide"),
@@ -469,7 +471,8 @@ SPHERICAL_DISTANCES = Chapter(
               "sphere should lose less than planar crops when the cameras move beyond the poses it was trained on: its "
               "generalisation gap (trained on seen poses against trained on every pose band, on the same test frames) "
               "smaller than planar's on extrapolated poses (ours: the same D_d, the same box inputs, only the pixel "
-              "branch's view differs).", thesis="not tested (the thesis trains D_d on one camera)", ours=_views_ours,
+              "branch's view differs; tested only where both views beat the rays-only control on seen poses, the "
+              "gate).", thesis="not tested (the thesis trains D_d on one camera)", ours=_views_ours,
               short="planar's gap − spherical's, extrapolated", primary=_views_primary,
               primary_label="planar's generalisation gap minus the spherical view's, extrapolated poses",
               secondary=_views_secondary, unit="m", smallest_effect=DISTANCE_DELTA,

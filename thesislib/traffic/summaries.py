@@ -78,6 +78,12 @@ def spherical_distances(metrics: dict, params: dict, primary: str = "gap_spheric
                                         if params.get("whole_frame_runs") else "") + "); trained on "
              "every pose band (a third of the frames from each set): "
              + "; ".join(f"{arm}: {shown(arm, every)}" for arm in every) + "."]
+    if gates := metrics.get("gates"):
+        failed = [arm for arm, g in gates.items() if not g["passed"]]
+        lines.append("- The gate (a view's gap is tested only where it beats rays only on seen poses, at 95 %): "
+                     + ", ".join(f"{arm} {g['verdict']}" for arm, g in gates.items())
+                     + (f"; {' and '.join(failed)} did not pass, so the gaps that involve "
+                        f"{'it' if len(failed) == 1 else 'them'} are not tested." if failed else "; every view passed."))
     if primary in cmp:
         lines.append(f"- The claim's primary comparison, planar's generalisation gap minus the spherical view's on "
                      f"extrapolated poses: {in_words(cmp[primary], 'the spherical view’s gap', 'planar’s gap', 'm')}"

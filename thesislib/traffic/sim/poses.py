@@ -8,6 +8,12 @@ and the *extrapolated* poses both from beyond the upper bands (taller poles and 
 than any seen pose: extrapolation). The *all* set takes each camera from one of the three with
 equal chances (the reference that trains on every band, each a third of its frames). Heading and pole position are drawn alike in every set.
 ``PoseRanges.camera(seed, pose_set)`` gives the same camera for the same seed.
+
+Two more test sets split the extrapolation into its parts (:data:`SHIFTED`): *steeper* is the seen
+camera of the same seed with only its pitch moved beyond the seen bands (a rotation about the
+camera's centre, the motion Proposition 4.1 is about), *taller* the seen camera with only its height
+moved (a translation, outside it). The moved value keeps its place: a value at fraction ``q`` of the
+seen bands' total width goes to fraction ``q`` of the extrapolated band.
 """
 
 from __future__ import annotations
@@ -21,7 +27,8 @@ from ...arguments import number
 from .pose_vectors import camera_from_vector, pose_vector  # noqa: F401 (a pose set's cameras, as shards store them)
 from .scene import HALF_ROAD_M, INTERSECTION
 
-POSE_SETS = ("seen", "unseen", "extrapolated", "all")
+POSE_SETS = ("seen", "unseen", "extrapolated", "all", "steeper", "taller")
+SHIFTED = {"steeper": "pitch_deg", "taller": "height_m"}  # the seen camera, with this one value extrapolated
 
 
 @dataclass(frozen=True)
@@ -60,11 +67,29 @@ class PoseRanges:
         lo, hi = getattr(self, name)
         top = getattr(self, f"extrapolated_{name}")
         a, b = lo + (hi - lo) / 3, lo + 2 * (hi - lo) / 3
+        if pose_set in SHIFTED:
+            pose_set = "extrapolated" if SHIFTED[pose_set] == name else "seen"
         return {"seen": [(lo, a), (b, hi)], "unseen": [(a, b)], "extrapolated": [(hi, top)], "all": [(lo, top)]}[pose_set]
+
+    def _moved(self, name: str, value: float) -> float:
+        """A seen ``value`` of ``name`` moved to the same fraction of the extrapolated band (:data:`SHIFTED`)."""
+        bands = self.bands(name, "seen")
+        width = sum(h - l for l, h in bands)
+        q = sum(min(max(value - l, 0.0), h - l) for l, h in bands) / width
+        (lo, hi), = self.bands(name, "extrapolated")
+        return lo + q * (hi - lo)
 
     def camera(self, seed: int, pose_set: str) -> WideAngleCamera:
         """The camera of frame seed ``seed`` in ``pose_set``; an ``all`` camera is a seen, unseen or
-        extrapolated one with equal chances (every band equally represented)."""
+        extrapolated one with equal chances (every band equally represented); a ``steeper`` or
+        ``taller`` one is the seen camera of ``seed`` with one value moved (:data:`SHIFTED`)."""
+        if pose_set in SHIFTED:
+            seen = self.camera(seed, "seen")
+            name = SHIFTED[pose_set]
+            moved = {"height_m": seen.height_m, "pitch_deg": seen.pitch_deg}
+            moved[name] = self._moved(name, moved[name])
+            return WideAngleCamera(**moved, yaw_deg=seen.yaw_deg,
+                                   position=np.array([*seen.position[:2], moved["height_m"]]))
         rng = np.random.default_rng([int(seed), 7, POSE_SETS.index(pose_set) if pose_set in POSE_SETS else 0])
         drawn_from = POSE_SETS[int(rng.integers(3))] if pose_set == "all" else pose_set
 

@@ -280,13 +280,17 @@ def view_run(spec: dict) -> dict:
 def view_datasets(params: dict) -> dict:
     """Notebook 07's data sets: ``{name: (pose set, frames, data seed)}``. The two training pools
     (seen poses; all pose bands) share their scenes (seed ``4 * seed``) and differ in their cameras,
-    as do the two validation pools (``4 * seed + 1``) and the three test sets (``4 * seed + 2``: the
-    same scenes from seen, unseen and extrapolated poses)."""
+    as do the two validation pools (``4 * seed + 1``) and the test sets (``4 * seed + 2``: the same
+    scenes from seen, unseen, extrapolated, steeper and taller poses; the last two are the seen
+    cameras with only the pitch or only the height extrapolated, :data:`~..sim.poses.SHIFTED`)."""
     base = 4 * params["seed"]
     val = params["val_pool_frames"]
     return {"pool_seen": ("seen", params["pool_frames"], base), "pool_all": ("all", params["pool_frames"], base),
             "val_seen": ("seen", val, base + 1), "val_all": ("all", val, base + 1),
-            **{f"test_{t}": (t, params["n_test_frames"], base + 2) for t in ("seen", "unseen", "extrapolated")}}
+            **{f"test_{t}": (t, params["n_test_frames"], base + 2) for t in TEST_POSE_SETS}}
+
+
+TEST_POSE_SETS = ("seen", "unseen", "extrapolated", "steeper", "taller")  # every error is reported on each
 
 
 # the arms every run trains (the primary comparison's and its control) and the arms of fewer runs

@@ -10,6 +10,19 @@ on where the camera stands; the test is planar's gap minus each view's gap, pair
 (``gap_<arm>_vs_planar_<pose_set>``). Beside it, each view's gain over the ``rays_only`` control
 (``<arm>_vs_rays_only_<pose_set>``) says whether a pixel branch helps at all, and the views' main
 effects (``<arm>_vs_planar_<pose_set>``) keep the earlier question on the page.
+
+**The gate.** A view whose pixels carry nothing has nothing to lose under a new camera, so a small
+gap alone says nothing. A gap comparison is therefore tested only where both of its views beat the
+rays-only control on seen poses (``<view>_vs_rays_only_seen``, each at 95 %, outside the family,
+verdict ``agrees``: the view's error lower, the interval above 0); otherwise it is kept, its
+interval shown, and gated (``Comparison.gated``: ``inconclusive``, with the reason). The rays-only
+arm's own gap against planar's is a reference and needs only planar's gate.
+
+**The pose sets** (:data:`TEST_SETS`): besides seen, unseen and extrapolated poses (height and pitch
+both beyond the seen bands), ``steeper`` and ``taller`` are the seen test cameras with only the
+pitch or only the height extrapolated (:data:`~thesislib.traffic.sim.poses.SHIFTED`): a rotation
+about the camera's centre, which the thesis's argument is about, and a translation, which it is not.
+They read gaps only; the views are compared with each other on :data:`MAIN_SETS`.
 """
 
 from __future__ import annotations
@@ -24,10 +37,13 @@ from ...stats import Comparison, compare, family_confidence, power, run_spread_b
 from ...style import span
 from ..chapters import VIEW_LABELS, view_comparison_label
 from ..distance import evaluate, frame_errors
-from .modules import arm_module
+from .modules import TEST_POSE_SETS, arm_module
 
-TEST_SETS = ("seen", "unseen", "extrapolated")
-GAP_SETS = ("unseen", "extrapolated")  # where a gap can show: the poses that seen-trained arms never saw
+TEST_SETS = TEST_POSE_SETS
+GAP_SETS = TEST_SETS[1:]  # where a gap can show: the poses that seen-trained arms never saw
+MAIN_SETS = TEST_SETS[:3]  # where the views are compared with each other (the split sets read gaps only)
+CONTROL = "rays_only"  # the arm without pixels: its own gap is a reference, never gated
+GATE_TEST = "seen"  # a view's gate: it beats rays only on these poses
 PRIMARY = "gap_spherical_vs_planar_extrapolated"
 LATE = 0.9  # a best epoch past this share of the most epochs: the run may not have converged
 LABELS = VIEW_LABELS
@@ -147,24 +163,57 @@ def view_comparisons(scored: dict, weights: dict, effects: dict) -> dict[str, Co
         for test in GAP_SETS:
             todo[f"gap_{arm}_vs_{base}_{test}"] = (_gaps(scored, arm, test, runs), _gaps(scored, base, test, runs), test)
     seen_arms = {a for a, p, _ in scored if p == "seen"}
+    gated_arms = {a for name in todo for a in gap_arms(name)} - {CONTROL}
     pairs = [(v, "rays_only") for v in ("planar", "normalised", "spherical", "whole_frame")] + \
+        [(v, "rays_only") for v in sorted(gated_arms - {"planar", "normalised", "spherical", "whole_frame"})] + \
         [(v, "planar") for v in ("normalised", "spherical")] + [("whole_frame", "whole_frame_planar"),
                                                                 ("planar", "planar_pixel_coords")]
     for a, b in pairs:
         if a in seen_arms and b in seen_arms:
-            for test in TEST_SETS:
+            for test in MAIN_SETS:
                 todo[f"{a}_vs_{b}_{test}"] = _paired(scored, (a, "seen"), (b, "seen"), test) + (test,)
+    gates = {gate_name(a) for a in gated_arms}
     # the family: the secondary comparisons with two or more runs (a single run's row is exploratory)
-    family = family_confidence(max(sum(len(b) >= 2 for n, (b, _, _) in todo.items() if n != PRIMARY), 1))
-    return {name: compare(better, worse, lower_is_better=True, weights=weights[test], **effects,
-                          confidence=0.95 if name == PRIMARY else family)
-            for name, (better, worse, test) in todo.items()}
+    family = family_confidence(max(sum(len(b) >= 2 for n, (b, _, _) in todo.items() if n != PRIMARY and n not in gates),
+                                   1))
+    out = {name: compare(better, worse, lower_is_better=True, weights=weights[test], **effects,
+                         confidence=0.95 if name == PRIMARY or name in gates else family)
+           for name, (better, worse, test) in todo.items()}
+    for name in [n for n in out if n.startswith("gap_")]:
+        failing = [a for a in gap_arms(name) if a != CONTROL and (gate_name(a) not in out
+                                                                   or out[gate_name(a)].verdict != "agrees")]
+        out[name] = out[name].gate(not failing, "the gate: " + " and ".join(LABELS[a] for a in failing)
+                                   + f" not shown to beat rays only on {GATE_TEST} poses")
+    return out
+
+
+def gate_name(arm: str) -> str:
+    """The comparison that gates ``arm``'s generalisation gap (the module's doc)."""
+    return f"{arm}_vs_rays_only_{GATE_TEST}"
+
+
+def gap_arms(name: str) -> tuple[str, ...]:
+    """The two views of a gap comparison ``gap_<arm>_vs_<base>_<set>``; ``()`` for another name."""
+    if not name.startswith("gap_"):
+        return ()
+    arm, base = name[len("gap_"):].rsplit("_", 1)[0].split("_vs_")
+    return arm, base
+
+
+def gates(comparisons: dict) -> dict[str, dict]:
+    """Per view whose gap is compared: its gate's verdict and whether it passed (the results file's
+    ``gates``)."""
+    arms = sorted({a for name in comparisons for a in gap_arms(name)} - {CONTROL})
+    return {a: {"comparison": gate_name(a), "verdict": comparisons[gate_name(a)].verdict if gate_name(a) in comparisons
+                else None, "passed": gate_name(a) in comparisons and comparisons[gate_name(a)].verdict == "agrees"}
+            for a in arms}
 
 
 def comparison_rows(comparisons: dict) -> list[list]:
     """The comparisons' table rows: what, test poses, effect, interval, runs, verdict."""
     return [[view_comparison_label(name).rsplit(", ", 1)[0] + (" (primary)" if name == PRIMARY else ""),
-             name.rsplit("_", 1)[1], f"{c.effect:+.3f}", f"[{c.low:+.3f}, {c.high:+.3f}]", c.n, c.verdict]
+             name.rsplit("_", 1)[1], f"{c.effect:+.3f}", f"[{c.low:+.3f}, {c.high:+.3f}]", c.n,
+             c.verdict + (f" (not tested: {c.gated})" if c.gated else "")]
             for name, c in comparisons.items()]
 
 
