@@ -13,7 +13,7 @@ from thesislib.stats import Comparison, compare, compare_f1, f1_from_counts, ver
 
 
 REVISED_49 = "9c7ab73"  # the commit that revised notebooks 08's and 09's claims (issue 49)
-REVISED_GATE = "issue 49"  # the commit that gated notebook 07's gaps on beating rays only (issue 49)
+REVISED_GATE = "9b10e6b"  # the commit that gated notebook 07's gaps on beating rays only (issue 49)
 
 def _record(metrics):
     """A results record as the page reads it: through the results file's JSON round trip, which

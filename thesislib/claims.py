@@ -67,7 +67,9 @@ DECLARED_WHEN = (
     "(issue 49), after book runs: notebook 08's homography calibrated to the same closest gap as the module, its "
     "anticipation claim's comparator the rule that breaks the TTC rule's ties by distance (the predictor fitted on "
     "validation sequences), and notebook 09's primary read at the oracle's removal budget on the episodes whose "
-    "target was found, where the matched threshold had been degenerate. A revised claim's verdict is "
+    "target was found, where the matched threshold had been degenerate. One more came at 9b10e6b (issue 49), after "
+    "book runs in which no pixel arm had beaten the rays-only control: notebook 07's gaps tested only where both views "
+    "beat it on seen poses (the gate). A revised claim's verdict is "
     "marked post hoc, and each earlier declaration's verdict on the same data is shown beside it where the results "
     "file still holds it.")
 

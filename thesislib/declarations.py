@@ -94,7 +94,7 @@ REVISIONS: dict[str, tuple[Declaration, ...]] = {
                     primary=reads_comparison("comparisons", "spherical_vs_planar_unseen"), smallest_effect=_CM,
                     smallest_effect_reason=_CM_REASON),
         Declaration(measured="planar's generalisation gap − the spherical view's, extrapolated poses, without a gate",
-                    comparator="planar crops", since="e4028f4", revised_in="issue 49",
+                    comparator="planar crops", since="e4028f4", revised_in="9b10e6b",
                     reason="revised after book runs in which no pixel arm had beaten the rays-only control: the gap is "
                     "now tested only where both views beat rays only on seen poses (a view with nothing to lose has "
                     "a small gap), and steeper (pitch only) and taller (height only) poses split the extrapolation",
