@@ -10,8 +10,8 @@ from scipy import stats
 import numpy as np
 import pytest
 
-from thesislib.stats import (VERDICTS, Comparison, compare, compare_f1, compare_successes, estimate, f1_from_counts,
-                             family_confidence, runs_to_decide, sign_test_p, verdict)
+from thesislib.stats import (VERDICTS, Comparison, compare, compare_f1, compare_percentile, compare_successes, estimate,
+                             f1_from_counts, family_confidence, runs_to_decide, sign_test_p, verdict)
 
 TRIALS = 400
 
@@ -745,3 +745,37 @@ def test_seeds_agree_compares_the_sign_flip_test_with_the_interval():
     assert seeds_agree(compare(steady[:5], np.zeros(5)), steady[:5]) is None
     assert seeds_agree(compare(steady, np.zeros(6), paired=False), steady) is None
     assert seeds_agree(compare(steady, np.zeros(6)), steady[:5]) is None
+
+
+# compare_percentile: Figure 4.8's reading, a percentile over runs, by bootstrap
+
+def test_percentile_effect_is_the_difference_of_the_runs_percentiles_in_the_claims_direction():
+    rng = np.random.default_rng(0)
+    worse = 10 + rng.normal(0, 1, (8, 30))
+    better = worse - 2 + rng.normal(0, 0.1, (8, 30))
+    c = compare_percentile(better, worse, 20, lower_is_better=True, smallest_effect=1.0)
+    expected = np.percentile(worse.mean(1), 20) - np.percentile(better.mean(1), 20)
+    assert c.effect == pytest.approx(expected) and c.low < c.effect < c.high and c.low > 1.0
+    assert c.verdict == "agrees" and c.method == "bootstrap" and (c.n, c.items) == (8, 30)
+    flipped = compare_percentile(worse, better, 20, lower_is_better=True, smallest_effect=1.0)
+    assert flipped.effect == pytest.approx(-expected) and flipped.verdict == "differs"
+    higher = compare_percentile(-better, -worse, 80, smallest_effect=1.0)  # scores, higher is better: the same runs
+    assert higher.effect == pytest.approx(expected)
+
+
+def test_percentile_same_seed_gives_the_same_interval_and_one_run_none():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(0, 1, (5, 10)), rng.normal(0, 1, (5, 10))
+    assert compare_percentile(a, b, 20) == compare_percentile(a, b, 20)
+    one = compare_percentile(a[:1], b[:1], 20)
+    assert one.low == -np.inf and one.high == np.inf and one.verdict == "inconclusive"
+
+
+def test_percentile_bad_input_is_refused_by_name():
+    a = np.zeros((3, 4))
+    with pytest.raises(ValueError, match="q"):
+        compare_percentile(a, a, 120)
+    with pytest.raises(ValueError, match="same shape"):
+        compare_percentile(a, np.zeros((3, 5)), 20)
+    with pytest.raises(ValueError, match="finite"):
+        compare_percentile(a + np.nan, a, 20)

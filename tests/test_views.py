@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from thesislib.camera import WideAngleCamera
-from thesislib.traffic.sim.poses import PoseRanges, camera_from_vector, pose_vector
+from thesislib.traffic.sim.poses import SHIFTED, PoseRanges, camera_from_vector, pose_vector
 from thesislib.traffic.views.modules import ViewDistanceModule, pixel_branch_parameters
 from thesislib.traffic.views.sampling import (box_rays, box_views, cap_directions, direction_pixels, normalised_directions,
                                               planar_pixels, sample_cells, view_frames)
@@ -165,6 +165,26 @@ def test_pose_sets_are_disjoint_and_within_their_ranges():
     assert np.allclose(pose_vector(ranges.camera(3, "seen")), pose_vector(camera))  # the same seed, the same camera
     assert np.allclose(pose_vector(camera_from_vector(pose_vector(camera))), pose_vector(camera))
     assert np.allclose(camera_from_vector(pose_vector(camera)).rotation, camera.rotation)
+
+
+def test_steeper_and_taller_are_the_seen_cameras_with_one_value_moved():
+    ranges = PoseRanges()
+    assert SHIFTED == {"steeper": "pitch_deg", "taller": "height_m"}
+    for s in range(100):
+        seen, steeper, taller = (ranges.camera(s, p) for p in ("seen", "steeper", "taller"))
+        assert (steeper.height_m, steeper.yaw_deg) == (seen.height_m, seen.yaw_deg)
+        assert np.array_equal(steeper.position, seen.position) and 60 <= steeper.pitch_deg <= 70
+        assert (taller.pitch_deg, taller.yaw_deg) == (seen.pitch_deg, seen.yaw_deg)
+        assert np.array_equal(taller.position[:2], seen.position[:2]) and taller.position[2] == taller.height_m
+        assert 15 <= taller.height_m <= 20
+        assert ranges.contains(steeper, "steeper") and not ranges.contains(steeper, "seen")
+        assert ranges.contains(taller, "taller") and not ranges.contains(taller, "extrapolated")
+    # the moved value keeps its place: the seen bands' ends go to the extrapolated band's ends, in order
+    assert ranges._moved("pitch_deg", 30.0) == 60.0 and ranges._moved("pitch_deg", 60.0) == pytest.approx(70.0)
+    assert ranges._moved("pitch_deg", 40.0) == pytest.approx(65.0)  # the end of the first seen third: half-way
+    pitches = [ranges.camera(s, "seen").pitch_deg for s in range(30)]
+    moved = [ranges.camera(s, "steeper").pitch_deg for s in range(30)]
+    assert np.array_equal(np.argsort(pitches), np.argsort(moved))
 
 
 @pytest.mark.parametrize("make, match", [

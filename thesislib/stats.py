@@ -724,6 +724,41 @@ def _cluster_sums(x: np.ndarray, clusters) -> tuple[np.ndarray, np.ndarray]:
     return sums, np.bincount(groups).astype(float)
 
 
+def compare_percentile(expected_better, expected_worse, q: float, *, lower_is_better: bool = False,
+                       confidence: float = 0.95, n_boot: int = 4000, seed: int = 0,
+                       smallest_effect: float | None = None, thesis_effect: float | None = None) -> Comparison:
+    """The difference of the ``q``-th percentiles over runs of each run's mean score (``(runs,
+    items)``, runs paired by seed and the items the same for both arms): Figure 4.8's reading, the
+    20th percentile of the runs at one time, beside the mean that :func:`compare` tests.
+
+    A percentile is not smooth, so the delete-one jackknife of :func:`compare` does not apply; the
+    interval is the two-way percentile bootstrap (the same run and item draws for both arms, runs
+    and items resampled independently, ``n_boot`` draws from ``seed``). At a few runs that
+    bootstrap is too narrow (the module's doc), so a verdict from it is weaker evidence than one
+    from :func:`compare`; fewer than 2 runs or items give an unbounded interval."""
+    number("q", q, low=0, high=100)
+    number("confidence", confidence, low=0, high=1, open_low=True, open_high=True)
+    integer("n_boot", n_boot, low=100)
+    a, b = (np.asarray(x, dtype=float) for x in (expected_better, expected_worse))
+    if a.ndim != 2 or a.shape != b.shape:
+        raise ValueError(f"expected_better and expected_worse must have the same shape (runs, items); got {a.shape} "
+                         f"and {b.shape}")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ValueError("the scores must be finite")
+    sign = -1.0 if lower_is_better else 1.0
+    stat = lambda r, i: sign * (np.percentile(a[np.ix_(r, i)].mean(1), q) - np.percentile(b[np.ix_(r, i)].mean(1), q))
+    runs, items = a.shape
+    effect = float(stat(np.arange(runs), np.arange(items)))
+    low, high = -np.inf, np.inf
+    if runs >= 2 and items >= 2:
+        rng = np.random.default_rng(seed)
+        draws = np.array([stat(rng.integers(runs, size=runs), rng.integers(items, size=items)) for _ in range(n_boot)])
+        low, high = (float(x) for x in np.quantile(draws, [0.5 - confidence / 2, 0.5 + confidence / 2]))
+    delta, thesis = _effect_size("smallest_effect", smallest_effect), _effect_size("thesis_effect", thesis_effect)
+    return Comparison(effect, low, high, int(runs), int(items), verdict(low, high, delta, thesis), "bootstrap",
+                      float(confidence), delta, thesis)
+
+
 def compare_successes(expected_better, expected_worse, *, paired: bool = True, clusters=None,
                       smallest_effect: float | None = None, thesis_effect: float | None = None,
                       confidence: float = 0.95, single_run: str = EXPLORATORY, validation=None,

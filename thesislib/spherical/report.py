@@ -12,7 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..stats import compare, family_confidence
+from ..stats import compare, compare_percentile, family_confidence
 from ..style import markdown_table
 from .rpn import KINDS, errors_at, history_of, p20_at, p20_curve, planned_runs
 
@@ -61,18 +61,24 @@ def spherical_comparisons(histories: dict, channels: Sequence[int], val_at_budge
                           epochs: int, effects: dict) -> tuple[dict, dict, dict, float]:
     """Spherical against planar (per-cap test errors, lower is better, runs paired by seed and caps
     paired): the c chosen on validation of each at the budget (the claim's primary, 95 %) and after
-    ``epochs`` epochs, and each c at both points; those 2 × len(channels) + 1 are one Bonferroni
-    family. Returns the chosen c's, the two headline comparisons and the by-c ones (by point, then
-    c) as :class:`~thesislib.stats.Comparison` objects, and the family's confidence."""
+    ``epochs`` epochs, each c at both points, and the chosen c's as Figure 4.8 reads them, the 20th
+    percentile over runs at the budget (``p20_at_budget``, :func:`~thesislib.stats.compare_percentile`,
+    whose bootstrap interval is too narrow at a few runs); those 2 × len(channels) + 2 are one
+    Bonferroni family. Returns the chosen c's, the headline comparisons and the by-c ones (by point,
+    then c) as :class:`~thesislib.stats.Comparison` objects, and the family's confidence."""
     when = {"at_budget": {"seconds": budget_s}, "at_epochs": {"epoch": epochs}}
-    family = family_confidence(2 * len(channels) + 1)
-    pair = lambda s, p, w, level: compare(errors_of_runs(histories["spherical"][s], **w),
-                                          errors_of_runs(histories["planar"][p], **w),
+    family = family_confidence(2 * len(channels) + 2)
+    runs_of = lambda kind, c, w: errors_of_runs(histories[kind][c], **w)
+    pair = lambda s, p, w, level: compare(runs_of("spherical", s, w), runs_of("planar", p, w),
                                           lower_is_better=True, confidence=level, **effects)
     by_c = {point: {str(c): pair(str(c), str(c), w, family) for c in channels} for point, w in when.items()}
     chosen = {kind: best_c(val_at_budget, kind) for kind in KINDS}
     headline = {point: pair(chosen["spherical"], chosen["planar"], w, 0.95 if point == "at_budget" else family)
                 for point, w in when.items()}
+    at = when["at_budget"]
+    headline["p20_at_budget"] = compare_percentile(runs_of("spherical", chosen["spherical"], at),
+                                                   runs_of("planar", chosen["planar"], at), 20, lower_is_better=True,
+                                                   confidence=family, **effects)
     return chosen, headline, by_c, family
 
 

@@ -27,6 +27,11 @@ def spherical_disks(metrics: dict, params: dict) -> list[str]:
              f"{in_words(Comparison.from_dict(cmp['best_at_budget']), 'the spherical network', 'the planar one', 'points')}; "
              f"after {epochs}: "
              f"{in_words(Comparison.from_dict(cmp['best_at_epochs']), 'the spherical network', 'the planar one', 'points')}."]
+    if "best_p20_at_budget" in cmp:
+        lines.append(f"- Read as Figure 4.8 reads it, the 20th percentile over runs at {budget}: "
+                     f"{in_words(Comparison.from_dict(cmp['best_p20_at_budget']), 'the spherical network', 'the planar one', 'points')}"
+                     " (a bootstrap interval over runs and caps, too narrow at a few runs: weaker evidence than the "
+                     "mean's).")
     for c in cmp["by_c_at_budget"]:
         b, e = (Comparison.from_dict(cmp[f"by_c_{p}"][c]) for p in ("at_budget", "at_epochs"))
         lines.append(f"- c = {c}: 20th percentile {fmt(p20['spherical'][c])} spherical vs {fmt(p20['planar'][c])} planar "

@@ -1,13 +1,11 @@
-"""Notebook 07's gate and its split pose sets (thesislib.traffic.views.report, thesislib.traffic.sim.poses):
-a view's gap is tested only where it beats rays only on seen poses; steeper and taller are the seen cameras with
-one value moved."""
+"""Notebook 07's gate (thesislib.traffic.views.report): a view's generalisation gap is tested only where
+the view beats the rays-only control on seen poses, and a gated comparison keeps its interval."""
 
 import numpy as np
 import pytest
 
 from thesislib.claims import Declaration
 from thesislib.stats import Comparison
-from thesislib.traffic.sim.poses import SHIFTED, PoseRanges
 from thesislib.traffic.views import report
 from thesislib.traffic.views.report import PRIMARY, TEST_SETS, gap_arms, gates, view_comparisons
 
@@ -76,26 +74,6 @@ def test_gap_arms_reads_a_gaps_name():
     assert gap_arms("gap_whole_frame_vs_whole_frame_planar_steeper") == ("whole_frame", "whole_frame_planar")
     assert gap_arms("spherical_vs_rays_only_seen") == ()
     assert report.gate_name("planar") == "planar_vs_rays_only_seen"
-
-
-def test_steeper_and_taller_are_the_seen_cameras_with_one_value_moved():
-    ranges = PoseRanges()
-    assert SHIFTED == {"steeper": "pitch_deg", "taller": "height_m"}
-    for s in range(100):
-        seen, steeper, taller = (ranges.camera(s, p) for p in ("seen", "steeper", "taller"))
-        assert (steeper.height_m, steeper.yaw_deg) == (seen.height_m, seen.yaw_deg)
-        assert np.array_equal(steeper.position, seen.position) and 60 <= steeper.pitch_deg <= 70
-        assert (taller.pitch_deg, taller.yaw_deg) == (seen.pitch_deg, seen.yaw_deg)
-        assert np.array_equal(taller.position[:2], seen.position[:2]) and taller.position[2] == taller.height_m
-        assert 15 <= taller.height_m <= 20
-        assert ranges.contains(steeper, "steeper") and not ranges.contains(steeper, "seen")
-        assert ranges.contains(taller, "taller") and not ranges.contains(taller, "extrapolated")
-    # the moved value keeps its place: the seen bands' ends go to the extrapolated band's ends, in order
-    assert ranges._moved("pitch_deg", 30.0) == 60.0 and ranges._moved("pitch_deg", 60.0) == pytest.approx(70.0)
-    assert ranges._moved("pitch_deg", 40.0) == pytest.approx(65.0)  # the end of the first seen third: half-way
-    pitches = [ranges.camera(s, "seen").pitch_deg for s in range(30)]
-    moved = [ranges.camera(s, "steeper").pitch_deg for s in range(30)]
-    assert np.array_equal(np.argsort(pitches), np.argsort(moved))
 
 
 def test_the_rays_only_arms_own_gap_needs_only_planars_gate():
