@@ -106,11 +106,23 @@ def test_bad_rates_and_conditions_are_refused_by_name():
         perturb(CHAIN, 0, "near", "fn", 1.5, np.random.default_rng(0))
 
 
-def test_draws_are_seeded_by_the_notebook_the_scene_and_the_condition():
-    assert dose.draw_seed(3, 30001, 1, 2) != dose.draw_seed(3, 30001, 2, 1)
-    a = perturb(CHAIN, 0, "near", "fn", 0.5, np.random.default_rng(dose.draw_seed(3, 30001, 0, 1)))
-    b = perturb(CHAIN, 0, "near", "fn", 0.5, np.random.default_rng(dose.draw_seed(3, 30001, 0, 1)))
+def test_draws_are_seeded_by_the_notebook_the_family_the_scene_the_target_and_the_condition():
+    seeds = {str(dose.draw_seed(*args)) for args in [(3, "bin", 30001, 0, 1), (3, "table", 30001, 0, 1),
+                                                     (3, "bin", 30002, 0, 1), (3, "bin", 30001, 2, 1),
+                                                     (3, "bin", 30001, 0, 2), (4, "bin", 30001, 0, 1)]}
+    assert len(seeds) == 6  # scenes of two families share their seeds; their draws do not
+    a = perturb(CHAIN, 0, "near", "fn", 0.5, np.random.default_rng(dose.draw_seed(3, "bin", 30001, 0, 0)))
+    b = perturb(CHAIN, 0, "near", "fn", 0.5, np.random.default_rng(dose.draw_seed(3, "bin", 30001, 0, 0)))
     assert a == b
+
+
+def test_a_lower_rates_errors_are_a_subset_of_a_higher_ones():
+    """Common random numbers: the same draws at every rate, so the errors grow with the rate."""
+    wide = ObstructionGraph(8, [(1, 0), (2, 0), (3, 1), (4, 2), (5, 3), (6, 7), (7, 6)])
+    for seed in range(30):
+        for error, grow in (("fn", lambda g: set(edges(wide)) - edges(g)), ("fp", lambda g: edges(g) - edges(wide))):
+            made = [grow(perturb(wide, 0, "near", error, r, np.random.default_rng(seed))) for r in (0.2, 0.5, 0.9)]
+            assert made[0] <= made[1] <= made[2]
 
 
 def test_the_oracle_on_a_graph_with_its_edge_dropped_lifts_at_once_and_fails():
@@ -137,17 +149,19 @@ def _episode(success, removed=(), unnecessary=0):
 def test_the_report_pairs_each_condition_with_the_oracle_on_the_same_episodes():
     from thesislib.binpicking.picking.report import dose_metrics
 
-    def scene(ok_near_fn):
+    def scene(ok_near_fn, seed):
         rows = [[r, e, 1.0, 0.5 if (r, e) != ("far", "fp") else 0.8, (r, e) == ("near", "fn"),
                  _episode(ok_near_fn if (r, e) == ("near", "fn") else True, [1])] for r, e in CONDITIONS]
-        return {"oracle": _episode(True, [1]), "doses": rows}
+        return {"seed": seed, "target": 0, "oracle": _episode(True, [1]), "doses": rows}
 
-    scenes = [scene(False)] * 12 + [scene(True)] * 4
-    out, rows = dose_metrics(scenes, [1.0], smallest_effect=0.05, confidence=0.95)
-    assert out["episodes"] == 16 and out["oracle"]["success"]["value"] == 1.0
+    scenes = [scene(False, k) for k in range(12)] + [scene(True, 12 + k // 2) for k in range(4)]  # 2 targets each
+    out, rows = dose_metrics(scenes, [1.0], smallest_effect=0.05)
+    assert out["episodes"] == 16 and out["scenes"] == 14 and out["oracle"]["success"]["value"] == 1.0
     near = out["near_fn"][0]
     assert near["success"]["value"] == 0.25 and near["plan_changed"] == 1.0 and near["f1"] == 0.5
     assert near["vs_oracle"]["effect"] == pytest.approx(-0.75) and near["vs_oracle"]["verdict"] != "inconclusive"
     far = out["far_fp"][0]
     assert far["success"]["value"] == 1.0 and far["f1"] == 0.8 and far["vs_oracle"]["effect"] == 0.0
     assert len(rows) == len(CONDITIONS) and rows[0][0] == dose.CONDITION_NAMES[("near", "fn")]
+    assert out["confidence"] == pytest.approx(1 - 0.05 / 2)  # the two near rows, one family
+    assert [r[-1] for r in rows[2:]] == ["unchanged, by construction"] * 2  # far rows: no plan changed

@@ -59,3 +59,71 @@ def test_success_by_group_counts_each_episode_in_its_groups():
     assert groups["cycle"]["oracle"]["success"]["value"] == 1.0
     assert groups["small overlap"]["oracle"] == {"success": None, "removed": None, "disturbance_m": None}
     assert rows[2] == ["small overlap", 0, "—"]
+
+
+def test_a_scenes_targets_are_resampled_whole():
+    from thesislib.binpicking.picking.simulation import cluster_members, compare_policies, mean_interval
+
+    assert [m.tolist() for m in cluster_members([5, 3, 5, 7], 4)] == [[0, 2], [1], [3]]  # first appearance
+    assert [m.tolist() for m in cluster_members(None, 3)] == [[0], [1], [2]]
+    with pytest.raises(ValueError, match="clusters"):
+        cluster_members([1, 2], 3)
+    # 20 scenes of two targets that always succeed or fail together: half as much evidence as 40 scenes
+    together = np.repeat(np.random.default_rng(0).random(20) < 0.5, 2).astype(float)
+    scenes = np.repeat(np.arange(20), 2)
+    alone, whole = mean_interval(together), mean_interval(together, scenes)
+    assert alone["value"] == whole["value"] and whole["high"] - whole["low"] > 1.3 * (alone["high"] - alone["low"])
+    # 5 scenes whose two targets both succeed one way: 10 discordant episodes but only 5 discordant scenes
+    better, worse = np.repeat(np.r_[np.ones(5), np.zeros(15)], 2), np.zeros(40)
+    assert compare_policies(better, worse)["verdict"] == "agrees"  # 10 of 10: one-sided p = 1/1024
+    clustered = compare_policies(better, worse, clusters=scenes)
+    assert clustered["items"] == 40 and clustered["interval_over"].startswith("scenes (the clusters' jackknife")
+    assert clustered["verdict"] == "inconclusive"  # 5 of 5 scenes: p = 1/32, not below (1 - 0.95) / 4
+    cost = compare_policies(np.zeros(40), together, lower_is_better=True, clusters=scenes)  # a cost: scene means
+    assert cost["items"] == 20 and cost["effect"] == pytest.approx(together.mean())
+
+
+class _Scene:
+    """A stand-in for PickingScene: its obstructed objects and which lie on a cycle."""
+
+    def __init__(self, targets, on_cycle=()):
+        self._targets, self._cycle = list(targets), set(on_cycle)
+
+    def targets(self):
+        return self._targets
+
+    def difficulty(self, target):
+        return {"cycle": target in self._cycle}
+
+
+def test_the_targets_put_one_on_a_cycle_first_and_the_rest_at_random():
+    from thesislib.binpicking.picking.simulation import choose_targets
+
+    rng = np.random.default_rng(0)
+    assert choose_targets(_Scene([]), rng, 3) == []
+    for seed in range(20):
+        chosen = choose_targets(_Scene([1, 4, 6, 9], on_cycle=[6, 9]), np.random.default_rng(seed), 2)
+        assert chosen[0] in (6, 9) and len(set(chosen)) == 2 and set(chosen) <= {1, 4, 6, 9}
+    assert sorted(choose_targets(_Scene([2, 3]), rng, 5)) == [2, 3]  # at most the obstructed objects
+    firsts = {choose_targets(_Scene([1, 2, 3]), np.random.default_rng(s), 1)[0] for s in range(30)}
+    assert firsts == {1, 2, 3}
+    with pytest.raises(ValueError, match="k"):
+        choose_targets(_Scene([1]), rng, 0)
+
+
+def test_the_budget_shortfall_counts_found_episodes_with_fewer_removals_than_the_oracle():
+    per = {"oracle": {"removed": np.array([[2.0, 1.0, 3.0, 1.0]]), "target_missed": np.zeros((1, 4))},
+           "gn_budget": {"removed": np.array([[1.0, 1.0, 0.0, 1.0]]), "target_missed": np.array([[0, 0, 1, 0.0]])},
+           "baseline_budget": {"removed": np.array([[2.0, 1.0, 3.0, 1.0]]), "target_missed": np.zeros((1, 4))}}
+    # the GN's third episode missed its target: not counted; of the three found, one fell short
+    assert report.budget_shortfall(per) == {"gn_budget": {"share": pytest.approx(1 / 3), "found": 3},
+                                            "baseline_budget": {"share": 0.0, "found": 4}}
+    assert report.budget_shortfall({"gn_budget": per["gn_budget"]}) == {}
+
+
+def test_scenes_of_two_families_are_different_clusters_though_they_share_seeds():
+    from thesislib.binpicking.picking.clusters import scene_clusters
+
+    episodes = [{"family": "bin", "seed": 7}, {"family": "bin", "seed": 7}, {"family": "table", "seed": 7},
+                {"family": "table", "seed": 8}, {}, {}]
+    assert scene_clusters(episodes).tolist() == [0, 0, 1, 2, 3, 4]  # an episode without a seed stands alone

@@ -95,7 +95,8 @@ def test_the_calibration_plans_on_validation_scenes_and_the_episodes_on_test_sce
     monkeypatch.setattr(episodes, "episode_jobs", jobs)
     monkeypatch.setattr(episodes, "match_removals", lambda outputs, scores, grid, runs: (
         {"bin": {"baseline": [0.45]}}, {"bin": {"episodes": len(outputs), "scores": len(scores), "grid": len(grid)}}))
-    params = {"calibration_scenes": 4, "n_scenes": 2, "policies": "oracle,gn", "device": "auto", "model_runs": 1}
+    params = {"calibration_scenes": 4, "n_scenes": 2, "policies": "oracle,gn", "device": "auto", "model_runs": 1,
+              "targets_per_scene": 2}
     matched, summary, seconds = episodes.calibrate(UPSTREAM, models, params, PickingConfig(), notebook_03)
     assert matched == {"bin": {"baseline": [0.45]}} and summary == {"bin": {"episodes": 1, "scores": 4,
                                                                             "grid": len(THRESHOLDS)}}
@@ -104,8 +105,11 @@ def test_the_calibration_plans_on_validation_scenes_and_the_episodes_on_test_sce
                                                              ["gn", 0, _episode("gn", 1).as_dict()]], []]}]
     monkeypatch.setattr(thesislib.jobs, "run", lambda jobs, root, executor, device: outputs)
     played = episodes.play(UPSTREAM, models, params, PickingConfig(), matched, notebook_03)
-    assert asked["jobs"][1][:2] == (2, ["oracle", "gn"]) and asked["jobs"][1][3] == {"matched": matched}
+    assert asked["jobs"][0][3]["targets_per_scene"] == 2
+    assert asked["jobs"][1][:2] == (2, ["oracle", "gn"]) and asked["jobs"][1][3] == {"matched": matched,
+                                                                                    "targets_per_scene": 2}
     assert played.info == [{"seed": 1}] and played.skipped == 1 and list(played.runs_of) == ["oracle", "gn"]
+    assert played.clusters.tolist() == [0]  # one scene, the first
     assert played.outcomes("gn", "removed").tolist() == [[1.0]]
     assert played.summary().startswith("1 episodes per policy and model run (1 scene(s) without an obstructed object "
                                        "skipped)")
@@ -118,7 +122,7 @@ def test_the_policies_metrics_are_the_episodes_means_and_intervals():
                "gn": [[_episode("gn", 1, missed=1), _episode("gn", 2, stopped=True)],
                       [_episode("gn", 1, success=False), _episode("gn", 2)]]}
     out = report.policy_metrics(runs_of, ["oracle", "gn"])
-    assert list(out) == ["outcomes", "policies"]
+    assert list(out) == ["budget_shortfall", "outcomes", "policies"] and out["budget_shortfall"] == {}
     assert out["outcomes"]["oracle"]["removed"] == [[1.0, 2.0]] and out["outcomes"]["gn"]["success"] == [[1, 1], [0, 1]]
     assert list(out["outcomes"]["gn"]) == ["success", "removed", "unnecessary", "disturbance_m", "failed_picks",
                                            "target_missed", "stopped_at_max_picks"]

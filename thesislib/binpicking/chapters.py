@@ -63,6 +63,11 @@ Parameters of notebook 09, in more words:
 - ``calibration_scenes``: notebook 03's validation scenes of each family, on which the baseline's
   edge threshold is matched to remove as many objects as the GN's; used only when
   ``baseline_matched`` is among the policies played.
+- ``targets_per_scene``: up to this many obstructed objects of each scene are targets, each an
+  episode of every policy; one on a cycle first where the scene has one (the hard case, rare when
+  drawn at random), the others at random, so the episodes over-represent targets on cycles. Every
+  interval resamples a scene's episodes whole (``compare_successes(clusters=…)``): a second target
+  adds episodes, not independent scenes.
 - ``dose_rates``: the dose–response (:mod:`thesislib.binpicking.picking.dose`, no training) injects
   each kind of graph error at each of these rates, per true edge of its region, on the picking
   episodes; one draw per episode, condition and rate.
@@ -405,8 +410,10 @@ PICKING_ORDER = Chapter(
     title="Beyond the thesis: does a better graph pick better?",
     thesis_chapter=3,
     params={
-        "n_scenes": Param(int, smoke=2, book=16, full=300, low=1, high=999_999,
-                          help="picking scenes per family: the first of notebook 03's test scenes (one target each)"),
+        "n_scenes": Param(int, smoke=2, book=12, full=300, low=1, high=999_999,
+                          help="picking scenes per family: the first of notebook 03's test scenes"),
+        "targets_per_scene": Param(int, smoke=2, book=2, full=2, low=1, high=20,
+                                   help="obstructed objects per scene, each an episode (one on a cycle first)"),
         "model_runs": Param(int, smoke=1, book=5, full=5, low=1, high=50, help="seeds of each learned model (notebook "
                             "03's runs 0, 1, ...), each a run of its policies"),
         "policies": Param(str, smoke=POLICIES_PLAYED, book=POLICIES_BOOK, full=POLICIES_FULL,
@@ -453,6 +460,8 @@ PICKING_ORDER = Chapter(
         "comparisons": Field(dict, "the policies' comparisons (thesislib.stats): effect, interval, verdict",
                              parse=comparisons),
         "by_group": Field(dict, "success per policy by difficulty tag and by family"),
+        "budget_shortfall": Field(dict, "per budget policy: the share of its found-target episodes in which it removed "
+                                        "fewer objects than the oracle (too few candidates)"),
         "dose_response": Field(dict, "the oracle's plan on the true graph with errors injected near and far from the "
                                      "target at each rate: F1, success, removals, success against the oracle's"),
         "outcomes": Field(dict, "per policy: every episode's outcome"),

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..claims import in_words
 from ..stats import Comparison
+from .picking.clusters import scene_clusters
 from .picking.policies import LEARNED, POLICY_NAMES, learned_model
 
 PRIMARY = "gn_budget_vs_baseline_budget_success_found"  # notebook 09's primary (chapters.PICKING_PRIMARY)
@@ -26,9 +27,13 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
     pol, cmp = metrics["policies"], metrics["comparisons"]
     families = sorted({e["family"] for e in metrics["episodes"]})
     learned = [p for p in pol if learned_model(p)]
-    lines = [f"- {len(metrics['episodes'])} episodes per policy over {', '.join(families)} (the first "
-             f"{params['n_scenes']} test scenes per family, one target each; {skipped} skipped without an obstructed "
-             f"object), {params['model_runs']} trained model(s) per learned policy."]
+    scenes = len(set(scene_clusters(metrics["episodes"]).tolist()))
+    cycles = sum(bool(e.get("cycle")) for e in metrics["episodes"])
+    lines = [f"- {len(metrics['episodes'])} episodes per policy over {', '.join(families)}: the first "
+             f"{params['n_scenes']} test scenes per family, up to {params.get('targets_per_scene', 1)} target(s) "
+             f"each, {scenes} scenes played ({skipped} skipped without an obstructed object), every interval "
+             f"keeping a scene's targets together; {cycles} target(s) on a cycle; {params['model_runs']} trained "
+             "model(s) per learned policy."]
     if "oracle" in pol and "direct" in pol:
         lines.append(f"- Lifting the target at once succeeds in {pol['direct']['success']:.0%} of the episodes, clearing what "
                      f"the ground truth says first in {pol['oracle']['success']:.0%}: "
@@ -47,7 +52,8 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
             + "; on every episode: "
             + f"{_said(cmp, 'gn_budget_vs_baseline_budget_success', 'the GN', 'the baseline')} (success "
             f"{pol['gn_budget']['success']:.0%} and {pol['baseline_budget']['success']:.0%}, "
-            f"{pol['gn_budget']['removed']:.2f} and {pol['baseline_budget']['removed']:.2f} objects removed per episode).")
+            f"{pol['gn_budget']['removed']:.2f} and {pol['baseline_budget']['removed']:.2f} objects removed per episode)"
+            + _shortfall(metrics.get("budget_shortfall", {})) + ".")
     if "gn" in pol and "baseline" in pol:
         f1 = {kind: mean(m["test_f1_pred_boxes"] for fam in metrics["models"].values() for m in fam[kind])
               for kind in LEARNED}
@@ -100,19 +106,29 @@ def picking_order(metrics: dict, params: dict, skipped: int = 0) -> list[str]:
     return lines
 
 
+def _shortfall(short: dict) -> str:
+    """How often each budget policy removed fewer than the oracle's budget (too few candidates)."""
+    names = {"gn_budget": "GN", "baseline_budget": "baseline"}
+    said = [f"the {names.get(p, p)}'s plans in {s['share']:.0%}" for p, s in short.items() if s["share"] is not None]
+    return ("; fewer candidates than the budget: " + ", ".join(said) + " of their found-target episodes") if said else ""
+
+
 def _dose_line(dose: dict) -> str:
     """The dose–response at its highest rate: each kind of error's F1 and success against the
     oracle's, worded from its comparison."""
     top = dose["rates"][-1]
     at = {k: next(r for r in dose[k] if r["rate"] == top) for k in ("near_fn", "near_fp", "far_fn", "far_fp")}
     said = lambda k: (f"F1 {at[k]['f1']:.2f}, success {at[k]['success']['value']:.0%} "
-                      f"({at[k]['vs_oracle']['effect']:+.2f} against the oracle's, {at[k]['vs_oracle']['verdict']})")
+                      + ("(no plan changed, by construction)" if k.startswith("far") and not at[k]["plan_changed"]
+                         else f"({at[k]['vs_oracle']['effect']:+.2f} against the oracle's, "
+                              f"{at[k]['vs_oracle']['verdict']})"))
     return (f"- Errors injected into the true graph at rate {top:g} per true edge, on the same {dose['episodes']} "
             f"episodes (the oracle {dose['oracle']['success']['value']:.0%}): missed edges near the target "
             f"{said('near_fn')}, invented ones {said('near_fp')}, {at['near_fp']['removed']['value']:.2f} objects "
             f"removed; far from it, missed {said('far_fn')} and invented {said('far_fp')}. Each far error costs F1 as "
             "a near one does, and none can change a plan (by construction): that part of an F1 difference says "
-            "nothing about picking.")
+            "nothing about picking. The invented edges fall anywhere among the absent pairs, so these rows say where "
+            "an error must lie to cost a pick, not how a real model's errors cost.")
 
 
 def _stated(c: dict | None) -> str:

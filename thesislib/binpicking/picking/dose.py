@@ -17,6 +17,13 @@ tail is an ancestor whenever its head is one, so the near edges are exactly thos
   edge per true edge at ``r = 1``), drawn uniformly among the absent pairs whose head lies in the
   region (near: the target or an ancestor; far: any other object), capped at how many there are.
 
+The draws use common random numbers: one uniform per true edge of the region and one order of the
+absent pairs, the same at every rate (:func:`draw_seed` holds no rate), so the errors of a lower
+rate are a subset of a higher one's and an episode's curve over the rates moves one way only.
+Invented edges fall anywhere among the absent pairs, including between boxes that do not touch,
+where a model rarely errs (the GN scores no such pair): the experiment isolates where an error
+lies, not how a real model distributes its errors.
+
 Far errors leave the plan unchanged, by construction: adding or removing an edge into an object
 that cannot reach the target changes no path to the target. So a far error costs F1 and nothing
 else, and the experiment shows how much of a drop in F1 a robot would never notice. Near false
@@ -24,11 +31,12 @@ negatives shrink what the plan clears (the target may then be lifted under an ob
 false positives make the plan clear objects it need not (removals and disturbance).
 
 :data:`CONDITIONS` lists the four kinds of error; each is applied on its own to the same episodes
-at each rate of notebook 09's ``dose_rates``, one draw per episode from a generator seeded by the
-notebook's seed, the scene's and the condition's (:func:`draw_seed`).
+at each rate of notebook 09's ``dose_rates`` (:func:`draw_seed`).
 """
 
 from __future__ import annotations
+
+import zlib
 
 import numpy as np
 
@@ -62,16 +70,16 @@ def perturb(graph: ObstructionGraph, target: int, region: str, error: str, rate:
     in_region = lambda b: (b in heads) == (region == "near")
     edges = [tuple(e) for e in graph.edges.tolist()]
     mine = [e for e in edges if in_region(e[1])]
+    u = rng.random(len(mine))  # one uniform per true edge of the region, whatever the rate
     if error == "fn":
-        drop = rng.random(len(mine)) < rate
-        dropped = {e for e, d in zip(mine, drop) if d}
+        dropped = {e for e, x in zip(mine, u) if x < rate}
         return ObstructionGraph(graph.n, [e for e in edges if e not in dropped])
     present = set(edges)
     absent = [(a, b) for b in range(graph.n) if in_region(b) for a in range(graph.n)
               if a != b and (a, b) not in present]
-    count = min(int(rng.binomial(len(mine), rate)) if mine else 0, len(absent))
-    added = [absent[i] for i in sorted(rng.choice(len(absent), size=count, replace=False))] if count else []
-    return ObstructionGraph(graph.n, edges + added)
+    order = rng.permutation(len(absent))
+    count = min(int((u < rate).sum()), len(absent))  # Binomial(m, rate)
+    return ObstructionGraph(graph.n, edges + [absent[i] for i in sorted(order[:count])])
 
 
 def edge_f1(boxes: np.ndarray, truth: ObstructionGraph, graph: ObstructionGraph) -> float:
@@ -79,10 +87,11 @@ def edge_f1(boxes: np.ndarray, truth: ObstructionGraph, graph: ObstructionGraph)
     return float(edge_confusion(boxes, truth.edges, boxes, graph.edges).f1)
 
 
-def draw_seed(seed: int, scene_seed: int, condition: int, rate_index: int) -> list[int]:
-    """The generator's seed of one draw: the notebook's seed, the scene's, the condition's index in
-    :data:`CONDITIONS` and the rate's index in ``dose_rates``."""
-    return [int(seed), int(scene_seed), 11, int(condition), int(rate_index)]
+def draw_seed(seed: int, family: str, scene_seed: int, target: int, condition: int) -> list[int]:
+    """The generator's seed of one episode's draws under one condition (its index in
+    :data:`CONDITIONS`), the same at every rate: the notebook's seed, the family (scenes of two
+    families share their seeds), the scene's seed and the target."""
+    return [int(seed), zlib.crc32(str(family).encode()), int(scene_seed), 11, int(target), int(condition)]
 
 
 def parse_rates(text: str) -> list[float]:

@@ -3,9 +3,10 @@ few of notebook 03's test scenes, so that the episodes run side by side here, or
 
 :func:`episode_jobs` cuts the picking scenes of each family into jobs of ``scenes_per_job``;
 :func:`episodes_job` builds each scene again from its seed (and checks it against notebook 03's
-label), draws its target from a generator seeded by the notebook's seed and the scene's (so a
-scene's target does not depend on which job plays it, nor on the scenes before it), and plays
-every policy on it, a learned policy once per model run (notebook 03's main runs, read from their
+label), draws up to ``targets_per_scene`` targets from a generator seeded by the notebook's seed
+and the scene's (one on a cycle first where the scene has one: :func:`~.simulation.choose_targets`;
+a scene's targets do not depend on which job plays it, nor on the scenes before it), and plays
+every policy on each, a learned policy once per model run (notebook 03's main runs, read from their
 job folders). A removal is unnecessary when its object does not move as the target is lifted at
 once in the start scene (:func:`~thesislib.binpicking.picking.simulation.movers`: the physical label, by which
 the oracle, too, can remove what need not go). :func:`gather` puts the episodes of all jobs back in scene order.
@@ -29,10 +30,11 @@ from ...results import from_repo_root
 from ..pipeline import model_of, run_scores, trained_detector
 from ..sim.dataset import SEED_STRIDE
 from ..sim.scenes import SceneConfig
+from .clusters import scene_clusters
 from .dose import CONDITIONS, draw_seed, edge_f1, perturb
 from .policies import LEARNED, learned_model
 from .removal import removal_order
-from .simulation import (Episode, Perception, PickingConfig, PickingScene, choose_target, matched_threshold, movers,
+from .simulation import (Episode, Perception, PickingConfig, PickingScene, choose_targets, matched_threshold, movers,
                          outcomes, planned_removals, run_episode)
 
 
@@ -60,16 +62,18 @@ def _perceptions(spec: dict, device) -> tuple[dict, dict]:
     return records, perceptions
 
 
-def _picking_scene(spec: dict, labels: dict, family: str, index: int) -> tuple[PickingScene, int | None]:
+def _picking_scene(spec: dict, labels: dict, family: str, index: int) -> tuple[PickingScene, list[int]]:
     """Scene ``index`` of ``family`` built again from its seed, checked against notebook 03's label,
-    and its target (``None``: nothing in it is obstructed)."""
+    and its targets, up to ``spec["targets_per_scene"]`` (:func:`~.simulation.choose_targets`; none:
+    nothing in it is obstructed)."""
     scene_seed = spec["seed"] * SEED_STRIDE + index
     scene = PickingScene.make(scene_seed, SceneConfig(family=family, image_size=spec["detector"]["image_size"]))
     label = labels[family][index]
     if not (np.allclose(scene.scene.boxes, label["boxes"]) and np.array_equal(scene.scene.edges.reshape(-1, 2),
                                                                              np.reshape(label["edges"], (-1, 2)))):
         raise RuntimeError(f"scene {scene_seed} did not build again as notebook 03 scored it")
-    return scene, choose_target(scene, np.random.default_rng([spec["seed"], scene_seed]))
+    return scene, choose_targets(scene, np.random.default_rng([spec["seed"], scene_seed]),
+                                 spec.get("targets_per_scene", 1))
 
 
 def episodes_job(spec: dict) -> dict:
@@ -87,28 +91,29 @@ def episodes_job(spec: dict) -> dict:
     records, perceptions = _perceptions(spec, choose_device(spec["device"]))
     picking, played, scenes = PickingConfig(**spec["picking"]), [], []
     for family, index in spec["scenes"]:
-        scene, target = _picking_scene(spec, records["labels"], family, index)
-        if target is None:
+        scene, targets = _picking_scene(spec, records["labels"], family, index)
+        if not targets:
             played.append([])
             scenes.append(None)
-            continue
-        needed = movers(scene, target, picking)  # what moves when the target is lifted at once
-        visual = scene.graph.must_clear_before(target)
-        scenes.append({"family": family, "seed": scene.seed, "target": target, "objects": scene.scene.n,
-                       "must_clear": len(visual), "lift_movers": len(needed),
-                       "movers_outside_graph": len(needed - visual), "graph_outside_movers": len(visual - needed),
-                       **scene.difficulty(target)})
-        played.append([[policy, k, run_episode(scene, target, policy, picking, perceptions.get((kind, k)),
-                                               needed).as_dict()]
-                       for policy in spec["policies"] for kind in [learned_model(policy)]
-                       for k in range(len(spec["runs"][kind.removesuffix("_matched")]) if kind else 1)])
+        for target in targets:
+            needed = movers(scene, target, picking)  # what moves when the target is lifted at once
+            visual = scene.graph.must_clear_before(target)
+            scenes.append({"family": family, "seed": scene.seed, "target": target, "objects": scene.scene.n,
+                           "must_clear": len(visual), "lift_movers": len(needed),
+                           "movers_outside_graph": len(needed - visual), "graph_outside_movers": len(visual - needed),
+                           **scene.difficulty(target)})
+            played.append([[policy, k, run_episode(scene, target, policy, picking, perceptions.get((kind, k)),
+                                                   needed).as_dict()]
+                           for policy in spec["policies"] for kind in [learned_model(policy)]
+                           for k in range(len(spec["runs"][kind.removesuffix("_matched")]) if kind else 1)])
     return {"episodes": played, "scenes": scenes}
 
 
 def dose_job(spec: dict) -> dict:
     """The dose–response episodes (:mod:`~.dose`) of the scenes ``spec["scenes"]``, as
-    :func:`episodes_job` takes its spec, with ``spec["rates"]`` and no models: per scene, the
-    oracle's episode and, for each condition of :data:`~.dose.CONDITIONS` and each rate, ``[region,
+    :func:`episodes_job` takes its spec, with ``spec["rates"]`` and no models: per episode (a
+    scene and one of its targets), the scene's seed, the target, the oracle's episode and, for each
+    condition of :data:`~.dose.CONDITIONS` and each rate, ``[region,
     error, rate, F1 of the perturbed graph, whether its plan differs from the oracle's, episode
     fields]`` (``None`` where nothing is obstructed). A plan equal to the oracle's reuses the
     oracle's episode: an episode is a function of its plan."""
@@ -117,24 +122,29 @@ def dose_job(spec: dict) -> dict:
     labels = read_output(from_repo_root(spec["records"]))["labels"]
     picking, played = PickingConfig(**spec["picking"]), []
     for family, index in spec["scenes"]:
-        scene, target = _picking_scene(spec, labels, family, index)
-        if target is None:
+        scene, targets = _picking_scene(spec, labels, family, index)
+        if not targets:
             played.append(None)
-            continue
-        needed = movers(scene, target, picking)
-        oracle = run_episode(scene, target, "oracle", picking, needed=needed)
-        plan = removal_order(scene.graph, target, scene._visible)
-        rows = []
-        for c, (region, error) in enumerate(CONDITIONS):
-            for r, rate in enumerate(spec["rates"]):
-                graph = perturb(scene.graph, target, region, error, rate,
-                                np.random.default_rng(draw_seed(spec["seed"], scene.seed, c, r)))
-                changed = removal_order(graph, target, scene._visible) != plan
-                episode = run_episode(scene, target, "oracle", picking, needed=needed, graph=graph) if changed else oracle
-                rows.append([region, error, rate, edge_f1(scene.scene.boxes, scene.graph, graph), changed,
-                             episode.as_dict()])
-        played.append({"oracle": oracle.as_dict(), "doses": rows})
+        played += [_doses(spec, scene, target, picking) for target in targets]
     return {"dose": played}
+
+
+def _doses(spec: dict, scene: PickingScene, target: int, picking: PickingConfig) -> dict:
+    """One episode's dose–response (:func:`dose_job`): the oracle's episode and every condition's."""
+    needed = movers(scene, target, picking)
+    oracle = run_episode(scene, target, "oracle", picking, needed=needed)
+    plan = removal_order(scene.graph, target, scene._visible)
+    rows = []
+    for c, (region, error) in enumerate(CONDITIONS):
+        for rate in spec["rates"]:
+            graph = perturb(scene.graph, target, region, error, rate,
+                            np.random.default_rng(draw_seed(spec["seed"], scene.config.family, scene.seed, target, c)))
+            changed = removal_order(graph, target, scene._visible) != plan
+            episode = run_episode(scene, target, "oracle", picking, needed=needed, graph=graph) if changed else oracle
+            rows.append([region, error, rate, edge_f1(scene.scene.boxes, scene.graph, graph), changed,
+                         episode.as_dict()])
+    return {"family": scene.config.family, "seed": scene.seed, "target": int(target), "oracle": oracle.as_dict(),
+            "doses": rows}
 
 
 def calibration_job(spec: dict) -> dict:
@@ -149,13 +159,12 @@ def calibration_job(spec: dict) -> dict:
     picking = PickingConfig(**spec["picking"])
     removals = {kind: [[] for _ in runs] for kind, runs in spec["runs"].items()}
     for family, index in spec["scenes"]:
-        scene, target = _picking_scene(spec, records["labels"], family, index)
-        if target is None:
-            continue
-        for kind, runs in spec["runs"].items():
-            for k in range(len(runs)):
-                removals[kind][k].append(planned_removals(scene, target, perceptions[(kind, k)], spec["thresholds"],
-                                                          picking))
+        scene, targets = _picking_scene(spec, records["labels"], family, index)
+        for target in targets:
+            for kind, runs in spec["runs"].items():
+                for k in range(len(runs)):
+                    removals[kind][k].append(planned_removals(scene, target, perceptions[(kind, k)],
+                                                              spec["thresholds"], picking))
     return {"family": spec["scenes"][0][0], "removals": removals}
 
 
@@ -193,13 +202,14 @@ def match_removals(outputs: list[dict], scores: dict, thresholds, model_runs: in
 
 def episode_jobs(upstream: dict, detector_job, runs: dict, scenes: int, policies: list[str], picking: PickingConfig,
                  device: str, root, scenes_per_job: int = 6, split: str = "test", matched: dict | None = None,
-                 thresholds=None, rates=None) -> list:
+                 thresholds=None, rates=None, targets_per_scene: int = 1) -> list:
     """Notebook 09's episodes as jobs: the first ``scenes`` test scenes of each family of notebook
     03's resolved parameters ``upstream`` (``split="val"``: its validation scenes, as
     jobs of :func:`calibration_job` at the edge ``thresholds``), ``scenes_per_job`` to a job; ``runs``:
     notebook 03's main runs ``{(family, kind, k): Job}`` whose models perceive (the family's own);
     ``matched``: per family, ``{kind: [threshold of run k]}`` of the matched policies; ``rates``: the
-    dose–response's jobs (:func:`dose_job`) at those rates instead, with no models."""
+    dose–response's jobs (:func:`dose_job`) at those rates instead, with no models;
+    ``targets_per_scene``: the episodes of each scene (:func:`_picking_scene`)."""
     from ...jobs import Job, relative
 
     first = upstream["n_scenes"] - upstream["n_test"] - (upstream["n_val"] if split == "val" else 0)
@@ -211,7 +221,8 @@ def episode_jobs(upstream: dict, detector_job, runs: dict, scenes: int, policies
         for start in range(0, len(indices), scenes_per_job):
             spec = {"scenes": [[family, i] for i in indices[start:start + scenes_per_job]], "policies": list(policies),
                     "detector": detector_job.spec, "records": relative(detector_job.folder(root)), "runs": learned,
-                    "seed": int(upstream["seed"]), "picking": asdict(picking), "device": device}
+                    "seed": int(upstream["seed"]), "picking": asdict(picking), "device": device,
+                    "targets_per_scene": int(targets_per_scene)}
             if split == "val":
                 spec = {k: v for k, v in spec.items() if k != "policies"} | {"thresholds": [float(t) for t in thresholds]}
             elif rates is not None:
@@ -308,7 +319,8 @@ def calibrate(upstream: dict, models: UpstreamModels, params: dict, picking: Pic
 
     start = time.perf_counter()
     planned = episode_jobs(upstream, models.detector_job, models.runs, params["calibration_scenes"], [], picking,
-                           params["device"], nb.jobs, split="val", thresholds=THRESHOLDS)
+                           params["device"], nb.jobs, split="val", thresholds=THRESHOLDS,
+                           targets_per_scene=params["targets_per_scene"])
     matched, summary = match_removals(run(planned, nb.jobs, nb.executor, nb.device), models.scores, THRESHOLDS,
                                       params["model_runs"])
     return matched, summary, round(time.perf_counter() - start, 1)
@@ -323,7 +335,7 @@ def play_doses(upstream: dict, models: UpstreamModels, params: dict, picking: Pi
 
     start = time.perf_counter()
     planned = episode_jobs(upstream, models.detector_job, models.runs, params["n_scenes"], [], picking, params["device"],
-                           nb.jobs, rates=rates)
+                           nb.jobs, rates=rates, targets_per_scene=params["targets_per_scene"])
     scenes = [s for out in run(planned, nb.jobs, nb.executor, nb.device) for s in out["dose"] if s is not None]
     return scenes, round(time.perf_counter() - start, 1)
 
@@ -342,6 +354,11 @@ class Played:
     def outcomes(self, policy: str, key: str) -> np.ndarray:
         """``(runs, episodes)`` of one outcome of one policy (:func:`~.simulation.outcomes`)."""
         return outcomes(self.runs_of[policy], key)
+
+    @property
+    def clusters(self) -> np.ndarray:
+        """Each episode's scene (:func:`scene_clusters`): a scene's targets are resampled whole."""
+        return scene_clusters(self.info)
 
     def summary(self) -> str:
         """One line: the episodes per policy and run, the scenes skipped, the seconds, and the
@@ -362,6 +379,6 @@ def play(upstream: dict, models: UpstreamModels, params: dict, picking: PickingC
     start = time.perf_counter()
     policies = params["policies"].split(",")
     planned = episode_jobs(upstream, models.detector_job, models.runs, params["n_scenes"], policies, picking,
-                           params["device"], nb.jobs, matched=matched)
+                           params["device"], nb.jobs, matched=matched, targets_per_scene=params["targets_per_scene"])
     runs_of, info, skipped = gather(run(planned, nb.jobs, nb.executor, nb.device), policies, params["model_runs"])
     return Played(runs_of, info, skipped, round(time.perf_counter() - start, 1))

@@ -16,6 +16,7 @@ import numpy as np
 from ...stats import Comparison, family_confidence
 from .dose import CONDITION_NAMES, CONDITIONS
 from .policies import POLICY_NAMES, learned_model
+from .clusters import scene_clusters
 from .simulation import OUTCOMES, Episode, compare_policies, mean_interval, outcomes, summarise
 
 # (first, second, outcome, the question): every comparison notebook 09 makes where both policies ran
@@ -44,18 +45,38 @@ INTERVALS = ("success", "removed", "unnecessary", "disturbance_m")  # the polici
 MODEL_NAMES = {"gn": "GN", "baseline": "baseline"}  # the relationship models as the tables name them
 
 
-def policy_metrics(runs_of: dict, policies: Sequence[str]) -> dict:
+def policy_metrics(runs_of: dict, policies: Sequence[str], clusters=None) -> dict:
     """The results file's ``outcomes`` (per policy of ``policies``, every episode's outcome of
     :data:`~.simulation.OUTCOMES`, one list per model run) and ``policies`` (per policy, the means of
     :func:`~.simulation.summarise`, the intervals of :data:`INTERVALS`, the share of episodes whose
-    target no detection was and the episodes stopped at ``max_picks``), from each policy's
-    episodes ``runs_of[policy]``."""
+    target no detection was and the episodes stopped at ``max_picks``) and ``budget_shortfall``
+    (:func:`budget_shortfall`), from each policy's episodes ``runs_of[policy]``; ``clusters``: each
+    episode's scene (its targets resampled whole)."""
     per = {p: {k: outcomes(runs_of[p], k) for k in OUTCOMES} for p in policies}
-    return {"outcomes": {p: {k: v.tolist() for k, v in per[p].items()} for p in policies},
-            "policies": {p: summarise(runs_of[p]) | {f"{k}_interval": mean_interval(per[p][k]) for k in INTERVALS}
+    return {"budget_shortfall": budget_shortfall(per),
+            "outcomes": {p: {k: v.tolist() for k, v in per[p].items()} for p in policies},
+            "policies": {p: summarise(runs_of[p]) | {f"{k}_interval": mean_interval(per[p][k], clusters)
+                                                     for k in INTERVALS}
                          | {"target_missed": float(per[p]["target_missed"].mean()),
                             "stopped_at_max_picks": int(per[p]["stopped_at_max_picks"].sum())}
                          for p in policies}}
+
+
+def budget_shortfall(per: dict) -> dict[str, dict]:
+    """Per budget policy that ran beside the oracle (``per[policy][outcome]``: ``(runs, episodes)``):
+    on the episodes whose target it found, the share in which it removed fewer objects than the
+    oracle, and those episodes. A model falls short when fewer of its detections have a chain to
+    the target than the oracle's budget; the GN scores only pairs whose boxes meet, the baseline
+    every pair, so the shortfall is where the budget treats them differently."""
+    if "oracle" not in per:
+        return {}
+    k = per["oracle"]["removed"][0]
+    out = {}
+    for p in (p for p in per if p.endswith("_budget")):
+        found = per[p]["target_missed"] == 0
+        short = (per[p]["removed"] < k) & found
+        out[p] = {"share": float(short.sum() / found.sum()) if found.any() else None, "found": int(found.sum())}
+    return out
 
 
 def stopped_at_max_picks(policies: dict) -> dict[str, int]:
@@ -111,12 +132,13 @@ def found_episodes(per_episode: Callable, *policies: str) -> np.ndarray:
 
 
 def policy_comparisons(per_episode: Callable, policies: Sequence[str], primary: str,
-                       smallest_effect: float) -> tuple[dict, list[list], float]:
+                       smallest_effect: float, clusters=None) -> tuple[dict, list[list], float]:
     """Every comparison of :data:`QUESTIONS` whose two policies ran, keyed ``<a>_vs_<b>_<outcome>``
     with its question, and those of :data:`FOUND_ONLY` again on the episodes whose target was found
     (:func:`found_episodes`), keyed ``<name>_found`` with their ``episodes``: ``primary`` at 95 %,
-    the others one Bonferroni family; ``smallest_effect`` (the claim's δ) for the success rates.
-    Returns the comparisons, the table's rows and the family's confidence."""
+    the others one Bonferroni family; ``smallest_effect`` (the claim's δ) for the success rates;
+    ``clusters``: each episode's scene, kept whole. Returns the comparisons, the table's rows and
+    the family's confidence."""
     asked = [(a, b, key, question, None) for a, b, key, question in QUESTIONS if a in policies and b in policies]
     for a, b, key in FOUND_ONLY:
         if a in policies and b in policies:
@@ -128,6 +150,7 @@ def policy_comparisons(per_episode: Callable, policies: Sequence[str], primary: 
     for a, b, key, question, found in asked:
         name = name_of(a, b, key, found)
         pick = (lambda x: x) if found is None else (lambda x: x[:, found])
+        whole = None if clusters is None else np.asarray(clusters)[found if found is not None else slice(None)]
         confidence = 0.95 if name == primary else family
         delta = smallest_effect if key == "success" else None
         if found is not None and not len(found):  # no episode's target was found: nothing decides
@@ -135,7 +158,7 @@ def policy_comparisons(per_episode: Callable, policies: Sequence[str], primary: 
         else:
             c = compare_policies(pick(per_episode(a, key)), pick(per_episode(b, key)),
                                  lower_is_better=key in LOWER_IS_BETTER, learned=is_learned(a) or is_learned(b),
-                                 confidence=confidence, smallest_effect=delta)
+                                 confidence=confidence, smallest_effect=delta, clusters=whole)
         comparisons[name] = c | {"question": question} | ({} if found is None else {"episodes": int(len(found))})
         shown = f"[{c['low']:+.3f}, {c['high']:+.3f}]" if np.isfinite(c["low"]) else "no spread"
         rows.append([question, f"{c['effect']:+.3f}", shown, c["interval_over"], c["verdict"]])
@@ -165,31 +188,35 @@ def episode_groups(families: Sequence[str]) -> dict[str, Callable[[dict], bool]]
 def by_group(info: list[dict], per_episode: Callable, policies: Sequence[str], families: Sequence[str]
              ) -> tuple[dict, list[list]]:
     """Per group of :func:`episode_groups`: its episodes and each policy's success, removals and
-    disturbance with intervals (``None`` for an empty group); and the table's rows (success)."""
+    disturbance with intervals (``None`` for an empty group; each episode's scene kept whole,
+    :func:`~.simulation.scene_clusters`); and the table's rows (success)."""
     out, rows = {}, []
     for name, member in episode_groups(families).items():
         chosen = [k for k, e in enumerate(info) if member(e)]
         out[name] = {"episodes": len(chosen)}
         for p in policies:
-            out[name][p] = {k: mean_interval(per_episode(p, k)[:, chosen]) if chosen else None
+            out[name][p] = {k: mean_interval(per_episode(p, k)[:, chosen], scene_clusters([info[j] for j in chosen]))
+                            if chosen else None
                             for k in ("success", "removed", "disturbance_m")}
         rows.append([name, len(chosen)] + [interval_text(out[name][p]["success"], 2, 0, 1) if chosen else "—"
                                            for p in policies])
     return out, rows
 
 
-def dose_metrics(scenes: list[dict], rates: Sequence[float], smallest_effect: float, confidence: float
-                 ) -> tuple[dict, list[list]]:
-    """The results file's ``dose_response`` from :func:`~.episodes.play_doses`'s scenes: the
-    oracle's success, and per condition of :data:`~.dose.CONDITIONS` (``<region>_<error>``) and
-    rate, the episodes, the perturbed graph's mean F1, the share of plans changed, success,
+def dose_metrics(scenes: list[dict], rates: Sequence[float], smallest_effect: float) -> tuple[dict, list[list]]:
+    """The results file's ``dose_response`` from :func:`~.episodes.play_doses`'s episodes (each
+    scene's targets kept whole in every interval): the oracle's success, and per condition of
+    :data:`~.dose.CONDITIONS` (``<region>_<error>``) and rate, the episodes, the perturbed graph's mean F1, the share of plans changed, success,
     removals and unnecessary removals with intervals, and success against the oracle's on the same
-    episodes (:func:`~.simulation.compare_policies`, at ``confidence`` and δ ``smallest_effect``).
+    episodes (:func:`~.simulation.compare_policies`, δ ``smallest_effect``, the near rows one
+    Bonferroni family; a far row changes no plan by construction, and its table row says so).
     Returns it and the table's rows."""
     oracle = [Episode(**s["oracle"]) for s in scenes]
-    out = {"episodes": len(scenes), "rates": [float(r) for r in rates],
-           "oracle": {"success": mean_interval(outcomes([oracle], "success")[0])}}
-    rows = []
+    clusters = scene_clusters(scenes)
+    out = {"episodes": len(scenes), "scenes": len(set(clusters)), "rates": [float(r) for r in rates],
+           "oracle": {"success": mean_interval(outcomes([oracle], "success")[0], clusters)}}
+    rows, confidence = [], family_confidence(sum(region == "near" for region, _ in CONDITIONS) * len(rates))
+    out["confidence"] = confidence
     for region, error in CONDITIONS:
         per_rate = []
         for rate in rates:
@@ -197,14 +224,16 @@ def dose_metrics(scenes: list[dict], rates: Sequence[float], smallest_effect: fl
             played = [Episode(**h[5]) for h in hits]
             success = outcomes([played], "success")[0]
             c = compare_policies(success, outcomes([oracle], "success")[0], confidence=confidence,
-                                 smallest_effect=smallest_effect)
+                                 smallest_effect=smallest_effect, clusters=clusters)
             row = {"rate": float(rate), "f1": float(np.mean([h[3] for h in hits])),
                    "plan_changed": float(np.mean([h[4] for h in hits])),
-                   **{k: mean_interval(outcomes([played], k)[0]) for k in ("success", "removed", "unnecessary")},
+                   **{k: mean_interval(outcomes([played], k)[0], clusters) for k in ("success", "removed",
+                                                                                        "unnecessary")},
                    "vs_oracle": c}
             per_rate.append(row)
+            said = "unchanged, by construction" if region == "far" and not row["plan_changed"] else c["verdict"]
             rows.append([CONDITION_NAMES[(region, error)], f"{rate:g}", f"{row['f1']:.2f}", f"{row['plan_changed']:.0%}",
                          interval_text(row["success"], 2, 0, 1), interval_text(row["removed"], 2, 0),
-                         f"{c['effect']:+.3f}", c["verdict"]])
+                         f"{c['effect']:+.3f}", said])
         out[f"{region}_{error}"] = per_rate
     return out, rows

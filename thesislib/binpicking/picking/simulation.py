@@ -65,6 +65,7 @@ from ...stats import EXPLORATORY, compare, compare_successes, estimate
 from ...training import device_of
 from ..detection.detector import detect, feature_maps
 from .budget import budget_plan
+from .clusters import cluster_members
 from .policies import BUDGET, POLICIES, learned_model
 from .removal import removal_order
 from ..sim.scenes import (Scene, SceneConfig, build_scene, mask_boxes, positions, raise_body, render_and_label,
@@ -387,6 +388,19 @@ def choose_target(scene: PickingScene, rng: np.random.Generator) -> int | None:
     return int(rng.choice(targets)) if targets else None
 
 
+def choose_targets(scene: PickingScene, rng: np.random.Generator, k: int = 1) -> list[int]:
+    """Up to ``k`` obstructed objects of ``scene`` (none when nothing is obstructed): one on a cycle
+    first where any lies on one (the hard case the labels keep, rare at random), then the others
+    in an order drawn from ``rng``."""
+    integer("k", k, low=1)
+    targets = scene.targets()
+    if not targets:
+        return []
+    order = [int(t) for t in rng.permutation(targets)]
+    cyclic = [t for t in order if scene.difficulty(t)["cycle"]]
+    return (cyclic[:1] + [t for t in order if t not in cyclic[:1]])[:k]
+
+
 OUTCOMES = {"success": lambda e: e.success, "removed": lambda e: len(e.removed), "unnecessary": lambda e: e.unnecessary,
             "disturbance_m": lambda e: e.disturbance_m, "failed_picks": lambda e: e.failed_picks,
             "target_missed": lambda e: e.target_missed > 0, "stopped_at_max_picks": lambda e: e.stopped_at_max_picks}
@@ -412,16 +426,19 @@ def _runs_items(values) -> np.ndarray:
     return arr[None] if arr.ndim == 1 else arr
 
 
-def mean_interval(values) -> dict:
+def mean_interval(values, clusters=None) -> dict:
     """The mean of a policy's per-episode outcomes ``(episodes,)`` or ``(runs, episodes)`` with its
-    95 % interval over episodes (and runs): :func:`thesislib.stats.estimate`."""
+    95 % interval over episodes (and runs): :func:`thesislib.stats.estimate`; with ``clusters``
+    (one label per episode: several targets of one scene), the clusters are resampled whole."""
     arr = _runs_items(values)
-    est = estimate(lambda r, i: arr[np.ix_(r, i)].mean(), arr.shape[0], arr.shape[1])
+    members = cluster_members(clusters, arr.shape[1])
+    pick = lambda i: np.concatenate([members[j] for j in i])
+    est = estimate(lambda r, i: arr[np.ix_(r, pick(i))].mean(), arr.shape[0], len(members))
     return est.as_dict()
 
 
 def compare_policies(better, worse, lower_is_better: bool = False, learned: bool = False, *,
-                     confidence: float = 0.95, smallest_effect: float | None = None) -> dict:
+                     confidence: float = 0.95, smallest_effect: float | None = None, clusters=None) -> dict:
     """``better`` against ``worse``, per-episode outcomes of the same episodes, ``(episodes,)`` for
     a policy with no trained model or ``(runs, episodes)`` for one run per model seed (an arm of one
     run is repeated to pair with the other's runs). 0/1 outcomes (success) go through
@@ -429,7 +446,10 @@ def compare_policies(better, worse, lower_is_better: bool = False, learned: bool
     episodes), other outcomes through :func:`thesislib.stats.compare` (paired by seed and episode;
     with one run, the episodes' interval). When an arm is a ``learned`` policy with a single trained
     model the interval is conditional on that model and the row is ``"exploratory"``: no verdict
-    from one run. ``interval_over`` says which; ``confidence`` is the family's level."""
+    from one run. ``interval_over`` says which; ``confidence`` is the family's level. ``clusters``
+    (one label per episode: several targets of one scene) keeps each cluster whole: successes
+    through ``compare_successes(clusters=…)``, other outcomes as each cluster's mean weighted by its
+    episodes."""
     a, b = _runs_items(better), _runs_items(worse)
     if a.shape[1] != b.shape[1]:
         raise ValueError(f"both policies must be scored on the same episodes: {a.shape[1]} and {b.shape[1]}")
@@ -440,13 +460,20 @@ def compare_policies(better, worse, lower_is_better: bool = False, learned: bool
     binary = bool(np.all((a == 0) | (a == 1)) and np.all((b == 0) | (b == 1)))
     single_run = EXPLORATORY if learned else "judged"
     if binary and not lower_is_better:
-        c = compare_successes(a, b, confidence=confidence, smallest_effect=smallest_effect, single_run=single_run)
+        c = compare_successes(a, b, confidence=confidence, smallest_effect=smallest_effect, single_run=single_run,
+                              clusters=None if clusters is None else np.asarray(clusters).reshape(-1))
     else:
-        c = compare(a, b, lower_is_better=lower_is_better, confidence=confidence, smallest_effect=smallest_effect,
-                    single_run=single_run)
+        members = cluster_members(clusters, a.shape[1])
+        means = lambda x: np.stack([x[:, m].mean(1) for m in members], axis=1)
+        c = compare(means(a), means(b), lower_is_better=lower_is_better, confidence=confidence,
+                    smallest_effect=smallest_effect, single_run=single_run,
+                    weights=None if clusters is None else [len(m) for m in members])
+    whole = "" if clusters is None else ", scenes kept whole"
     if runs >= 2:
-        return {**c.as_dict(), "interval_over": "model seeds and episodes"}
+        return {**c.as_dict(), "interval_over": "model seeds and episodes" + whole}
     if learned:
-        return {**c.as_dict(), "interval_over": "episodes, one trained model (no verdict from a single run)"}
-    return {**c.as_dict(), "interval_over": "episodes (exact sign test)" if binary and not lower_is_better
-            else "episodes"}
+        return {**c.as_dict(), "interval_over": "episodes, one trained model (no verdict from a single run)" + whole}
+    if binary and not lower_is_better:
+        return {**c.as_dict(), "interval_over": "episodes (exact sign test)" if clusters is None else
+                "scenes (the clusters' jackknife, widened to the exact sign test on the scenes)"}
+    return {**c.as_dict(), "interval_over": "episodes" + whole}
