@@ -32,11 +32,12 @@ def test_the_chosen_cs_are_the_primary_at_95_and_the_rest_one_family():
     h = _histories()
     val = report.curve_metrics(h, 15.0)["val_mean_error_at_budget"]
     chosen, headline, by_c, family = report.spherical_comparisons(h, [3, 5], val, 15.0, 2, {"smallest_effect": 1.0})
-    assert chosen == {"spherical": "5", "planar": "3"} and family == pytest.approx(family_confidence(6))
+    assert chosen == {"spherical": "5", "planar": "3", "spherical_p20": "5", "planar_p20": "3"}
+    assert family == pytest.approx(family_confidence(5))
     p20 = headline["p20_at_budget"]  # Figure 4.8's reading: the 20th percentile over runs, by bootstrap
-    means = {k: report.errors_of_runs(h[k][c], seconds=15.0).mean(1) for k, c in chosen.items()}
+    means = {k: report.errors_of_runs(h[k][chosen[f"{k}_p20"]], seconds=15.0).mean(1) for k in ("spherical", "planar")}
     assert p20.effect == pytest.approx(np.percentile(means["planar"], 20) - np.percentile(means["spherical"], 20))
-    assert p20.method == "bootstrap" and p20.confidence == pytest.approx(family) and p20.low <= p20.effect <= p20.high
+    assert p20.method == "bootstrap" and p20.verdict == "exploratory" and p20.low <= p20.effect <= p20.high
     assert headline["at_budget"].confidence == 0.95 and headline["at_epochs"].confidence == pytest.approx(family)
     assert headline["at_budget"].effect > 0  # spherical c = 5 lower than planar c = 3
     assert set(by_c["at_epochs"]) == {"3", "5"} and by_c["at_budget"]["3"].effect < 0

@@ -753,14 +753,15 @@ def test_percentile_effect_is_the_difference_of_the_runs_percentiles_in_the_clai
     rng = np.random.default_rng(0)
     worse = 10 + rng.normal(0, 1, (8, 30))
     better = worse - 2 + rng.normal(0, 0.1, (8, 30))
-    c = compare_percentile(better, worse, 20, lower_is_better=True, smallest_effect=1.0)
+    c = compare_percentile(better, worse, 20, lower_is_better=True, smallest_effect=1.0, min_runs=8)
     expected = np.percentile(worse.mean(1), 20) - np.percentile(better.mean(1), 20)
     assert c.effect == pytest.approx(expected) and c.low < c.effect < c.high and c.low > 1.0
     assert c.verdict == "agrees" and c.method == "bootstrap" and (c.n, c.items) == (8, 30)
-    flipped = compare_percentile(worse, better, 20, lower_is_better=True, smallest_effect=1.0)
+    flipped = compare_percentile(worse, better, 20, lower_is_better=True, smallest_effect=1.0, min_runs=8)
     assert flipped.effect == pytest.approx(-expected) and flipped.verdict == "differs"
     higher = compare_percentile(-better, -worse, 80, smallest_effect=1.0)  # scores, higher is better: the same runs
     assert higher.effect == pytest.approx(expected)
+    assert higher.verdict == "exploratory"  # 8 runs, below min_runs: its numbers, no verdict
 
 
 def test_percentile_same_seed_gives_the_same_interval_and_one_run_none():
@@ -768,7 +769,7 @@ def test_percentile_same_seed_gives_the_same_interval_and_one_run_none():
     a, b = rng.normal(0, 1, (5, 10)), rng.normal(0, 1, (5, 10))
     assert compare_percentile(a, b, 20) == compare_percentile(a, b, 20)
     one = compare_percentile(a[:1], b[:1], 20)
-    assert one.low == -np.inf and one.high == np.inf and one.verdict == "inconclusive"
+    assert one.low == -np.inf and one.high == np.inf and one.verdict == "exploratory"
 
 
 def test_percentile_bad_input_is_refused_by_name():

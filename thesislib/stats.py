@@ -726,7 +726,8 @@ def _cluster_sums(x: np.ndarray, clusters) -> tuple[np.ndarray, np.ndarray]:
 
 def compare_percentile(expected_better, expected_worse, q: float, *, lower_is_better: bool = False,
                        confidence: float = 0.95, n_boot: int = 4000, seed: int = 0,
-                       smallest_effect: float | None = None, thesis_effect: float | None = None) -> Comparison:
+                       smallest_effect: float | None = None, thesis_effect: float | None = None,
+                       min_runs: int = 20) -> Comparison:
     """The difference of the ``q``-th percentiles over runs of each run's mean score (``(runs,
     items)``, runs paired by seed and the items the same for both arms): Figure 4.8's reading, the
     20th percentile of the runs at one time, beside the mean that :func:`compare` tests.
@@ -734,8 +735,9 @@ def compare_percentile(expected_better, expected_worse, q: float, *, lower_is_be
     A percentile is not smooth, so the delete-one jackknife of :func:`compare` does not apply; the
     interval is the two-way percentile bootstrap (the same run and item draws for both arms, runs
     and items resampled independently, ``n_boot`` draws from ``seed``). At a few runs that
-    bootstrap is too narrow (the module's doc), so a verdict from it is weaker evidence than one
-    from :func:`compare`; fewer than 2 runs or items give an unbounded interval."""
+    bootstrap is too narrow (the module's doc), and a low percentile of five runs is mostly the
+    best run's, so below ``min_runs`` runs the row is ``"exploratory"`` (its numbers, no verdict);
+    fewer than 2 runs or items give an unbounded interval."""
     number("q", q, low=0, high=100)
     number("confidence", confidence, low=0, high=1, open_low=True, open_high=True)
     integer("n_boot", n_boot, low=100)
@@ -755,8 +757,8 @@ def compare_percentile(expected_better, expected_worse, q: float, *, lower_is_be
         draws = np.array([stat(rng.integers(runs, size=runs), rng.integers(items, size=items)) for _ in range(n_boot)])
         low, high = (float(x) for x in np.quantile(draws, [0.5 - confidence / 2, 0.5 + confidence / 2]))
     delta, thesis = _effect_size("smallest_effect", smallest_effect), _effect_size("thesis_effect", thesis_effect)
-    return Comparison(effect, low, high, int(runs), int(items), verdict(low, high, delta, thesis), "bootstrap",
-                      float(confidence), delta, thesis)
+    said = verdict(low, high, delta, thesis) if runs >= integer("min_runs", min_runs, low=2) else EXPLORATORY
+    return Comparison(effect, low, high, int(runs), int(items), said, "bootstrap", float(confidence), delta, thesis)
 
 
 def compare_successes(expected_better, expected_worse, *, paired: bool = True, clusters=None,

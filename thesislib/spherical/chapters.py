@@ -99,8 +99,8 @@ def _spherical_primary(m) -> Comparison:
 def _spherical_secondary(m) -> dict:
     cmp = m.comparisons
     out = {f"best of each, after {cmp['epochs']} epochs": cmp["best_at_epochs"]}
-    if "best_p20_at_budget" in cmp:  # Figure 4.8's reading (a file written before it lacks it)
-        out[f"best of each, 20th percentile over runs at {cmp['budget_s']:g} s"] = cmp["best_p20_at_budget"]
+    if "best_p20_at_budget" in cmp:  # Figure 4.8's reading, exploratory (a file written before it lacks it)
+        out[f"Figure 4.8's reading, 20th percentile over runs at {cmp['budget_s']:g} s"] = cmp["best_p20_at_budget"]
     for point, label in (("at_budget", f"at {cmp['budget_s']:g} s"), ("at_epochs", f"after {cmp['epochs']} epochs")):
         out.update({f"c = {c}, {label}": x for c, x in cmp[f"by_c_{point}"].items()})
     return out

@@ -61,13 +61,15 @@ def spherical_comparisons(histories: dict, channels: Sequence[int], val_at_budge
                           epochs: int, effects: dict) -> tuple[dict, dict, dict, float]:
     """Spherical against planar (per-cap test errors, lower is better, runs paired by seed and caps
     paired): the c chosen on validation of each at the budget (the claim's primary, 95 %) and after
-    ``epochs`` epochs, each c at both points, and the chosen c's as Figure 4.8 reads them, the 20th
-    percentile over runs at the budget (``p20_at_budget``, :func:`~thesislib.stats.compare_percentile`,
-    whose bootstrap interval is too narrow at a few runs); those 2 × len(channels) + 2 are one
-    Bonferroni family. Returns the chosen c's, the headline comparisons and the by-c ones (by point,
-    then c) as :class:`~thesislib.stats.Comparison` objects, and the family's confidence."""
+    ``epochs`` epochs, and each c at both points; those 2 × len(channels) + 1 are one Bonferroni
+    family. Beside them, Figure 4.8 as the thesis reads it (``p20_at_budget``): each model's c with
+    the lowest 20th-percentile validation error at the budget, compared by their 20th percentiles
+    over runs on the test caps (:func:`~thesislib.stats.compare_percentile`: exploratory at a few
+    runs, outside the family). Returns the chosen c's, the headline comparisons and the by-c ones
+    (by point, then c) as :class:`~thesislib.stats.Comparison` objects, and the family's confidence;
+    the chosen c's hold ``<kind>_p20`` too, the c's of Figure 4.8's reading."""
     when = {"at_budget": {"seconds": budget_s}, "at_epochs": {"epoch": epochs}}
-    family = family_confidence(2 * len(channels) + 2)
+    family = family_confidence(2 * len(channels) + 1)
     runs_of = lambda kind, c, w: errors_of_runs(histories[kind][c], **w)
     pair = lambda s, p, w, level: compare(runs_of("spherical", s, w), runs_of("planar", p, w),
                                           lower_is_better=True, confidence=level, **effects)
@@ -75,10 +77,13 @@ def spherical_comparisons(histories: dict, channels: Sequence[int], val_at_budge
     chosen = {kind: best_c(val_at_budget, kind) for kind in KINDS}
     headline = {point: pair(chosen["spherical"], chosen["planar"], w, 0.95 if point == "at_budget" else family)
                 for point, w in when.items()}
+    val_p20 = {kind: {c: p20_at(h, budget_s, "val") for c, h in histories[kind].items()} for kind in KINDS}
+    for kind in KINDS:  # the c of the lowest validation 20th percentile (a run stopped early: never chosen)
+        chosen[f"{kind}_p20"] = min(val_p20[kind], key=lambda c: (val_p20[kind][c] is None, val_p20[kind][c] or 0.0))
     at = when["at_budget"]
-    headline["p20_at_budget"] = compare_percentile(runs_of("spherical", chosen["spherical"], at),
-                                                   runs_of("planar", chosen["planar"], at), 20, lower_is_better=True,
-                                                   confidence=family, **effects)
+    headline["p20_at_budget"] = compare_percentile(runs_of("spherical", chosen["spherical_p20"], at),
+                                                   runs_of("planar", chosen["planar_p20"], at), 20,
+                                                   lower_is_better=True, **effects)
     return chosen, headline, by_c, family
 
 

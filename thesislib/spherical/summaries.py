@@ -28,10 +28,12 @@ def spherical_disks(metrics: dict, params: dict) -> list[str]:
              f"after {epochs}: "
              f"{in_words(Comparison.from_dict(cmp['best_at_epochs']), 'the spherical network', 'the planar one', 'points')}."]
     if "best_p20_at_budget" in cmp:
-        lines.append(f"- Read as Figure 4.8 reads it, the 20th percentile over runs at {budget}: "
+        p20c = f"spherical c = {chosen.get('spherical_p20')}, planar c = {chosen.get('planar_p20')}"
+        lines.append(f"- Read as Figure 4.8 reads it, each model's c of the lowest 20th-percentile validation error "
+                     f"({p20c}) and their 20th percentiles over runs on the test caps at {budget}: "
                      f"{in_words(Comparison.from_dict(cmp['best_p20_at_budget']), 'the spherical network', 'the planar one', 'points')}"
-                     " (a bootstrap interval over runs and caps, too narrow at a few runs: weaker evidence than the "
-                     "mean's).")
+                     " (a bootstrap interval, too narrow at a few runs, and a low percentile of a few runs is mostly "
+                     "the best run's: a descriptive row, no verdict).")
     for c in cmp["by_c_at_budget"]:
         b, e = (Comparison.from_dict(cmp[f"by_c_{p}"][c]) for p in ("at_budget", "at_epochs"))
         lines.append(f"- c = {c}: 20th percentile {fmt(p20['spherical'][c])} spherical vs {fmt(p20['planar'][c])} planar "

@@ -13,8 +13,8 @@ effects (``<arm>_vs_planar_<pose_set>``) keep the earlier question on the page.
 
 **The gate.** A view whose pixels carry nothing has nothing to lose under a new camera, so a small
 gap alone says nothing. A gap comparison is therefore tested only where both of its views beat the
-rays-only control on seen poses (``<view>_vs_rays_only_seen``, each at 95 %, outside the family,
-verdict ``agrees``: the view's error lower, the interval above 0); otherwise it is kept, its
+rays-only control on seen poses (``<view>_vs_rays_only_seen``, each at 95 %, outside the family:
+the view's error lower, the interval above 0, :func:`passes`); otherwise it is kept, its
 interval shown, and gated (``Comparison.gated``: ``inconclusive``, with the reason). The rays-only
 arm's own gap against planar's is a reference and needs only planar's gate.
 
@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 
-from ...stats import Comparison, compare, family_confidence, power, run_spread_bounds, runs_to_decide
+from ...stats import EXPLORATORY, Comparison, compare, family_confidence, power, run_spread_bounds, runs_to_decide
 from ...style import span
 from ..chapters import VIEW_LABELS, view_comparison_label
 from ..distance import evaluate, frame_errors
@@ -180,11 +180,16 @@ def view_comparisons(scored: dict, weights: dict, effects: dict) -> dict[str, Co
                          confidence=0.95 if name == PRIMARY or name in gates else family)
            for name, (better, worse, test) in todo.items()}
     for name in [n for n in out if n.startswith("gap_")]:
-        failing = [a for a in gap_arms(name) if a != CONTROL and (gate_name(a) not in out
-                                                                   or out[gate_name(a)].verdict != "agrees")]
+        failing = [a for a in gap_arms(name) if a != CONTROL and not passes(out.get(gate_name(a)))]
         out[name] = out[name].gate(not failing, "the gate: " + " and ".join(LABELS[a] for a in failing)
                                    + f" not shown to beat rays only on {GATE_TEST} poses")
     return out
+
+
+def passes(gate: Comparison | None) -> bool:
+    """Whether a view passes its gate: its comparison with rays only on seen poses exists, carries a
+    verdict (not one run's exploratory row) and its interval lies above 0 (the view's error lower)."""
+    return gate is not None and gate.verdict != EXPLORATORY and bool(gate.low > 0)
 
 
 def gate_name(arm: str) -> str:
@@ -205,13 +210,15 @@ def gates(comparisons: dict) -> dict[str, dict]:
     ``gates``)."""
     arms = sorted({a for name in comparisons for a in gap_arms(name)} - {CONTROL})
     return {a: {"comparison": gate_name(a), "verdict": comparisons[gate_name(a)].verdict if gate_name(a) in comparisons
-                else None, "passed": gate_name(a) in comparisons and comparisons[gate_name(a)].verdict == "agrees"}
+                else None, "passed": passes(comparisons.get(gate_name(a)))}
             for a in arms}
 
 
 def comparison_rows(comparisons: dict) -> list[list]:
     """The comparisons' table rows: what, test poses, effect, interval, runs, verdict."""
-    return [[view_comparison_label(name).rsplit(", ", 1)[0] + (" (primary)" if name == PRIMARY else ""),
+    gate_rows = {gate_name(a) for n in comparisons for a in gap_arms(n)}
+    return [[view_comparison_label(name).rsplit(", ", 1)[0] + (" (primary)" if name == PRIMARY else
+                                                               " (a gate, 95 %)" if name in gate_rows else ""),
              name.rsplit("_", 1)[1], f"{c.effect:+.3f}", f"[{c.low:+.3f}, {c.high:+.3f}]", c.n,
              c.verdict + (f" (not tested: {c.gated})" if c.gated else "")]
             for name, c in comparisons.items()]
